@@ -1,0 +1,238 @@
+//! Algorithm 7 as a pure function of an agent's position, its desired heading and the convex
+//! hulls it believes in.
+//!
+//! Model (the paper defers path planning to its ref. [9]): `safe_dist` is the free width an
+//! agent can pass through, so its centre keeps `safe_dist / 2` from every surface. A heading is
+//! *blocked* if the straight path along it, out to `reach_m`, comes closer than that to a hull
+//! (or, when already closer, gets closer still). With more than one obstacle in detection
+//! range, neighbours whose gap is at most `safe_dist` are treated as a single obstacle (their
+//! joint hull, lines 7–9); wider gaps stay open and a path through them is allowed (lines 5–6).
+//! A blocked agent turns to the edge of the blocking obstacle's inflated angular extent that
+//! is nearest its desired heading: the minimum-deviation bypass (lines 11–13).
+
+use glam::Vec2;
+
+use crate::geometry::{convex_hull, hull_hull_distance, point_hull_distance, segment_hull_distance, unit, wrap_angle};
+
+/// Extra turn past an obstacle's inflated edge, rad.
+const EDGE_MARGIN_RAD: f32 = 0.02;
+
+/// Inputs of Algorithm 7 besides the obstacles.
+#[derive(Debug, Clone, Copy)]
+pub struct AvoidParams {
+    /// Paper's `safe_dist`, m.
+    pub safe_distance_m: f32,
+    /// How far along a heading a path must be clear, m.
+    pub reach_m: f32,
+    /// Obstacles farther than this are ignored (paper: detection range), m.
+    pub detection_range_m: f32,
+}
+
+/// Which way an agent turned to bypass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+/// What Algorithm 7 decided this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decision {
+    /// The desired path is clear.
+    Clear,
+    /// Turned around one obstacle (line 12), or several treated as one (line 8) when `merged`.
+    Bypass { side: Side, merged: bool },
+    /// Turned into a gap wider than `safe_dist` between two obstacles (line 6).
+    Gap { side: Side },
+    /// Every candidate heading is blocked; the least blocked one was taken.
+    Boxed,
+}
+
+impl Decision {
+    pub fn is_avoiding(self) -> bool {
+        self != Decision::Clear
+    }
+}
+
+/// Lines 5–9: pass through a gap wider than `safe_dist`, else treat the pair as one obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GapDecision {
+    PassThrough,
+    TreatAsOne,
+}
+
+/// Algorithm 7, line 5.
+pub fn gap_decision(gap_m: f32, safe_distance_m: f32) -> GapDecision {
+    if gap_m > safe_distance_m { GapDecision::PassThrough } else { GapDecision::TreatAsOne }
+}
+
+/// The heading to take and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    /// rad, world frame.
+    pub heading: f32,
+    pub decision: Decision,
+}
+
+struct Group {
+    hull: Vec<Vec2>,
+    members: usize,
+}
+
+/// Obstacles within detection range, with neighbours closer than `safe_dist` joined.
+fn group_obstacles(p: Vec2, hulls: &[&[Vec2]], params: &AvoidParams) -> Vec<Group> {
+    let near: Vec<&[Vec2]> = hulls.iter().copied().filter(|h| point_hull_distance(p, h) <= params.detection_range_m).collect();
+    // Union-find over the (few) obstacles in range; parents are the lowest index, so the
+    // result does not depend on anything but the input order.
+    let mut parent: Vec<usize> = (0..near.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            i = parent[i];
+        }
+        i
+    }
+    for i in 0..near.len() {
+        for j in i + 1..near.len() {
+            if gap_decision(hull_hull_distance(near[i], near[j]), params.safe_distance_m) == GapDecision::TreatAsOne {
+                let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut groups: Vec<(usize, Vec<Vec2>, usize)> = Vec::new();
+    for i in 0..near.len() {
+        let r = root(&mut parent, i);
+        match groups.iter_mut().find(|g| g.0 == r) {
+            Some(g) => {
+                g.1.extend_from_slice(near[i]);
+                g.2 += 1;
+            }
+            None => groups.push((r, near[i].to_vec(), 1)),
+        }
+    }
+    groups.into_iter().map(|(_, pts, members)| Group { hull: if members > 1 { convex_hull(&pts) } else { pts }, members }).collect()
+}
+
+/// Closest approach of the path along `heading` to `hull`, if it blocks that path.
+fn blocks(p: Vec2, heading: f32, hull: &[Vec2], params: &AvoidParams) -> Option<f32> {
+    let half = params.safe_distance_m / 2.0;
+    let now = point_hull_distance(p, hull);
+    let along = segment_hull_distance(p, p + unit(heading) * params.reach_m, hull);
+    (along < half.min(now) - 1e-3).then_some(along)
+}
+
+/// The inflated angular extent of `hull` seen from `p`, relative to `reference` (rad).
+fn angular_extent(p: Vec2, reference: f32, hull: &[Vec2], half: f32) -> (f32, f32) {
+    let mut lo = f32::INFINITY;
+    let mut hi = f32::NEG_INFINITY;
+    for &v in hull {
+        let d = v - p;
+        let dist = d.length();
+        let bearing = wrap_angle(d.y.atan2(d.x) - reference);
+        let spread = if dist <= half { std::f32::consts::FRAC_PI_2 } else { (half / dist).asin() };
+        lo = lo.min(bearing - spread);
+        hi = hi.max(bearing + spread);
+    }
+    (lo, hi)
+}
+
+/// Algorithm 7 for one agent at `p` wanting `desired` (rad), given its mapped hulls and the side
+/// it is committed to (kept by the caller through a manoeuvre).
+pub fn plan_heading(p: Vec2, desired: f32, hulls: &[&[Vec2]], params: &AvoidParams, last_side: Option<Side>) -> Plan {
+    let groups = group_obstacles(p, hulls, params);
+    let blocked_by = |heading: f32| groups.iter().position(|g| blocks(p, heading, &g.hull, params).is_some());
+    let Some(blocker) = blocked_by(desired) else {
+        return Plan { heading: desired, decision: Decision::Clear };
+    };
+    let half = params.safe_distance_m / 2.0;
+    let extents: Vec<(f32, f32)> = groups.iter().map(|g| angular_extent(p, desired, &g.hull, half)).collect();
+    let mut candidates: Vec<f32> = extents.iter().flat_map(|&(lo, hi)| [lo - EDGE_MARGIN_RAD, hi + EDGE_MARGIN_RAD]).collect();
+    candidates.retain(|c| c.abs() < std::f32::consts::PI);
+    candidates.sort_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
+    let free: Vec<f32> = candidates.iter().copied().filter(|&c| blocked_by(desired + c).is_none()).collect();
+    let side_of = |c: f32| if c >= 0.0 { Side::Left } else { Side::Right };
+    let chosen = match (free.first(), last_side) {
+        (None, _) => None,
+        // Once committed to a side, stay on it while it is free: slot keeping pulls the desired
+        // heading back across the obstacle, which would otherwise flip the choice every tick.
+        (Some(&best), Some(side)) => Some(free.iter().copied().find(|&c| side_of(c) == side).unwrap_or(best)),
+        (Some(&best), None) => Some(best),
+    };
+    let Some(offset) = chosen else {
+        // Boxed in: take the candidate whose path stays farthest from what blocks it.
+        let clearance = |c: f32| groups.iter().filter_map(|g| blocks(p, desired + c, &g.hull, params)).fold(f32::INFINITY, f32::min);
+        let best = candidates.iter().copied().max_by(|&a, &b| clearance(a).total_cmp(&clearance(b))).unwrap_or(0.0);
+        return Plan { heading: wrap_angle(desired + best), decision: Decision::Boxed };
+    };
+    let side = side_of(offset);
+    // A gap: obstacles in range on both sides of the chosen heading.
+    let left_of = extents.iter().any(|&(lo, _)| lo > offset);
+    let right_of = extents.iter().any(|&(_, hi)| hi < offset);
+    let decision = if left_of && right_of && groups.len() > 1 {
+        Decision::Gap { side }
+    } else {
+        Decision::Bypass { side, merged: groups[blocker].members > 1 }
+    };
+    Plan { heading: wrap_angle(desired + offset), decision }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(cx: f32, cy: f32, half: f32) -> Vec<Vec2> {
+        vec![Vec2::new(cx - half, cy - half), Vec2::new(cx + half, cy - half), Vec2::new(cx + half, cy + half), Vec2::new(cx - half, cy + half)]
+    }
+
+    fn params() -> AvoidParams {
+        AvoidParams { safe_distance_m: 10.0, reach_m: 60.0, detection_range_m: 100.0 }
+    }
+
+    #[test]
+    fn gap_decision_at_safe_distance() {
+        assert_eq!(gap_decision(10.01, 10.0), GapDecision::PassThrough);
+        assert_eq!(gap_decision(10.0, 10.0), GapDecision::TreatAsOne);
+        assert_eq!(gap_decision(9.99, 10.0), GapDecision::TreatAsOne);
+    }
+
+    /// Two 10 m squares side by side across the path at x = 40, the gap centred on the path.
+    fn pair(gap: f32) -> [Vec<Vec2>; 2] {
+        let c = gap / 2.0 + 5.0;
+        [square(40.0, c, 5.0), square(40.0, -c, 5.0)]
+    }
+
+    #[test]
+    fn a_gap_just_wider_than_safe_dist_is_flown_through() {
+        let [a, b] = pair(10.2);
+        let plan = plan_heading(Vec2::ZERO, 0.0, &[&a, &b], &params(), None);
+        assert_eq!(plan.decision, Decision::Clear);
+        assert_eq!(plan.heading, 0.0);
+    }
+
+    #[test]
+    fn a_gap_just_narrower_than_safe_dist_makes_one_obstacle() {
+        let [a, b] = pair(9.8);
+        let plan = plan_heading(Vec2::ZERO, 0.0, &[&a, &b], &params(), None);
+        assert!(matches!(plan.decision, Decision::Bypass { merged: true, .. }), "{plan:?}");
+        // The bypass clears the far corner of the pair (y = ±14.9 at x = 35) by safe_dist / 2.
+        assert!(plan.heading.abs() > (19.9f32).atan2(35.0) - 0.05, "{plan:?}");
+    }
+
+    #[test]
+    fn one_obstacle_is_bypassed_on_the_nearer_side() {
+        // Centre 2 m to the right of the path: the left edge is the smaller turn.
+        let o = square(40.0, -2.0, 5.0);
+        let plan = plan_heading(Vec2::ZERO, 0.0, &[&o], &params(), None);
+        assert_eq!(plan.decision, Decision::Bypass { side: Side::Left, merged: false });
+        assert!(plan.heading > 0.0 && plan.heading < 0.5, "{plan:?}");
+        // The new path clears the obstacle by at least safe_dist / 2.
+        let along = segment_hull_distance(Vec2::ZERO, unit(plan.heading) * 60.0, &o);
+        assert!(along >= 5.0 - 1e-3, "{along}");
+    }
+
+    #[test]
+    fn an_obstacle_beside_the_path_changes_nothing() {
+        let o = square(40.0, 12.0, 5.0);
+        assert_eq!(plan_heading(Vec2::ZERO, 0.0, &[&o], &params(), None).decision, Decision::Clear);
+    }
+}

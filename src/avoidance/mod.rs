@@ -1,0 +1,8 @@
+//! Collision avoidance (Algorithm 7) on each agent's obstacle map, after guidance toward the
+//! slot (followers) or the destination (leader and self-leaders).
+
+mod alg7;
+mod systems;
+
+pub use alg7::{AvoidParams, Decision, GapDecision, Plan, Side, gap_decision, plan_heading};
+pub use systems::{AvoidSettings, AvoidanceChanged, AvoidancePlugin, AvoidanceState, Steering, steer_agents};

@@ -1,0 +1,113 @@
+//! The Avoid stage: guidance, then Algorithm 7.
+
+use bevy_ecs::prelude::*;
+
+use super::{AvoidParams, Decision, Side, plan_heading};
+use crate::agent::{AgentId, Pose, SwarmParams};
+use crate::formation::{homing_velocity, keeping_velocity};
+use crate::frames::{LeaderEstimate, ObstacleMap, Reference};
+use crate::mode::Mode;
+use crate::schedule::{SimPlugin, SimSystems};
+use crate::script::Destination;
+
+/// The command for this tick: heading (rad, world) and speed (m/s). Written by `steer_agents`.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct Steering {
+    pub heading: f32,
+    pub speed: f32,
+}
+
+/// Algorithm 7's latest decision and bypass side. Written by `steer_agents`.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct AvoidanceState {
+    pub decision: Decision,
+    /// The side committed to; kept until the path has been clear for `SIDE_MEMORY_TICKS`.
+    pub side: Option<Side>,
+    /// Consecutive ticks with a clear path.
+    pub clear_ticks: u32,
+}
+
+/// Ticks of clear path after which a bypass side is forgotten (with dt = 0.1 s: 10 s).
+pub const SIDE_MEMORY_TICKS: u32 = 100;
+
+impl Default for AvoidanceState {
+    fn default() -> Self {
+        Self { decision: Decision::Clear, side: None, clear_ticks: 0 }
+    }
+}
+
+/// An agent started or stopped overriding its guidance to avoid obstacles.
+#[derive(Message, Debug, Clone, Copy)]
+pub struct AvoidanceChanged {
+    pub agent: AgentId,
+    pub decision: Decision,
+    /// Whether it acted on its own sensor (active) or on translated coordinates (offline).
+    pub sensing: bool,
+}
+
+/// Avoidance reach and range. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct AvoidSettings {
+    /// Paths must be clear this far ahead, m.
+    pub horizon_m: f32,
+    /// Obstacles beyond this are ignored, m (the sensor's range).
+    pub detection_range_m: f32,
+}
+
+/// Desired velocity of each agent (slot keeping for following agents, homing for the leader
+/// and self-leaders), then Algorithm 7 on its obstacle map.
+#[allow(clippy::type_complexity)]
+pub fn steer_agents(
+    destination: Res<Destination>,
+    swarm: Res<SwarmParams>,
+    settings: Res<AvoidSettings>,
+    mut agents: Query<(&AgentId, &Pose, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering, &mut AvoidanceState)>,
+    mut changes: MessageWriter<AvoidanceChanged>,
+) {
+    for (id, pose, mode, map, follow, mut steering, mut state) in &mut agents {
+        let to_destination = (destination.current - pose.position).length();
+        let (velocity, reach) = match (mode, follow) {
+            (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => (
+                keeping_velocity(pose.position, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed),
+                settings.horizon_m,
+            ),
+            _ => (
+                homing_velocity(pose.position, destination.current, swarm.cruise_speed, swarm.arrival_radius),
+                settings.horizon_m.min(to_destination),
+            ),
+        };
+        let speed = velocity.length();
+        let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
+        let plan = if speed > 1e-3 && !map.obstacles.is_empty() {
+            let hulls: Vec<&[glam::Vec2]> = map.obstacles.iter().map(|o| o.hull.as_slice()).collect();
+            let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
+            plan_heading(pose.position, desired, &hulls, &params, state.side)
+        } else {
+            super::Plan { heading: desired, decision: Decision::Clear }
+        };
+        if plan.decision.is_avoiding() != state.decision.is_avoiding() {
+            changes.write(AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader });
+        }
+        state.clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
+        state.side = match plan.decision {
+            Decision::Bypass { side, .. } | Decision::Gap { side } => Some(side),
+            Decision::Clear if state.clear_ticks >= SIDE_MEMORY_TICKS => None,
+            Decision::Clear | Decision::Boxed => state.side,
+        };
+        state.decision = plan.decision;
+        // While bypassing, fly the part of the desired velocity that lies along the new heading,
+        // but at least half the cruise speed so the manoeuvre makes progress.
+        let speed = if plan.decision.is_avoiding() { velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed) } else { speed };
+        *steering = Steering { heading: plan.heading, speed };
+    }
+}
+
+/// Guidance and collision avoidance, in the Avoid stage.
+pub struct AvoidancePlugin;
+
+impl SimPlugin for AvoidancePlugin {
+    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        bevy_ecs::message::MessageRegistry::register_message::<AvoidanceChanged>(world);
+        schedule.add_systems(steer_agents.in_set(SimSystems::Avoid));
+    }
+}

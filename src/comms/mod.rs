@@ -1,0 +1,89 @@
+//! The radio medium: leaders broadcast pose, velocity and detections (`d_tf`); the medium
+//! delivers each broadcast to the followers of that leader within radio range.
+//! This version is the paper's ideal link: no loss, no latency, range-limited.
+
+mod systems;
+
+pub use systems::{CommsPlugin, broadcast_leader_state, deliver_broadcasts};
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use crate::agent::AgentId;
+use crate::sensing::Detection;
+
+/// A radio's fixed parameters. Written by `spawn`.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct Radio {
+    pub range_m: f32,
+    pub tx_w: f64,
+    /// Draw while listening, W.
+    pub rx_w: f64,
+    pub data_rate_bps: f64,
+    pub frame_payload_bytes: u32,
+    pub frame_overhead_bytes: u32,
+}
+
+impl Radio {
+    /// Time on air of a `payload_bytes` message split into frames, s.
+    pub fn airtime_s(&self, payload_bytes: u32) -> f64 {
+        let frames = payload_bytes.div_ceil(self.frame_payload_bytes.max(1)).max(1);
+        f64::from(payload_bytes + frames * self.frame_overhead_bytes) * 8.0 / self.data_rate_bps
+    }
+}
+
+/// What a radio has sent. Written by `broadcast_leader_state`; read by energy accounting.
+#[derive(Component, Debug, Clone, Default)]
+pub struct RadioLedger {
+    /// Total transmit time, s.
+    pub tx_airtime_s: f64,
+    pub messages_sent: u64,
+    pub bytes_sent: u64,
+    pub messages_heard: u64,
+}
+
+/// The latest broadcast this radio heard. Written by `deliver_broadcasts` (Broadcast).
+#[derive(Component, Debug, Clone, Default)]
+pub struct Inbox {
+    /// Index into `Airwaves::broadcasts` when heard this tick, else `None`.
+    pub this_tick: Option<usize>,
+    /// When the leader was last heard, s.
+    pub last_heard_s: Option<f64>,
+}
+
+/// The paper's `d_tf`: what a leader transfers each tick.
+#[derive(Debug, Clone)]
+pub struct LeaderBroadcast {
+    pub from: AgentId,
+    pub from_entity: Entity,
+    /// Leader's position, m, and heading, rad, at the start of the tick.
+    pub position: Vec2,
+    pub heading: f32,
+    /// Leader's ground velocity, m/s.
+    pub velocity: Vec2,
+    /// Leader-frame detections of this tick's scan.
+    pub detections: Vec<Detection>,
+    /// Payload size, bytes.
+    pub bytes: u32,
+}
+
+impl LeaderBroadcast {
+    /// Header (id, sequence, time: 12 B), pose (12 B), velocity (8 B), count (1 B), and per
+    /// detection three edges of (range, bearing) as f32 plus a point count (26 B).
+    pub fn payload_bytes(detections: usize) -> u32 {
+        33 + 26 * detections as u32
+    }
+}
+
+/// Everything on the air this tick, in sender-id order. Written by `broadcast_leader_state`.
+#[derive(Resource, Debug, Default)]
+pub struct Airwaves {
+    pub broadcasts: Vec<LeaderBroadcast>,
+}
+
+impl Airwaves {
+    /// This tick's broadcast from `leader`, if any.
+    pub fn from_leader(&self, leader: Entity) -> Option<usize> {
+        self.broadcasts.iter().position(|b| b.from_entity == leader)
+    }
+}

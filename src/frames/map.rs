@@ -1,0 +1,94 @@
+//! An agent's obstacle map: world-frame convex hulls of the edge points it has seen or been
+//! told about (the paper's "previous translational readings"). It lets a follower keep avoiding
+//! an obstacle after it has left the leader's ±30° field of view.
+
+use glam::Vec2;
+
+use crate::geometry::{convex_hull, hull_hull_distance};
+
+/// Most vertices kept per mapped obstacle; a larger hull loses its least significant vertex.
+pub const MAX_HULL_VERTICES: usize = 12;
+/// Most obstacles kept per agent; a full map forgets the one seen longest ago.
+pub const MAX_MAPPED_OBSTACLES: usize = 16;
+/// Observations closer than this to a mapped obstacle extend it rather than add one, m.
+pub const ASSOCIATION_M: f32 = 1.5;
+
+/// One obstacle as an agent believes it to be.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MappedObstacle {
+    /// Convex hull of the observed surface points, counter-clockwise, world frame, m.
+    pub hull: Vec<Vec2>,
+    /// When it was last observed, s.
+    pub last_seen_s: f64,
+}
+
+/// Everything an agent believes about obstacles. Written in the Translate stage only.
+#[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
+pub struct ObstacleMap {
+    pub obstacles: Vec<MappedObstacle>,
+}
+
+impl ObstacleMap {
+    /// Adds the world points of one detection: merged with every mapped obstacle within
+    /// `ASSOCIATION_M`, or added as a new one.
+    pub fn observe(&mut self, points: &[Vec2], t_s: f64) {
+        let fresh = convex_hull(points);
+        if fresh.is_empty() {
+            return;
+        }
+        let mut merged_points = fresh.clone();
+        let mut keep = Vec::with_capacity(self.obstacles.len() + 1);
+        for o in self.obstacles.drain(..) {
+            if hull_hull_distance(&o.hull, &fresh) <= ASSOCIATION_M {
+                merged_points.extend_from_slice(&o.hull);
+            } else {
+                keep.push(o);
+            }
+        }
+        let mut hull = convex_hull(&merged_points);
+        simplify(&mut hull);
+        keep.push(MappedObstacle { hull, last_seen_s: t_s });
+        if keep.len() > MAX_MAPPED_OBSTACLES {
+            let oldest = (0..keep.len()).min_by(|&a, &b| keep[a].last_seen_s.total_cmp(&keep[b].last_seen_s)).unwrap_or(0);
+            keep.remove(oldest);
+        }
+        self.obstacles = keep;
+    }
+
+    /// Forgets obstacles last seen before `t_s`.
+    pub fn forget_before(&mut self, t_s: f64) {
+        self.obstacles.retain(|o| o.last_seen_s >= t_s);
+    }
+}
+
+/// Drops the vertex whose removal loses the least area until the hull fits.
+fn simplify(hull: &mut Vec<Vec2>) {
+    while hull.len() > MAX_HULL_VERTICES {
+        let n = hull.len();
+        let area = |i: usize| {
+            let (a, b, c) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
+            ((b - a).perp_dot(c - a)).abs()
+        };
+        let drop = (0..n).min_by(|&i, &j| area(i).total_cmp(&area(j))).unwrap_or(0);
+        hull.remove(drop);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearby_observations_grow_one_obstacle_far_ones_add_another() {
+        let mut map = ObstacleMap::default();
+        map.observe(&[Vec2::new(0.0, 0.0), Vec2::new(0.0, 2.0), Vec2::new(0.0, 4.0)], 1.0);
+        map.observe(&[Vec2::new(0.5, 4.0), Vec2::new(2.0, 4.5), Vec2::new(4.0, 4.5)], 2.0);
+        assert_eq!(map.obstacles.len(), 1);
+        assert!(map.obstacles[0].hull.len() >= 3);
+        map.observe(&[Vec2::new(40.0, 0.0), Vec2::new(41.0, 1.0)], 3.0);
+        assert_eq!(map.obstacles.len(), 2);
+        map.forget_before(2.5);
+        assert_eq!(map.obstacles.len(), 1);
+        assert_eq!(map.obstacles[0].last_seen_s, 3.0);
+    }
+}

@@ -1,0 +1,11 @@
+//! Translational coordinates (paper Fig. 2): a detection in the leader's frame becomes the same
+//! obstacle edge in a follower's frame; and every agent's obstacle map, fed by translated
+//! detections (low-conscious) or by its own sensor (high-conscious).
+
+mod map;
+mod systems;
+mod translate;
+
+pub use map::{MappedObstacle, ObstacleMap};
+pub use systems::{FramesPlugin, detection_points, LeaderEstimate, MapMemory, Reference, TranslatedDetections, forget_stale_obstacles, map_own_detections, translate_detections};
+pub use translate::{TranslatedDetection, edge_to_world, translate_detection, translate_edge, world_to_edge};

@@ -1,0 +1,126 @@
+//! The Translate stage.
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use super::{ObstacleMap, TranslatedDetection, edge_to_world, translate_detection};
+use crate::agent::{Devices, Pose};
+use crate::comms::{Airwaves, Inbox};
+use crate::formation::FormationSlot;
+use crate::geometry::rotate;
+use crate::scenario::AvoidanceSpec;
+use crate::schedule::{SimPlugin, SimSystems};
+use crate::sensing::{Detections, Edge, SensorState};
+use crate::time::SimClock;
+
+/// The leader as a follower last heard it. Written by `translate_detections`.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct LeaderEstimate {
+    pub position: Vec2,
+    pub heading: f32,
+    /// m/s, world frame.
+    pub velocity: Vec2,
+    /// When heard, s; `None` before the first message.
+    pub heard_s: Option<f64>,
+}
+
+/// Where a follower steers to (the paper's `ref.coords`): its slot in world frame, m.
+/// Written by `translate_detections` whenever the leader is heard.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct Reference {
+    pub position: Vec2,
+}
+
+/// The follower-frame detections of this tick (the paper's `d_ff`); fresh when `tick` is
+/// the clock's tick. Written by `translate_detections`.
+#[derive(Component, Debug, Clone, Default)]
+pub struct TranslatedDetections {
+    pub tick: Option<u64>,
+    pub list: Vec<TranslatedDetection>,
+}
+
+/// Followers that heard their leader translate its detections into their own frame and move
+/// their reference to their slot. A follower whose sensor is off (low-conscious) maps the
+/// translated edges — offline, without sensing.
+#[allow(clippy::type_complexity)]
+pub fn translate_detections(
+    clock: Res<SimClock>,
+    memory: Res<MapMemory>,
+    air: Res<Airwaves>,
+    inboxes: Query<&Inbox>,
+    sensors: Query<&SensorState>,
+    mut followers: Query<(&Pose, &FormationSlot, &Devices, &mut LeaderEstimate, &mut Reference, &mut TranslatedDetections, &mut ObstacleMap)>,
+) {
+    for (pose, slot, devices, mut leader, mut reference, mut translated, mut map) in &mut followers {
+        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.broadcasts[i]) else {
+            continue;
+        };
+        *leader = LeaderEstimate { position: b.position, heading: b.heading, velocity: b.velocity, heard_s: Some(clock.t_s) };
+        reference.position = b.position + rotate(slot.offset, b.heading);
+        translated.tick = Some(clock.tick);
+        translated.list.clear();
+        translated.list.extend(b.detections.iter().map(|d| translate_detection(b.position, b.heading, d, pose.position, pose.heading)));
+        let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
+        if !sensing_itself {
+            for d in &translated.list {
+                map.observe(&detection_points(pose.position, pose.heading, [d.right, d.nearest, d.left], memory.shadow_depth_m), clock.t_s);
+            }
+        }
+    }
+}
+
+/// Agents whose sensor is on map their own fresh detections.
+pub fn map_own_detections(clock: Res<SimClock>, memory: Res<MapMemory>, sensors: Query<(&SensorState, &Detections)>, mut agents: Query<(&Pose, &Devices, &mut ObstacleMap)>) {
+    for (pose, devices, mut map) in &mut agents {
+        let Ok((state, detections)) = sensors.get(devices.sensor) else { continue };
+        if !state.on || detections.tick != Some(clock.tick) {
+            continue;
+        }
+        for d in &detections.list {
+            map.observe(&detection_points(pose.position, pose.heading, [d.right, d.nearest, d.left], memory.shadow_depth_m), clock.t_s);
+        }
+    }
+}
+
+/// How obstacles are mapped. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct MapMemory {
+    /// How long a mapped obstacle is remembered, s.
+    pub memory_s: f64,
+    /// Assumed depth of an obstacle behind its seen edges, m.
+    pub shadow_depth_m: f32,
+}
+
+impl From<&AvoidanceSpec> for MapMemory {
+    fn from(a: &AvoidanceSpec) -> Self {
+        Self { memory_s: f64::from(a.memory_s), shadow_depth_m: a.shadow_depth_m }
+    }
+}
+
+/// The world points mapped for one detection seen from `origin` at `heading`: its right,
+/// nearest and left edges, and the two side edges pushed `shadow_depth_m` further along their
+/// rays (the obstacle's unseen back).
+pub fn detection_points(origin: Vec2, heading: f32, d: [Edge; 3], shadow_depth_m: f32) -> [Vec2; 5] {
+    let [right, nearest, left] = d;
+    let deeper = |e: Edge| Edge { range_m: e.range_m + shadow_depth_m, ..e };
+    [right, nearest, left, deeper(right), deeper(left)].map(|e| edge_to_world(origin, heading, e))
+}
+
+/// Forgets obstacles not observed for `memory_s`.
+pub fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut maps: Query<&mut ObstacleMap>) {
+    let cutoff = clock.t_s - memory.memory_s;
+    for mut map in &mut maps {
+        if map.obstacles.iter().any(|o| o.last_seen_s < cutoff) {
+            map.forget_before(cutoff);
+        }
+    }
+}
+
+/// Translation and obstacle maps, in the Translate stage.
+pub struct FramesPlugin;
+
+impl SimPlugin for FramesPlugin {
+    fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        schedule.add_systems((translate_detections, map_own_detections, forget_stale_obstacles).chain().in_set(SimSystems::Translate));
+    }
+}

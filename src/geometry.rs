@@ -1,0 +1,175 @@
+//! Small planar geometry shared by the stages: angles, segment distances, convex hulls.
+//!
+//! Everything is `f32` in metres and radians because parry2d 0.31 (and so the obstacle
+//! shapes) is `f32`; energy and time ledgers are integer ticks or `f64` elsewhere.
+
+use glam::Vec2;
+
+/// Wraps an angle to (−π, π], radians.
+pub fn wrap_angle(a: f32) -> f32 {
+    let two_pi = std::f32::consts::TAU;
+    let mut w = a % two_pi;
+    if w > std::f32::consts::PI {
+        w -= two_pi;
+    } else if w <= -std::f32::consts::PI {
+        w += two_pi;
+    }
+    w
+}
+
+/// Unit vector at `angle` radians from +x, counter-clockwise.
+pub fn unit(angle: f32) -> Vec2 {
+    Vec2::new(angle.cos(), angle.sin())
+}
+
+/// Rotates `v` by `angle` radians counter-clockwise.
+pub fn rotate(v: Vec2, angle: f32) -> Vec2 {
+    let (s, c) = angle.sin_cos();
+    Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// Distance from point `p` to segment `[a, b]`.
+pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    p.distance(a + ab * t)
+}
+
+fn cross(a: Vec2, b: Vec2) -> f32 {
+    a.x * b.y - a.y * b.x
+}
+
+/// True if the closed segments `[a, b]` and `[c, d]` intersect.
+pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let d1 = cross(d - c, a - c);
+    let d2 = cross(d - c, b - c);
+    let d3 = cross(b - a, c - a);
+    let d4 = cross(b - a, d - a);
+    ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+}
+
+/// Distance between segments `[a, b]` and `[c, d]` (0 when they cross).
+pub fn segment_segment_distance(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> f32 {
+    if segments_intersect(a, b, c, d) {
+        return 0.0;
+    }
+    point_segment_distance(a, c, d)
+        .min(point_segment_distance(b, c, d))
+        .min(point_segment_distance(c, a, b))
+        .min(point_segment_distance(d, a, b))
+}
+
+/// Convex hull (counter-clockwise, no repeated first point) by Andrew's monotone chain.
+/// Deterministic for a given input order; degenerate input gives 1 or 2 points.
+pub fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
+    let mut pts: Vec<Vec2> = points.to_vec();
+    pts.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)));
+    pts.dedup_by(|p, q| p.distance_squared(*q) < 1e-8);
+    if pts.len() < 3 {
+        return pts;
+    }
+    let mut hull: Vec<Vec2> = Vec::with_capacity(pts.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Vec2>> =
+            if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 1] - hull[hull.len() - 2], p - hull[hull.len() - 2]) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        // All points collinear: keep the two extremes.
+        return vec![pts[0], pts[pts.len() - 1]];
+    }
+    hull
+}
+
+/// True if `p` lies inside the counter-clockwise convex polygon `poly` (3+ vertices).
+pub fn convex_contains(poly: &[Vec2], p: Vec2) -> bool {
+    if poly.len() < 3 {
+        return false;
+    }
+    (0..poly.len()).all(|i| cross(poly[(i + 1) % poly.len()] - poly[i], p - poly[i]) >= 0.0)
+}
+
+/// Edges of a hull as point pairs; a 1-point hull is a zero-length edge, a 2-point hull one edge.
+pub fn hull_edges(poly: &[Vec2]) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
+    let n = poly.len();
+    let count = match n {
+        0 => 0,
+        1 | 2 => 1,
+        _ => n,
+    };
+    (0..count).map(move |i| (poly[i], poly[(i + 1) % n]))
+}
+
+/// Distance from point `p` to a convex hull (0 inside).
+pub fn point_hull_distance(p: Vec2, poly: &[Vec2]) -> f32 {
+    if convex_contains(poly, p) {
+        return 0.0;
+    }
+    hull_edges(poly).map(|(a, b)| point_segment_distance(p, a, b)).fold(f32::INFINITY, f32::min)
+}
+
+/// Distance from segment `[a, b]` to a convex hull (0 if it touches or enters it).
+pub fn segment_hull_distance(a: Vec2, b: Vec2, poly: &[Vec2]) -> f32 {
+    if convex_contains(poly, a) || convex_contains(poly, b) {
+        return 0.0;
+    }
+    hull_edges(poly).map(|(c, d)| segment_segment_distance(a, b, c, d)).fold(f32::INFINITY, f32::min)
+}
+
+/// Distance between two convex hulls (0 if they overlap).
+pub fn hull_hull_distance(p: &[Vec2], q: &[Vec2]) -> f32 {
+    if p.iter().any(|&v| convex_contains(q, v)) || q.iter().any(|&v| convex_contains(p, v)) {
+        return 0.0;
+    }
+    let mut best = f32::INFINITY;
+    for (a, b) in hull_edges(p) {
+        for (c, d) in hull_edges(q) {
+            best = best.min(segment_segment_distance(a, b, c, d));
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_angle_stays_in_half_open_range() {
+        assert!((wrap_angle(3.0 * std::f32::consts::PI) - std::f32::consts::PI).abs() < 1e-5);
+        assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-7);
+        assert!((wrap_angle(7.0) - (7.0 - std::f32::consts::TAU)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn hull_of_square_with_inner_point_is_the_square() {
+        let pts = [Vec2::new(0.0, 0.0), Vec2::new(2.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(2.0, 2.0), Vec2::new(0.0, 2.0)];
+        let h = convex_hull(&pts);
+        assert_eq!(h.len(), 4);
+        assert!(convex_contains(&h, Vec2::new(1.0, 1.0)));
+        assert!(!convex_contains(&h, Vec2::new(3.0, 1.0)));
+        assert!((point_hull_distance(Vec2::new(5.0, 1.0), &h) - 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn collinear_hull_keeps_extremes() {
+        let h = convex_hull(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(2.0, 2.0)]);
+        assert_eq!(h, vec![Vec2::new(0.0, 0.0), Vec2::new(2.0, 2.0)]);
+        assert!((point_hull_distance(Vec2::new(2.0, 0.0), &h) - 2f32.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn segment_distances() {
+        let d = segment_segment_distance(Vec2::ZERO, Vec2::new(10.0, 0.0), Vec2::new(5.0, 3.0), Vec2::new(5.0, 8.0));
+        assert!((d - 3.0).abs() < 1e-6);
+        assert_eq!(segment_segment_distance(Vec2::ZERO, Vec2::new(10.0, 0.0), Vec2::new(5.0, -1.0), Vec2::new(5.0, 1.0)), 0.0);
+    }
+}

@@ -1,0 +1,35 @@
+//! Kinematics: a unicycle per agent with bounded turn rate, integrated at the fixed step.
+
+use bevy_ecs::prelude::*;
+
+use crate::agent::{Pose, SwarmParams, Velocity};
+use crate::avoidance::Steering;
+use crate::geometry::{unit, wrap_angle};
+use crate::schedule::{SimPlugin, SimSystems};
+use crate::time::SimClock;
+
+/// Turns each agent toward its commanded heading by at most `max_turn_rate·dt`, slows it while
+/// the heading error exceeds 90° (a drone turns before it flies back), and integrates the pose.
+pub fn integrate_poses(clock: Res<SimClock>, swarm: Res<SwarmParams>, mut agents: Query<(&Steering, &mut Pose, &mut Velocity)>) {
+    let dt = clock.dt_s as f32;
+    let max_turn = swarm.max_turn_rate * dt;
+    for (steering, mut pose, mut velocity) in &mut agents {
+        let error = wrap_angle(steering.heading - pose.heading);
+        let heading = wrap_angle(pose.heading + error.clamp(-max_turn, max_turn));
+        let remaining = wrap_angle(steering.heading - heading);
+        let speed = steering.speed * remaining.cos().max(0.0);
+        let v = unit(heading) * speed;
+        pose.heading = heading;
+        pose.position += v * dt;
+        velocity.0 = v;
+    }
+}
+
+/// Pose integration, in the Move stage.
+pub struct KinematicsPlugin;
+
+impl SimPlugin for KinematicsPlugin {
+    fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        schedule.add_systems(integrate_poses.in_set(SimSystems::Move));
+    }
+}

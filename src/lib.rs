@@ -1,0 +1,55 @@
+//! ecoswarm: a deterministic entity-component-system simulator of energy-aware leader–follower
+//! drone swarms, after Yasin et al., "Energy-Efficient Navigation of an Autonomous Swarm with
+//! Adaptive Consciousness", Remote Sensing 13(6):1059, 2021.
+//!
+//! The tick order lives in [`schedule`]; see ARCHITECTURE.md for the map of the code.
+
+pub mod agent;
+pub mod avoidance;
+pub mod comms;
+pub mod energy;
+pub mod formation;
+pub mod frames;
+pub mod geometry;
+pub mod kinematics;
+pub mod metrics;
+pub mod mode;
+pub mod obstacles;
+pub mod policy;
+pub mod rng;
+pub mod scenario;
+pub mod schedule;
+pub mod script;
+pub mod sensing;
+pub mod sim;
+pub mod spawn;
+pub mod telemetry;
+pub mod time;
+
+use schedule::SimPlugin;
+
+/// Every stage's plugin, in the order of the tick (the order of systems is set by the
+/// stage sets in [`schedule`]; this order only decides who registers resources first).
+pub fn plugins() -> Vec<Box<dyn SimPlugin>> {
+    vec![
+        Box::new(script::ScriptPlugin),
+        Box::new(obstacles::ObstaclesPlugin),
+        Box::new(sensing::SensingPlugin),
+        Box::new(comms::CommsPlugin),
+        Box::new(frames::FramesPlugin),
+        Box::new(mode::ModePlugin),
+        Box::new(avoidance::AvoidancePlugin),
+        Box::new(kinematics::KinematicsPlugin),
+        Box::new(energy::EnergyPlugin),
+        Box::new(metrics::MetricsPlugin),
+        Box::new(telemetry::TelemetryPlugin),
+    ]
+}
+
+/// What most users need.
+pub mod prelude {
+    pub use crate::policy::Policy;
+    pub use crate::scenario::{LoadedScenario, ScenarioError, default_assets_dir, load};
+    pub use crate::sim::Simulation;
+    pub use crate::telemetry::{RunOutputs, Summary, write_outputs};
+}

@@ -1,0 +1,181 @@
+//! Safety and formation metrics, in the Account stage: clearance to obstacle surfaces,
+//! separation between agents (through a uniform grid, never all pairs), contacts, and the
+//! deviation from the slot that avoidance causes.
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use crate::agent::{AgentId, Pose, Role, SwarmParams};
+use crate::avoidance::AvoidanceState;
+use crate::frames::Reference;
+use crate::geometry::point_segment_distance;
+use crate::obstacles::ObstacleIndex;
+use crate::schedule::{SimPlugin, SimSystems};
+use crate::script::Destination;
+
+/// Clearance and separation are measured exactly below this distance, m.
+pub const METRIC_RADIUS_M: f32 = 50.0;
+
+/// Swarm-wide safety figures. Written by `measure_safety`.
+#[derive(Resource, Debug, Clone)]
+pub struct SafetyLedger {
+    /// Closest approach of any agent centre to any obstacle surface, m (`None`: never within 50 m).
+    pub min_clearance_m: Option<f32>,
+    /// Closest approach of two agent centres, m (`None`: never within 50 m).
+    pub min_separation_m: Option<f32>,
+    /// Contacts begun: an agent touching an obstacle or another agent (body radius).
+    pub collisions: u64,
+    /// Agent pairs (ids) in contact last tick, sorted.
+    agent_contacts: Vec<(u32, u32)>,
+}
+
+impl Default for SafetyLedger {
+    fn default() -> Self {
+        Self { min_clearance_m: None, min_separation_m: None, collisions: 0, agent_contacts: Vec::new() }
+    }
+}
+
+/// Whether an agent touched an obstacle last tick. Written by `measure_safety`.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct ObstacleContact(pub bool);
+
+/// A contact began.
+#[derive(Message, Debug, Clone, Copy)]
+pub struct Collision {
+    pub agent: AgentId,
+    /// The other agent, or `None` for an obstacle.
+    pub other: Option<AgentId>,
+}
+
+fn min_opt(a: Option<f32>, b: f32) -> Option<f32> {
+    Some(a.map_or(b, |a| a.min(b)))
+}
+
+/// Clearance, separation and contacts of this tick's poses.
+pub fn measure_safety(
+    swarm: Res<SwarmParams>,
+    index: Res<ObstacleIndex>,
+    mut ledger: ResMut<SafetyLedger>,
+    mut agents: Query<(&AgentId, &Pose, &mut ObstacleContact)>,
+    mut collisions: MessageWriter<Collision>,
+) {
+    let touch = swarm.body_radius;
+    let mut cells: Vec<((i32, i32), u32, Vec2)> = Vec::new();
+    for (id, pose, mut contact) in &mut agents {
+        if let Some(c) = index.clearance(pose.position, METRIC_RADIUS_M) {
+            ledger.min_clearance_m = min_opt(ledger.min_clearance_m, c);
+            let now = c < touch;
+            if now && !contact.0 {
+                ledger.collisions += 1;
+                collisions.write(Collision { agent: *id, other: None });
+            }
+            contact.0 = now;
+        } else {
+            contact.0 = false;
+        }
+        let cell = ((pose.position.x / METRIC_RADIUS_M).floor() as i32, (pose.position.y / METRIC_RADIUS_M).floor() as i32);
+        cells.push((cell, id.0, pose.position));
+    }
+    cells.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut contacts = Vec::new();
+    for &(cell, id, p) in &cells {
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let key = (cell.0 + dx, cell.1 + dy);
+                let start = cells.partition_point(|c| c.0 < key);
+                for &(k, other, q) in &cells[start..] {
+                    if k != key {
+                        break;
+                    }
+                    if other <= id {
+                        continue;
+                    }
+                    let d = p.distance(q);
+                    if d <= METRIC_RADIUS_M {
+                        ledger.min_separation_m = min_opt(ledger.min_separation_m, d);
+                    }
+                    if d < 2.0 * touch {
+                        contacts.push((id, other));
+                    }
+                }
+            }
+        }
+    }
+    contacts.sort_unstable();
+    for &(a, b) in &contacts {
+        if ledger.agent_contacts.binary_search(&(a, b)).is_err() {
+            ledger.collisions += 1;
+            collisions.write(Collision { agent: AgentId(a), other: Some(AgentId(b)) });
+        }
+    }
+    ledger.agent_contacts = contacts;
+}
+
+/// Deviation caused by avoidance, per agent. Written by `track_deviation`.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct DeviationLedger {
+    /// An avoidance episode is under way (begun by a bypass, ended back in the slot).
+    pub active: bool,
+    /// Any avoidance manoeuvre happened.
+    pub deviated: bool,
+    pub episodes: u32,
+    /// Largest distance from the slot (followers) or from the straight course (leader and
+    /// self-leaders) during an episode, m.
+    pub max_deviation_m: f32,
+    /// Where the current episode began, m.
+    start: Vec2,
+}
+
+/// An avoidance episode ended with the agent back in its slot or on its course.
+#[derive(Message, Debug, Clone, Copy)]
+pub struct DeviationEnded {
+    pub agent: AgentId,
+    pub max_deviation_m: f32,
+}
+
+/// Opens an episode when Algorithm 7 overrides guidance and closes it when the path is clear
+/// and the agent is within `rejoin_tolerance_m` of its slot (or course).
+pub fn track_deviation(
+    destination: Res<Destination>,
+    tolerance: Res<RejoinTolerance>,
+    mut agents: Query<(&AgentId, &Role, &Pose, &AvoidanceState, Option<&Reference>, &mut DeviationLedger)>,
+    mut ended: MessageWriter<DeviationEnded>,
+) {
+    for (id, role, pose, avoidance, reference, mut dev) in &mut agents {
+        let avoiding = avoidance.decision.is_avoiding();
+        if avoiding && !dev.active {
+            dev.active = true;
+            dev.deviated = true;
+            dev.episodes += 1;
+            dev.start = pose.position;
+        }
+        if !dev.active {
+            continue;
+        }
+        let off = match (role, reference) {
+            (Role::Follower, Some(r)) => pose.position.distance(r.position),
+            _ => point_segment_distance(pose.position, dev.start, destination.current),
+        };
+        dev.max_deviation_m = dev.max_deviation_m.max(off);
+        if !avoiding && off <= tolerance.0 {
+            dev.active = false;
+            ended.write(DeviationEnded { agent: *id, max_deviation_m: dev.max_deviation_m });
+        }
+    }
+}
+
+/// Distance from the slot within which an agent has rejoined, m. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct RejoinTolerance(pub f32);
+
+/// Safety and deviation metrics, in the Account stage.
+pub struct MetricsPlugin;
+
+impl SimPlugin for MetricsPlugin {
+    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        world.init_resource::<SafetyLedger>();
+        bevy_ecs::message::MessageRegistry::register_message::<Collision>(world);
+        bevy_ecs::message::MessageRegistry::register_message::<DeviationEnded>(world);
+        schedule.add_systems((measure_safety, track_deviation).chain().in_set(SimSystems::Account));
+    }
+}

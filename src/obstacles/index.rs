@@ -1,0 +1,85 @@
+//! The obstacle index: a parry2d `Bvh` over every obstacle's AABB, rebuilt when obstacles move.
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+use parry2d::bounding_volume::Aabb;
+use parry2d::math::Pose;
+use parry2d::partitioning::{Bvh, BvhBuildStrategy};
+use parry2d::query::Ray;
+use parry2d::shape::SharedShape;
+
+use crate::scenario::ShapeSpec;
+
+/// Every obstacle's shape and pose, in `ObstacleId` order, with a `Bvh` over them.
+/// Written by `rebuild_obstacle_index` (Script); read by sensing and accounting.
+#[derive(Resource, Default)]
+pub struct ObstacleIndex {
+    pub shapes: Vec<SharedShape>,
+    pub poses: Vec<Pose>,
+    pub bvh: Bvh,
+}
+
+impl ObstacleIndex {
+    /// Builds the index from shapes and poses (leaf `i` is obstacle `i`).
+    pub fn new(shapes: Vec<SharedShape>, poses: Vec<Pose>) -> Self {
+        let aabbs: Vec<Aabb> = shapes.iter().zip(&poses).map(|(s, p)| s.compute_aabb(p)).collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);
+        Self { shapes, poses, bvh }
+    }
+
+    /// First hit of a ray from `origin` along unit `dir` within `max_range_m`: (range m, obstacle index).
+    pub fn cast_ray(&self, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<(f32, u32)> {
+        if self.shapes.is_empty() {
+            return None;
+        }
+        let ray = Ray::new(origin, dir);
+        self.bvh
+            .cast_ray(&ray, max_range_m, |leaf, best| {
+                let i = leaf as usize;
+                self.shapes[i].cast_ray(&self.poses[i], &ray, best, true)
+            })
+            .map(|(leaf, toi)| (toi, leaf))
+    }
+
+    /// Same answer as [`cast_ray`](Self::cast_ray), testing every obstacle (reference for tests).
+    pub fn cast_ray_brute_force(&self, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<(f32, u32)> {
+        let ray = Ray::new(origin, dir);
+        let mut best: Option<(f32, u32)> = None;
+        for (i, (s, p)) in self.shapes.iter().zip(&self.poses).enumerate() {
+            if let Some(t) = s.cast_ray(p, &ray, max_range_m, true) {
+                if best.is_none_or(|(b, _)| t < b) {
+                    best = Some((t, i as u32));
+                }
+            }
+        }
+        best
+    }
+
+    /// Distance from `point` to the nearest obstacle surface (0 inside), searching at most
+    /// `max_distance_m`; `None` if nothing is that close.
+    pub fn clearance(&self, point: Vec2, max_distance_m: f32) -> Option<f32> {
+        if self.shapes.is_empty() {
+            return None;
+        }
+        let probe = Aabb::new(point - Vec2::splat(max_distance_m), point + Vec2::splat(max_distance_m));
+        self.bvh
+            .intersect_aabb(&probe)
+            .map(|leaf| {
+                let i = leaf as usize;
+                self.shapes[i].distance_to_point(&self.poses[i], point, true)
+            })
+            .filter(|d| *d <= max_distance_m)
+            .min_by(f32::total_cmp)
+    }
+}
+
+/// The parry2d shape of a scenario shape (polygon vertices must be convex; checked by validation).
+pub fn build_shape(spec: &ShapeSpec) -> Option<SharedShape> {
+    match spec {
+        ShapeSpec::Circle { radius_m } => Some(SharedShape::ball(*radius_m)),
+        ShapeSpec::Rectangle { width_m, height_m } => Some(SharedShape::cuboid(width_m / 2.0, height_m / 2.0)),
+        ShapeSpec::Polygon { points } => {
+            SharedShape::convex_polyline(points.iter().map(|p| Vec2::new(p.x, p.y)).collect())
+        }
+    }
+}

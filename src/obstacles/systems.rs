@@ -1,0 +1,41 @@
+//! Script-stage systems that move obstacles and keep the index current.
+
+use bevy_ecs::prelude::*;
+use parry2d::math::Pose;
+
+use super::{ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape};
+use crate::schedule::{ScriptSystems, SimPlugin};
+use crate::time::SimClock;
+
+/// Moves every obstacle with a path to its position at the current time.
+pub fn move_obstacles(clock: Res<SimClock>, mut moving: Query<(&ObstaclePath, &mut ObstaclePose)>) {
+    for (path, mut pose) in &mut moving {
+        pose.position = path.position_at(clock.t_s);
+    }
+}
+
+/// Rebuilds the `Bvh` when any obstacle moved this tick (never for a static world).
+pub fn rebuild_obstacle_index(
+    mut index: ResMut<ObstacleIndex>,
+    obstacles: Query<(&ObstacleId, &ObstacleShape, &ObstaclePose)>,
+    moved: Query<(), Changed<ObstaclePose>>,
+) {
+    if moved.is_empty() && !index.shapes.is_empty() {
+        return;
+    }
+    let mut all: Vec<_> = obstacles.iter().collect();
+    all.sort_by_key(|(id, _, _)| **id);
+    let shapes = all.iter().map(|(_, s, _)| s.0.clone()).collect();
+    let poses = all.iter().map(|(_, _, p)| Pose::new(p.position, p.angle)).collect();
+    *index = ObstacleIndex::new(shapes, poses);
+}
+
+/// Obstacle motion and the obstacle index, in the Script stage.
+pub struct ObstaclesPlugin;
+
+impl SimPlugin for ObstaclesPlugin {
+    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        world.init_resource::<ObstacleIndex>();
+        schedule.add_systems((move_obstacles, rebuild_obstacle_index).chain().in_set(ScriptSystems::Obstacles));
+    }
+}

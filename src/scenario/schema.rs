@@ -1,0 +1,247 @@
+//! The scenario file, as serde reads it from RON. Units are in the field names
+//! (`_m`, `_s`, `_deg`, `_m_s`); angles in files are degrees, converted once in `spawn`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::policy::Policy;
+
+/// One scenario file. Sections are fixed; all but `name`, `duration_s`, `swarm` and
+/// `destination` have defaults.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name; also the default output folder `runs/<name>/`.
+    pub name: String,
+    /// Seed of every random stream in the run (noise, loss).
+    #[serde(default)]
+    pub seed: u64,
+    /// Fixed steps per simulated second (dt = 1 / ticks_per_second).
+    #[serde(default = "default_tps")]
+    pub ticks_per_second: u32,
+    /// Mission length, s.
+    pub duration_s: f64,
+    #[serde(default)]
+    pub arena: Arena,
+    /// Name of a hardware profile in `assets/hardware/<name>.ron`.
+    #[serde(default = "default_hardware")]
+    pub hardware: String,
+    #[serde(default)]
+    pub policy: Policy,
+    pub swarm: SwarmSpec,
+    #[serde(default)]
+    pub sensor: SensorSpec,
+    #[serde(default)]
+    pub radio: RadioSpec,
+    #[serde(default)]
+    pub avoidance: AvoidanceSpec,
+    #[serde(default)]
+    pub mode: ModeSpec,
+    /// Destination waypoints; entry k becomes the destination at `t_s`. The first must be at 0.
+    pub destination: Vec<Waypoint>,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+fn default_tps() -> u32 {
+    10
+}
+fn default_hardware() -> String {
+    "paper".into()
+}
+
+/// The plane, m; (0, 0) is the lower-left corner.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Arena {
+    pub width_m: f32,
+    pub height_m: f32,
+}
+
+impl Default for Arena {
+    fn default() -> Self {
+        Self { width_m: 700.0, height_m: 500.0 }
+    }
+}
+
+/// A point in the plane, m.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Point {
+    pub x: f32,
+    pub y: f32,
+}
+
+/// A pose in the plane: position (m) and heading (deg, counter-clockwise from +x).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    pub x: f32,
+    pub y: f32,
+    #[serde(default)]
+    pub heading_deg: f32,
+}
+
+/// Formation shapes; offsets are in the leader's frame (x forward, y left), m.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+pub enum FormationSpec {
+    /// A V behind the leader: rank r sits `r·back_m` behind and `r·lateral_m` to the side,
+    /// even followers (2, 4, …) on the left, odd ones (3, 5, …) on the right.
+    V { back_m: f32, lateral_m: f32 },
+    /// A line abreast through the leader, followers alternating left and right.
+    Line { spacing_m: f32 },
+}
+
+/// The swarm: one leader (agent 1) and `agents - 1` followers.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwarmSpec {
+    pub formation: FormationSpec,
+    /// Number of agents including the leader.
+    pub agents: u32,
+    /// Leader's start pose; followers start in their slots.
+    pub start: PoseSpec,
+    /// Leader's constant ground speed, m/s.
+    pub cruise_speed_m_s: f32,
+    /// Followers' speed limit while keeping or regaining a slot, m/s.
+    #[serde(default)]
+    pub max_speed_m_s: Option<f32>,
+    /// Turn-rate limit of every agent, deg/s.
+    #[serde(default = "default_turn_rate")]
+    pub max_turn_rate_deg_s: f32,
+    /// Width of free space an agent can pass through (paper's `safe_dist`), m.
+    pub safe_distance_m: f32,
+    /// Body radius for contact tests, m.
+    #[serde(default = "default_body_radius")]
+    pub body_radius_m: f32,
+    /// Gain of the slot-keeping loop, 1/s.
+    #[serde(default = "default_slot_gain")]
+    pub slot_gain_per_s: f32,
+    /// Leader is "there" within this distance of the destination, m.
+    #[serde(default = "default_arrival")]
+    pub arrival_radius_m: f32,
+}
+
+fn default_turn_rate() -> f32 {
+    20.0
+}
+fn default_body_radius() -> f32 {
+    0.5
+}
+fn default_slot_gain() -> f32 {
+    0.3
+}
+fn default_arrival() -> f32 {
+    3.0
+}
+
+/// Overrides of the hardware profile's ranging sensor plus the scan pattern.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Angular step of the 360° sweep, deg.
+    pub resolution_deg: f32,
+    /// Half-width of the field-of-view crop around the heading, deg (paper: ±30°).
+    pub fov_half_deg: f32,
+    /// Overrides the profile's range, m.
+    pub range_m: Option<f32>,
+    /// Overrides the profile's range noise (1 σ), m.
+    pub noise_sigma_m: Option<f32>,
+    /// Consecutive hit points farther apart than this start a new detection, m.
+    pub cluster_gap_m: f32,
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        Self { resolution_deg: 0.2, fov_half_deg: 30.0, range_m: None, noise_sigma_m: None, cluster_gap_m: 2.0 }
+    }
+}
+
+/// The radio medium (this version: ideal within range).
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RadioSpec {
+    /// Overrides the profile's range, m.
+    pub range_m: Option<f32>,
+}
+
+/// Parameters of Algorithm 7 and the agents' obstacle memory.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AvoidanceSpec {
+    /// A path is blocked if it comes within safe_dist/2 of an obstacle within this distance, m.
+    pub horizon_m: f32,
+    /// Mapped obstacles not seen again for this long are forgotten, s.
+    pub memory_s: f32,
+    /// An agent is back in its slot (deviation over) within this distance, m.
+    pub rejoin_tolerance_m: f32,
+    /// An obstacle is assumed to reach this far behind the edges seen of it, m: the unseen
+    /// back of a detection is mapped as occupied.
+    pub shadow_depth_m: f32,
+}
+
+impl Default for AvoidanceSpec {
+    fn default() -> Self {
+        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 10.0 }
+    }
+}
+
+/// Parameters of the adaptive mode (Algorithms 2, 5, 6).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeSpec {
+    /// No leader message for this long makes a follower its own leader (Alg. 5), s.
+    pub timeout_s: f32,
+}
+
+impl Default for ModeSpec {
+    fn default() -> Self {
+        Self { timeout_s: 2.0 }
+    }
+}
+
+/// A destination waypoint that takes effect at `t_s`.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    pub t_s: f64,
+    pub x: f32,
+    pub y: f32,
+}
+
+/// Obstacle geometry, in the obstacle's own frame, m.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+pub enum ShapeSpec {
+    Circle { radius_m: f32 },
+    Rectangle { width_m: f32, height_m: f32 },
+    /// Convex polygon; vertices relative to the obstacle's pose.
+    Polygon { points: Vec<Point> },
+}
+
+/// One obstacle: a shape at a pose, static unless `path` is given.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub shape: ShapeSpec,
+    pub at: PoseSpec,
+    /// Timed piecewise-linear path of the shape's origin: (t_s, x, y) in time order.
+    #[serde(default)]
+    pub path: Vec<Waypoint>,
+}
+
+/// What the recorder keeps.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// One `agents.csv` row per agent every this many ticks (the last tick is always kept).
+    pub record_every_ticks: u32,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self { record_every_ticks: 10 }
+    }
+}

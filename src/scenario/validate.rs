@@ -1,0 +1,236 @@
+//! Semantic checks: every number finite and in range, and a physically possible start
+//! (no agent inside an obstacle or another agent, destinations outside obstacles).
+
+use glam::Vec2;
+use parry2d::math::Pose;
+
+use super::{FieldProblem, HardwareProfile, Scenario, ShapeSpec};
+use crate::formation::slot_offsets;
+use crate::geometry::{convex_hull, rotate};
+use crate::obstacles::build_shape;
+
+/// Most agents one scenario may hold.
+pub const MAX_AGENTS: u32 = 4_000_000;
+
+type Check = Result<(), FieldProblem>;
+
+fn positive(field: &str, v: f64) -> Check {
+    if !v.is_finite() {
+        Err(FieldProblem::new(field, format!("must be a finite number (got {v})")))
+    } else if v <= 0.0 {
+        Err(FieldProblem::new(field, format!("must be positive (got {v})")))
+    } else {
+        Ok(())
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Check {
+    if !v.is_finite() || v < 0.0 { Err(FieldProblem::new(field, format!("must be a finite number ≥ 0 (got {v})"))) } else { Ok(()) }
+}
+
+fn finite(field: &str, v: f64) -> Check {
+    if v.is_finite() { Ok(()) } else { Err(FieldProblem::new(field, format!("must be a finite number (got {v})"))) }
+}
+
+fn inside_arena(field: &str, p: Vec2, s: &Scenario) -> Check {
+    if p.x < 0.0 || p.y < 0.0 || p.x > s.arena.width_m || p.y > s.arena.height_m {
+        Err(FieldProblem::new(field, format!("({}, {}) is outside the {} × {} m arena", p.x, p.y, s.arena.width_m, s.arena.height_m)))
+    } else {
+        Ok(())
+    }
+}
+
+/// Checks a parsed scenario; the first problem found is returned.
+pub fn validate(s: &Scenario) -> Check {
+    if s.name.trim().is_empty() {
+        return Err(FieldProblem::new("name", "must not be empty"));
+    }
+    if s.ticks_per_second == 0 || s.ticks_per_second > 1000 {
+        return Err(FieldProblem::new("ticks_per_second", format!("must be 1 to 1000 (got {})", s.ticks_per_second)));
+    }
+    positive("duration_s", s.duration_s)?;
+    if (s.duration_s * f64::from(s.ticks_per_second)).round() < 1.0 {
+        return Err(FieldProblem::new("duration_s", "is shorter than one tick"));
+    }
+    positive("arena.width_m", s.arena.width_m.into())?;
+    positive("arena.height_m", s.arena.height_m.into())?;
+    validate_swarm(s)?;
+    validate_sensing(s)?;
+    validate_obstacles(s)?;
+    validate_destinations(s)?;
+    validate_start(s)?;
+    if s.output.record_every_ticks == 0 {
+        return Err(FieldProblem::new("output.record_every_ticks", "must be at least 1"));
+    }
+    Ok(())
+}
+
+fn validate_swarm(s: &Scenario) -> Check {
+    let w = &s.swarm;
+    if w.agents == 0 || w.agents > MAX_AGENTS {
+        return Err(FieldProblem::new("swarm.agents", format!("must be 1 to {MAX_AGENTS} (got {})", w.agents)));
+    }
+    match w.formation {
+        super::FormationSpec::V { back_m, lateral_m } => {
+            non_negative("swarm.formation.back_m", back_m.into())?;
+            positive("swarm.formation.lateral_m", lateral_m.into())?;
+        }
+        super::FormationSpec::Line { spacing_m } => positive("swarm.formation.spacing_m", spacing_m.into())?,
+    }
+    finite("swarm.start.x", w.start.x.into())?;
+    finite("swarm.start.y", w.start.y.into())?;
+    finite("swarm.start.heading_deg", w.start.heading_deg.into())?;
+    positive("swarm.cruise_speed_m_s", w.cruise_speed_m_s.into())?;
+    if let Some(m) = w.max_speed_m_s {
+        positive("swarm.max_speed_m_s", m.into())?;
+        if m < w.cruise_speed_m_s {
+            return Err(FieldProblem::new("swarm.max_speed_m_s", format!("must be at least cruise_speed_m_s ({m} < {})", w.cruise_speed_m_s)));
+        }
+    }
+    positive("swarm.max_turn_rate_deg_s", w.max_turn_rate_deg_s.into())?;
+    positive("swarm.safe_distance_m", w.safe_distance_m.into())?;
+    positive("swarm.body_radius_m", w.body_radius_m.into())?;
+    positive("swarm.slot_gain_per_s", w.slot_gain_per_s.into())?;
+    positive("swarm.arrival_radius_m", w.arrival_radius_m.into())
+}
+
+fn validate_sensing(s: &Scenario) -> Check {
+    positive("sensor.resolution_deg", s.sensor.resolution_deg.into())?;
+    if s.sensor.resolution_deg > 90.0 {
+        return Err(FieldProblem::new("sensor.resolution_deg", "must be at most 90"));
+    }
+    non_negative("sensor.fov_half_deg", s.sensor.fov_half_deg.into())?;
+    if s.sensor.fov_half_deg > 180.0 {
+        return Err(FieldProblem::new("sensor.fov_half_deg", "must be at most 180"));
+    }
+    if let Some(r) = s.sensor.range_m {
+        positive("sensor.range_m", r.into())?;
+    }
+    if let Some(n) = s.sensor.noise_sigma_m {
+        non_negative("sensor.noise_sigma_m", n.into())?;
+    }
+    positive("sensor.cluster_gap_m", s.sensor.cluster_gap_m.into())?;
+    if let Some(r) = s.radio.range_m {
+        positive("radio.range_m", r.into())?;
+    }
+    positive("avoidance.horizon_m", s.avoidance.horizon_m.into())?;
+    positive("avoidance.memory_s", s.avoidance.memory_s.into())?;
+    positive("avoidance.rejoin_tolerance_m", s.avoidance.rejoin_tolerance_m.into())?;
+    non_negative("avoidance.shadow_depth_m", s.avoidance.shadow_depth_m.into())?;
+    positive("mode.timeout_s", s.mode.timeout_s.into())
+}
+
+fn validate_obstacles(s: &Scenario) -> Check {
+    for (i, o) in s.obstacles.iter().enumerate() {
+        let f = |name: &str| format!("obstacles[{i}].{name}");
+        match &o.shape {
+            ShapeSpec::Circle { radius_m } => positive(&f("shape.radius_m"), (*radius_m).into())?,
+            ShapeSpec::Rectangle { width_m, height_m } => {
+                positive(&f("shape.width_m"), (*width_m).into())?;
+                positive(&f("shape.height_m"), (*height_m).into())?;
+            }
+            ShapeSpec::Polygon { points } => {
+                for (k, p) in points.iter().enumerate() {
+                    finite(&f(&format!("shape.points[{k}].x")), p.x.into())?;
+                    finite(&f(&format!("shape.points[{k}].y")), p.y.into())?;
+                }
+                let pts: Vec<Vec2> = points.iter().map(|p| Vec2::new(p.x, p.y)).collect();
+                if pts.len() < 3 || convex_hull(&pts).len() != pts.len() {
+                    return Err(FieldProblem::new(f("shape.points"), "must be 3 or more vertices of a convex polygon"));
+                }
+            }
+        }
+        finite(&f("at.x"), o.at.x.into())?;
+        finite(&f("at.y"), o.at.y.into())?;
+        finite(&f("at.heading_deg"), o.at.heading_deg.into())?;
+        for (k, w) in o.path.iter().enumerate() {
+            non_negative(&f(&format!("path[{k}].t_s")), w.t_s)?;
+            finite(&f(&format!("path[{k}].x")), w.x.into())?;
+            finite(&f(&format!("path[{k}].y")), w.y.into())?;
+            if k > 0 && w.t_s <= o.path[k - 1].t_s {
+                return Err(FieldProblem::new(f(&format!("path[{k}].t_s")), "waypoint times must increase"));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validate_destinations(s: &Scenario) -> Check {
+    if s.destination.is_empty() {
+        return Err(FieldProblem::new("destination", "needs at least one waypoint"));
+    }
+    for (k, w) in s.destination.iter().enumerate() {
+        let f = |name: &str| format!("destination[{k}].{name}");
+        non_negative(&f("t_s"), w.t_s)?;
+        finite(&f("x"), w.x.into())?;
+        finite(&f("y"), w.y.into())?;
+        if k == 0 && w.t_s != 0.0 {
+            return Err(FieldProblem::new(f("t_s"), "the first destination must start at t_s: 0"));
+        }
+        if k > 0 && w.t_s <= s.destination[k - 1].t_s {
+            return Err(FieldProblem::new(f("t_s"), "destination times must increase"));
+        }
+        let p = Vec2::new(w.x, w.y);
+        inside_arena(&format!("destination[{k}]"), p, s)?;
+        for (i, o) in s.obstacles.iter().enumerate() {
+            if o.path.is_empty() && obstacle_distance(o, p) <= s.swarm.arrival_radius_m {
+                return Err(FieldProblem::new(format!("destination[{k}]"), format!("lies inside obstacle {}", i + 1)));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Distance from `p` to obstacle `o` at its start pose, m (0 inside).
+fn obstacle_distance(o: &super::ObstacleSpec, p: Vec2) -> f32 {
+    let start = o.path.first().map_or(Vec2::new(o.at.x, o.at.y), |w| Vec2::new(w.x, w.y));
+    build_shape(&o.shape).map_or(f32::INFINITY, |shape| shape.distance_to_point(&Pose::new(start, o.at.heading_deg.to_radians()), p, true))
+}
+
+fn validate_start(s: &Scenario) -> Check {
+    let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
+    let heading = s.swarm.start.heading_deg.to_radians();
+    let followers = s.swarm.agents as usize - 1;
+    let positions: Vec<Vec2> = std::iter::once(start).chain(slot_offsets(&s.swarm.formation, followers).into_iter().map(|o| start + rotate(o, heading))).collect();
+    let r = s.swarm.body_radius_m;
+    for (i, o) in s.obstacles.iter().enumerate() {
+        for (k, &p) in positions.iter().enumerate() {
+            if obstacle_distance(o, p) <= r {
+                return Err(FieldProblem::new(format!("obstacles[{i}]"), format!("overlaps agent {} at its start position ({}, {})", k + 1, p.x, p.y)));
+            }
+        }
+    }
+    for (k, &p) in positions.iter().enumerate() {
+        inside_arena(if k == 0 { "swarm.start" } else { "swarm.formation" }, p, s).map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", k + 1, e.message)))?;
+    }
+    if s.swarm.agents > 1 {
+        let spacing = match s.swarm.formation {
+            super::FormationSpec::V { back_m, lateral_m } => back_m.hypot(lateral_m),
+            super::FormationSpec::Line { spacing_m } => spacing_m,
+        };
+        if spacing < 2.0 * r {
+            return Err(FieldProblem::new("swarm.formation", format!("slots {spacing} m apart overlap agents of radius {r} m")));
+        }
+    }
+    Ok(())
+}
+
+/// Checks a hardware profile's numbers.
+pub fn validate_hardware(h: &HardwareProfile) -> Check {
+    positive("lidar.power_w", h.lidar.power_w)?;
+    positive("lidar.range_m", h.lidar.range_m.into())?;
+    non_negative("lidar.range_noise_sigma_m", h.lidar.range_noise_sigma_m.into())?;
+    for (name, c) in [("leader_compute", &h.leader_compute), ("follower_compute", &h.follower_compute)] {
+        non_negative(&format!("{name}.active_w"), c.active_w)?;
+        non_negative(&format!("{name}.idle_w"), c.idle_w)?;
+    }
+    non_negative("radio.tx_w", h.radio.tx_w)?;
+    non_negative("radio.rx_w", h.radio.rx_w)?;
+    positive("radio.data_rate_bps", h.radio.data_rate_bps)?;
+    positive("radio.range_m", h.radio.range_m.into())?;
+    if h.radio.frame_payload_bytes == 0 {
+        return Err(FieldProblem::new("radio.frame_payload_bytes", "must be at least 1"));
+    }
+    positive("battery.capacity_mah", h.battery.capacity_mah)?;
+    positive("battery.voltage_v", h.battery.voltage_v)
+}

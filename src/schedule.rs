@@ -1,0 +1,95 @@
+//! THE place where the order of a tick is declared.
+//!
+//! One tick runs these stages in this order (DESIGN.md §3); each is a [`SimSystems`] set,
+//! chained here and nowhere else. Plugins only put systems `.in_set(..)`, and order systems
+//! *within* their own set. The schedule is built with ambiguity detection as an error, so two
+//! systems that touch the same data without an order fail the build (tested).
+//!
+//! 1. `Script`     clock, messages, destination timeline, obstacle motion, obstacle index
+//! 2. `Sense`      agents whose sensor is on scan; detections to the sensor's `Detections`
+//! 3. `Broadcast`  leaders publish pose + detections; the medium delivers to inboxes
+//! 4. `Translate`  followers turn leader-frame detections into their own frame; maps updated
+//! 5. `CrossCheck` leaders compare followers' translations with their own view (issue 3)
+//! 6. `Adapt`      mode and sensor state per policy; leader timeout → self-leader
+//! 7. `Avoid`      guidance to slot or destination, then Algorithm 7 on each agent's map
+//! 8. `Move`       turn-rate and speed limits, integrate poses
+//! 9. `Account`    energy per component, battery, clearance, separation, collisions, deviation
+//! 10. `Record`    telemetry rows and events
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{LogLevel, Schedule, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor};
+
+/// The stages of one tick, in order.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SimSystems {
+    /// `advance_clock`, `message_update_system`, `update_destination`, `move_obstacles`, `rebuild_obstacle_index`.
+    Script,
+    /// `scan_obstacles`.
+    Sense,
+    /// `broadcast_leader_state`, `deliver_broadcasts`.
+    Broadcast,
+    /// `translate_detections`, `map_own_detections`, `forget_stale_obstacles`.
+    Translate,
+    /// Reserved for the leader's reverse cross-check (Algorithm 1, lines 8–13).
+    CrossCheck,
+    /// `update_leader_links`, `apply_sensing_policy`.
+    Adapt,
+    /// `steer_agents`.
+    Avoid,
+    /// `integrate_poses`.
+    Move,
+    /// `account_energy`, `measure_safety`, `track_deviation`.
+    Account,
+    /// `record_rows`, `record_events`.
+    Record,
+}
+
+impl SimSystems {
+    /// Every stage in tick order.
+    pub const ORDER: [SimSystems; 10] = [
+        SimSystems::Script,
+        SimSystems::Sense,
+        SimSystems::Broadcast,
+        SimSystems::Translate,
+        SimSystems::CrossCheck,
+        SimSystems::Adapt,
+        SimSystems::Avoid,
+        SimSystems::Move,
+        SimSystems::Account,
+        SimSystems::Record,
+    ];
+}
+
+/// Sub-stages of `Script`, in order.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ScriptSystems {
+    /// `advance_clock`, `message_update_system`.
+    Clock,
+    /// `update_destination`.
+    Timeline,
+    /// `move_obstacles`, `rebuild_obstacle_index`.
+    Obstacles,
+}
+
+/// Label of the one schedule that runs a tick.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Tick;
+
+/// A stage's resources and systems. Plugins are added in [`crate::plugins`] order.
+pub trait SimPlugin {
+    fn build(&self, world: &mut World, schedule: &mut Schedule);
+}
+
+/// An empty tick schedule: stages chained, single-threaded, ambiguities are errors.
+pub fn new_tick_schedule() -> Schedule {
+    let mut schedule = Schedule::new(Tick);
+    schedule.set_executor(SingleThreadedExecutor::new());
+    schedule.set_build_settings(ScheduleBuildSettings {
+        ambiguity_detection: LogLevel::Error,
+        ..Default::default()
+    });
+    let [a, b, c, d, e, f, g, h, i, j] = SimSystems::ORDER;
+    schedule.configure_sets((a, b, c, d, e, f, g, h, i, j).chain());
+    schedule.configure_sets((ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script));
+    schedule
+}

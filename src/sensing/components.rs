@@ -1,0 +1,62 @@
+//! Components of a ranging-sensor entity.
+
+use bevy_ecs::prelude::*;
+use rand_chacha::ChaCha8Rng;
+
+/// A ranging sensor's fixed parameters. Written by `spawn`.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct RangingSensor {
+    /// Maximum range, m.
+    pub range_m: f32,
+    /// Angular step of the 360° sweep, rad.
+    pub resolution_rad: f32,
+    /// Half-width of the field-of-view crop about the heading, rad (paper: 30°).
+    pub fov_half_rad: f32,
+    /// Range noise, 1 σ, m.
+    pub noise_sigma_m: f32,
+    /// Consecutive hit points farther apart than this start a new detection, m.
+    pub cluster_gap_m: f32,
+    /// Draw while on, W.
+    pub power_w: f64,
+}
+
+/// Whether the sensor is on. Written by `apply_sensing_policy` (Adapt); takes effect at the
+/// next tick's Sense stage.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SensorState {
+    pub on: bool,
+}
+
+/// One edge of a detection in the sensing agent's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Edge {
+    /// Range from the sensor, m (paper `D`).
+    pub range_m: f32,
+    /// Bearing from the heading, rad, counter-clockwise positive (paper `θ`).
+    pub bearing_rad: f32,
+}
+
+/// One obstacle as the sensor sees it: a cluster of consecutive hit points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detection {
+    /// Most clockwise point (paper `D_R`, `θ_R`).
+    pub right: Edge,
+    /// Most counter-clockwise point (paper `D_L`, `θ_L`).
+    pub left: Edge,
+    /// Closest point (paper `D_obstacle`).
+    pub nearest: Edge,
+    /// Hit points in the cluster.
+    pub points: u16,
+}
+
+/// Detections of the latest scan. Written by `scan_obstacles` (Sense); fresh when
+/// `tick` equals the clock's tick, empty and stale while the sensor is off.
+#[derive(Component, Debug, Clone, Default)]
+pub struct Detections {
+    pub tick: Option<u64>,
+    pub list: Vec<Detection>,
+}
+
+/// The sensor's own noise stream (seed, agent id, `Purpose::RangeNoise`).
+#[derive(Component)]
+pub struct SensorRng(pub ChaCha8Rng);

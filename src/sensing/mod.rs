@@ -1,0 +1,10 @@
+//! Sensing: a 2D LiDAR cast through the obstacle `Bvh`, cropped to the field of view and
+//! clustered into obstacle detections with left and right edges (paper Fig. 2, Table 1).
+
+mod components;
+mod lidar;
+mod systems;
+
+pub use components::{Detection, Detections, Edge, RangingSensor, SensorRng, SensorState};
+pub use lidar::{ScanPoint, cluster_points, scan};
+pub use systems::{SensingPlugin, scan_obstacles};

@@ -1,0 +1,10 @@
+//! Recording: per-tick agent rows (decimated), events, and the end-of-run summary; writing
+//! them atomically. Telemetry only reads the simulation.
+
+mod record;
+mod summary;
+mod write;
+
+pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin, record_events, record_rows};
+pub use summary::{AgentSummary, RunInfo, Summary, summarize};
+pub use write::{RunOutputs, write_outputs};

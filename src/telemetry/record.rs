@@ -1,0 +1,160 @@
+//! The Record stage.
+
+use bevy_ecs::prelude::*;
+use serde::Serialize;
+
+use crate::agent::{AgentId, Devices, Pose};
+use crate::avoidance::{AvoidanceChanged, Decision, Side};
+use crate::comms::RadioLedger;
+use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
+use crate::frames::Reference;
+use crate::metrics::{Collision, DeviationEnded};
+use crate::mode::{Mode, ModeChanged, SensorSwitched};
+use crate::schedule::{SimPlugin, SimSystems};
+use crate::script::DestinationMoved;
+use crate::sensing::SensorState;
+use crate::time::SimClock;
+
+/// One `agents.csv` row.
+#[derive(Debug, Clone, Serialize)]
+pub struct AgentRow {
+    pub t_s: f64,
+    pub agent: u32,
+    pub x_m: f32,
+    pub y_m: f32,
+    pub heading_rad: f32,
+    pub mode: &'static str,
+    pub sensor_on: bool,
+    /// Energy used so far, all components, mWh.
+    pub energy_mwh: f64,
+    /// Distance from the formation slot (followers; empty for the leader), m.
+    pub slot_error_m: Option<f32>,
+}
+
+/// What happened, one `events.jsonl` line each.
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum EventKind {
+    ModeChanged { agent: u32, from: &'static str, to: &'static str },
+    SensorSwitched { agent: u32, on: bool },
+    /// Algorithm 7 took over; `offline` when the agent acted on translated coordinates only.
+    AvoidanceStarted { agent: u32, decision: &'static str, side: Option<&'static str>, offline: bool },
+    AvoidanceCleared { agent: u32 },
+    DeviationEnded { agent: u32, max_deviation_m: f32 },
+    Collision { agent: u32, other_agent: Option<u32> },
+    DestinationMoved { x_m: f32, y_m: f32 },
+}
+
+impl EventKind {
+    fn sort_key(&self) -> u32 {
+        match self {
+            EventKind::ModeChanged { agent, .. }
+            | EventKind::SensorSwitched { agent, .. }
+            | EventKind::AvoidanceStarted { agent, .. }
+            | EventKind::AvoidanceCleared { agent }
+            | EventKind::DeviationEnded { agent, .. }
+            | EventKind::Collision { agent, .. } => *agent,
+            EventKind::DestinationMoved { .. } => 0,
+        }
+    }
+}
+
+/// An event with its time.
+#[derive(Debug, Clone, Serialize)]
+pub struct EventRow {
+    pub t_s: f64,
+    #[serde(flatten)]
+    pub kind: EventKind,
+}
+
+/// Everything recorded so far. Written by the Record stage only.
+#[derive(Resource, Debug, Default)]
+pub struct Recorder {
+    /// Keep a row every this many ticks (and on the last tick).
+    pub every_ticks: u32,
+    pub rows: Vec<AgentRow>,
+    pub events: Vec<EventRow>,
+}
+
+/// Appends one row per agent, in agent-id order, on recorded ticks.
+#[allow(clippy::type_complexity)]
+pub fn record_rows(
+    clock: Res<SimClock>,
+    mut recorder: ResMut<Recorder>,
+    agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, &PowerProfile, Option<&Reference>)>,
+    sensors: Query<&SensorState>,
+    radios: Query<&RadioLedger>,
+) {
+    let every = u64::from(recorder.every_ticks.max(1));
+    if clock.tick % every != 0 && !clock.is_last_tick() {
+        return;
+    }
+    let t_s = clock.time_after(clock.tick);
+    let mut rows: Vec<AgentRow> = agents
+        .iter()
+        .map(|(id, pose, mode, devices, ledger, power, reference)| AgentRow {
+            t_s,
+            agent: id.0,
+            x_m: pose.position.x,
+            y_m: pose.position.y,
+            heading_rad: pose.heading,
+            mode: mode.name(),
+            sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
+            energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total,
+            slot_error_m: reference.map(|r| pose.position.distance(r.position)),
+        })
+        .collect();
+    rows.sort_by_key(|r| r.agent);
+    recorder.rows.extend(rows);
+}
+
+fn decision_name(d: Decision) -> (&'static str, Option<&'static str>) {
+    let side = |s: Side| Some(if s == Side::Left { "left" } else { "right" });
+    match d {
+        Decision::Clear => ("clear", None),
+        Decision::Bypass { side: s, merged: false } => ("bypass", side(s)),
+        Decision::Bypass { side: s, merged: true } => ("bypass-merged", side(s)),
+        Decision::Gap { side: s } => ("gap", side(s)),
+        Decision::Boxed => ("boxed", None),
+    }
+}
+
+/// Turns this tick's messages into events, ordered by agent id.
+#[allow(clippy::too_many_arguments)]
+pub fn record_events(
+    clock: Res<SimClock>,
+    mut recorder: ResMut<Recorder>,
+    mut modes: MessageReader<ModeChanged>,
+    mut sensors: MessageReader<SensorSwitched>,
+    mut avoidance: MessageReader<AvoidanceChanged>,
+    mut deviations: MessageReader<DeviationEnded>,
+    mut collisions: MessageReader<Collision>,
+    mut destinations: MessageReader<DestinationMoved>,
+) {
+    let mut events: Vec<EventKind> = Vec::new();
+    events.extend(destinations.read().map(|m| EventKind::DestinationMoved { x_m: m.to.x, y_m: m.to.y }));
+    events.extend(modes.read().map(|m| EventKind::ModeChanged { agent: m.agent.0, from: m.from.name(), to: m.to.name() }));
+    events.extend(sensors.read().map(|m| EventKind::SensorSwitched { agent: m.agent.0, on: m.on }));
+    events.extend(avoidance.read().map(|m| {
+        if m.decision.is_avoiding() {
+            let (decision, side) = decision_name(m.decision);
+            EventKind::AvoidanceStarted { agent: m.agent.0, decision, side, offline: !m.sensing }
+        } else {
+            EventKind::AvoidanceCleared { agent: m.agent.0 }
+        }
+    }));
+    events.extend(deviations.read().map(|m| EventKind::DeviationEnded { agent: m.agent.0, max_deviation_m: m.max_deviation_m }));
+    events.extend(collisions.read().map(|m| EventKind::Collision { agent: m.agent.0, other_agent: m.other.map(|o| o.0) }));
+    events.sort_by_key(EventKind::sort_key);
+    recorder.events.extend(events.into_iter().map(|kind| EventRow { t_s: clock.t_s, kind }));
+}
+
+/// Telemetry, in the Record stage.
+pub struct TelemetryPlugin;
+
+impl SimPlugin for TelemetryPlugin {
+    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        world.init_resource::<Recorder>();
+        schedule.add_systems((record_rows, record_events).chain().in_set(SimSystems::Record));
+    }
+}

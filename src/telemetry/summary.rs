@@ -1,0 +1,113 @@
+//! The end-of-run summary (`summary.json`).
+
+use bevy_ecs::prelude::*;
+use serde::Serialize;
+
+use crate::agent::{AgentId, Devices, Pose, Role};
+use crate::comms::RadioLedger;
+use crate::energy::{EnergyLedger, EnergyMwh, PowerProfile, agent_energy};
+use crate::metrics::{DeviationLedger, SafetyLedger};
+use crate::policy::Policy;
+use crate::script::Destination;
+use crate::time::SimClock;
+
+/// Which run this is. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone)]
+pub struct RunInfo {
+    pub scenario: String,
+    pub seed: u64,
+    pub policy: Policy,
+    pub arrival_radius_m: f32,
+}
+
+/// One agent's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct AgentSummary {
+    pub id: u32,
+    pub role: &'static str,
+    pub sensor_on_s: f64,
+    pub high_conscious_s: f64,
+    /// Made at least one avoidance manoeuvre.
+    pub deviated: bool,
+    /// Largest distance from its slot (or course, for the leader) during avoidance, m.
+    pub max_deviation_m: f32,
+    pub avoidance_episodes: u32,
+    pub energy_mwh: EnergyMwh,
+    pub battery_left_pct: f64,
+    pub messages_sent: u64,
+    pub messages_heard: u64,
+}
+
+/// The run's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    pub policy: &'static str,
+    /// False if the run stopped before its last tick.
+    pub complete: bool,
+    pub ticks: u64,
+    pub dt_s: f64,
+    pub duration_s: f64,
+    pub collisions: u64,
+    /// Closest approach of any agent centre to an obstacle surface, m (null: never within 50 m).
+    pub min_clearance_m: Option<f32>,
+    /// Closest approach between two agent centres, m (null: never within 50 m).
+    pub min_separation_m: Option<f32>,
+    /// The leader ended within its arrival radius of the final destination.
+    pub reached_destination: bool,
+    pub leader_distance_to_destination_m: f32,
+    /// All agents together.
+    pub energy_mwh: EnergyMwh,
+    pub agents: Vec<AgentSummary>,
+}
+
+/// Builds the summary from the world after `ticks_run` ticks.
+pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
+    let clock = *world.resource::<SimClock>();
+    let info = world.resource::<RunInfo>().clone();
+    let safety = world.resource::<SafetyLedger>().clone();
+    let final_destination = world.resource::<Destination>().last();
+    let mut leader_distance = f32::INFINITY;
+    let mut agents: Vec<AgentSummary> = Vec::new();
+    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger)>();
+    let rows: Vec<_> = q.iter(world).map(|(id, role, pose, devices, ledger, power, dev)| (*id, *role, *pose, *devices, ledger.clone(), *power, *dev)).collect();
+    for (id, role, pose, devices, ledger, power, dev) in rows {
+        let radio = world.get::<RadioLedger>(devices.radio).cloned();
+        let energy = agent_energy(&clock, &ledger, &power, radio.as_ref());
+        if role == Role::Leader && id == AgentId(1) {
+            leader_distance = pose.position.distance(final_destination);
+        }
+        agents.push(AgentSummary {
+            id: id.0,
+            role: role.name(),
+            sensor_on_s: ledger.sensor_on_ticks as f64 * clock.dt_s,
+            high_conscious_s: ledger.high_conscious_ticks as f64 * clock.dt_s,
+            deviated: dev.deviated,
+            max_deviation_m: dev.max_deviation_m,
+            avoidance_episodes: dev.episodes,
+            energy_mwh: energy,
+            battery_left_pct: 100.0 * (1.0 - energy.total / power.battery_mwh),
+            messages_sent: radio.as_ref().map_or(0, |r| r.messages_sent),
+            messages_heard: radio.as_ref().map_or(0, |r| r.messages_heard),
+        });
+    }
+    agents.sort_by_key(|a| a.id);
+    let energy = agents.iter().fold(EnergyMwh::default(), |acc, a| acc + a.energy_mwh);
+    Summary {
+        scenario: info.scenario,
+        seed: info.seed,
+        policy: info.policy.name(),
+        complete: ticks_run == clock.total_ticks,
+        ticks: ticks_run,
+        dt_s: clock.dt_s,
+        duration_s: ticks_run as f64 * clock.dt_s,
+        collisions: safety.collisions,
+        min_clearance_m: safety.min_clearance_m,
+        min_separation_m: safety.min_separation_m,
+        reached_destination: leader_distance <= info.arrival_radius_m,
+        leader_distance_to_destination_m: leader_distance,
+        energy_mwh: energy,
+        agents,
+    }
+}

@@ -7,7 +7,11 @@ use clap::{Parser, Subcommand};
 use ecoswarm::prelude::*;
 
 #[derive(Parser)]
-#[command(name = "ecoswarm", version, about = "Energy-aware leader–follower drone swarm simulator")]
+#[command(
+    name = "ecoswarm",
+    version,
+    about = "Energy-aware leader–follower drone swarm simulator"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -52,8 +56,23 @@ fn load_or_report(path: &Path, assets: &Path) -> Result<LoadedScenario, ExitCode
 }
 
 fn print_table(s: &Summary) {
-    println!("{} · policy {} · seed {} · {} ticks of {} s", s.scenario, s.policy, s.seed, s.ticks, s.dt_s);
-    println!("{:>5} {:>8} {:>9} {:>7} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8}", "agent", "role", "sensor_s", "high_s", "dev_m", "sensor", "compute", "radio", "total", "batt_%");
+    println!(
+        "{} · policy {} · seed {} · {} ticks of {} s",
+        s.scenario, s.policy, s.seed, s.ticks, s.dt_s
+    );
+    println!(
+        "{:>5} {:>8} {:>9} {:>7} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8}",
+        "agent",
+        "role",
+        "sensor_s",
+        "high_s",
+        "dev_m",
+        "sensor",
+        "compute",
+        "radio",
+        "total",
+        "batt_%"
+    );
     for a in &s.agents {
         println!(
             "{:>5} {:>8} {:>9.1} {:>7.1} {:>8} {:>9.1} {:>9.1} {:>9.2} {:>9.1} {:>8.2}",
@@ -61,7 +80,11 @@ fn print_table(s: &Summary) {
             a.role,
             a.sensor_on_s,
             a.high_conscious_s,
-            if a.deviated { format!("{:.1}", a.max_deviation_m) } else { "-".into() },
+            if a.deviated {
+                format!("{:.1}", a.max_deviation_m)
+            } else {
+                "-".into()
+            },
             a.energy_mwh.sensor,
             a.energy_mwh.compute,
             a.energy_mwh.radio,
@@ -70,14 +93,21 @@ fn print_table(s: &Summary) {
         );
     }
     let e = &s.energy_mwh;
-    println!("energy mWh: sensor {:.1} · compute {:.1} · radio {:.2} · total {:.1}", e.sensor, e.compute, e.radio, e.total);
+    println!(
+        "energy mWh: sensor {:.1} · compute {:.1} · radio {:.2} · total {:.1}",
+        e.sensor, e.compute, e.radio, e.total
+    );
     let fmt = |v: Option<f32>| v.map_or("none within 50 m".to_string(), |v| format!("{v:.2} m"));
     println!(
         "collisions {} · min clearance {} · min separation {} · destination {}",
         s.collisions,
         fmt(s.min_clearance_m),
         fmt(s.min_separation_m),
-        if s.reached_destination { "reached" } else { "NOT reached" }
+        if s.reached_destination {
+            "reached"
+        } else {
+            "NOT reached"
+        }
     );
 }
 
@@ -94,12 +124,25 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Validate { scenario } => match load_or_report(&scenario, &assets) {
             Ok(loaded) => {
-                println!("{}: ok ({} agents, {} obstacles, {} s)", scenario.display(), loaded.scenario.swarm.agents, loaded.scenario.obstacles.len(), loaded.scenario.duration_s);
+                println!(
+                    "{}: ok ({} agents, {} obstacles, {} s)",
+                    scenario.display(),
+                    loaded.scenario.swarm.agents,
+                    loaded.scenario.obstacles.len(),
+                    loaded.scenario.duration_s
+                );
                 ExitCode::SUCCESS
             }
             Err(code) => code,
         },
-        Command::Run { scenario, out, policy, seed, record_every, quiet } => {
+        Command::Run {
+            scenario,
+            out,
+            policy,
+            seed,
+            record_every,
+            quiet,
+        } => {
             let mut loaded = match load_or_report(&scenario, &assets) {
                 Ok(l) => l,
                 Err(code) => return code,
@@ -129,7 +172,10 @@ fn main() -> ExitCode {
             }
             if !quiet {
                 print_table(&summary);
-                println!("wrote {}/{{summary.json, agents.csv, events.jsonl}}", out.display());
+                println!(
+                    "wrote {}/{{summary.json, agents.csv, events.jsonl}}",
+                    out.display()
+                );
             }
             ExitCode::SUCCESS
         }

@@ -27,7 +27,9 @@ pub struct Radio {
 impl Radio {
     /// Time on air of a `payload_bytes` message split into frames, s.
     pub fn airtime_s(&self, payload_bytes: u32) -> f64 {
-        let frames = payload_bytes.div_ceil(self.frame_payload_bytes.max(1)).max(1);
+        let frames = payload_bytes
+            .div_ceil(self.frame_payload_bytes.max(1))
+            .max(1);
         f64::from(payload_bytes + frames * self.frame_overhead_bytes) * 8.0 / self.data_rate_bps
     }
 }

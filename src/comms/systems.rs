@@ -5,8 +5,8 @@ use bevy_ecs::prelude::*;
 use super::{Airwaves, Inbox, LeaderBroadcast, Radio, RadioLedger};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::FormationSlot;
-use crate::sensing::Detections;
 use crate::schedule::{SimPlugin, SimSystems};
+use crate::sensing::Detections;
 use crate::time::SimClock;
 
 /// Each leader puts its pose, velocity and fresh detections on the air and pays the airtime.
@@ -41,7 +41,9 @@ pub fn broadcast_leader_state(
         .collect();
     sent.sort_by_key(|b| b.from);
     for b in &sent {
-        let Ok((_, devices)) = leaders.get(b.from_entity).map(|l| (l.0, *l.5)) else { continue };
+        let Ok((_, devices)) = leaders.get(b.from_entity).map(|l| (l.0, *l.5)) else {
+            continue;
+        };
         if let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) {
             ledger.tx_airtime_s += radio.airtime_s(b.bytes);
             ledger.messages_sent += 1;
@@ -87,6 +89,10 @@ pub struct CommsPlugin;
 impl SimPlugin for CommsPlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         world.init_resource::<Airwaves>();
-        schedule.add_systems((broadcast_leader_state, deliver_broadcasts).chain().in_set(SimSystems::Broadcast));
+        schedule.add_systems(
+            (broadcast_leader_state, deliver_broadcasts)
+                .chain()
+                .in_set(SimSystems::Broadcast),
+        );
     }
 }

@@ -47,9 +47,14 @@ impl ObstacleMap {
         }
         let mut hull = convex_hull(&merged_points);
         simplify(&mut hull);
-        keep.push(MappedObstacle { hull, last_seen_s: t_s });
+        keep.push(MappedObstacle {
+            hull,
+            last_seen_s: t_s,
+        });
         if keep.len() > MAX_MAPPED_OBSTACLES {
-            let oldest = (0..keep.len()).min_by(|&a, &b| keep[a].last_seen_s.total_cmp(&keep[b].last_seen_s)).unwrap_or(0);
+            let oldest = (0..keep.len())
+                .min_by(|&a, &b| keep[a].last_seen_s.total_cmp(&keep[b].last_seen_s))
+                .unwrap_or(0);
             keep.remove(oldest);
         }
         self.obstacles = keep;
@@ -69,7 +74,9 @@ fn simplify(hull: &mut Vec<Vec2>) {
             let (a, b, c) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
             ((b - a).perp_dot(c - a)).abs()
         };
-        let drop = (0..n).min_by(|&i, &j| area(i).total_cmp(&area(j))).unwrap_or(0);
+        let drop = (0..n)
+            .min_by(|&i, &j| area(i).total_cmp(&area(j)))
+            .unwrap_or(0);
         hull.remove(drop);
     }
 }
@@ -81,8 +88,22 @@ mod tests {
     #[test]
     fn nearby_observations_grow_one_obstacle_far_ones_add_another() {
         let mut map = ObstacleMap::default();
-        map.observe(&[Vec2::new(0.0, 0.0), Vec2::new(0.0, 2.0), Vec2::new(0.0, 4.0)], 1.0);
-        map.observe(&[Vec2::new(0.5, 4.0), Vec2::new(2.0, 4.5), Vec2::new(4.0, 4.5)], 2.0);
+        map.observe(
+            &[
+                Vec2::new(0.0, 0.0),
+                Vec2::new(0.0, 2.0),
+                Vec2::new(0.0, 4.0),
+            ],
+            1.0,
+        );
+        map.observe(
+            &[
+                Vec2::new(0.5, 4.0),
+                Vec2::new(2.0, 4.5),
+                Vec2::new(4.0, 4.5),
+            ],
+            2.0,
+        );
         assert_eq!(map.obstacles.len(), 1);
         assert!(map.obstacles[0].hull.len() >= 3);
         map.observe(&[Vec2::new(40.0, 0.0), Vec2::new(41.0, 1.0)], 3.0);

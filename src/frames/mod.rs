@@ -7,5 +7,10 @@ mod systems;
 mod translate;
 
 pub use map::{MappedObstacle, ObstacleMap};
-pub use systems::{FramesPlugin, detection_points, LeaderEstimate, MapMemory, Reference, TranslatedDetections, forget_stale_obstacles, map_own_detections, translate_detections};
-pub use translate::{TranslatedDetection, edge_to_world, translate_detection, translate_edge, world_to_edge};
+pub use systems::{
+    FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, detection_points,
+    forget_stale_obstacles, map_own_detections, translate_detections,
+};
+pub use translate::{
+    TranslatedDetection, edge_to_world, translate_detection, translate_edge, world_to_edge,
+};

@@ -49,35 +49,81 @@ pub fn translate_detections(
     air: Res<Airwaves>,
     inboxes: Query<&Inbox>,
     sensors: Query<&SensorState>,
-    mut followers: Query<(&Pose, &FormationSlot, &Devices, &mut LeaderEstimate, &mut Reference, &mut TranslatedDetections, &mut ObstacleMap)>,
+    mut followers: Query<(
+        &Pose,
+        &FormationSlot,
+        &Devices,
+        &mut LeaderEstimate,
+        &mut Reference,
+        &mut TranslatedDetections,
+        &mut ObstacleMap,
+    )>,
 ) {
-    for (pose, slot, devices, mut leader, mut reference, mut translated, mut map) in &mut followers {
-        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.broadcasts[i]) else {
+    for (pose, slot, devices, mut leader, mut reference, mut translated, mut map) in &mut followers
+    {
+        let Some(b) = inboxes
+            .get(devices.radio)
+            .ok()
+            .and_then(|i| i.this_tick)
+            .map(|i| &air.broadcasts[i])
+        else {
             continue;
         };
-        *leader = LeaderEstimate { position: b.position, heading: b.heading, velocity: b.velocity, heard_s: Some(clock.t_s) };
+        *leader = LeaderEstimate {
+            position: b.position,
+            heading: b.heading,
+            velocity: b.velocity,
+            heard_s: Some(clock.t_s),
+        };
         reference.position = b.position + rotate(slot.offset, b.heading);
         translated.tick = Some(clock.tick);
         translated.list.clear();
-        translated.list.extend(b.detections.iter().map(|d| translate_detection(b.position, b.heading, d, pose.position, pose.heading)));
+        translated.list.extend(
+            b.detections.iter().map(|d| {
+                translate_detection(b.position, b.heading, d, pose.position, pose.heading)
+            }),
+        );
         let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         if !sensing_itself {
             for d in &translated.list {
-                map.observe(&detection_points(pose.position, pose.heading, [d.right, d.nearest, d.left], memory.shadow_depth_m), clock.t_s);
+                map.observe(
+                    &detection_points(
+                        pose.position,
+                        pose.heading,
+                        [d.right, d.nearest, d.left],
+                        memory.shadow_depth_m,
+                    ),
+                    clock.t_s,
+                );
             }
         }
     }
 }
 
 /// Agents whose sensor is on map their own fresh detections.
-pub fn map_own_detections(clock: Res<SimClock>, memory: Res<MapMemory>, sensors: Query<(&SensorState, &Detections)>, mut agents: Query<(&Pose, &Devices, &mut ObstacleMap)>) {
+pub fn map_own_detections(
+    clock: Res<SimClock>,
+    memory: Res<MapMemory>,
+    sensors: Query<(&SensorState, &Detections)>,
+    mut agents: Query<(&Pose, &Devices, &mut ObstacleMap)>,
+) {
     for (pose, devices, mut map) in &mut agents {
-        let Ok((state, detections)) = sensors.get(devices.sensor) else { continue };
+        let Ok((state, detections)) = sensors.get(devices.sensor) else {
+            continue;
+        };
         if !state.on || detections.tick != Some(clock.tick) {
             continue;
         }
         for d in &detections.list {
-            map.observe(&detection_points(pose.position, pose.heading, [d.right, d.nearest, d.left], memory.shadow_depth_m), clock.t_s);
+            map.observe(
+                &detection_points(
+                    pose.position,
+                    pose.heading,
+                    [d.right, d.nearest, d.left],
+                    memory.shadow_depth_m,
+                ),
+                clock.t_s,
+            );
         }
     }
 }
@@ -93,21 +139,36 @@ pub struct MapMemory {
 
 impl From<&AvoidanceSpec> for MapMemory {
     fn from(a: &AvoidanceSpec) -> Self {
-        Self { memory_s: f64::from(a.memory_s), shadow_depth_m: a.shadow_depth_m }
+        Self {
+            memory_s: f64::from(a.memory_s),
+            shadow_depth_m: a.shadow_depth_m,
+        }
     }
 }
 
 /// The world points mapped for one detection seen from `origin` at `heading`: its right,
 /// nearest and left edges, and the two side edges pushed `shadow_depth_m` further along their
 /// rays (the obstacle's unseen back).
-pub fn detection_points(origin: Vec2, heading: f32, d: [Edge; 3], shadow_depth_m: f32) -> [Vec2; 5] {
+pub fn detection_points(
+    origin: Vec2,
+    heading: f32,
+    d: [Edge; 3],
+    shadow_depth_m: f32,
+) -> [Vec2; 5] {
     let [right, nearest, left] = d;
-    let deeper = |e: Edge| Edge { range_m: e.range_m + shadow_depth_m, ..e };
+    let deeper = |e: Edge| Edge {
+        range_m: e.range_m + shadow_depth_m,
+        ..e
+    };
     [right, nearest, left, deeper(right), deeper(left)].map(|e| edge_to_world(origin, heading, e))
 }
 
 /// Forgets obstacles not observed for `memory_s`.
-pub fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut maps: Query<&mut ObstacleMap>) {
+pub fn forget_stale_obstacles(
+    clock: Res<SimClock>,
+    memory: Res<MapMemory>,
+    mut maps: Query<&mut ObstacleMap>,
+) {
     let cutoff = clock.t_s - memory.memory_s;
     for mut map in &mut maps {
         if map.obstacles.iter().any(|o| o.last_seen_s < cutoff) {
@@ -121,6 +182,14 @@ pub struct FramesPlugin;
 
 impl SimPlugin for FramesPlugin {
     fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
-        schedule.add_systems((translate_detections, map_own_detections, forget_stale_obstacles).chain().in_set(SimSystems::Translate));
+        schedule.add_systems(
+            (
+                translate_detections,
+                map_own_detections,
+                forget_stale_obstacles,
+            )
+                .chain()
+                .in_set(SimSystems::Translate),
+        );
     }
 }

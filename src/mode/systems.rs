@@ -21,9 +21,18 @@ pub struct ModeParams {
 
 /// `Lead_is_Alive`: heard within `timeout_s` (Algorithm 5, lines 2 and 9). A follower that has
 /// never heard its leader counts from the start of the mission.
-pub fn update_leader_links(clock: Res<SimClock>, params: Res<ModeParams>, inboxes: Query<&Inbox>, mut links: Query<(&Devices, &mut LeaderLink)>) {
+pub fn update_leader_links(
+    clock: Res<SimClock>,
+    params: Res<ModeParams>,
+    inboxes: Query<&Inbox>,
+    mut links: Query<(&Devices, &mut LeaderLink)>,
+) {
     for (devices, mut link) in &mut links {
-        let last = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard_s).unwrap_or(0.0);
+        let last = inboxes
+            .get(devices.radio)
+            .ok()
+            .and_then(|i| i.last_heard_s)
+            .unwrap_or(0.0);
         let alive = clock.t_s - last <= params.timeout_s + 1e-9;
         if link.alive != alive {
             link.alive = alive;
@@ -41,7 +50,13 @@ pub fn update_leader_links(clock: Res<SimClock>, params: Res<ModeParams>, inboxe
 ///   comes back returns it to following with the sensor off (lines 3–6).
 pub fn apply_sensing_policy(
     params: Res<ModeParams>,
-    mut followers: Query<(&AgentId, &LeaderLink, &Devices, &TranslatedDetections, &mut Mode)>,
+    mut followers: Query<(
+        &AgentId,
+        &LeaderLink,
+        &Devices,
+        &TranslatedDetections,
+        &mut Mode,
+    )>,
     mut sensors: Query<&mut SensorState>,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
@@ -54,19 +69,33 @@ pub fn apply_sensing_policy(
                 Policy::AlwaysOn => (Mode::HighConscious, true),
                 Policy::LeaderTriggered => {
                     let leader_sees = !translated.list.is_empty();
-                    (if leader_sees { Mode::HighConscious } else { Mode::LowConscious }, leader_sees)
+                    (
+                        if leader_sees {
+                            Mode::HighConscious
+                        } else {
+                            Mode::LowConscious
+                        },
+                        leader_sees,
+                    )
                 }
                 Policy::Adaptive => (Mode::LowConscious, false),
             }
         };
         if *mode != next {
-            mode_changes.write(ModeChanged { agent: *id, from: *mode, to: next });
+            mode_changes.write(ModeChanged {
+                agent: *id,
+                from: *mode,
+                to: next,
+            });
             *mode = next;
         }
         if let Ok(mut sensor) = sensors.get_mut(devices.sensor) {
             if sensor.on != sensor_on {
                 sensor.on = sensor_on;
-                switches.write(SensorSwitched { agent: *id, on: sensor_on });
+                switches.write(SensorSwitched {
+                    agent: *id,
+                    on: sensor_on,
+                });
             }
         }
     }
@@ -79,6 +108,10 @@ impl SimPlugin for ModePlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         bevy_ecs::message::MessageRegistry::register_message::<ModeChanged>(world);
         bevy_ecs::message::MessageRegistry::register_message::<SensorSwitched>(world);
-        schedule.add_systems((update_leader_links, apply_sensing_policy).chain().in_set(SimSystems::Adapt));
+        schedule.add_systems(
+            (update_leader_links, apply_sensing_policy)
+                .chain()
+                .in_set(SimSystems::Adapt),
+        );
     }
 }

@@ -22,7 +22,11 @@ pub struct ObstacleIndex {
 impl ObstacleIndex {
     /// Builds the index from shapes and poses (leaf `i` is obstacle `i`).
     pub fn new(shapes: Vec<SharedShape>, poses: Vec<Pose>) -> Self {
-        let aabbs: Vec<Aabb> = shapes.iter().zip(&poses).map(|(s, p)| s.compute_aabb(p)).collect();
+        let aabbs: Vec<Aabb> = shapes
+            .iter()
+            .zip(&poses)
+            .map(|(s, p)| s.compute_aabb(p))
+            .collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);
         Self { shapes, poses, bvh }
     }
@@ -42,7 +46,12 @@ impl ObstacleIndex {
     }
 
     /// Same answer as [`cast_ray`](Self::cast_ray), testing every obstacle (reference for tests).
-    pub fn cast_ray_brute_force(&self, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<(f32, u32)> {
+    pub fn cast_ray_brute_force(
+        &self,
+        origin: Vec2,
+        dir: Vec2,
+        max_range_m: f32,
+    ) -> Option<(f32, u32)> {
         let ray = Ray::new(origin, dir);
         let mut best: Option<(f32, u32)> = None;
         for (i, (s, p)) in self.shapes.iter().zip(&self.poses).enumerate() {
@@ -61,7 +70,10 @@ impl ObstacleIndex {
         if self.shapes.is_empty() {
             return None;
         }
-        let probe = Aabb::new(point - Vec2::splat(max_distance_m), point + Vec2::splat(max_distance_m));
+        let probe = Aabb::new(
+            point - Vec2::splat(max_distance_m),
+            point + Vec2::splat(max_distance_m),
+        );
         self.bvh
             .intersect_aabb(&probe)
             .map(|leaf| {
@@ -77,9 +89,84 @@ impl ObstacleIndex {
 pub fn build_shape(spec: &ShapeSpec) -> Option<SharedShape> {
     match spec {
         ShapeSpec::Circle { radius_m } => Some(SharedShape::ball(*radius_m)),
-        ShapeSpec::Rectangle { width_m, height_m } => Some(SharedShape::cuboid(width_m / 2.0, height_m / 2.0)),
+        ShapeSpec::Rectangle { width_m, height_m } => {
+            Some(SharedShape::cuboid(width_m / 2.0, height_m / 2.0))
+        }
         ShapeSpec::Polygon { points } => {
             SharedShape::convex_polyline(points.iter().map(|p| Vec2::new(p.x, p.y)).collect())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn bvh_ray_cast_agrees_with_brute_force() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+        let mut shapes = Vec::new();
+        let mut poses = Vec::new();
+        for k in 0..60 {
+            let shape = match k % 3 {
+                0 => SharedShape::ball(rng.random_range(1.0..8.0)),
+                1 => SharedShape::cuboid(rng.random_range(1.0..10.0), rng.random_range(1.0..10.0)),
+                _ => build_shape(&ShapeSpec::Polygon {
+                    points: vec![
+                        crate::scenario::Point { x: -4.0, y: -3.0 },
+                        crate::scenario::Point { x: 5.0, y: -2.0 },
+                        crate::scenario::Point { x: 1.0, y: 6.0 },
+                    ],
+                })
+                .unwrap(),
+            };
+            shapes.push(shape);
+            poses.push(Pose::new(
+                Vec2::new(rng.random_range(0.0..300.0), rng.random_range(0.0..300.0)),
+                rng.random_range(0.0..6.28),
+            ));
+        }
+        let index = ObstacleIndex::new(shapes, poses);
+        let mut hits = 0;
+        for _ in 0..5000 {
+            let origin = Vec2::new(
+                rng.random_range(-20.0..320.0),
+                rng.random_range(-20.0..320.0),
+            );
+            let a: f32 = rng.random_range(0.0..std::f32::consts::TAU);
+            let dir = Vec2::new(a.cos(), a.sin());
+            let fast = index.cast_ray(origin, dir, 100.0);
+            let slow = index.cast_ray_brute_force(origin, dir, 100.0);
+            match (fast, slow) {
+                (Some((t1, i1)), Some((t2, i2))) => {
+                    assert!((t1 - t2).abs() < 1e-4, "{t1} vs {t2}");
+                    assert!(i1 == i2 || (t1 - t2).abs() < 1e-4);
+                    hits += 1;
+                }
+                (None, None) => {}
+                other => {
+                    panic!("Bvh and brute force disagree: {other:?} from {origin} along {dir}")
+                }
+            }
+        }
+        assert!(
+            hits > 500,
+            "only {hits} hits: the test would not exercise the Bvh"
+        );
+    }
+
+    #[test]
+    fn clearance_is_distance_to_the_nearest_surface() {
+        let index = ObstacleIndex::new(
+            vec![SharedShape::ball(5.0), SharedShape::cuboid(2.0, 2.0)],
+            vec![
+                Pose::new(Vec2::ZERO, 0.0),
+                Pose::new(Vec2::new(30.0, 0.0), 0.0),
+            ],
+        );
+        assert!((index.clearance(Vec2::new(10.0, 0.0), 50.0).unwrap() - 5.0).abs() < 1e-5);
+        assert!((index.clearance(Vec2::new(25.0, 0.0), 50.0).unwrap() - 3.0).abs() < 1e-5);
+        assert_eq!(index.clearance(Vec2::new(200.0, 0.0), 50.0), None);
     }
 }

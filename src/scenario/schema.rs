@@ -61,7 +61,10 @@ pub struct Arena {
 
 impl Default for Arena {
     fn default() -> Self {
-        Self { width_m: 700.0, height_m: 500.0 }
+        Self {
+            width_m: 700.0,
+            height_m: 500.0,
+        }
     }
 }
 
@@ -154,7 +157,13 @@ pub struct SensorSpec {
 
 impl Default for SensorSpec {
     fn default() -> Self {
-        Self { resolution_deg: 0.2, fov_half_deg: 30.0, range_m: None, noise_sigma_m: None, cluster_gap_m: 2.0 }
+        Self {
+            resolution_deg: 0.2,
+            fov_half_deg: 30.0,
+            range_m: None,
+            noise_sigma_m: None,
+            cluster_gap_m: 2.0,
+        }
     }
 }
 
@@ -183,7 +192,12 @@ pub struct AvoidanceSpec {
 
 impl Default for AvoidanceSpec {
     fn default() -> Self {
-        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 10.0 }
+        Self {
+            horizon_m: 30.0,
+            memory_s: 60.0,
+            rejoin_tolerance_m: 1.0,
+            shadow_depth_m: 10.0,
+        }
     }
 }
 
@@ -213,10 +227,17 @@ pub struct Waypoint {
 /// Obstacle geometry, in the obstacle's own frame, m.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 pub enum ShapeSpec {
-    Circle { radius_m: f32 },
-    Rectangle { width_m: f32, height_m: f32 },
+    Circle {
+        radius_m: f32,
+    },
+    Rectangle {
+        width_m: f32,
+        height_m: f32,
+    },
     /// Convex polygon; vertices relative to the obstacle's pose.
-    Polygon { points: Vec<Point> },
+    Polygon {
+        points: Vec<Point>,
+    },
 }
 
 /// One obstacle: a shape at a pose, static unless `path` is given.
@@ -242,6 +263,8 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        Self { record_every_ticks: 10 }
+        Self {
+            record_every_ticks: 10,
+        }
     }
 }

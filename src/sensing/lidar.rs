@@ -20,20 +20,31 @@ pub struct ScanPoint {
 }
 
 /// Casts the rays of one scan from `origin` at `heading`, clockwise-most first.
-pub fn scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingSensor, rng: &mut impl Rng) -> Vec<ScanPoint> {
+pub fn scan(
+    index: &ObstacleIndex,
+    origin: Vec2,
+    heading: f32,
+    sensor: &RangingSensor,
+    rng: &mut impl Rng,
+) -> Vec<ScanPoint> {
     let half_rays = (sensor.fov_half_rad / sensor.resolution_rad + 1e-4).floor() as i32;
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
     (-half_rays..=half_rays)
         .map(|k| {
             let bearing = k as f32 * sensor.resolution_rad;
-            let range_m = index.cast_ray(origin, unit(heading + bearing), sensor.range_m).map(|(toi, _)| {
-                let n = match noise {
-                    Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
-                    _ => 0.0,
-                };
-                (toi + n).max(0.0)
-            });
-            ScanPoint { bearing_rad: bearing, range_m }
+            let range_m = index
+                .cast_ray(origin, unit(heading + bearing), sensor.range_m)
+                .map(|(toi, _)| {
+                    let n = match noise {
+                        Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
+                        _ => 0.0,
+                    };
+                    (toi + n).max(0.0)
+                });
+            ScanPoint {
+                bearing_rad: bearing,
+                range_m,
+            }
         })
         .collect()
 }
@@ -50,7 +61,10 @@ pub fn cluster_points(points: &[ScanPoint], gap_m: f32) -> Vec<Detection> {
             }
             continue;
         };
-        let edge = Edge { range_m: range, bearing_rad: p.bearing_rad };
+        let edge = Edge {
+            range_m: range,
+            bearing_rad: p.bearing_rad,
+        };
         let xy = unit(p.bearing_rad) * range;
         match current.as_mut() {
             Some((d, last)) if last.distance(xy) <= gap_m => {
@@ -65,7 +79,15 @@ pub fn cluster_points(points: &[ScanPoint], gap_m: f32) -> Vec<Detection> {
                 if let Some((d, _)) = current.take() {
                     out.push(d);
                 }
-                current = Some((Detection { right: edge, left: edge, nearest: edge, points: 1 }, xy));
+                current = Some((
+                    Detection {
+                        right: edge,
+                        left: edge,
+                        nearest: edge,
+                        points: 1,
+                    },
+                    xy,
+                ));
             }
         }
     }
@@ -97,7 +119,10 @@ mod tests {
     fn two_boxes_give_two_detections_with_their_corner_edges() {
         // Boxes 4 m × 4 m centred at (50, 10) and (50, -10); the sensor at the origin looks along +x.
         let shapes = vec![SharedShape::cuboid(2.0, 2.0), SharedShape::cuboid(2.0, 2.0)];
-        let poses = vec![Pose::new(Vec2::new(50.0, 10.0), 0.0), Pose::new(Vec2::new(50.0, -10.0), 0.0)];
+        let poses = vec![
+            Pose::new(Vec2::new(50.0, 10.0), 0.0),
+            Pose::new(Vec2::new(50.0, -10.0), 0.0),
+        ];
         let index = ObstacleIndex::new(shapes, poses);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let points = scan(&index, Vec2::ZERO, 0.0, &sensor(), &mut rng);
@@ -109,35 +134,76 @@ mod tests {
         // the bottom-left corner (48, -12) on the right to the top-right corner (52, -8) on the
         // left. The upper box mirrors it: (52, 8) on the right, (48, 12) on the left.
         let tol = 0.2f32.to_radians() + 1e-4;
-        assert!((low.right.bearing_rad - (-12f32).atan2(48.0)).abs() <= tol, "{low:?}");
-        assert!((low.left.bearing_rad - (-8f32).atan2(52.0)).abs() <= tol, "{low:?}");
-        assert!((high.right.bearing_rad - 8f32.atan2(52.0)).abs() <= tol, "{high:?}");
-        assert!((high.left.bearing_rad - 12f32.atan2(48.0)).abs() <= tol, "{high:?}");
-        assert!((low.left.range_m - 52f32.hypot(8.0)).abs() < 0.3, "{low:?}");
-        assert!((high.nearest.range_m - 48f32.hypot(8.0)).abs() < 0.05, "{high:?}");
+        assert!(
+            (low.right.bearing_rad - (-12f32).atan2(48.0)).abs() <= tol,
+            "{low:?}"
+        );
+        assert!(
+            (low.left.bearing_rad - (-8f32).atan2(52.0)).abs() <= tol,
+            "{low:?}"
+        );
+        assert!(
+            (high.right.bearing_rad - 8f32.atan2(52.0)).abs() <= tol,
+            "{high:?}"
+        );
+        assert!(
+            (high.left.bearing_rad - 12f32.atan2(48.0)).abs() <= tol,
+            "{high:?}"
+        );
+        // The last ray to hit the top face grazes it, up to one ray step short of the corner.
+        assert!((low.left.range_m - 52f32.hypot(8.0)).abs() < 0.5, "{low:?}");
+        assert!(
+            (high.nearest.range_m - 48f32.hypot(8.0)).abs() < 0.05,
+            "{high:?}"
+        );
         assert!(low.points > 5 && high.points > 5);
     }
 
     #[test]
     fn a_range_jump_splits_a_cluster() {
         let pts = [
-            ScanPoint { bearing_rad: 0.0, range_m: Some(10.0) },
-            ScanPoint { bearing_rad: 0.01, range_m: Some(10.0) },
-            ScanPoint { bearing_rad: 0.02, range_m: Some(30.0) },
-            ScanPoint { bearing_rad: 0.03, range_m: None },
-            ScanPoint { bearing_rad: 0.04, range_m: Some(30.0) },
+            ScanPoint {
+                bearing_rad: 0.0,
+                range_m: Some(10.0),
+            },
+            ScanPoint {
+                bearing_rad: 0.01,
+                range_m: Some(10.0),
+            },
+            ScanPoint {
+                bearing_rad: 0.02,
+                range_m: Some(30.0),
+            },
+            ScanPoint {
+                bearing_rad: 0.03,
+                range_m: None,
+            },
+            ScanPoint {
+                bearing_rad: 0.04,
+                range_m: Some(30.0),
+            },
         ];
         assert_eq!(cluster_points(&pts, 2.0).len(), 3);
     }
 
     #[test]
     fn range_noise_has_the_configured_spread() {
-        let index = ObstacleIndex::new(vec![SharedShape::cuboid(1.0, 50.0)], vec![Pose::new(Vec2::new(41.0, 0.0), 0.0)]);
+        let index = ObstacleIndex::new(
+            vec![SharedShape::cuboid(1.0, 50.0)],
+            vec![Pose::new(Vec2::new(41.0, 0.0), 0.0)],
+        );
         let mut s = sensor();
         s.noise_sigma_m = 0.03;
         s.fov_half_rad = 0.0;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let errs: Vec<f32> = (0..4000).map(|_| scan(&index, Vec2::ZERO, 0.0, &s, &mut rng)[0].range_m.unwrap() - 40.0).collect();
+        let errs: Vec<f32> = (0..4000)
+            .map(|_| {
+                scan(&index, Vec2::ZERO, 0.0, &s, &mut rng)[0]
+                    .range_m
+                    .unwrap()
+                    - 40.0
+            })
+            .collect();
         let mean = errs.iter().sum::<f32>() / errs.len() as f32;
         let sd = (errs.iter().map(|e| (e - mean).powi(2)).sum::<f32>() / errs.len() as f32).sqrt();
         assert!(mean.abs() < 0.003, "mean {mean}");

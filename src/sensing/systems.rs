@@ -14,7 +14,13 @@ pub fn scan_obstacles(
     clock: Res<SimClock>,
     index: Res<ObstacleIndex>,
     poses: Query<&Pose>,
-    mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut SensorRng, &mut Detections)>,
+    mut sensors: Query<(
+        &RangingSensor,
+        &SensorState,
+        &MountedOn,
+        &mut SensorRng,
+        &mut Detections,
+    )>,
 ) {
     for (sensor, state, mount, mut rng, mut detections) in &mut sensors {
         if !state.on {
@@ -23,7 +29,9 @@ pub fn scan_obstacles(
             }
             continue;
         }
-        let Ok(pose) = poses.get(mount.0) else { continue };
+        let Ok(pose) = poses.get(mount.0) else {
+            continue;
+        };
         let points = scan(&index, pose.position, pose.heading, sensor, &mut rng.0);
         detections.list = cluster_points(&points, sensor.cluster_gap_m);
         detections.tick = Some(clock.tick);

@@ -35,14 +35,37 @@ pub struct AgentRow {
 #[derive(Debug, Clone, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum EventKind {
-    ModeChanged { agent: u32, from: &'static str, to: &'static str },
-    SensorSwitched { agent: u32, on: bool },
+    ModeChanged {
+        agent: u32,
+        from: &'static str,
+        to: &'static str,
+    },
+    SensorSwitched {
+        agent: u32,
+        on: bool,
+    },
     /// Algorithm 7 took over; `offline` when the agent acted on translated coordinates only.
-    AvoidanceStarted { agent: u32, decision: &'static str, side: Option<&'static str>, offline: bool },
-    AvoidanceCleared { agent: u32 },
-    DeviationEnded { agent: u32, max_deviation_m: f32 },
-    Collision { agent: u32, other_agent: Option<u32> },
-    DestinationMoved { x_m: f32, y_m: f32 },
+    AvoidanceStarted {
+        agent: u32,
+        decision: &'static str,
+        side: Option<&'static str>,
+        offline: bool,
+    },
+    AvoidanceCleared {
+        agent: u32,
+    },
+    DeviationEnded {
+        agent: u32,
+        max_deviation_m: f32,
+    },
+    Collision {
+        agent: u32,
+        other_agent: Option<u32>,
+    },
+    DestinationMoved {
+        x_m: f32,
+        y_m: f32,
+    },
 }
 
 impl EventKind {
@@ -81,7 +104,15 @@ pub struct Recorder {
 pub fn record_rows(
     clock: Res<SimClock>,
     mut recorder: ResMut<Recorder>,
-    agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, &PowerProfile, Option<&Reference>)>,
+    agents: Query<(
+        &AgentId,
+        &Pose,
+        &Mode,
+        &Devices,
+        &EnergyLedger,
+        &PowerProfile,
+        Option<&Reference>,
+    )>,
     sensors: Query<&SensorState>,
     radios: Query<&RadioLedger>,
 ) {
@@ -92,17 +123,20 @@ pub fn record_rows(
     let t_s = clock.time_after(clock.tick);
     let mut rows: Vec<AgentRow> = agents
         .iter()
-        .map(|(id, pose, mode, devices, ledger, power, reference)| AgentRow {
-            t_s,
-            agent: id.0,
-            x_m: pose.position.x,
-            y_m: pose.position.y,
-            heading_rad: pose.heading,
-            mode: mode.name(),
-            sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
-            energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total,
-            slot_error_m: reference.map(|r| pose.position.distance(r.position)),
-        })
+        .map(
+            |(id, pose, mode, devices, ledger, power, reference)| AgentRow {
+                t_s,
+                agent: id.0,
+                x_m: pose.position.x,
+                y_m: pose.position.y,
+                heading_rad: pose.heading,
+                mode: mode.name(),
+                sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
+                energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok())
+                    .total,
+                slot_error_m: reference.map(|r| pose.position.distance(r.position)),
+            },
+        )
         .collect();
     rows.sort_by_key(|r| r.agent);
     recorder.rows.extend(rows);
@@ -112,8 +146,14 @@ fn decision_name(d: Decision) -> (&'static str, Option<&'static str>) {
     let side = |s: Side| Some(if s == Side::Left { "left" } else { "right" });
     match d {
         Decision::Clear => ("clear", None),
-        Decision::Bypass { side: s, merged: false } => ("bypass", side(s)),
-        Decision::Bypass { side: s, merged: true } => ("bypass-merged", side(s)),
+        Decision::Bypass {
+            side: s,
+            merged: false,
+        } => ("bypass", side(s)),
+        Decision::Bypass {
+            side: s,
+            merged: true,
+        } => ("bypass-merged", side(s)),
         Decision::Gap { side: s } => ("gap", side(s)),
         Decision::Boxed => ("boxed", None),
     }
@@ -132,21 +172,47 @@ pub fn record_events(
     mut destinations: MessageReader<DestinationMoved>,
 ) {
     let mut events: Vec<EventKind> = Vec::new();
-    events.extend(destinations.read().map(|m| EventKind::DestinationMoved { x_m: m.to.x, y_m: m.to.y }));
-    events.extend(modes.read().map(|m| EventKind::ModeChanged { agent: m.agent.0, from: m.from.name(), to: m.to.name() }));
-    events.extend(sensors.read().map(|m| EventKind::SensorSwitched { agent: m.agent.0, on: m.on }));
+    events.extend(destinations.read().map(|m| EventKind::DestinationMoved {
+        x_m: m.to.x,
+        y_m: m.to.y,
+    }));
+    events.extend(modes.read().map(|m| EventKind::ModeChanged {
+        agent: m.agent.0,
+        from: m.from.name(),
+        to: m.to.name(),
+    }));
+    events.extend(sensors.read().map(|m| EventKind::SensorSwitched {
+        agent: m.agent.0,
+        on: m.on,
+    }));
     events.extend(avoidance.read().map(|m| {
         if m.decision.is_avoiding() {
             let (decision, side) = decision_name(m.decision);
-            EventKind::AvoidanceStarted { agent: m.agent.0, decision, side, offline: !m.sensing }
+            EventKind::AvoidanceStarted {
+                agent: m.agent.0,
+                decision,
+                side,
+                offline: !m.sensing,
+            }
         } else {
             EventKind::AvoidanceCleared { agent: m.agent.0 }
         }
     }));
-    events.extend(deviations.read().map(|m| EventKind::DeviationEnded { agent: m.agent.0, max_deviation_m: m.max_deviation_m }));
-    events.extend(collisions.read().map(|m| EventKind::Collision { agent: m.agent.0, other_agent: m.other.map(|o| o.0) }));
+    events.extend(deviations.read().map(|m| EventKind::DeviationEnded {
+        agent: m.agent.0,
+        max_deviation_m: m.max_deviation_m,
+    }));
+    events.extend(collisions.read().map(|m| EventKind::Collision {
+        agent: m.agent.0,
+        other_agent: m.other.map(|o| o.0),
+    }));
     events.sort_by_key(EventKind::sort_key);
-    recorder.events.extend(events.into_iter().map(|kind| EventRow { t_s: clock.t_s, kind }));
+    recorder
+        .events
+        .extend(events.into_iter().map(|kind| EventRow {
+            t_s: clock.t_s,
+            kind,
+        }));
 }
 
 /// Telemetry, in the Record stage.
@@ -155,6 +221,10 @@ pub struct TelemetryPlugin;
 impl SimPlugin for TelemetryPlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         world.init_resource::<Recorder>();
-        schedule.add_systems((record_rows, record_events).chain().in_set(SimSystems::Record));
+        schedule.add_systems(
+            (record_rows, record_events)
+                .chain()
+                .in_set(SimSystems::Record),
+        );
     }
 }

@@ -70,8 +70,21 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let final_destination = world.resource::<Destination>().last();
     let mut leader_distance = f32::INFINITY;
     let mut agents: Vec<AgentSummary> = Vec::new();
-    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger)>();
-    let rows: Vec<_> = q.iter(world).map(|(id, role, pose, devices, ledger, power, dev)| (*id, *role, *pose, *devices, ledger.clone(), *power, *dev)).collect();
+    let mut q = world.query::<(
+        &AgentId,
+        &Role,
+        &Pose,
+        &Devices,
+        &EnergyLedger,
+        &PowerProfile,
+        &DeviationLedger,
+    )>();
+    let rows: Vec<_> = q
+        .iter(world)
+        .map(|(id, role, pose, devices, ledger, power, dev)| {
+            (*id, *role, *pose, *devices, ledger.clone(), *power, *dev)
+        })
+        .collect();
     for (id, role, pose, devices, ledger, power, dev) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();
         let energy = agent_energy(&clock, &ledger, &power, radio.as_ref());
@@ -93,7 +106,9 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         });
     }
     agents.sort_by_key(|a| a.id);
-    let energy = agents.iter().fold(EnergyMwh::default(), |acc, a| acc + a.energy_mwh);
+    let energy = agents
+        .iter()
+        .fold(EnergyMwh::default(), |acc, a| acc + a.energy_mwh);
     Summary {
         scenario: info.scenario,
         seed: info.seed,

@@ -1,0 +1,227 @@
+//! Bad scenarios: clear errors naming file, line, column and field; exit code 2; no output.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use ecoswarm::scenario::{ScenarioError, load, parse_scenario};
+
+fn static_src() -> String {
+    std::fs::read_to_string(common::scenario("scenarios/paper/static.ron")).unwrap()
+}
+
+/// The static scenario with `from` replaced by `to` (which must occur once).
+fn mutated(from: &str, to: &str) -> String {
+    let src = static_src();
+    assert_eq!(src.matches(from).count(), 1, "{from:?} must occur once");
+    src.replace(from, to)
+}
+
+fn line_of(src: &str, needle: &str) -> usize {
+    src.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+fn invalid(src: &str) -> ScenarioError {
+    parse_scenario(Path::new("bad.ron"), src).expect_err("must be rejected")
+}
+
+#[test]
+fn syntax_error_names_file_line_and_column() {
+    let src = mutated("seed: 2021,", "seed: 2021,,");
+    let e = invalid(&src);
+    assert!(matches!(e, ScenarioError::Syntax { .. }), "{e}");
+    assert_eq!(e.line(), Some(line_of(&src, "seed: 2021,,")), "{e}");
+    assert!(e.to_string().starts_with("bad.ron:"), "{e}");
+}
+
+#[test]
+fn unknown_field_is_a_syntax_error_on_its_line() {
+    let src = mutated(
+        "safe_distance_m: 10.0,",
+        "safe_distance_m: 10.0,\n        sfae_margin_m: 1.0,",
+    );
+    let e = invalid(&src);
+    assert_eq!(e.line(), Some(line_of(&src, "sfae_margin_m")), "{e}");
+    assert!(e.to_string().contains("sfae_margin_m"), "{e}");
+}
+
+#[test]
+fn negative_speed_names_the_field_and_its_line() {
+    let src = mutated("cruise_speed_m_s: 1.5,", "cruise_speed_m_s: -1.5,");
+    let e = invalid(&src);
+    assert_eq!(e.field(), Some("swarm.cruise_speed_m_s"), "{e}");
+    assert_eq!(e.line(), Some(line_of(&src, "cruise_speed_m_s")), "{e}");
+    assert!(e.to_string().contains("must be positive"), "{e}");
+}
+
+#[test]
+fn nan_and_infinity_are_rejected() {
+    let e = invalid(&mutated("Circle(radius_m: 8.0)", "Circle(radius_m: NaN)"));
+    assert_eq!(e.field(), Some("obstacles[0].shape.radius_m"), "{e}");
+    let src = mutated(
+        "(t_s: 230.0, x: 620.0, y: 330.0)",
+        "(t_s: 230.0, x: inf, y: 330.0)",
+    );
+    let e = invalid(&src);
+    assert_eq!(e.field(), Some("destination[1].x"), "{e}");
+    assert_eq!(e.line(), Some(line_of(&src, "x: inf")), "{e}");
+}
+
+#[test]
+fn zero_duration_is_rejected() {
+    let e = invalid(&mutated("duration_s: 450.0,", "duration_s: 0.0,"));
+    assert_eq!(e.field(), Some("duration_s"), "{e}");
+}
+
+#[test]
+fn obstacle_on_an_agent_at_start_is_rejected() {
+    // Agent 3 starts at (20, 230).
+    let src = mutated("at: (x: 200.0, y: 226.0)", "at: (x: 22.0, y: 231.0)");
+    let e = invalid(&src);
+    assert_eq!(e.field(), Some("obstacles[0]"), "{e}");
+    assert!(e.to_string().contains("agent 3"), "{e}");
+    assert_eq!(e.line(), Some(line_of(&src, "obstacle-1")), "{e}");
+}
+
+#[test]
+fn destination_inside_an_obstacle_is_rejected() {
+    let e = invalid(&mutated(
+        "(t_s: 0.0, x: 640.0, y: 250.0)",
+        "(t_s: 0.0, x: 200.0, y: 226.0)",
+    ));
+    assert_eq!(e.field(), Some("destination[0]"), "{e}");
+}
+
+#[test]
+fn unknown_hardware_profile_names_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.ron");
+    std::fs::write(
+        &path,
+        mutated("hardware: \"paper\",", "hardware: \"paperr\","),
+    )
+    .unwrap();
+    let e = load(&path, &common::repo().join("assets")).expect_err("unknown profile");
+    assert_eq!(e.field(), Some("hardware"), "{e}");
+    assert!(
+        e.to_string().contains("paperr") && e.to_string().contains("known: paper"),
+        "{e}"
+    );
+}
+
+#[test]
+fn cli_validate_exits_0_on_good_and_2_on_bad_input() {
+    let bin = env!("CARGO_BIN_EXE_ecoswarm");
+    let ok = Command::new(bin)
+        .args(["validate"])
+        .arg(common::scenario("scenarios/paper/static.ron"))
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, mutated("agents: 3,", "agents: 0,")).unwrap();
+    let out = Command::new(bin)
+        .arg("validate")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.ron:") && err.contains("swarm.agents"),
+        "{err}"
+    );
+}
+
+#[test]
+fn cli_run_on_bad_input_exits_2_and_writes_nothing() {
+    let bin = env!("CARGO_BIN_EXE_ecoswarm");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, mutated("duration_s: 450.0,", "duration_s: -1.0,")).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = Command::new(bin)
+        .arg("run")
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out_dir.exists(), "no output for bad input");
+    let missing = Command::new(bin)
+        .args(["run", "no/such/file.ron"])
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    let bad_flag = Command::new(bin)
+        .args(["run", "x.ron", "--policy", "sometimes"])
+        .output()
+        .unwrap();
+    assert_eq!(bad_flag.status.code(), Some(2));
+}
+
+#[test]
+fn cli_run_writes_the_three_outputs() {
+    let bin = env!("CARGO_BIN_EXE_ecoswarm");
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(bin)
+        .arg("run")
+        .arg(common::scenario("scenarios/paper/static.ron"))
+        .args([
+            "--policy",
+            "always-on",
+            "--seed",
+            "5",
+            "--record-every",
+            "50",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["policy"], "always-on");
+    assert_eq!(summary["seed"], 5);
+    for key in [
+        "scenario",
+        "ticks",
+        "dt_s",
+        "duration_s",
+        "collisions",
+        "min_clearance_m",
+        "min_separation_m",
+        "reached_destination",
+        "energy_mwh",
+        "agents",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(summary["agents"][2]["id"], 3);
+    let csv = std::fs::read_to_string(dir.path().join("agents.csv")).unwrap();
+    assert!(
+        csv.starts_with("t_s,agent,x_m,y_m,heading_rad,mode,sensor_on,energy_mwh"),
+        "{}",
+        &csv[..80]
+    );
+    // Ticks 0, 50, …, 4450 and the last tick (4499): 91 rows per agent, 3 agents, and a header.
+    assert_eq!(csv.lines().count(), 1 + 91 * 3);
+    assert!(dir.path().join("events.jsonl").is_file());
+}

@@ -134,3 +134,23 @@ fn adaptive_followers_pay_idle_compute_and_listening_radio() {
     assert!(l.energy_mwh.radio > 0.182 * 450.0 / 3.6);
     assert!(l.battery_left_pct < 100.0 && l.battery_left_pct > 90.0);
 }
+
+#[test]
+fn leader_triggered_static_lands_near_the_papers_reference_1595_mwh() {
+    let loaded = common::load_static();
+    let mut sim = common::run(&loaded, Some(Policy::LeaderTriggered));
+    let s = sim.summary();
+    assert_eq!(s.collisions, 0);
+    // Followers sense exactly while the leader's broadcast carries a detection.
+    assert!(
+        s.agents[1].sensor_on_s > 60.0 && s.agents[1].sensor_on_s < 300.0,
+        "{:?}",
+        s.agents[1]
+    );
+    let paper = 1595.0;
+    assert!(
+        (s.energy_mwh.sensor - paper).abs() / paper < 0.10,
+        "sensor energy {}",
+        s.energy_mwh.sensor
+    );
+}

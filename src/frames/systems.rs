@@ -86,15 +86,7 @@ pub fn translate_detections(
         let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         if !sensing_itself {
             for d in &translated.list {
-                map.observe(
-                    &detection_points(
-                        pose.position,
-                        pose.heading,
-                        [d.right, d.nearest, d.left],
-                        memory.shadow_depth_m,
-                    ),
-                    clock.t_s,
-                );
+                memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s);
             }
         }
     }
@@ -115,15 +107,7 @@ pub fn map_own_detections(
             continue;
         }
         for d in &detections.list {
-            map.observe(
-                &detection_points(
-                    pose.position,
-                    pose.heading,
-                    [d.right, d.nearest, d.left],
-                    memory.shadow_depth_m,
-                ),
-                clock.t_s,
-            );
+            memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s);
         }
     }
 }
@@ -143,6 +127,16 @@ impl From<&AvoidanceSpec> for MapMemory {
             memory_s: f64::from(a.memory_s),
             shadow_depth_m: a.shadow_depth_m,
         }
+    }
+}
+
+impl MapMemory {
+    /// Maps one detection (right, nearest, left edges) seen from `pose` at time `t_s`.
+    pub fn map_detection(&self, map: &mut ObstacleMap, pose: &Pose, edges: [Edge; 3], t_s: f64) {
+        map.observe(
+            &detection_points(pose.position, pose.heading, edges, self.shadow_depth_m),
+            t_s,
+        );
     }
 }
 

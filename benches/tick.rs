@@ -10,11 +10,7 @@ use ecoswarm::scenario::FormationSpec;
 
 fn static_scenario() -> LoadedScenario {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    load(
-        &root.join("scenarios/paper/static.ron"),
-        &root.join("assets"),
-    )
-    .expect("static scenario")
+    load(&root.join("scenarios/paper/static.ron"), &root.join("assets")).expect("static scenario")
 }
 
 /// The static world with `followers` followers abreast, 5 m apart, every one in radio range.
@@ -54,16 +50,10 @@ fn bench_ticks(c: &mut Criterion) {
     let mut group = c.benchmark_group("tick");
     let paper = static_scenario();
     // From 90 s on, obstacles are in the leader's view and agent 3 is avoiding offline.
-    group.bench_function("paper_static_3_agents", |b| {
-        b.iter_custom(|iters| time_ticks(&paper, 900, iters))
-    });
+    group.bench_function("paper_static_3_agents", |b| b.iter_custom(|iters| time_ticks(&paper, 900, iters)));
     let line = line_scenario(10_000);
-    group
-        .sample_size(20)
-        .measurement_time(Duration::from_secs(20));
-    group.bench_function("line_10000_followers", |b| {
-        b.iter_custom(|iters| time_ticks(&line, 10, iters))
-    });
+    group.sample_size(20).measurement_time(Duration::from_secs(20));
+    group.bench_function("line_10000_followers", |b| b.iter_custom(|iters| time_ticks(&line, 10, iters)));
     group.finish();
 }
 

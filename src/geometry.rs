@@ -32,11 +32,7 @@ pub fn rotate(v: Vec2, angle: f32) -> Vec2 {
 pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     let ab = b - a;
     let len2 = ab.length_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
     p.distance(a + ab * t)
 }
 
@@ -50,8 +46,7 @@ pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
     let d2 = cross(d - c, b - c);
     let d3 = cross(b - a, c - a);
     let d4 = cross(b - a, d - a);
-    ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
 }
 
 /// Distance between segments `[a, b]` and `[c, d]` (0 when they cross).
@@ -59,10 +54,7 @@ pub fn segment_segment_distance(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> f32 {
     if segments_intersect(a, b, c, d) {
         return 0.0;
     }
-    point_segment_distance(a, c, d)
-        .min(point_segment_distance(b, c, d))
-        .min(point_segment_distance(c, a, b))
-        .min(point_segment_distance(d, a, b))
+    point_segment_distance(a, c, d).min(point_segment_distance(b, c, d)).min(point_segment_distance(c, a, b)).min(point_segment_distance(d, a, b))
 }
 
 /// Convex hull (counter-clockwise, no repeated first point) by Andrew's monotone chain.
@@ -77,18 +69,9 @@ pub fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
     let mut hull: Vec<Vec2> = Vec::with_capacity(pts.len() + 1);
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
+        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
         for &p in iter {
-            while hull.len() >= start + 2
-                && cross(
-                    hull[hull.len() - 1] - hull[hull.len() - 2],
-                    p - hull[hull.len() - 2],
-                ) <= 0.0
-            {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 1] - hull[hull.len() - 2], p - hull[hull.len() - 2]) <= 0.0 {
                 hull.pop();
             }
             hull.push(p);
@@ -126,9 +109,7 @@ pub fn point_hull_distance(p: Vec2, poly: &[Vec2]) -> f32 {
     if convex_contains(poly, p) {
         return 0.0;
     }
-    hull_edges(poly)
-        .map(|(a, b)| point_segment_distance(p, a, b))
-        .fold(f32::INFINITY, f32::min)
+    hull_edges(poly).map(|(a, b)| point_segment_distance(p, a, b)).fold(f32::INFINITY, f32::min)
 }
 
 /// Distance from segment `[a, b]` to a convex hull (0 if it touches or enters it).
@@ -136,9 +117,7 @@ pub fn segment_hull_distance(a: Vec2, b: Vec2, poly: &[Vec2]) -> f32 {
     if convex_contains(poly, a) || convex_contains(poly, b) {
         return 0.0;
     }
-    hull_edges(poly)
-        .map(|(c, d)| segment_segment_distance(a, b, c, d))
-        .fold(f32::INFINITY, f32::min)
+    hull_edges(poly).map(|(c, d)| segment_segment_distance(a, b, c, d)).fold(f32::INFINITY, f32::min)
 }
 
 /// Distance between two convex hulls (0 if they overlap).
@@ -168,13 +147,7 @@ mod tests {
 
     #[test]
     fn hull_of_square_with_inner_point_is_the_square() {
-        let pts = [
-            Vec2::new(0.0, 0.0),
-            Vec2::new(2.0, 0.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(2.0, 2.0),
-            Vec2::new(0.0, 2.0),
-        ];
+        let pts = [Vec2::new(0.0, 0.0), Vec2::new(2.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(2.0, 2.0), Vec2::new(0.0, 2.0)];
         let h = convex_hull(&pts);
         assert_eq!(h.len(), 4);
         assert!(convex_contains(&h, Vec2::new(1.0, 1.0)));
@@ -184,32 +157,15 @@ mod tests {
 
     #[test]
     fn collinear_hull_keeps_extremes() {
-        let h = convex_hull(&[
-            Vec2::new(0.0, 0.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(2.0, 2.0),
-        ]);
+        let h = convex_hull(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(2.0, 2.0)]);
         assert_eq!(h, vec![Vec2::new(0.0, 0.0), Vec2::new(2.0, 2.0)]);
         assert!((point_hull_distance(Vec2::new(2.0, 0.0), &h) - 2f32.sqrt()).abs() < 1e-6);
     }
 
     #[test]
     fn segment_distances() {
-        let d = segment_segment_distance(
-            Vec2::ZERO,
-            Vec2::new(10.0, 0.0),
-            Vec2::new(5.0, 3.0),
-            Vec2::new(5.0, 8.0),
-        );
+        let d = segment_segment_distance(Vec2::ZERO, Vec2::new(10.0, 0.0), Vec2::new(5.0, 3.0), Vec2::new(5.0, 8.0));
         assert!((d - 3.0).abs() < 1e-6);
-        assert_eq!(
-            segment_segment_distance(
-                Vec2::ZERO,
-                Vec2::new(10.0, 0.0),
-                Vec2::new(5.0, -1.0),
-                Vec2::new(5.0, 1.0)
-            ),
-            0.0
-        );
+        assert_eq!(segment_segment_distance(Vec2::ZERO, Vec2::new(10.0, 0.0), Vec2::new(5.0, -1.0), Vec2::new(5.0, 1.0)), 0.0);
     }
 }

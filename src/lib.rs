@@ -7,6 +7,7 @@
 pub mod agent;
 pub mod avoidance;
 pub mod comms;
+pub mod cross_check;
 pub mod energy;
 pub mod formation;
 pub mod frames;
@@ -37,6 +38,7 @@ pub fn plugins() -> Vec<Box<dyn SimPlugin>> {
         Box::new(sensing::SensingPlugin),
         Box::new(comms::CommsPlugin),
         Box::new(frames::FramesPlugin),
+        Box::new(cross_check::CrossCheckPlugin),
         Box::new(mode::ModePlugin),
         Box::new(avoidance::AvoidancePlugin),
         Box::new(kinematics::KinematicsPlugin),

@@ -7,11 +7,7 @@ use clap::{Parser, Subcommand};
 use ecoswarm::prelude::*;
 
 #[derive(Parser)]
-#[command(
-    name = "ecoswarm",
-    version,
-    about = "Energy-aware leader–follower drone swarm simulator"
-)]
+#[command(name = "ecoswarm", version, about = "Energy-aware leader–follower drone swarm simulator")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -56,22 +52,10 @@ fn load_or_report(path: &Path, assets: &Path) -> Result<LoadedScenario, ExitCode
 }
 
 fn print_table(s: &Summary) {
-    println!(
-        "{} · policy {} · seed {} · {} ticks of {} s",
-        s.scenario, s.policy, s.seed, s.ticks, s.dt_s
-    );
+    println!("{} · policy {} · seed {} · {} ticks of {} s", s.scenario, s.policy, s.seed, s.ticks, s.dt_s);
     println!(
         "{:>5} {:>8} {:>9} {:>7} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8}",
-        "agent",
-        "role",
-        "sensor_s",
-        "high_s",
-        "dev_m",
-        "sensor",
-        "compute",
-        "radio",
-        "total",
-        "batt_%"
+        "agent", "role", "sensor_s", "high_s", "dev_m", "sensor", "compute", "radio", "total", "batt_%"
     );
     for a in &s.agents {
         println!(
@@ -80,11 +64,7 @@ fn print_table(s: &Summary) {
             a.role,
             a.sensor_on_s,
             a.high_conscious_s,
-            if a.deviated {
-                format!("{:.1}", a.max_deviation_m)
-            } else {
-                "-".into()
-            },
+            if a.deviated { format!("{:.1}", a.max_deviation_m) } else { "-".into() },
             a.energy_mwh.sensor,
             a.energy_mwh.compute,
             a.energy_mwh.radio,
@@ -93,21 +73,14 @@ fn print_table(s: &Summary) {
         );
     }
     let e = &s.energy_mwh;
-    println!(
-        "energy mWh: sensor {:.1} · compute {:.1} · radio {:.2} · total {:.1}",
-        e.sensor, e.compute, e.radio, e.total
-    );
+    println!("energy mWh: sensor {:.1} · compute {:.1} · radio {:.2} · total {:.1}", e.sensor, e.compute, e.radio, e.total);
     let fmt = |v: Option<f32>| v.map_or("none within 50 m".to_string(), |v| format!("{v:.2} m"));
     println!(
         "collisions {} · min clearance {} · min separation {} · destination {}",
         s.collisions,
         fmt(s.min_clearance_m),
         fmt(s.min_separation_m),
-        if s.reached_destination {
-            "reached"
-        } else {
-            "NOT reached"
-        }
+        if s.reached_destination { "reached" } else { "NOT reached" }
     );
 }
 
@@ -135,14 +108,7 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Command::Run {
-            scenario,
-            out,
-            policy,
-            seed,
-            record_every,
-            quiet,
-        } => {
+        Command::Run { scenario, out, policy, seed, record_every, quiet } => {
             let mut loaded = match load_or_report(&scenario, &assets) {
                 Ok(l) => l,
                 Err(code) => return code,
@@ -172,10 +138,7 @@ fn main() -> ExitCode {
             }
             if !quiet {
                 print_table(&summary);
-                println!(
-                    "wrote {}/{{summary.json, agents.csv, events.jsonl}}",
-                    out.display()
-                );
+                println!("wrote {}/{{summary.json, agents.csv, events.jsonl}}", out.display());
             }
             ExitCode::SUCCESS
         }

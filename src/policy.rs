@@ -26,8 +26,6 @@ impl Policy {
 
     /// Parses a command-line name.
     pub fn from_name(s: &str) -> Option<Self> {
-        [Policy::AlwaysOn, Policy::LeaderTriggered, Policy::Adaptive]
-            .into_iter()
-            .find(|p| p.name() == s)
+        [Policy::AlwaysOn, Policy::LeaderTriggered, Policy::Adaptive].into_iter().find(|p| p.name() == s)
     }
 }

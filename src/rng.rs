@@ -10,6 +10,7 @@ use rand_chacha::ChaCha8Rng;
 pub enum Purpose {
     RangeNoise = 1,
     RadioLoss = 2,
+    ReplyLoss = 3,
 }
 
 /// The stream of `purpose` for agent `agent_id` under scenario `seed`.

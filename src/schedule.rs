@@ -17,9 +17,7 @@
 //! 10. `Record`    telemetry rows and events
 
 use bevy_ecs::prelude::*;
-use bevy_ecs::schedule::{
-    LogLevel, Schedule, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor,
-};
+use bevy_ecs::schedule::{LogLevel, Schedule, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor};
 
 /// The stages of one tick, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -86,20 +84,9 @@ pub trait SimPlugin {
 pub fn new_tick_schedule() -> Schedule {
     let mut schedule = Schedule::new(Tick);
     schedule.set_executor(SingleThreadedExecutor::new());
-    schedule.set_build_settings(ScheduleBuildSettings {
-        ambiguity_detection: LogLevel::Error,
-        ..Default::default()
-    });
+    schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
     let [a, b, c, d, e, f, g, h, i, j] = SimSystems::ORDER;
     schedule.configure_sets((a, b, c, d, e, f, g, h, i, j).chain());
-    schedule.configure_sets(
-        (
-            ScriptSystems::Clock,
-            ScriptSystems::Timeline,
-            ScriptSystems::Obstacles,
-        )
-            .chain()
-            .in_set(SimSystems::Script),
-    );
+    schedule.configure_sets((ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script));
     schedule
 }

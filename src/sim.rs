@@ -30,23 +30,9 @@ impl Simulation {
     pub fn new(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> Self {
         let mut world = World::new();
         let mut schedule = build_schedule(&mut world);
-        crate::spawn::populate(
-            &mut world,
-            loaded,
-            policy.unwrap_or(loaded.scenario.policy),
-            seed.unwrap_or(loaded.scenario.seed),
-        );
-        schedule.initialize(&mut world).unwrap_or_else(|e| {
-            panic!(
-                "the tick schedule does not build: {}",
-                e.to_string(schedule.graph(), &world)
-            )
-        });
-        Self {
-            world,
-            schedule,
-            ticks_run: 0,
-        }
+        crate::spawn::populate(&mut world, loaded, policy.unwrap_or(loaded.scenario.policy), seed.unwrap_or(loaded.scenario.seed));
+        schedule.initialize(&mut world).unwrap_or_else(|e| panic!("the tick schedule does not build: {}", e.to_string(schedule.graph(), &world)));
+        Self { world, schedule, ticks_run: 0 }
     }
 
     /// Ticks in the mission.

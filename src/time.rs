@@ -20,14 +20,7 @@ pub struct SimClock {
 
 impl SimClock {
     pub fn new(ticks_per_second: u32, total_ticks: u64) -> Self {
-        Self {
-            tick: 0,
-            dt_s: 1.0 / f64::from(ticks_per_second),
-            t_s: 0.0,
-            total_ticks,
-            ticks_per_second,
-            started: false,
-        }
+        Self { tick: 0, dt_s: 1.0 / f64::from(ticks_per_second), t_s: 0.0, total_ticks, ticks_per_second, started: false }
     }
 
     /// Time at the end of tick `tick`, s, as the nearest double to the decimal value.

@@ -6,14 +6,12 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "7de529c7d4374f3e7dfa29a0f9d6496f28b5b06ee94b05c223b88f4c43158e27";
-const GOLDEN_AGENTS: &str = "d92548d6b12b3c8e4a4a6fe9fc099dad1a0854c04c86194f8e5031cad5c36506";
+const GOLDEN_SUMMARY: &str = "265ec02330fd590c695de0843362e493b2d25130f5ccb1059ea89a4ddd380895";
+const GOLDEN_AGENTS: &str = "ee1a903ae336ccb1d16375f5089b2b28cee11ff26968833dad978009192be36f";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();
-    common::run(&loaded, Some(Policy::Adaptive))
-        .outputs()
-        .unwrap()
+    common::run(&loaded, Some(Policy::Adaptive)).outputs().unwrap()
 }
 
 #[test]
@@ -21,16 +19,8 @@ fn two_runs_are_byte_identical_and_match_the_golden_hash() {
     let a = outputs();
     let b = outputs();
     assert_eq!(a, b);
-    assert_eq!(
-        common::sha256_hex(&a.summary_json),
-        GOLDEN_SUMMARY,
-        "summary.json changed"
-    );
-    assert_eq!(
-        common::sha256_hex(&a.agents_csv),
-        GOLDEN_AGENTS,
-        "agents.csv changed"
-    );
+    assert_eq!(common::sha256_hex(&a.summary_json), GOLDEN_SUMMARY, "summary.json changed");
+    assert_eq!(common::sha256_hex(&a.agents_csv), GOLDEN_AGENTS, "agents.csv changed");
 }
 
 #[test]
@@ -41,9 +31,6 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
     a.run();
     b.run();
     let (oa, ob) = (a.outputs().unwrap(), b.outputs().unwrap());
-    assert_ne!(
-        oa.agents_csv, ob.agents_csv,
-        "range noise should move agent 3's offline bypass"
-    );
+    assert_ne!(oa.agents_csv, ob.agents_csv, "range noise should move agent 3's offline bypass");
     assert_eq!(a.summary().energy_mwh.sensor, b.summary().energy_mwh.sensor);
 }

@@ -13,11 +13,7 @@ fn tick_schedule_builds_without_ambiguities() {
         panic!("{}", e.to_string(schedule.graph(), &world));
     }
     assert_eq!(SimSystems::ORDER.len(), 10);
-    assert!(
-        schedule.systems_len() >= 15,
-        "{} systems",
-        schedule.systems_len()
-    );
+    assert!(schedule.systems_len() >= 15, "{} systems", schedule.systems_len());
 }
 
 #[derive(Resource, Default)]
@@ -36,8 +32,5 @@ fn an_unordered_conflict_in_one_stage_fails_the_build() {
     world.init_resource::<Counter>();
     let mut schedule = build_schedule(&mut world);
     schedule.add_systems((bump_a, bump_b).in_set(SimSystems::Move));
-    assert!(
-        schedule.initialize(&mut world).is_err(),
-        "ambiguity detection must reject unordered writers"
-    );
+    assert!(schedule.initialize(&mut world).is_err(), "ambiguity detection must reject unordered writers");
 }

@@ -37,10 +37,7 @@ fn syntax_error_names_file_line_and_column() {
 
 #[test]
 fn unknown_field_is_a_syntax_error_on_its_line() {
-    let src = mutated(
-        "safe_distance_m: 10.0,",
-        "safe_distance_m: 10.0,\n        sfae_margin_m: 1.0,",
-    );
+    let src = mutated("safe_distance_m: 10.0,", "safe_distance_m: 10.0,\n        sfae_margin_m: 1.0,");
     let e = invalid(&src);
     assert_eq!(e.line(), Some(line_of(&src, "sfae_margin_m")), "{e}");
     assert!(e.to_string().contains("sfae_margin_m"), "{e}");
@@ -59,10 +56,7 @@ fn negative_speed_names_the_field_and_its_line() {
 fn nan_and_infinity_are_rejected() {
     let e = invalid(&mutated("Circle(radius_m: 8.0)", "Circle(radius_m: NaN)"));
     assert_eq!(e.field(), Some("obstacles[0].shape.radius_m"), "{e}");
-    let src = mutated(
-        "(t_s: 230.0, x: 620.0, y: 330.0)",
-        "(t_s: 230.0, x: inf, y: 330.0)",
-    );
+    let src = mutated("(t_s: 230.0, x: 620.0, y: 330.0)", "(t_s: 230.0, x: inf, y: 330.0)");
     let e = invalid(&src);
     assert_eq!(e.field(), Some("destination[1].x"), "{e}");
     assert_eq!(e.line(), Some(line_of(&src, "x: inf")), "{e}");
@@ -86,10 +80,7 @@ fn obstacle_on_an_agent_at_start_is_rejected() {
 
 #[test]
 fn destination_inside_an_obstacle_is_rejected() {
-    let e = invalid(&mutated(
-        "(t_s: 0.0, x: 640.0, y: 250.0)",
-        "(t_s: 0.0, x: 200.0, y: 226.0)",
-    ));
+    let e = invalid(&mutated("(t_s: 0.0, x: 640.0, y: 250.0)", "(t_s: 0.0, x: 200.0, y: 226.0)"));
     assert_eq!(e.field(), Some("destination[0]"), "{e}");
 }
 
@@ -97,46 +88,24 @@ fn destination_inside_an_obstacle_is_rejected() {
 fn unknown_hardware_profile_names_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.ron");
-    std::fs::write(
-        &path,
-        mutated("hardware: \"paper\",", "hardware: \"paperr\","),
-    )
-    .unwrap();
+    std::fs::write(&path, mutated("hardware: \"paper\",", "hardware: \"paperr\",")).unwrap();
     let e = load(&path, &common::repo().join("assets")).expect_err("unknown profile");
     assert_eq!(e.field(), Some("hardware"), "{e}");
-    assert!(
-        e.to_string().contains("paperr") && e.to_string().contains("known: paper"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("paperr") && e.to_string().contains("known: paper"), "{e}");
 }
 
 #[test]
 fn cli_validate_exits_0_on_good_and_2_on_bad_input() {
     let bin = env!("CARGO_BIN_EXE_ecoswarm");
-    let ok = Command::new(bin)
-        .args(["validate"])
-        .arg(common::scenario("scenarios/paper/static.ron"))
-        .output()
-        .unwrap();
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    let ok = Command::new(bin).args(["validate"]).arg(common::scenario("scenarios/paper/static.ron")).output().unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.ron");
     std::fs::write(&bad, mutated("agents: 3,", "agents: 0,")).unwrap();
-    let out = Command::new(bin)
-        .arg("validate")
-        .arg(&bad)
-        .output()
-        .unwrap();
+    let out = Command::new(bin).arg("validate").arg(&bad).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("bad.ron:") && err.contains("swarm.agents"),
-        "{err}"
-    );
+    assert!(err.contains("bad.ron:") && err.contains("swarm.agents"), "{err}");
 }
 
 #[test]
@@ -146,29 +115,12 @@ fn cli_run_on_bad_input_exits_2_and_writes_nothing() {
     let bad = dir.path().join("bad.ron");
     std::fs::write(&bad, mutated("duration_s: 450.0,", "duration_s: -1.0,")).unwrap();
     let out_dir = dir.path().join("out");
-    let out = Command::new(bin)
-        .arg("run")
-        .arg(&bad)
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = Command::new(bin).arg("run").arg(&bad).arg("--out").arg(&out_dir).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!out_dir.exists(), "no output for bad input");
-    let missing = Command::new(bin)
-        .args(["run", "no/such/file.ron"])
-        .output()
-        .unwrap();
+    let missing = Command::new(bin).args(["run", "no/such/file.ron"]).output().unwrap();
     assert_eq!(missing.status.code(), Some(2));
-    let bad_flag = Command::new(bin)
-        .args(["run", "x.ron", "--policy", "sometimes"])
-        .output()
-        .unwrap();
+    let bad_flag = Command::new(bin).args(["run", "x.ron", "--policy", "sometimes"]).output().unwrap();
     assert_eq!(bad_flag.status.code(), Some(2));
 }
 
@@ -179,25 +131,12 @@ fn cli_run_writes_the_three_outputs() {
     let out = Command::new(bin)
         .arg("run")
         .arg(common::scenario("scenarios/paper/static.ron"))
-        .args([
-            "--policy",
-            "always-on",
-            "--seed",
-            "5",
-            "--record-every",
-            "50",
-            "--out",
-        ])
+        .args(["--policy", "always-on", "--seed", "5", "--record-every", "50", "--out"])
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["policy"], "always-on");
     assert_eq!(summary["seed"], 5);
     for key in [
@@ -216,11 +155,7 @@ fn cli_run_writes_the_three_outputs() {
     }
     assert_eq!(summary["agents"][2]["id"], 3);
     let csv = std::fs::read_to_string(dir.path().join("agents.csv")).unwrap();
-    assert!(
-        csv.starts_with("t_s,agent,x_m,y_m,heading_rad,mode,sensor_on,energy_mwh"),
-        "{}",
-        &csv[..80]
-    );
+    assert!(csv.starts_with("t_s,agent,x_m,y_m,heading_rad,mode,sensor_on,energy_mwh"), "{}", &csv[..80]);
     // Ticks 0, 50, …, 4450 and the last tick (4499): 91 rows per agent, 3 agents, and a header.
     assert_eq!(csv.lines().count(), 1 + 91 * 3);
     assert!(dir.path().join("events.jsonl").is_file());

@@ -12,9 +12,7 @@
 
 use glam::Vec2;
 
-use crate::geometry::{
-    convex_hull, hull_hull_distance, point_hull_distance, segment_hull_distance, unit, wrap_angle,
-};
+use crate::geometry::{convex_hull, hull_hull_distance, point_hull_distance, segment_hull_distance, unit, wrap_angle};
 
 /// Extra turn past an obstacle's inflated edge, rad.
 const EDGE_MARGIN_RAD: f32 = 0.02;
@@ -65,11 +63,7 @@ pub enum GapDecision {
 
 /// Algorithm 7, line 5.
 pub fn gap_decision(gap_m: f32, safe_distance_m: f32) -> GapDecision {
-    if gap_m > safe_distance_m {
-        GapDecision::PassThrough
-    } else {
-        GapDecision::TreatAsOne
-    }
+    if gap_m > safe_distance_m { GapDecision::PassThrough } else { GapDecision::TreatAsOne }
 }
 
 /// The heading to take and why.
@@ -87,11 +81,7 @@ struct Group {
 
 /// Obstacles within detection range, with neighbours closer than `safe_dist` joined.
 fn group_obstacles(p: Vec2, hulls: &[&[Vec2]], params: &AvoidParams) -> Vec<Group> {
-    let near: Vec<&[Vec2]> = hulls
-        .iter()
-        .copied()
-        .filter(|h| point_hull_distance(p, h) <= params.detection_range_m)
-        .collect();
+    let near: Vec<&[Vec2]> = hulls.iter().copied().filter(|h| point_hull_distance(p, h) <= params.detection_range_m).collect();
     // Union-find over the (few) obstacles in range; parents are the lowest index, so the
     // result does not depend on anything but the input order.
     let mut parent: Vec<usize> = (0..near.len()).collect();
@@ -103,9 +93,7 @@ fn group_obstacles(p: Vec2, hulls: &[&[Vec2]], params: &AvoidParams) -> Vec<Grou
     }
     for i in 0..near.len() {
         for j in i + 1..near.len() {
-            if gap_decision(hull_hull_distance(near[i], near[j]), params.safe_distance_m)
-                == GapDecision::TreatAsOne
-            {
+            if gap_decision(hull_hull_distance(near[i], near[j]), params.safe_distance_m) == GapDecision::TreatAsOne {
                 let (a, b) = (root(&mut parent, i), root(&mut parent, j));
                 parent[a.max(b)] = a.min(b);
             }
@@ -122,13 +110,7 @@ fn group_obstacles(p: Vec2, hulls: &[&[Vec2]], params: &AvoidParams) -> Vec<Grou
             None => groups.push((r, near[i].to_vec(), 1)),
         }
     }
-    groups
-        .into_iter()
-        .map(|(_, pts, members)| Group {
-            hull: if members > 1 { convex_hull(&pts) } else { pts },
-            members,
-        })
-        .collect()
+    groups.into_iter().map(|(_, pts, members)| Group { hull: if members > 1 { convex_hull(&pts) } else { pts }, members }).collect()
 }
 
 /// Closest approach of the path along `heading` to `hull`, if it blocks that path.
@@ -147,11 +129,7 @@ fn angular_extent(p: Vec2, reference: f32, hull: &[Vec2], half: f32) -> (f32, f3
         let d = v - p;
         let dist = d.length();
         let bearing = wrap_angle(d.y.atan2(d.x) - reference);
-        let spread = if dist <= half {
-            std::f32::consts::FRAC_PI_2
-        } else {
-            (half / dist).asin()
-        };
+        let spread = if dist <= half { std::f32::consts::FRAC_PI_2 } else { (half / dist).asin() };
         lo = lo.min(bearing - spread);
         hi = hi.max(bearing + spread);
     }
@@ -160,88 +138,39 @@ fn angular_extent(p: Vec2, reference: f32, hull: &[Vec2], half: f32) -> (f32, f3
 
 /// Algorithm 7 for one agent at `p` wanting `desired` (rad), given its mapped hulls and the side
 /// it is committed to (kept by the caller through a manoeuvre).
-pub fn plan_heading(
-    p: Vec2,
-    desired: f32,
-    hulls: &[&[Vec2]],
-    params: &AvoidParams,
-    last_side: Option<Side>,
-) -> Plan {
+pub fn plan_heading(p: Vec2, desired: f32, hulls: &[&[Vec2]], params: &AvoidParams, last_side: Option<Side>) -> Plan {
     let groups = group_obstacles(p, hulls, params);
-    let blocked_by = |heading: f32| {
-        groups
-            .iter()
-            .position(|g| blocks(p, heading, &g.hull, params).is_some())
-    };
+    let blocked_by = |heading: f32| groups.iter().position(|g| blocks(p, heading, &g.hull, params).is_some());
     let Some(blocker) = blocked_by(desired) else {
-        return Plan {
-            heading: desired,
-            decision: Decision::Clear,
-        };
+        return Plan { heading: desired, decision: Decision::Clear };
     };
     let half = params.safe_distance_m / 2.0;
-    let extents: Vec<(f32, f32)> = groups
-        .iter()
-        .map(|g| angular_extent(p, desired, &g.hull, half))
-        .collect();
-    let mut candidates: Vec<f32> = extents
-        .iter()
-        .flat_map(|&(lo, hi)| [lo - EDGE_MARGIN_RAD, hi + EDGE_MARGIN_RAD])
-        .collect();
+    let extents: Vec<(f32, f32)> = groups.iter().map(|g| angular_extent(p, desired, &g.hull, half)).collect();
+    let mut candidates: Vec<f32> = extents.iter().flat_map(|&(lo, hi)| [lo - EDGE_MARGIN_RAD, hi + EDGE_MARGIN_RAD]).collect();
     candidates.retain(|c| c.abs() < std::f32::consts::PI);
     candidates.sort_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
-    let free: Vec<f32> = candidates
-        .iter()
-        .copied()
-        .filter(|&c| blocked_by(desired + c).is_none())
-        .collect();
+    let free: Vec<f32> = candidates.iter().copied().filter(|&c| blocked_by(desired + c).is_none()).collect();
     let side_of = |c: f32| if c >= 0.0 { Side::Left } else { Side::Right };
     let chosen = match (free.first(), last_side) {
         (None, _) => None,
         // Once committed to a side, stay on it while it is free: slot keeping pulls the desired
         // heading back across the obstacle, which would otherwise flip the choice every tick.
-        (Some(&best), Some(side)) => Some(
-            free.iter()
-                .copied()
-                .find(|&c| side_of(c) == side)
-                .unwrap_or(best),
-        ),
+        (Some(&best), Some(side)) => Some(free.iter().copied().find(|&c| side_of(c) == side).unwrap_or(best)),
         (Some(&best), None) => Some(best),
     };
     let Some(offset) = chosen else {
         // Boxed in: take the candidate whose path stays farthest from what blocks it.
-        let clearance = |c: f32| {
-            groups
-                .iter()
-                .filter_map(|g| blocks(p, desired + c, &g.hull, params))
-                .fold(f32::INFINITY, f32::min)
-        };
-        let best = candidates
-            .iter()
-            .copied()
-            .max_by(|&a, &b| clearance(a).total_cmp(&clearance(b)))
-            .unwrap_or(0.0);
-        return Plan {
-            heading: wrap_angle(desired + best),
-            decision: Decision::Boxed,
-        };
+        let clearance = |c: f32| groups.iter().filter_map(|g| blocks(p, desired + c, &g.hull, params)).fold(f32::INFINITY, f32::min);
+        let best = candidates.iter().copied().max_by(|&a, &b| clearance(a).total_cmp(&clearance(b))).unwrap_or(0.0);
+        return Plan { heading: wrap_angle(desired + best), decision: Decision::Boxed };
     };
     let side = side_of(offset);
     // A gap: obstacles in range on both sides of the chosen heading.
     let left_of = extents.iter().any(|&(lo, _)| lo > offset);
     let right_of = extents.iter().any(|&(_, hi)| hi < offset);
-    let decision = if left_of && right_of && groups.len() > 1 {
-        Decision::Gap { side }
-    } else {
-        Decision::Bypass {
-            side,
-            merged: groups[blocker].members > 1,
-        }
-    };
-    Plan {
-        heading: wrap_angle(desired + offset),
-        decision,
-    }
+    let decision =
+        if left_of && right_of && groups.len() > 1 { Decision::Gap { side } } else { Decision::Bypass { side, merged: groups[blocker].members > 1 } };
+    Plan { heading: wrap_angle(desired + offset), decision }
 }
 
 #[cfg(test)]
@@ -249,20 +178,11 @@ mod tests {
     use super::*;
 
     fn square(cx: f32, cy: f32, half: f32) -> Vec<Vec2> {
-        vec![
-            Vec2::new(cx - half, cy - half),
-            Vec2::new(cx + half, cy - half),
-            Vec2::new(cx + half, cy + half),
-            Vec2::new(cx - half, cy + half),
-        ]
+        vec![Vec2::new(cx - half, cy - half), Vec2::new(cx + half, cy - half), Vec2::new(cx + half, cy + half), Vec2::new(cx - half, cy + half)]
     }
 
     fn params() -> AvoidParams {
-        AvoidParams {
-            safe_distance_m: 10.0,
-            reach_m: 60.0,
-            detection_range_m: 100.0,
-        }
+        AvoidParams { safe_distance_m: 10.0, reach_m: 60.0, detection_range_m: 100.0 }
     }
 
     #[test]
@@ -290,15 +210,9 @@ mod tests {
     fn a_gap_just_narrower_than_safe_dist_makes_one_obstacle() {
         let [a, b] = pair(9.8);
         let plan = plan_heading(Vec2::ZERO, 0.0, &[&a, &b], &params(), None);
-        assert!(
-            matches!(plan.decision, Decision::Bypass { merged: true, .. }),
-            "{plan:?}"
-        );
+        assert!(matches!(plan.decision, Decision::Bypass { merged: true, .. }), "{plan:?}");
         // The bypass clears the far corner of the pair (y = ±14.9 at x = 35) by safe_dist / 2.
-        assert!(
-            plan.heading.abs() > (19.9f32).atan2(35.0) - 0.05,
-            "{plan:?}"
-        );
+        assert!(plan.heading.abs() > (19.9f32).atan2(35.0) - 0.05, "{plan:?}");
     }
 
     #[test]
@@ -306,13 +220,7 @@ mod tests {
         // Centre 2 m to the right of the path: the left edge is the smaller turn.
         let o = square(40.0, -2.0, 5.0);
         let plan = plan_heading(Vec2::ZERO, 0.0, &[&o], &params(), None);
-        assert_eq!(
-            plan.decision,
-            Decision::Bypass {
-                side: Side::Left,
-                merged: false
-            }
-        );
+        assert_eq!(plan.decision, Decision::Bypass { side: Side::Left, merged: false });
         assert!(plan.heading > 0.0 && plan.heading < 0.5, "{plan:?}");
         // The new path clears the obstacle by at least safe_dist / 2.
         let along = segment_hull_distance(Vec2::ZERO, unit(plan.heading) * 60.0, &o);
@@ -322,9 +230,6 @@ mod tests {
     #[test]
     fn an_obstacle_beside_the_path_changes_nothing() {
         let o = square(40.0, 12.0, 5.0);
-        assert_eq!(
-            plan_heading(Vec2::ZERO, 0.0, &[&o], &params(), None).decision,
-            Decision::Clear
-        );
+        assert_eq!(plan_heading(Vec2::ZERO, 0.0, &[&o], &params(), None).decision, Decision::Clear);
     }
 }

@@ -32,11 +32,7 @@ pub const SIDE_MEMORY_TICKS: u32 = 100;
 
 impl Default for AvoidanceState {
     fn default() -> Self {
-        Self {
-            decision: Decision::Clear,
-            side: None,
-            clear_ticks: 0,
-        }
+        Self { decision: Decision::Clear, side: None, clear_ticks: 0 }
     }
 }
 
@@ -56,6 +52,20 @@ pub struct AvoidSettings {
     pub horizon_m: f32,
     /// Obstacles beyond this are ignored, m (the sensor's range).
     pub detection_range_m: f32,
+    /// A moving obstacle is avoided as the area it sweeps over this long, s.
+    pub prediction_s: f32,
+}
+
+/// The hull of a moving obstacle swept over `prediction_s` (its hull unchanged when static).
+pub fn swept_hull(hull: &[glam::Vec2], velocity: Option<glam::Vec2>, prediction_s: f32) -> Vec<glam::Vec2> {
+    match velocity {
+        Some(v) if v.length_squared() > 1e-6 => {
+            let ahead = v * prediction_s;
+            let pts: Vec<glam::Vec2> = hull.iter().copied().chain(hull.iter().map(|p| *p + ahead)).collect();
+            crate::geometry::convex_hull(&pts)
+        }
+        _ => hull.to_vec(),
+    }
 }
 
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader
@@ -65,73 +75,34 @@ pub fn steer_agents(
     destination: Res<Destination>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
-    mut agents: Query<(
-        &AgentId,
-        &Pose,
-        &Mode,
-        &ObstacleMap,
-        Option<(&Reference, &LeaderEstimate)>,
-        &mut Steering,
-        &mut AvoidanceState,
-    )>,
+    mut agents: Query<(&AgentId, &Pose, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering, &mut AvoidanceState)>,
     mut changes: MessageWriter<AvoidanceChanged>,
 ) {
     for (id, pose, mode, map, follow, mut steering, mut state) in &mut agents {
         let to_destination = (destination.current - pose.position).length();
         let (velocity, reach) = match (mode, follow) {
-            (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => (
-                keeping_velocity(
-                    pose.position,
-                    reference.position,
-                    leader.velocity,
-                    swarm.slot_gain,
-                    swarm.max_speed,
-                ),
-                settings.horizon_m,
-            ),
+            (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
+                (keeping_velocity(pose.position, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
+            }
             _ => (
-                homing_velocity(
-                    pose.position,
-                    destination.current,
-                    swarm.cruise_speed,
-                    swarm.arrival_radius,
-                ),
+                homing_velocity(pose.position, destination.current, swarm.cruise_speed, swarm.arrival_radius),
                 settings.horizon_m.min(to_destination),
             ),
         };
         let speed = velocity.length();
-        let desired = if speed > 1e-3 {
-            velocity.y.atan2(velocity.x)
-        } else {
-            pose.heading
-        };
+        let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
         let plan = if speed > 1e-3 && !map.obstacles.is_empty() {
-            let hulls: Vec<&[glam::Vec2]> =
-                map.obstacles.iter().map(|o| o.hull.as_slice()).collect();
-            let params = AvoidParams {
-                safe_distance_m: swarm.safe_distance,
-                reach_m: reach,
-                detection_range_m: settings.detection_range_m,
-            };
+            let swept: Vec<Vec<glam::Vec2>> = map.obstacles.iter().map(|o| swept_hull(&o.hull, o.velocity, settings.prediction_s)).collect();
+            let hulls: Vec<&[glam::Vec2]> = swept.iter().map(Vec::as_slice).collect();
+            let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
             plan_heading(pose.position, desired, &hulls, &params, state.side)
         } else {
-            super::Plan {
-                heading: desired,
-                decision: Decision::Clear,
-            }
+            super::Plan { heading: desired, decision: Decision::Clear }
         };
         if plan.decision.is_avoiding() != state.decision.is_avoiding() {
-            changes.write(AvoidanceChanged {
-                agent: *id,
-                decision: plan.decision,
-                sensing: mode.is_high_conscious() || *mode == Mode::Leader,
-            });
+            changes.write(AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader });
         }
-        state.clear_ticks = if plan.decision.is_avoiding() {
-            0
-        } else {
-            state.clear_ticks.saturating_add(1)
-        };
+        state.clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
         state.side = match plan.decision {
             Decision::Bypass { side, .. } | Decision::Gap { side } => Some(side),
             Decision::Clear if state.clear_ticks >= SIDE_MEMORY_TICKS => None,
@@ -141,16 +112,11 @@ pub fn steer_agents(
         // While bypassing, fly the part of the desired velocity that lies along the new heading,
         // but at least half the cruise speed so the manoeuvre makes progress.
         let speed = if plan.decision.is_avoiding() {
-            velocity
-                .dot(crate::geometry::unit(plan.heading))
-                .clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
+            velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
         } else {
             speed
         };
-        *steering = Steering {
-            heading: plan.heading,
-            speed,
-        };
+        *steering = Steering { heading: plan.heading, speed };
     }
 }
 

@@ -6,6 +6,8 @@ mod systems;
 
 pub use systems::{CommsPlugin, broadcast_leader_state, deliver_broadcasts};
 
+use bevy_ecs::resource::Resource;
+
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
@@ -27,14 +29,13 @@ pub struct Radio {
 impl Radio {
     /// Time on air of a `payload_bytes` message split into frames, s.
     pub fn airtime_s(&self, payload_bytes: u32) -> f64 {
-        let frames = payload_bytes
-            .div_ceil(self.frame_payload_bytes.max(1))
-            .max(1);
+        let frames = payload_bytes.div_ceil(self.frame_payload_bytes.max(1)).max(1);
         f64::from(payload_bytes + frames * self.frame_overhead_bytes) * 8.0 / self.data_rate_bps
     }
 }
 
-/// What a radio has sent. Written by `broadcast_leader_state`; read by energy accounting.
+/// What a radio has sent and heard. Written in the Broadcast and CrossCheck stages; read by
+/// energy accounting.
 #[derive(Component, Debug, Clone, Default)]
 pub struct RadioLedger {
     /// Total transmit time, s.
@@ -42,6 +43,45 @@ pub struct RadioLedger {
     pub messages_sent: u64,
     pub bytes_sent: u64,
     pub messages_heard: u64,
+    /// Messages in range but lost to the channel.
+    pub messages_lost: u64,
+}
+
+impl RadioLedger {
+    /// Counts one transmission of `bytes` on `radio`.
+    pub fn send(&mut self, radio: &Radio, bytes: u32) {
+        self.tx_airtime_s += radio.airtime_s(bytes);
+        self.messages_sent += 1;
+        self.bytes_sent += u64::from(bytes);
+    }
+}
+
+/// A radio's loss stream (seed, agent id, `Purpose::RadioLoss`): one draw per message it could
+/// receive, whatever the loss probability, so changing it never shifts other draws.
+#[derive(Component)]
+pub struct LossRng(pub rand_chacha::ChaCha8Rng);
+
+/// Channel parameters and scripted silences. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct Channel {
+    /// Probability that one message is lost (Algorithm 4).
+    pub loss_probability: f64,
+    /// (agent id, from s, to s): that agent's radio sends nothing meanwhile.
+    pub silences: Vec<(AgentId, f64, f64)>,
+}
+
+impl Channel {
+    /// Whether `agent`'s radio is silenced at `t_s`.
+    pub fn is_silent(&self, agent: AgentId, t_s: f64) -> bool {
+        self.silences.iter().any(|&(a, from, to)| a == agent && t_s >= from && t_s < to)
+    }
+
+    /// Draws whether a message in range is lost.
+    pub fn lost(&self, rng: &mut LossRng) -> bool {
+        use rand::RngExt;
+        let u: f64 = rng.0.random();
+        u < self.loss_probability
+    }
 }
 
 /// The latest broadcast this radio heard. Written by `deliver_broadcasts` (Broadcast).
@@ -71,9 +111,9 @@ pub struct LeaderBroadcast {
 
 impl LeaderBroadcast {
     /// Header (id, sequence, time: 12 B), pose (12 B), velocity (8 B), count (1 B), and per
-    /// detection three edges of (range, bearing) as f32 plus a point count (26 B).
+    /// detection three edges of (range, bearing) as f32, a point count, a track id and flags (29 B).
     pub fn payload_bytes(detections: usize) -> u32 {
-        33 + 26 * detections as u32
+        33 + 29 * detections as u32
     }
 }
 

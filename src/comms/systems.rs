@@ -2,16 +2,18 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{Airwaves, Inbox, LeaderBroadcast, Radio, RadioLedger};
+use super::{Airwaves, Channel, Inbox, LeaderBroadcast, LossRng, Radio, RadioLedger};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::FormationSlot;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::Detections;
 use crate::time::SimClock;
 
-/// Each leader puts its pose, velocity and fresh detections on the air and pays the airtime.
+/// Each leader whose radio is not silenced puts its pose, velocity and fresh detections on the
+/// air and pays the airtime.
 pub fn broadcast_leader_state(
     clock: Res<SimClock>,
+    channel: Res<Channel>,
     mut air: ResMut<Airwaves>,
     leaders: Query<(Entity, &AgentId, &Role, &Pose, &Velocity, &Devices)>,
     detections: Query<&Detections>,
@@ -20,14 +22,9 @@ pub fn broadcast_leader_state(
     air.broadcasts.clear();
     let mut sent: Vec<LeaderBroadcast> = leaders
         .iter()
-        .filter(|(_, _, role, ..)| **role == Role::Leader)
+        .filter(|(_, id, role, ..)| **role == Role::Leader && !channel.is_silent(**id, clock.t_s))
         .map(|(entity, id, _, pose, vel, devices)| {
-            let list = detections
-                .get(devices.sensor)
-                .ok()
-                .filter(|d| d.tick == Some(clock.tick))
-                .map(|d| d.list.clone())
-                .unwrap_or_default();
+            let list = detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)).map(|d| d.list.clone()).unwrap_or_default();
             LeaderBroadcast {
                 from: *id,
                 from_entity: entity,
@@ -41,39 +38,37 @@ pub fn broadcast_leader_state(
         .collect();
     sent.sort_by_key(|b| b.from);
     for b in &sent {
-        let Ok((_, devices)) = leaders.get(b.from_entity).map(|l| (l.0, *l.5)) else {
-            continue;
-        };
+        let Ok((.., devices)) = leaders.get(b.from_entity) else { continue };
         if let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) {
-            ledger.tx_airtime_s += radio.airtime_s(b.bytes);
-            ledger.messages_sent += 1;
-            ledger.bytes_sent += u64::from(b.bytes);
+            ledger.send(radio, b.bytes);
         }
     }
     air.broadcasts = sent;
 }
 
-/// The ideal medium: a follower hears its own leader's broadcast when within the range of
-/// both radios.
+/// The medium: a follower hears its own leader's broadcast when within the range of both
+/// radios and the channel does not lose it (one loss draw per message in range).
 pub fn deliver_broadcasts(
     clock: Res<SimClock>,
+    channel: Res<Channel>,
     air: Res<Airwaves>,
     followers: Query<(&Pose, &FormationSlot, &Devices)>,
     leader_radios: Query<&Devices>,
-    mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger)>,
+    mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger, &mut LossRng)>,
 ) {
     for (pose, slot, devices) in &followers {
-        let heard = air.from_leader(slot.leader).filter(|&i| {
+        let in_range = air.from_leader(slot.leader).filter(|&i| {
             let b = &air.broadcasts[i];
-            let tx_range = leader_radios
-                .get(b.from_entity)
-                .ok()
-                .and_then(|d| radios.get(d.radio).ok())
-                .map_or(0.0, |(r, _, _)| r.range_m);
-            let rx_range = radios.get(devices.radio).map_or(0.0, |(r, _, _)| r.range_m);
+            let tx_range = leader_radios.get(b.from_entity).ok().and_then(|d| radios.get(d.radio).ok()).map_or(0.0, |(r, ..)| r.range_m);
+            let rx_range = radios.get(devices.radio).map_or(0.0, |(r, ..)| r.range_m);
             pose.position.distance(b.position) <= tx_range.min(rx_range)
         });
-        if let Ok((_, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
+        if let Ok((_, mut inbox, mut ledger, mut rng)) = radios.get_mut(devices.radio) {
+            let heard = in_range.filter(|_| {
+                let lost = channel.lost(&mut rng);
+                ledger.messages_lost += u64::from(lost);
+                !lost
+            });
             inbox.this_tick = heard;
             if heard.is_some() {
                 inbox.last_heard_s = Some(clock.t_s);
@@ -89,10 +84,7 @@ pub struct CommsPlugin;
 impl SimPlugin for CommsPlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         world.init_resource::<Airwaves>();
-        schedule.add_systems(
-            (broadcast_leader_state, deliver_broadcasts)
-                .chain()
-                .in_set(SimSystems::Broadcast),
-        );
+        world.init_resource::<Channel>();
+        schedule.add_systems((broadcast_leader_state, deliver_broadcasts).chain().in_set(SimSystems::Broadcast));
     }
 }

@@ -45,12 +45,7 @@ pub struct EnergyMwh {
 impl std::ops::Add for EnergyMwh {
     type Output = EnergyMwh;
     fn add(self, o: EnergyMwh) -> EnergyMwh {
-        EnergyMwh {
-            sensor: self.sensor + o.sensor,
-            compute: self.compute + o.compute,
-            radio: self.radio + o.radio,
-            total: self.total + o.total,
-        }
+        EnergyMwh { sensor: self.sensor + o.sensor, compute: self.compute + o.compute, radio: self.radio + o.radio, total: self.total + o.total }
     }
 }
 
@@ -63,42 +58,27 @@ impl EnergyLedger {
         let t = self.ticks as f64 * dt_s;
         let sensor = power.sensor_w * self.sensor_on_ticks as f64 * dt_s / J_PER_MWH;
         let active = self.compute_active_ticks as f64 * dt_s;
-        let compute =
-            (power.compute_active_w * active + power.compute_idle_w * (t - active)) / J_PER_MWH;
+        let compute = (power.compute_active_w * active + power.compute_idle_w * (t - active)) / J_PER_MWH;
         let tx = tx_airtime_s.min(t);
         let radio = (power.radio_tx_w * tx + power.radio_rx_w * (t - tx)) / J_PER_MWH;
-        EnergyMwh {
-            sensor,
-            compute,
-            radio,
-            total: sensor + compute + radio,
-        }
+        EnergyMwh { sensor, compute, radio, total: sensor + compute + radio }
     }
 }
 
 /// Counts this tick into each agent's ledger: sensor on, compute active (sensor on or not
 /// following), high-conscious.
-pub fn account_energy(
-    mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>,
-    sensors: Query<&SensorState>,
-) {
+pub fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, sensors: Query<&SensorState>) {
     for (mode, devices, mut ledger) in &mut agents {
         let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         ledger.ticks += 1;
         ledger.sensor_on_ticks += u64::from(sensor_on);
-        ledger.compute_active_ticks +=
-            u64::from(sensor_on || *mode == Mode::Leader || mode.is_high_conscious());
+        ledger.compute_active_ticks += u64::from(sensor_on || *mode == Mode::Leader || mode.is_high_conscious());
         ledger.high_conscious_ticks += u64::from(mode.is_high_conscious());
     }
 }
 
 /// An agent's energy so far from the world (used by telemetry and the summary).
-pub fn agent_energy(
-    clock: &SimClock,
-    ledger: &EnergyLedger,
-    power: &PowerProfile,
-    radio: Option<&RadioLedger>,
-) -> EnergyMwh {
+pub fn agent_energy(clock: &SimClock, ledger: &EnergyLedger, power: &PowerProfile, radio: Option<&RadioLedger>) -> EnergyMwh {
     ledger.energy(power, clock.dt_s, radio.map_or(0.0, |r| r.tx_airtime_s))
 }
 
@@ -118,20 +98,9 @@ mod tests {
 
     #[test]
     fn paper_sensor_energy_for_450_s_at_8_w_is_1000_mwh() {
-        let p = PowerProfile {
-            sensor_w: 8.0,
-            compute_active_w: 2.4,
-            compute_idle_w: 1.4,
-            radio_tx_w: 0.71,
-            radio_rx_w: 0.182,
-            battery_mwh: 45_000.0,
-        };
-        let l = EnergyLedger {
-            ticks: 4500,
-            sensor_on_ticks: 4500,
-            compute_active_ticks: 0,
-            high_conscious_ticks: 0,
-        };
+        let p =
+            PowerProfile { sensor_w: 8.0, compute_active_w: 2.4, compute_idle_w: 1.4, radio_tx_w: 0.71, radio_rx_w: 0.182, battery_mwh: 45_000.0 };
+        let l = EnergyLedger { ticks: 4500, sensor_on_ticks: 4500, compute_active_ticks: 0, high_conscious_ticks: 0 };
         let e = l.energy(&p, 0.1, 0.0);
         assert!((e.sensor - 1000.0).abs() < 1e-9);
         assert!((e.compute - 1.4 * 450.0 / 3.6).abs() < 1e-9);
@@ -140,14 +109,7 @@ mod tests {
 
     #[test]
     fn xbee_airtime_counts_frame_overhead() {
-        let r = Radio {
-            range_m: 100.0,
-            tx_w: 0.71,
-            rx_w: 0.182,
-            data_rate_bps: 250_000.0,
-            frame_payload_bytes: 100,
-            frame_overhead_bytes: 19,
-        };
+        let r = Radio { range_m: 100.0, tx_w: 0.71, rx_w: 0.182, data_rate_bps: 250_000.0, frame_payload_bytes: 100, frame_overhead_bytes: 19 };
         // 150 B payload → 2 frames → 188 B on air → 6.016 ms.
         assert!((r.airtime_s(150) - 188.0 * 8.0 / 250_000.0).abs() < 1e-12);
     }

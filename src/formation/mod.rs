@@ -24,9 +24,7 @@ pub fn slot_offsets(formation: &FormationSpec, followers: usize) -> Vec<Vec2> {
             let rank = (k / 2 + 1) as f32;
             let side = if k % 2 == 0 { 1.0 } else { -1.0 };
             match formation {
-                FormationSpec::V { back_m, lateral_m } => {
-                    Vec2::new(-rank * back_m, side * rank * lateral_m)
-                }
+                FormationSpec::V { back_m, lateral_m } => Vec2::new(-rank * back_m, side * rank * lateral_m),
                 FormationSpec::Line { spacing_m } => Vec2::new(0.0, side * rank * spacing_m),
             }
         })
@@ -39,61 +37,25 @@ mod tests {
 
     #[test]
     fn v_puts_agent_2_left_and_agent_3_right() {
-        let s = slot_offsets(
-            &FormationSpec::V {
-                back_m: 20.0,
-                lateral_m: 15.0,
-            },
-            4,
-        );
-        assert_eq!(
-            s,
-            vec![
-                Vec2::new(-20.0, 15.0),
-                Vec2::new(-20.0, -15.0),
-                Vec2::new(-40.0, 30.0),
-                Vec2::new(-40.0, -30.0)
-            ]
-        );
+        let s = slot_offsets(&FormationSpec::V { back_m: 20.0, lateral_m: 15.0 }, 4);
+        assert_eq!(s, vec![Vec2::new(-20.0, 15.0), Vec2::new(-20.0, -15.0), Vec2::new(-40.0, 30.0), Vec2::new(-40.0, -30.0)]);
     }
 
     #[test]
     fn line_alternates_sides() {
         let s = slot_offsets(&FormationSpec::Line { spacing_m: 5.0 }, 3);
-        assert_eq!(
-            s,
-            vec![
-                Vec2::new(0.0, 5.0),
-                Vec2::new(0.0, -5.0),
-                Vec2::new(0.0, 10.0)
-            ]
-        );
+        assert_eq!(s, vec![Vec2::new(0.0, 5.0), Vec2::new(0.0, -5.0), Vec2::new(0.0, 10.0)]);
     }
 }
 
 /// Slot keeping: the leader's velocity fed forward plus a proportional pull to the slot,
 /// limited to `max_speed` (m/s). `reference` is the slot in world frame.
-pub fn keeping_velocity(
-    position: Vec2,
-    reference: Vec2,
-    leader_velocity: Vec2,
-    gain_per_s: f32,
-    max_speed: f32,
-) -> Vec2 {
+pub fn keeping_velocity(position: Vec2, reference: Vec2, leader_velocity: Vec2, gain_per_s: f32, max_speed: f32) -> Vec2 {
     (leader_velocity + (reference - position) * gain_per_s).clamp_length_max(max_speed)
 }
 
 /// Straight to `destination` at `cruise_speed`, stopping within `arrival_radius` (m).
-pub fn homing_velocity(
-    position: Vec2,
-    destination: Vec2,
-    cruise_speed: f32,
-    arrival_radius: f32,
-) -> Vec2 {
+pub fn homing_velocity(position: Vec2, destination: Vec2, cruise_speed: f32, arrival_radius: f32) -> Vec2 {
     let to = destination - position;
-    if to.length() <= arrival_radius {
-        Vec2::ZERO
-    } else {
-        to.normalize() * cruise_speed
-    }
+    if to.length() <= arrival_radius { Vec2::ZERO } else { to.normalize() * cruise_speed }
 }

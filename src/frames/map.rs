@@ -1,6 +1,10 @@
 //! An agent's obstacle map: world-frame convex hulls of the edge points it has seen or been
 //! told about (the paper's "previous translational readings"). It lets a follower keep avoiding
 //! an obstacle after it has left the leader's ±30° field of view.
+//!
+//! Static obstacles accumulate: each observation extends the hull it touches. A moving obstacle
+//! is one entry per track, replaced by each observation and carrying its velocity, so it never
+//! smears along its path.
 
 use glam::Vec2;
 
@@ -13,6 +17,13 @@ pub const MAX_MAPPED_OBSTACLES: usize = 16;
 /// Observations closer than this to a mapped obstacle extend it rather than add one, m.
 pub const ASSOCIATION_M: f32 = 1.5;
 
+/// Whose track an observation belongs to: the agent's own tracker or its leader's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackKey {
+    Own(u32),
+    Leader(u32),
+}
+
 /// One obstacle as an agent believes it to be.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MappedObstacle {
@@ -20,6 +31,10 @@ pub struct MappedObstacle {
     pub hull: Vec<Vec2>,
     /// When it was last observed, s.
     pub last_seen_s: f64,
+    /// The track of the latest observation.
+    pub track: Option<TrackKey>,
+    /// Velocity of a moving obstacle, m/s; `None` for a static one.
+    pub velocity: Option<Vec2>,
 }
 
 /// Everything an agent believes about obstacles. Written in the Translate stage only.
@@ -29,9 +44,9 @@ pub struct ObstacleMap {
 }
 
 impl ObstacleMap {
-    /// Adds the world points of one detection: merged with every mapped obstacle within
-    /// `ASSOCIATION_M`, or added as a new one.
-    pub fn observe(&mut self, points: &[Vec2], t_s: f64) {
+    /// Adds the world points of one static detection: merged with every static mapped obstacle
+    /// within `ASSOCIATION_M`, or added as a new one.
+    pub fn observe(&mut self, points: &[Vec2], t_s: f64, track: Option<TrackKey>) {
         let fresh = convex_hull(points);
         if fresh.is_empty() {
             return;
@@ -39,7 +54,7 @@ impl ObstacleMap {
         let mut merged_points = fresh.clone();
         let mut keep = Vec::with_capacity(self.obstacles.len() + 1);
         for o in self.obstacles.drain(..) {
-            if hull_hull_distance(&o.hull, &fresh) <= ASSOCIATION_M {
+            if o.velocity.is_none() && hull_hull_distance(&o.hull, &fresh) <= ASSOCIATION_M {
                 merged_points.extend_from_slice(&o.hull);
             } else {
                 keep.push(o);
@@ -47,22 +62,36 @@ impl ObstacleMap {
         }
         let mut hull = convex_hull(&merged_points);
         simplify(&mut hull);
-        keep.push(MappedObstacle {
-            hull,
-            last_seen_s: t_s,
-        });
-        if keep.len() > MAX_MAPPED_OBSTACLES {
-            let oldest = (0..keep.len())
-                .min_by(|&a, &b| keep[a].last_seen_s.total_cmp(&keep[b].last_seen_s))
-                .unwrap_or(0);
-            keep.remove(oldest);
-        }
+        keep.push(MappedObstacle { hull, last_seen_s: t_s, track, velocity: None });
         self.obstacles = keep;
+        self.cap();
     }
 
-    /// Forgets obstacles last seen before `t_s`.
-    pub fn forget_before(&mut self, t_s: f64) {
-        self.obstacles.retain(|o| o.last_seen_s >= t_s);
+    /// Replaces the entry of a moving track with this observation. A static entry last
+    /// extended by the same track is dropped: that obstacle has started to move.
+    pub fn observe_moving(&mut self, points: &[Vec2], t_s: f64, track: TrackKey, velocity: Vec2) {
+        let mut hull = convex_hull(points);
+        if hull.is_empty() {
+            return;
+        }
+        simplify(&mut hull);
+        self.obstacles.retain(|o| o.track != Some(track));
+        self.obstacles.push(MappedObstacle { hull, last_seen_s: t_s, track: Some(track), velocity: Some(velocity) });
+        self.cap();
+    }
+
+    fn cap(&mut self) {
+        while self.obstacles.len() > MAX_MAPPED_OBSTACLES {
+            let oldest =
+                (0..self.obstacles.len()).min_by(|&a, &b| self.obstacles[a].last_seen_s.total_cmp(&self.obstacles[b].last_seen_s)).unwrap_or(0);
+            self.obstacles.remove(oldest);
+        }
+    }
+
+    /// Forgets static obstacles last seen before `static_before_s` and moving ones last seen
+    /// before `moving_before_s`.
+    pub fn forget_before(&mut self, static_before_s: f64, moving_before_s: f64) {
+        self.obstacles.retain(|o| o.last_seen_s >= if o.velocity.is_some() { moving_before_s } else { static_before_s });
     }
 }
 
@@ -74,9 +103,7 @@ fn simplify(hull: &mut Vec<Vec2>) {
             let (a, b, c) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
             ((b - a).perp_dot(c - a)).abs()
         };
-        let drop = (0..n)
-            .min_by(|&i, &j| area(i).total_cmp(&area(j)))
-            .unwrap_or(0);
+        let drop = (0..n).min_by(|&i, &j| area(i).total_cmp(&area(j))).unwrap_or(0);
         hull.remove(drop);
     }
 }
@@ -88,28 +115,29 @@ mod tests {
     #[test]
     fn nearby_observations_grow_one_obstacle_far_ones_add_another() {
         let mut map = ObstacleMap::default();
-        map.observe(
-            &[
-                Vec2::new(0.0, 0.0),
-                Vec2::new(0.0, 2.0),
-                Vec2::new(0.0, 4.0),
-            ],
-            1.0,
-        );
-        map.observe(
-            &[
-                Vec2::new(0.5, 4.0),
-                Vec2::new(2.0, 4.5),
-                Vec2::new(4.0, 4.5),
-            ],
-            2.0,
-        );
+        map.observe(&[Vec2::new(0.0, 0.0), Vec2::new(0.0, 2.0), Vec2::new(0.0, 4.0)], 1.0, None);
+        map.observe(&[Vec2::new(0.5, 4.0), Vec2::new(2.0, 4.5), Vec2::new(4.0, 4.5)], 2.0, None);
         assert_eq!(map.obstacles.len(), 1);
         assert!(map.obstacles[0].hull.len() >= 3);
-        map.observe(&[Vec2::new(40.0, 0.0), Vec2::new(41.0, 1.0)], 3.0);
+        map.observe(&[Vec2::new(40.0, 0.0), Vec2::new(41.0, 1.0)], 3.0, None);
         assert_eq!(map.obstacles.len(), 2);
-        map.forget_before(2.5);
+        map.forget_before(2.5, 2.5);
         assert_eq!(map.obstacles.len(), 1);
         assert_eq!(map.obstacles[0].last_seen_s, 3.0);
+    }
+
+    #[test]
+    fn a_moving_track_is_replaced_not_smeared() {
+        let mut map = ObstacleMap::default();
+        let key = TrackKey::Leader(7);
+        map.observe(&[Vec2::new(50.0, 0.0), Vec2::new(50.0, 4.0)], 0.0, Some(key));
+        for k in 1..20 {
+            let x = 50.0 - k as f32;
+            map.observe_moving(&[Vec2::new(x, 0.0), Vec2::new(x, 4.0), Vec2::new(x + 1.0, 2.0)], k as f64, key, Vec2::new(-1.0, 0.0));
+        }
+        assert_eq!(map.obstacles.len(), 1, "the static belief of track 7 is gone");
+        let o = &map.obstacles[0];
+        assert_eq!(o.velocity, Some(Vec2::new(-1.0, 0.0)));
+        assert!(o.hull.iter().all(|v| v.x <= 32.0 && v.x >= 31.0), "{:?}", o.hull);
     }
 }

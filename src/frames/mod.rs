@@ -1,16 +1,17 @@
 //! Translational coordinates (paper Fig. 2): a detection in the leader's frame becomes the same
-//! obstacle edge in a follower's frame; and every agent's obstacle map, fed by translated
-//! detections (low-conscious) or by its own sensor (high-conscious).
+//! obstacle edge in a follower's frame; each follower's estimate of the reported obstacles'
+//! motion; and every agent's obstacle map, fed by translated detections (low-conscious) or by
+//! its own sensor (high-conscious).
 
 mod map;
+mod motion;
 mod systems;
 mod translate;
 
-pub use map::{MappedObstacle, ObstacleMap};
+pub use map::{MappedObstacle, ObstacleMap, TrackKey};
+pub use motion::{MotionTrack, ObstacleMotion};
 pub use systems::{
-    FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, detection_points,
-    forget_stale_obstacles, map_own_detections, translate_detections,
+    FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, detection_points, forget_stale_obstacles, map_own_detections,
+    translate_detections,
 };
-pub use translate::{
-    TranslatedDetection, edge_to_world, translate_detection, translate_edge, world_to_edge,
-};
+pub use translate::{TranslatedDetection, edge_to_world, translate_detection, translate_edge, world_to_edge};

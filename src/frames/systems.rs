@@ -3,14 +3,14 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{ObstacleMap, TranslatedDetection, edge_to_world, translate_detection};
+use super::{ObstacleMap, ObstacleMotion, TrackKey, TranslatedDetection, edge_to_world, translate_detection};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox};
 use crate::formation::FormationSlot;
 use crate::geometry::rotate;
 use crate::scenario::AvoidanceSpec;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::sensing::{Detections, Edge, SensorState};
+use crate::sensing::{Detections, Edge, SensorState, Tracks};
 use crate::time::SimClock;
 
 /// The leader as a follower last heard it. Written by `translate_detections`.
@@ -37,11 +37,51 @@ pub struct Reference {
 pub struct TranslatedDetections {
     pub tick: Option<u64>,
     pub list: Vec<TranslatedDetection>,
+    /// Whether the leader's broadcast reported any moving obstacle.
+    pub any_moving: bool,
 }
 
-/// Followers that heard their leader translate its detections into their own frame and move
-/// their reference to their slot. A follower whose sensor is off (low-conscious) maps the
-/// translated edges — offline, without sensing.
+/// How obstacles are mapped. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct MapMemory {
+    /// How long a static mapped obstacle is remembered, s.
+    pub memory_s: f64,
+    /// How long a moving one is, s.
+    pub moving_memory_s: f64,
+    /// Assumed depth of an obstacle behind its seen edges, m.
+    pub shadow_depth_m: f32,
+}
+
+impl From<&AvoidanceSpec> for MapMemory {
+    fn from(a: &AvoidanceSpec) -> Self {
+        Self { memory_s: f64::from(a.memory_s), moving_memory_s: 2.0, shadow_depth_m: a.shadow_depth_m }
+    }
+}
+
+impl MapMemory {
+    /// Maps one detection (right, nearest, left edges) seen from `pose` at time `t_s`: a moving
+    /// one (with its velocity) replaces its track's entry, a static one extends the map.
+    pub fn map_detection(&self, map: &mut ObstacleMap, pose: &Pose, edges: [Edge; 3], t_s: f64, track: TrackKey, velocity: Option<Vec2>) {
+        let points = detection_points(pose.position, pose.heading, edges, self.shadow_depth_m);
+        match velocity {
+            Some(v) => map.observe_moving(&points, t_s, track, v),
+            None => map.observe(&points, t_s, Some(track)),
+        }
+    }
+}
+
+/// The world points mapped for one detection seen from `origin` at `heading`: its right,
+/// nearest and left edges, and the two side edges pushed `shadow_depth_m` further along their
+/// rays (the obstacle's unseen back).
+pub fn detection_points(origin: Vec2, heading: f32, d: [Edge; 3], shadow_depth_m: f32) -> [Vec2; 5] {
+    let [right, nearest, left] = d;
+    let deeper = |e: Edge| Edge { range_m: e.range_m + shadow_depth_m, ..e };
+    [right, nearest, left, deeper(right), deeper(left)].map(|e| edge_to_world(origin, heading, e))
+}
+
+/// Followers that heard their leader translate its detections into their own frame, move
+/// their reference to their slot, and follow each reported obstacle's motion. A follower whose
+/// sensor is off (low-conscious) maps the translated edges — offline, without sensing.
 #[allow(clippy::type_complexity)]
 pub fn translate_detections(
     clock: Res<SimClock>,
@@ -56,117 +96,59 @@ pub fn translate_detections(
         &mut LeaderEstimate,
         &mut Reference,
         &mut TranslatedDetections,
+        &mut ObstacleMotion,
         &mut ObstacleMap,
     )>,
 ) {
-    for (pose, slot, devices, mut leader, mut reference, mut translated, mut map) in &mut followers
-    {
-        let Some(b) = inboxes
-            .get(devices.radio)
-            .ok()
-            .and_then(|i| i.this_tick)
-            .map(|i| &air.broadcasts[i])
-        else {
+    for (pose, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map) in &mut followers {
+        motion.forget_stale(clock.t_s);
+        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.broadcasts[i]) else {
             continue;
         };
-        *leader = LeaderEstimate {
-            position: b.position,
-            heading: b.heading,
-            velocity: b.velocity,
-            heard_s: Some(clock.t_s),
-        };
+        *leader = LeaderEstimate { position: b.position, heading: b.heading, velocity: b.velocity, heard_s: Some(clock.t_s) };
         reference.position = b.position + rotate(slot.offset, b.heading);
         translated.tick = Some(clock.tick);
+        translated.any_moving = b.detections.iter().any(|d| d.moving);
         translated.list.clear();
-        translated.list.extend(
-            b.detections.iter().map(|d| {
-                translate_detection(b.position, b.heading, d, pose.position, pose.heading)
-            }),
-        );
+        translated.list.extend(b.detections.iter().map(|d| translate_detection(b.position, b.heading, d, pose.position, pose.heading)));
         let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
-        if !sensing_itself {
-            for d in &translated.list {
-                memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s);
+        for d in &translated.list {
+            let right = edge_to_world(pose.position, pose.heading, d.right);
+            let left = edge_to_world(pose.position, pose.heading, d.left);
+            motion.record(d.track, (right + left) * 0.5, right.distance(left) * 0.5, d.moving, clock.t_s);
+            if !sensing_itself {
+                let velocity = d.moving.then(|| motion.moving_velocity(d.track).unwrap_or(Vec2::ZERO));
+                memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s, TrackKey::Leader(d.track), velocity);
             }
         }
     }
 }
 
-/// Agents whose sensor is on map their own fresh detections.
+/// Agents whose sensor is on map their own fresh detections, with their own tracker's motion.
 pub fn map_own_detections(
     clock: Res<SimClock>,
     memory: Res<MapMemory>,
-    sensors: Query<(&SensorState, &Detections)>,
+    sensors: Query<(&SensorState, &Detections, &Tracks)>,
     mut agents: Query<(&Pose, &Devices, &mut ObstacleMap)>,
 ) {
     for (pose, devices, mut map) in &mut agents {
-        let Ok((state, detections)) = sensors.get(devices.sensor) else {
-            continue;
-        };
+        let Ok((state, detections, tracks)) = sensors.get(devices.sensor) else { continue };
         if !state.on || detections.tick != Some(clock.tick) {
             continue;
         }
         for d in &detections.list {
-            memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s);
+            let velocity = d.moving.then(|| tracks.list.iter().find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
+            memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s, TrackKey::Own(d.track), velocity);
         }
     }
 }
 
-/// How obstacles are mapped. Inserted by `spawn`.
-#[derive(Resource, Debug, Clone, Copy)]
-pub struct MapMemory {
-    /// How long a mapped obstacle is remembered, s.
-    pub memory_s: f64,
-    /// Assumed depth of an obstacle behind its seen edges, m.
-    pub shadow_depth_m: f32,
-}
-
-impl From<&AvoidanceSpec> for MapMemory {
-    fn from(a: &AvoidanceSpec) -> Self {
-        Self {
-            memory_s: f64::from(a.memory_s),
-            shadow_depth_m: a.shadow_depth_m,
-        }
-    }
-}
-
-impl MapMemory {
-    /// Maps one detection (right, nearest, left edges) seen from `pose` at time `t_s`.
-    pub fn map_detection(&self, map: &mut ObstacleMap, pose: &Pose, edges: [Edge; 3], t_s: f64) {
-        map.observe(
-            &detection_points(pose.position, pose.heading, edges, self.shadow_depth_m),
-            t_s,
-        );
-    }
-}
-
-/// The world points mapped for one detection seen from `origin` at `heading`: its right,
-/// nearest and left edges, and the two side edges pushed `shadow_depth_m` further along their
-/// rays (the obstacle's unseen back).
-pub fn detection_points(
-    origin: Vec2,
-    heading: f32,
-    d: [Edge; 3],
-    shadow_depth_m: f32,
-) -> [Vec2; 5] {
-    let [right, nearest, left] = d;
-    let deeper = |e: Edge| Edge {
-        range_m: e.range_m + shadow_depth_m,
-        ..e
-    };
-    [right, nearest, left, deeper(right), deeper(left)].map(|e| edge_to_world(origin, heading, e))
-}
-
-/// Forgets obstacles not observed for `memory_s`.
-pub fn forget_stale_obstacles(
-    clock: Res<SimClock>,
-    memory: Res<MapMemory>,
-    mut maps: Query<&mut ObstacleMap>,
-) {
-    let cutoff = clock.t_s - memory.memory_s;
+/// Forgets static obstacles not observed for `memory_s` and moving ones for `moving_memory_s`.
+pub fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut maps: Query<&mut ObstacleMap>) {
+    let (static_cutoff, moving_cutoff) = (clock.t_s - memory.memory_s, clock.t_s - memory.moving_memory_s);
     for mut map in &mut maps {
-        if map.obstacles.iter().any(|o| o.last_seen_s < cutoff) {
-            map.forget_before(cutoff);
+        if map.obstacles.iter().any(|o| o.last_seen_s < if o.velocity.is_some() { moving_cutoff } else { static_cutoff }) {
+            map.forget_before(static_cutoff, moving_cutoff);
         }
     }
 }
@@ -176,14 +158,6 @@ pub struct FramesPlugin;
 
 impl SimPlugin for FramesPlugin {
     fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
-        schedule.add_systems(
-            (
-                translate_detections,
-                map_own_detections,
-                forget_stale_obstacles,
-            )
-                .chain()
-                .in_set(SimSystems::Translate),
-        );
+        schedule.add_systems((translate_detections, map_own_detections, forget_stale_obstacles).chain().in_set(SimSystems::Translate));
     }
 }

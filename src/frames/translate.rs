@@ -15,25 +15,12 @@ pub fn edge_to_world(origin: Vec2, heading: f32, edge: Edge) -> Vec2 {
 /// A world point as an edge (range, bearing) from `origin` at `heading`.
 pub fn world_to_edge(origin: Vec2, heading: f32, point: Vec2) -> Edge {
     let r = rotate(point - origin, -heading);
-    Edge {
-        range_m: r.length(),
-        bearing_rad: r.y.atan2(r.x),
-    }
+    Edge { range_m: r.length(), bearing_rad: r.y.atan2(r.x) }
 }
 
 /// The leader's edge as the follower computes it (paper `D_1L`, `φ_F1L`, …).
-pub fn translate_edge(
-    leader: Vec2,
-    leader_heading: f32,
-    edge: Edge,
-    follower: Vec2,
-    follower_heading: f32,
-) -> Edge {
-    world_to_edge(
-        follower,
-        follower_heading,
-        edge_to_world(leader, leader_heading, edge),
-    )
+pub fn translate_edge(leader: Vec2, leader_heading: f32, edge: Edge, follower: Vec2, follower_heading: f32) -> Edge {
+    world_to_edge(follower, follower_heading, edge_to_world(leader, leader_heading, edge))
 }
 
 /// A detection in a follower's frame: the paper's `d_ff` for one obstacle.
@@ -42,21 +29,26 @@ pub struct TranslatedDetection {
     pub right: Edge,
     pub left: Edge,
     pub nearest: Edge,
+    /// The leader's track id of the obstacle.
+    pub track: u32,
+    /// The leader found it moving.
+    pub moving: bool,
+    /// The leader's edge flags (an edge that is not the obstacle's own).
+    pub right_clipped: bool,
+    pub left_clipped: bool,
 }
 
 /// Translates all three edges of a leader-frame detection into the follower's frame.
-pub fn translate_detection(
-    leader: Vec2,
-    leader_heading: f32,
-    d: &Detection,
-    follower: Vec2,
-    follower_heading: f32,
-) -> TranslatedDetection {
+pub fn translate_detection(leader: Vec2, leader_heading: f32, d: &Detection, follower: Vec2, follower_heading: f32) -> TranslatedDetection {
     let t = |e| translate_edge(leader, leader_heading, e, follower, follower_heading);
     TranslatedDetection {
         right: t(d.right),
         left: t(d.left),
         nearest: t(d.nearest),
+        track: d.track,
+        moving: d.moving,
+        right_clipped: d.right_clipped,
+        left_clipped: d.left_clipped,
     }
 }
 
@@ -69,37 +61,19 @@ mod tests {
         // Leader at the origin heading north (+y) sees an edge 10 m dead ahead: (0, 10).
         // A follower at (10, 0) heading west (π): the edge is 10√2 away, 45° to its right.
         let leader_heading = std::f32::consts::FRAC_PI_2;
-        let edge = Edge {
-            range_m: 10.0,
-            bearing_rad: 0.0,
-        };
-        let f = translate_edge(
-            Vec2::ZERO,
-            leader_heading,
-            edge,
-            Vec2::new(10.0, 0.0),
-            std::f32::consts::PI,
-        );
+        let edge = Edge { range_m: 10.0, bearing_rad: 0.0 };
+        let f = translate_edge(Vec2::ZERO, leader_heading, edge, Vec2::new(10.0, 0.0), std::f32::consts::PI);
         assert!((f.range_m - 200f32.sqrt()).abs() < 1e-4, "{f:?}");
-        assert!(
-            (f.bearing_rad - (-std::f32::consts::FRAC_PI_4)).abs() < 1e-5,
-            "{f:?}"
-        );
+        assert!((f.bearing_rad - (-std::f32::consts::FRAC_PI_4)).abs() < 1e-5, "{f:?}");
     }
 
     #[test]
     fn three_four_five_triangle_from_a_v_slot() {
         // Leader at (0, 0) heading +x sees an edge at 5 m, bearing atan2(4, 3): the point (3, 4).
         // A follower 3 m behind on the left at (-3, 4), same heading, sees it 6 m dead ahead.
-        let edge = Edge {
-            range_m: 5.0,
-            bearing_rad: 4f32.atan2(3.0),
-        };
+        let edge = Edge { range_m: 5.0, bearing_rad: 4f32.atan2(3.0) };
         let f = translate_edge(Vec2::ZERO, 0.0, edge, Vec2::new(-3.0, 4.0), 0.0);
-        assert!(
-            (f.range_m - 6.0).abs() < 1e-5 && f.bearing_rad.abs() < 1e-5,
-            "{f:?}"
-        );
+        assert!((f.range_m - 6.0).abs() < 1e-5 && f.bearing_rad.abs() < 1e-5, "{f:?}");
         // And back: the follower's edge names the same world point.
         assert!(edge_to_world(Vec2::new(-3.0, 4.0), 0.0, f).distance(Vec2::new(3.0, 4.0)) < 1e-5);
     }

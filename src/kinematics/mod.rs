@@ -10,11 +10,7 @@ use crate::time::SimClock;
 
 /// Turns each agent toward its commanded heading by at most `max_turn_rate·dt`, slows it while
 /// the heading error exceeds 90° (a drone turns before it flies back), and integrates the pose.
-pub fn integrate_poses(
-    clock: Res<SimClock>,
-    swarm: Res<SwarmParams>,
-    mut agents: Query<(&Steering, &mut Pose, &mut Velocity)>,
-) {
+pub fn integrate_poses(clock: Res<SimClock>, swarm: Res<SwarmParams>, mut agents: Query<(&Steering, &mut Pose, &mut Velocity)>) {
     let dt = clock.dt_s as f32;
     let max_turn = swarm.max_turn_rate * dt;
     for (steering, mut pose, mut velocity) in &mut agents {

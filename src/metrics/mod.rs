@@ -31,12 +31,7 @@ pub struct SafetyLedger {
 
 impl Default for SafetyLedger {
     fn default() -> Self {
-        Self {
-            min_clearance_m: None,
-            min_separation_m: None,
-            collisions: 0,
-            agent_contacts: Vec::new(),
-        }
+        Self { min_clearance_m: None, min_separation_m: None, collisions: 0, agent_contacts: Vec::new() }
     }
 }
 
@@ -72,19 +67,13 @@ pub fn measure_safety(
             let now = c < touch;
             if now && !contact.0 {
                 ledger.collisions += 1;
-                collisions.write(Collision {
-                    agent: *id,
-                    other: None,
-                });
+                collisions.write(Collision { agent: *id, other: None });
             }
             contact.0 = now;
         } else {
             contact.0 = false;
         }
-        let cell = (
-            (pose.position.x / METRIC_RADIUS_M).floor() as i32,
-            (pose.position.y / METRIC_RADIUS_M).floor() as i32,
-        );
+        let cell = ((pose.position.x / METRIC_RADIUS_M).floor() as i32, (pose.position.y / METRIC_RADIUS_M).floor() as i32);
         cells.push((cell, id.0, pose.position));
     }
     cells.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -116,10 +105,7 @@ pub fn measure_safety(
     for &(a, b) in &contacts {
         if ledger.agent_contacts.binary_search(&(a, b)).is_err() {
             ledger.collisions += 1;
-            collisions.write(Collision {
-                agent: AgentId(a),
-                other: Some(AgentId(b)),
-            });
+            collisions.write(Collision { agent: AgentId(a), other: Some(AgentId(b)) });
         }
     }
     ledger.agent_contacts = contacts;
@@ -152,14 +138,7 @@ pub struct DeviationEnded {
 pub fn track_deviation(
     destination: Res<Destination>,
     tolerance: Res<RejoinTolerance>,
-    mut agents: Query<(
-        &AgentId,
-        &Role,
-        &Pose,
-        &AvoidanceState,
-        Option<&Reference>,
-        &mut DeviationLedger,
-    )>,
+    mut agents: Query<(&AgentId, &Role, &Pose, &AvoidanceState, Option<&Reference>, &mut DeviationLedger)>,
     mut ended: MessageWriter<DeviationEnded>,
 ) {
     for (id, role, pose, avoidance, reference, mut dev) in &mut agents {
@@ -180,10 +159,7 @@ pub fn track_deviation(
         dev.max_deviation_m = dev.max_deviation_m.max(off);
         if !avoiding && off <= tolerance.0 {
             dev.active = false;
-            ended.write(DeviationEnded {
-                agent: *id,
-                max_deviation_m: dev.max_deviation_m,
-            });
+            ended.write(DeviationEnded { agent: *id, max_deviation_m: dev.max_deviation_m });
         }
     }
 }
@@ -200,10 +176,6 @@ impl SimPlugin for MetricsPlugin {
         world.init_resource::<SafetyLedger>();
         bevy_ecs::message::MessageRegistry::register_message::<Collision>(world);
         bevy_ecs::message::MessageRegistry::register_message::<DeviationEnded>(world);
-        schedule.add_systems(
-            (measure_safety, track_deviation)
-                .chain()
-                .in_set(SimSystems::Account),
-        );
+        schedule.add_systems((measure_safety, track_deviation).chain().in_set(SimSystems::Account));
     }
 }

@@ -2,8 +2,9 @@
 //! the run's policy, and the leader-timeout fail-safe.
 
 mod systems;
+pub mod threat;
 
-pub use systems::{ModeParams, ModePlugin, apply_sensing_policy, update_leader_links};
+pub use systems::{AdaptState, ModeParams, ModePlugin, apply_sensing_policy, update_leader_links};
 
 use bevy_ecs::prelude::*;
 

@@ -2,13 +2,14 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{LeaderLink, Mode, ModeChanged, SensorSwitched};
-use crate::agent::{AgentId, Devices};
+use super::{LeaderLink, Mode, ModeChanged, SensorSwitched, threat};
+use crate::agent::{AgentId, Devices, Pose, SwarmParams, Velocity};
 use crate::comms::Inbox;
-use crate::frames::TranslatedDetections;
+use crate::cross_check::Dynamic;
+use crate::frames::{ObstacleMotion, TranslatedDetections};
 use crate::policy::Policy;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::sensing::SensorState;
+use crate::sensing::{RangingSensor, SensorState, Tracks};
 use crate::time::SimClock;
 
 /// Policy and fail-safe parameters. Inserted by `spawn`.
@@ -17,22 +18,22 @@ pub struct ModeParams {
     pub policy: Policy,
     /// Algorithm 5's `Timeout`, s.
     pub timeout_s: f64,
+    /// Quiet time before a high-conscious follower turns its sensor off, s.
+    pub release_s: f64,
+}
+
+/// Since when a high-conscious follower's own sensor has seen nothing moving in range.
+/// Written by `apply_sensing_policy`.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct AdaptState {
+    pub quiet_since_s: Option<f64>,
 }
 
 /// `Lead_is_Alive`: heard within `timeout_s` (Algorithm 5, lines 2 and 9). A follower that has
 /// never heard its leader counts from the start of the mission.
-pub fn update_leader_links(
-    clock: Res<SimClock>,
-    params: Res<ModeParams>,
-    inboxes: Query<&Inbox>,
-    mut links: Query<(&Devices, &mut LeaderLink)>,
-) {
+pub fn update_leader_links(clock: Res<SimClock>, params: Res<ModeParams>, inboxes: Query<&Inbox>, mut links: Query<(&Devices, &mut LeaderLink)>) {
     for (devices, mut link) in &mut links {
-        let last = inboxes
-            .get(devices.radio)
-            .ok()
-            .and_then(|i| i.last_heard_s)
-            .unwrap_or(0.0);
+        let last = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard_s).unwrap_or(0.0);
         let alive = clock.t_s - last <= params.timeout_s + 1e-9;
         if link.alive != alive {
             link.alive = alive;
@@ -40,63 +41,114 @@ pub fn update_leader_links(
     }
 }
 
+/// What the follower's own sensor shows: whether a tracked obstacle in range is moving, or too
+/// new for its motion to be known.
+fn own_sensor_busy(tracks: &Tracks, pose: &Pose, range_m: f32, t_s: f64) -> bool {
+    tracks.list.iter().any(|t| {
+        let seen_now = (t.latest.t_s - t_s).abs() < 1e-9;
+        let in_range = t.latest.points.iter().any(|p| p.distance(pose.position) <= range_m);
+        seen_now && in_range && (t.moving || !t.motion_known)
+    })
+}
+
 /// Sets each follower's mode and sensor from the policy:
 /// - `always-on`: sensor on, high-conscious, all mission;
 /// - `leader-triggered` (paper ref. [17]): sensor on while the leader's latest broadcast
 ///   carries any detection (an obstacle within range in its ±30° field of view);
-/// - `adaptive` (the paper): low-conscious with the sensor off; the threat test of Algorithm 6
-///   belongs to the dynamic-environment stage. In all three a dead leader link makes the
-///   follower its own leader with its sensor on (Algorithm 5, lines 8–11), and a link that
-///   comes back returns it to following with the sensor off (lines 3–6).
+/// - `adaptive` (the paper, Algorithms 2, 5, 6): a low-conscious follower whose `Dynamic` flag
+///   is set estimates each reported moving obstacle's closest approach; a threat whose
+///   distance to impact is within its sensor's range turns the sensor on (high-conscious). A
+///   high-conscious follower whose own sensor has seen no moving (or new) obstacle in range for
+///   `release_s` clears `Dynamic`, turns the sensor off and follows again. A low-conscious
+///   follower clears `Dynamic` when no moving obstacle it follows is in range.
+///
+/// Under every policy a dead leader link makes the follower its own leader with its sensor on
+/// (Algorithm 5, lines 8–11), and a link that comes back returns it to following (lines 3–6).
+#[allow(clippy::type_complexity)]
 pub fn apply_sensing_policy(
+    clock: Res<SimClock>,
     params: Res<ModeParams>,
+    swarm: Res<SwarmParams>,
     mut followers: Query<(
         &AgentId,
+        &Pose,
+        &Velocity,
         &LeaderLink,
         &Devices,
         &TranslatedDetections,
+        &ObstacleMotion,
+        &mut Dynamic,
+        &mut AdaptState,
         &mut Mode,
     )>,
-    mut sensors: Query<&mut SensorState>,
+    mut sensors: Query<(&mut SensorState, &RangingSensor, &Tracks)>,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
-    for (id, link, devices, translated, mut mode) in &mut followers {
-        let (next, sensor_on) = if !link.alive {
-            (Mode::SelfLeader, true)
+    for (id, pose, velocity, link, devices, translated, motion, mut dynamic, mut adapt, mut mode) in &mut followers {
+        let Ok((mut sensor, ranging, tracks)) = sensors.get_mut(devices.sensor) else { continue };
+        let range = ranging.range_m;
+        // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
+        // approach is a threat at a distance to impact within the sensor's range.
+        let threatened = dynamic.on
+            && motion.tracks.iter().filter(|m| m.moving).any(|m| {
+                m.velocity
+                    .and_then(|v| threat::threat(pose.position, velocity.0, m.position, v, m.radius, swarm.safe_distance))
+                    .is_some_and(|t| t.d_imp_m < range)
+            });
+        let next = if !link.alive {
+            Mode::SelfLeader
         } else {
             match params.policy {
-                Policy::AlwaysOn => (Mode::HighConscious, true),
+                Policy::AlwaysOn => Mode::HighConscious,
                 Policy::LeaderTriggered => {
-                    let leader_sees = !translated.list.is_empty();
-                    (
-                        if leader_sees {
+                    if translated.list.is_empty() {
+                        Mode::LowConscious
+                    } else {
+                        Mode::HighConscious
+                    }
+                }
+                Policy::Adaptive => match *mode {
+                    Mode::HighConscious if sensor.on => {
+                        if threatened || own_sensor_busy(tracks, pose, range, clock.t_s) {
+                            adapt.quiet_since_s = None;
                             Mode::HighConscious
                         } else {
+                            let since = *adapt.quiet_since_s.get_or_insert(clock.t_s);
+                            if clock.t_s - since >= params.release_s - 1e-9 {
+                                dynamic.on = false;
+                                Mode::LowConscious
+                            } else {
+                                Mode::HighConscious
+                            }
+                        }
+                    }
+                    _ if dynamic.on => {
+                        if threatened {
+                            adapt.quiet_since_s = None;
+                            Mode::HighConscious
+                        } else {
+                            // Algorithm 6, line 12, while following: nothing the leader reports
+                            // is moving, and nothing moving is in range.
+                            let moving_in_range = motion.tracks.iter().any(|m| m.moving && m.position.distance(pose.position) <= range);
+                            if !translated.any_moving && !moving_in_range {
+                                dynamic.on = false;
+                            }
                             Mode::LowConscious
-                        },
-                        leader_sees,
-                    )
-                }
-                Policy::Adaptive => (Mode::LowConscious, false),
+                        }
+                    }
+                    _ => Mode::LowConscious,
+                },
             }
         };
         if *mode != next {
-            mode_changes.write(ModeChanged {
-                agent: *id,
-                from: *mode,
-                to: next,
-            });
+            mode_changes.write(ModeChanged { agent: *id, from: *mode, to: next });
             *mode = next;
         }
-        if let Ok(mut sensor) = sensors.get_mut(devices.sensor) {
-            if sensor.on != sensor_on {
-                sensor.on = sensor_on;
-                switches.write(SensorSwitched {
-                    agent: *id,
-                    on: sensor_on,
-                });
-            }
+        let sensor_on = next != Mode::LowConscious;
+        if sensor.on != sensor_on {
+            sensor.on = sensor_on;
+            switches.write(SensorSwitched { agent: *id, on: sensor_on });
         }
     }
 }
@@ -108,10 +160,6 @@ impl SimPlugin for ModePlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         bevy_ecs::message::MessageRegistry::register_message::<ModeChanged>(world);
         bevy_ecs::message::MessageRegistry::register_message::<SensorSwitched>(world);
-        schedule.add_systems(
-            (update_leader_links, apply_sensing_policy)
-                .chain()
-                .in_set(SimSystems::Adapt),
-        );
+        schedule.add_systems((update_leader_links, apply_sensing_policy).chain().in_set(SimSystems::Adapt));
     }
 }

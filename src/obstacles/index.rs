@@ -22,11 +22,7 @@ pub struct ObstacleIndex {
 impl ObstacleIndex {
     /// Builds the index from shapes and poses (leaf `i` is obstacle `i`).
     pub fn new(shapes: Vec<SharedShape>, poses: Vec<Pose>) -> Self {
-        let aabbs: Vec<Aabb> = shapes
-            .iter()
-            .zip(&poses)
-            .map(|(s, p)| s.compute_aabb(p))
-            .collect();
+        let aabbs: Vec<Aabb> = shapes.iter().zip(&poses).map(|(s, p)| s.compute_aabb(p)).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);
         Self { shapes, poses, bvh }
     }
@@ -46,12 +42,7 @@ impl ObstacleIndex {
     }
 
     /// Same answer as [`cast_ray`](Self::cast_ray), testing every obstacle (reference for tests).
-    pub fn cast_ray_brute_force(
-        &self,
-        origin: Vec2,
-        dir: Vec2,
-        max_range_m: f32,
-    ) -> Option<(f32, u32)> {
+    pub fn cast_ray_brute_force(&self, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<(f32, u32)> {
         let ray = Ray::new(origin, dir);
         let mut best: Option<(f32, u32)> = None;
         for (i, (s, p)) in self.shapes.iter().zip(&self.poses).enumerate() {
@@ -70,10 +61,7 @@ impl ObstacleIndex {
         if self.shapes.is_empty() {
             return None;
         }
-        let probe = Aabb::new(
-            point - Vec2::splat(max_distance_m),
-            point + Vec2::splat(max_distance_m),
-        );
+        let probe = Aabb::new(point - Vec2::splat(max_distance_m), point + Vec2::splat(max_distance_m));
         self.bvh
             .intersect_aabb(&probe)
             .map(|leaf| {
@@ -89,12 +77,8 @@ impl ObstacleIndex {
 pub fn build_shape(spec: &ShapeSpec) -> Option<SharedShape> {
     match spec {
         ShapeSpec::Circle { radius_m } => Some(SharedShape::ball(*radius_m)),
-        ShapeSpec::Rectangle { width_m, height_m } => {
-            Some(SharedShape::cuboid(width_m / 2.0, height_m / 2.0))
-        }
-        ShapeSpec::Polygon { points } => {
-            SharedShape::convex_polyline(points.iter().map(|p| Vec2::new(p.x, p.y)).collect())
-        }
+        ShapeSpec::Rectangle { width_m, height_m } => Some(SharedShape::cuboid(width_m / 2.0, height_m / 2.0)),
+        ShapeSpec::Polygon { points } => SharedShape::convex_polyline(points.iter().map(|p| Vec2::new(p.x, p.y)).collect()),
     }
 }
 
@@ -122,18 +106,12 @@ mod tests {
                 .unwrap(),
             };
             shapes.push(shape);
-            poses.push(Pose::new(
-                Vec2::new(rng.random_range(0.0..300.0), rng.random_range(0.0..300.0)),
-                rng.random_range(0.0..6.28),
-            ));
+            poses.push(Pose::new(Vec2::new(rng.random_range(0.0..300.0), rng.random_range(0.0..300.0)), rng.random_range(0.0..6.28)));
         }
         let index = ObstacleIndex::new(shapes, poses);
         let mut hits = 0;
         for _ in 0..5000 {
-            let origin = Vec2::new(
-                rng.random_range(-20.0..320.0),
-                rng.random_range(-20.0..320.0),
-            );
+            let origin = Vec2::new(rng.random_range(-20.0..320.0), rng.random_range(-20.0..320.0));
             let a: f32 = rng.random_range(0.0..std::f32::consts::TAU);
             let dir = Vec2::new(a.cos(), a.sin());
             let fast = index.cast_ray(origin, dir, 100.0);
@@ -150,20 +128,14 @@ mod tests {
                 }
             }
         }
-        assert!(
-            hits > 500,
-            "only {hits} hits: the test would not exercise the Bvh"
-        );
+        assert!(hits > 500, "only {hits} hits: the test would not exercise the Bvh");
     }
 
     #[test]
     fn clearance_is_distance_to_the_nearest_surface() {
         let index = ObstacleIndex::new(
             vec![SharedShape::ball(5.0), SharedShape::cuboid(2.0, 2.0)],
-            vec![
-                Pose::new(Vec2::ZERO, 0.0),
-                Pose::new(Vec2::new(30.0, 0.0), 0.0),
-            ],
+            vec![Pose::new(Vec2::ZERO, 0.0), Pose::new(Vec2::new(30.0, 0.0), 0.0)],
         );
         assert!((index.clearance(Vec2::new(10.0, 0.0), 50.0).unwrap() - 5.0).abs() < 1e-5);
         assert!((index.clearance(Vec2::new(25.0, 0.0), 50.0).unwrap() - 3.0).abs() < 1e-5);

@@ -58,13 +58,7 @@ mod tests {
 
     #[test]
     fn timed_path_interpolates_and_rests_at_its_ends() {
-        let path = ObstaclePath {
-            waypoints: vec![
-                (10.0, Vec2::new(0.0, 0.0)),
-                (20.0, Vec2::new(10.0, 0.0)),
-                (40.0, Vec2::new(10.0, 20.0)),
-            ],
-        };
+        let path = ObstaclePath { waypoints: vec![(10.0, Vec2::new(0.0, 0.0)), (20.0, Vec2::new(10.0, 0.0)), (40.0, Vec2::new(10.0, 20.0))] };
         assert_eq!(path.position_at(0.0), Vec2::new(0.0, 0.0));
         assert_eq!(path.position_at(15.0), Vec2::new(5.0, 0.0));
         assert_eq!(path.position_at(30.0), Vec2::new(10.0, 10.0));

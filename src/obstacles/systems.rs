@@ -26,10 +26,7 @@ pub fn rebuild_obstacle_index(
     let mut all: Vec<_> = obstacles.iter().collect();
     all.sort_by_key(|(id, _, _)| **id);
     let shapes = all.iter().map(|(_, s, _)| s.0.clone()).collect();
-    let poses = all
-        .iter()
-        .map(|(_, _, p)| Pose::new(p.position, p.angle))
-        .collect();
+    let poses = all.iter().map(|(_, _, p)| Pose::new(p.position, p.angle)).collect();
     *index = ObstacleIndex::new(shapes, poses);
 }
 
@@ -39,10 +36,6 @@ pub struct ObstaclesPlugin;
 impl SimPlugin for ObstaclesPlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         world.init_resource::<ObstacleIndex>();
-        schedule.add_systems(
-            (move_obstacles, rebuild_obstacle_index)
-                .chain()
-                .in_set(ScriptSystems::Obstacles),
-        );
+        schedule.add_systems((move_obstacles, rebuild_obstacle_index).chain().in_set(ScriptSystems::Obstacles));
     }
 }

@@ -7,25 +7,11 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     #[error("{file}: cannot read: {source}")]
-    Io {
-        file: PathBuf,
-        source: std::io::Error,
-    },
+    Io { file: PathBuf, source: std::io::Error },
     #[error("{file}:{line}:{col}: {message}")]
-    Syntax {
-        file: PathBuf,
-        line: usize,
-        col: usize,
-        message: String,
-    },
+    Syntax { file: PathBuf, line: usize, col: usize, message: String },
     #[error("{file}:{line}:{col}: {field}: {message}")]
-    Invalid {
-        file: PathBuf,
-        line: usize,
-        col: usize,
-        field: String,
-        message: String,
-    },
+    Invalid { file: PathBuf, line: usize, col: usize, field: String, message: String },
 }
 
 impl ScenarioError {
@@ -56,9 +42,6 @@ pub struct FieldProblem {
 
 impl FieldProblem {
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            message: message.into(),
-        }
+        Self { field: field.into(), message: message.into() }
     }
 }

@@ -60,17 +60,13 @@ pub fn locate(src: &str, path: &str) -> Option<(usize, usize)> {
             *col += 1;
         }
     };
-    let consider =
-        |stack: &[Frame], pos: (usize, usize), best: &mut Option<(usize, (usize, usize))>| {
-            let cur = current_path(stack);
-            if cur.len() <= target.len()
-                && target[..cur.len()] == cur[..]
-                && best.is_none_or(|(n, _)| cur.len() > n)
-            {
-                *best = Some((cur.len(), pos));
-            }
-            cur == target
-        };
+    let consider = |stack: &[Frame], pos: (usize, usize), best: &mut Option<(usize, (usize, usize))>| {
+        let cur = current_path(stack);
+        if cur.len() <= target.len() && target[..cur.len()] == cur[..] && best.is_none_or(|(n, _)| cur.len() > n) {
+            *best = Some((cur.len(), pos));
+        }
+        cur == target
+    };
     let mut list_value_pending = false;
     while i < chars.len() {
         let c = chars[i];
@@ -117,9 +113,7 @@ pub fn locate(src: &str, path: &str) -> Option<(usize, usize)> {
         } else if c.is_alphabetic() || c == '_' {
             let (start_line, start_col) = (line, col);
             let start = i;
-            while i < chars.len()
-                && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '#')
-            {
+            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '#') {
                 advance(chars[i], &mut line, &mut col);
                 i += 1;
             }

@@ -28,32 +28,21 @@ fn ron_options() -> ron::Options {
 }
 
 fn parse<T: serde::de::DeserializeOwned>(file: &Path, src: &str) -> Result<T, ScenarioError> {
-    ron_options()
-        .from_str::<T>(src)
-        .map_err(|e| ScenarioError::Syntax {
-            file: file.to_path_buf(),
-            line: e.span.start.line,
-            col: e.span.start.col,
-            message: e.code.to_string(),
-        })
+    ron_options().from_str::<T>(src).map_err(|e| ScenarioError::Syntax {
+        file: file.to_path_buf(),
+        line: e.span.start.line,
+        col: e.span.start.col,
+        message: e.code.to_string(),
+    })
 }
 
 fn read(file: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(file).map_err(|source| ScenarioError::Io {
-        file: file.to_path_buf(),
-        source,
-    })
+    std::fs::read_to_string(file).map_err(|source| ScenarioError::Io { file: file.to_path_buf(), source })
 }
 
 fn invalid(file: &Path, src: &str, p: FieldProblem) -> ScenarioError {
     let (line, col) = locate(src, &p.field).unwrap_or((1, 1));
-    ScenarioError::Invalid {
-        file: file.to_path_buf(),
-        line,
-        col,
-        field: p.field,
-        message: p.message,
-    }
+    ScenarioError::Invalid { file: file.to_path_buf(), line, col, field: p.field, message: p.message }
 }
 
 /// Parses and validates scenario text; `file` names it in errors.
@@ -65,46 +54,27 @@ pub fn parse_scenario(file: &Path, src: &str) -> Result<Scenario, ScenarioError>
 
 /// Where hardware profiles live by default: the crate's own `assets/hardware`.
 pub fn default_assets_dir() -> PathBuf {
-    std::env::var_os("ECOSWARM_ASSETS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"))
+    std::env::var_os("ECOSWARM_ASSETS").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"))
 }
 
 /// Reads a scenario file and the hardware profile it names from `assets/hardware/`.
 pub fn load(path: &Path, assets: &Path) -> Result<LoadedScenario, ScenarioError> {
     let src = read(path)?;
     let scenario = parse_scenario(path, &src)?;
-    let profile_path = assets
-        .join("hardware")
-        .join(format!("{}.ron", scenario.hardware));
-    let valid_name = scenario
-        .hardware
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-        && !scenario.hardware.is_empty();
+    let profile_path = assets.join("hardware").join(format!("{}.ron", scenario.hardware));
+    let valid_name = scenario.hardware.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') && !scenario.hardware.is_empty();
     if !valid_name || !profile_path.is_file() {
         let known = known_profiles(assets);
         return Err(invalid(
             path,
             &src,
-            FieldProblem::new(
-                "hardware",
-                format!(
-                    "unknown hardware profile {:?} (known: {})",
-                    scenario.hardware,
-                    known.join(", ")
-                ),
-            ),
+            FieldProblem::new("hardware", format!("unknown hardware profile {:?} (known: {})", scenario.hardware, known.join(", "))),
         ));
     }
     let profile_src = read(&profile_path)?;
     let hardware: HardwareProfile = parse(&profile_path, &profile_src)?;
     validate::validate_hardware(&hardware).map_err(|p| invalid(&profile_path, &profile_src, p))?;
-    Ok(LoadedScenario {
-        path: path.to_path_buf(),
-        scenario,
-        hardware,
-    })
+    Ok(LoadedScenario { path: path.to_path_buf(), scenario, hardware })
 }
 
 fn known_profiles(assets: &Path) -> Vec<String> {
@@ -112,12 +82,7 @@ fn known_profiles(assets: &Path) -> Vec<String> {
         .into_iter()
         .flatten()
         .flatten()
-        .filter_map(|e| {
-            e.file_name()
-                .to_str()
-                .and_then(|n| n.strip_suffix(".ron"))
-                .map(str::to_string)
-        })
+        .filter_map(|e| e.file_name().to_str().and_then(|n| n.strip_suffix(".ron")).map(str::to_string))
         .collect();
     names.sort();
     names

@@ -36,6 +36,11 @@ pub struct Scenario {
     pub avoidance: AvoidanceSpec,
     #[serde(default)]
     pub mode: ModeSpec,
+    #[serde(default)]
+    pub cross_check: CrossCheckSpec,
+    /// Faults injected at given times.
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
     /// Destination waypoints; entry k becomes the destination at `t_s`. The first must be at 0.
     pub destination: Vec<Waypoint>,
     #[serde(default)]
@@ -61,10 +66,7 @@ pub struct Arena {
 
 impl Default for Arena {
     fn default() -> Self {
-        Self {
-            width_m: 700.0,
-            height_m: 500.0,
-        }
+        Self { width_m: 700.0, height_m: 500.0 }
     }
 }
 
@@ -141,7 +143,7 @@ fn default_arrival() -> f32 {
 
 /// Overrides of the hardware profile's ranging sensor plus the scan pattern.
 #[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct SensorSpec {
     /// Angular step of the 360° sweep, deg.
     pub resolution_deg: f32,
@@ -157,27 +159,48 @@ pub struct SensorSpec {
 
 impl Default for SensorSpec {
     fn default() -> Self {
-        Self {
-            resolution_deg: 0.2,
-            fov_half_deg: 30.0,
-            range_m: None,
-            noise_sigma_m: None,
-            cluster_gap_m: 2.0,
-        }
+        Self { resolution_deg: 0.2, fov_half_deg: 30.0, range_m: None, noise_sigma_m: None, cluster_gap_m: 2.0 }
     }
 }
 
-/// The radio medium (this version: ideal within range).
+/// The radio medium: range-limited, with an independent loss draw per message (Algorithm 4's
+/// transfer failure; default 0, the paper's ideal link).
 #[derive(Debug, Clone, Deserialize, Serialize, Default)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct RadioSpec {
     /// Overrides the profile's range, m.
     pub range_m: Option<f32>,
+    /// Probability that one message is lost, 0 to 1.
+    pub loss_probability: f32,
+}
+
+/// The leader's reverse cross-check (Algorithm 1, lines 8–13).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CrossCheckSpec {
+    /// `Threshold_c`: largest accepted distance between an edge the leader sees now and the
+    /// same edge rebuilt from a follower's reply, m.
+    pub threshold_c_m: f32,
+    /// `Threshold_a`: the same for the edge's bearing from the leader, deg.
+    pub threshold_a_deg: f32,
+}
+
+impl Default for CrossCheckSpec {
+    fn default() -> Self {
+        Self { threshold_c_m: 0.5, threshold_a_deg: 1.0 }
+    }
+}
+
+/// A fault injected into a run.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+pub enum FaultSpec {
+    /// Agent `agent`'s radio sends nothing from `from_s` to `to_s`.
+    RadioSilence { agent: u32, from_s: f64, to_s: f64 },
 }
 
 /// Parameters of Algorithm 7 and the agents' obstacle memory.
 #[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct AvoidanceSpec {
     /// A path is blocked if it comes within safe_dist/2 of an obstacle within this distance, m.
     pub horizon_m: f32,
@@ -188,30 +211,31 @@ pub struct AvoidanceSpec {
     /// An obstacle is assumed to reach this far behind the edges seen of it, m: the unseen
     /// back of a detection is mapped as occupied.
     pub shadow_depth_m: f32,
+    /// A moving obstacle is avoided as the area it sweeps over this long, s.
+    pub prediction_s: f32,
 }
 
 impl Default for AvoidanceSpec {
     fn default() -> Self {
-        Self {
-            horizon_m: 30.0,
-            memory_s: 60.0,
-            rejoin_tolerance_m: 1.0,
-            shadow_depth_m: 10.0,
-        }
+        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 10.0, prediction_s: 4.0 }
     }
 }
 
 /// Parameters of the adaptive mode (Algorithms 2, 5, 6).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
+#[serde(default)]
 pub struct ModeSpec {
     /// No leader message for this long makes a follower its own leader (Alg. 5), s.
     pub timeout_s: f32,
+    /// A high-conscious follower turns its sensor off after seeing no moving obstacle in range
+    /// for this long (Alg. 6, lines 11–16), s.
+    pub release_s: f32,
 }
 
 impl Default for ModeSpec {
     fn default() -> Self {
-        Self { timeout_s: 2.0 }
+        Self { timeout_s: 2.0, release_s: 1.0 }
     }
 }
 
@@ -255,7 +279,7 @@ pub struct ObstacleSpec {
 
 /// What the recorder keeps.
 #[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct OutputSpec {
     /// One `agents.csv` row per agent every this many ticks (the last tick is always kept).
     pub record_every_ticks: u32,
@@ -263,8 +287,6 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        Self {
-            record_every_ticks: 10,
-        }
+        Self { record_every_ticks: 10 }
     }
 }

@@ -16,51 +16,25 @@ type Check = Result<(), FieldProblem>;
 
 fn positive(field: &str, v: f64) -> Check {
     if !v.is_finite() {
-        Err(FieldProblem::new(
-            field,
-            format!("must be a finite number (got {v})"),
-        ))
+        Err(FieldProblem::new(field, format!("must be a finite number (got {v})")))
     } else if v <= 0.0 {
-        Err(FieldProblem::new(
-            field,
-            format!("must be positive (got {v})"),
-        ))
+        Err(FieldProblem::new(field, format!("must be positive (got {v})")))
     } else {
         Ok(())
     }
 }
 
 fn non_negative(field: &str, v: f64) -> Check {
-    if !v.is_finite() || v < 0.0 {
-        Err(FieldProblem::new(
-            field,
-            format!("must be a finite number ≥ 0 (got {v})"),
-        ))
-    } else {
-        Ok(())
-    }
+    if !v.is_finite() || v < 0.0 { Err(FieldProblem::new(field, format!("must be a finite number ≥ 0 (got {v})"))) } else { Ok(()) }
 }
 
 fn finite(field: &str, v: f64) -> Check {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(FieldProblem::new(
-            field,
-            format!("must be a finite number (got {v})"),
-        ))
-    }
+    if v.is_finite() { Ok(()) } else { Err(FieldProblem::new(field, format!("must be a finite number (got {v})"))) }
 }
 
 fn inside_arena(field: &str, p: Vec2, s: &Scenario) -> Check {
     if p.x < 0.0 || p.y < 0.0 || p.x > s.arena.width_m || p.y > s.arena.height_m {
-        Err(FieldProblem::new(
-            field,
-            format!(
-                "({}, {}) is outside the {} × {} m arena",
-                p.x, p.y, s.arena.width_m, s.arena.height_m
-            ),
-        ))
+        Err(FieldProblem::new(field, format!("({}, {}) is outside the {} × {} m arena", p.x, p.y, s.arena.width_m, s.arena.height_m)))
     } else {
         Ok(())
     }
@@ -72,10 +46,7 @@ pub fn validate(s: &Scenario) -> Check {
         return Err(FieldProblem::new("name", "must not be empty"));
     }
     if s.ticks_per_second == 0 || s.ticks_per_second > 1000 {
-        return Err(FieldProblem::new(
-            "ticks_per_second",
-            format!("must be 1 to 1000 (got {})", s.ticks_per_second),
-        ));
+        return Err(FieldProblem::new("ticks_per_second", format!("must be 1 to 1000 (got {})", s.ticks_per_second)));
     }
     positive("duration_s", s.duration_s)?;
     if (s.duration_s * f64::from(s.ticks_per_second)).round() < 1.0 {
@@ -89,10 +60,7 @@ pub fn validate(s: &Scenario) -> Check {
     validate_destinations(s)?;
     validate_start(s)?;
     if s.output.record_every_ticks == 0 {
-        return Err(FieldProblem::new(
-            "output.record_every_ticks",
-            "must be at least 1",
-        ));
+        return Err(FieldProblem::new("output.record_every_ticks", "must be at least 1"));
     }
     Ok(())
 }
@@ -100,19 +68,14 @@ pub fn validate(s: &Scenario) -> Check {
 fn validate_swarm(s: &Scenario) -> Check {
     let w = &s.swarm;
     if w.agents == 0 || w.agents > MAX_AGENTS {
-        return Err(FieldProblem::new(
-            "swarm.agents",
-            format!("must be 1 to {MAX_AGENTS} (got {})", w.agents),
-        ));
+        return Err(FieldProblem::new("swarm.agents", format!("must be 1 to {MAX_AGENTS} (got {})", w.agents)));
     }
     match w.formation {
         super::FormationSpec::V { back_m, lateral_m } => {
             non_negative("swarm.formation.back_m", back_m.into())?;
             positive("swarm.formation.lateral_m", lateral_m.into())?;
         }
-        super::FormationSpec::Line { spacing_m } => {
-            positive("swarm.formation.spacing_m", spacing_m.into())?
-        }
+        super::FormationSpec::Line { spacing_m } => positive("swarm.formation.spacing_m", spacing_m.into())?,
     }
     finite("swarm.start.x", w.start.x.into())?;
     finite("swarm.start.y", w.start.y.into())?;
@@ -121,13 +84,7 @@ fn validate_swarm(s: &Scenario) -> Check {
     if let Some(m) = w.max_speed_m_s {
         positive("swarm.max_speed_m_s", m.into())?;
         if m < w.cruise_speed_m_s {
-            return Err(FieldProblem::new(
-                "swarm.max_speed_m_s",
-                format!(
-                    "must be at least cruise_speed_m_s ({m} < {})",
-                    w.cruise_speed_m_s
-                ),
-            ));
+            return Err(FieldProblem::new("swarm.max_speed_m_s", format!("must be at least cruise_speed_m_s ({m} < {})", w.cruise_speed_m_s)));
         }
     }
     positive("swarm.max_turn_rate_deg_s", w.max_turn_rate_deg_s.into())?;
@@ -140,17 +97,11 @@ fn validate_swarm(s: &Scenario) -> Check {
 fn validate_sensing(s: &Scenario) -> Check {
     positive("sensor.resolution_deg", s.sensor.resolution_deg.into())?;
     if s.sensor.resolution_deg > 90.0 {
-        return Err(FieldProblem::new(
-            "sensor.resolution_deg",
-            "must be at most 90",
-        ));
+        return Err(FieldProblem::new("sensor.resolution_deg", "must be at most 90"));
     }
     non_negative("sensor.fov_half_deg", s.sensor.fov_half_deg.into())?;
     if s.sensor.fov_half_deg > 180.0 {
-        return Err(FieldProblem::new(
-            "sensor.fov_half_deg",
-            "must be at most 180",
-        ));
+        return Err(FieldProblem::new("sensor.fov_half_deg", "must be at most 180"));
     }
     if let Some(r) = s.sensor.range_m {
         positive("sensor.range_m", r.into())?;
@@ -164,15 +115,32 @@ fn validate_sensing(s: &Scenario) -> Check {
     }
     positive("avoidance.horizon_m", s.avoidance.horizon_m.into())?;
     positive("avoidance.memory_s", s.avoidance.memory_s.into())?;
-    positive(
-        "avoidance.rejoin_tolerance_m",
-        s.avoidance.rejoin_tolerance_m.into(),
-    )?;
-    non_negative(
-        "avoidance.shadow_depth_m",
-        s.avoidance.shadow_depth_m.into(),
-    )?;
-    positive("mode.timeout_s", s.mode.timeout_s.into())
+    positive("avoidance.rejoin_tolerance_m", s.avoidance.rejoin_tolerance_m.into())?;
+    non_negative("avoidance.shadow_depth_m", s.avoidance.shadow_depth_m.into())?;
+    non_negative("avoidance.prediction_s", s.avoidance.prediction_s.into())?;
+    positive("mode.timeout_s", s.mode.timeout_s.into())?;
+    positive("mode.release_s", s.mode.release_s.into())?;
+    let p = s.radio.loss_probability;
+    if !(0.0..=1.0).contains(&p) {
+        return Err(FieldProblem::new("radio.loss_probability", format!("must be between 0 and 1 (got {p})")));
+    }
+    positive("cross_check.threshold_c_m", s.cross_check.threshold_c_m.into())?;
+    positive("cross_check.threshold_a_deg", s.cross_check.threshold_a_deg.into())?;
+    for (k, f) in s.faults.iter().enumerate() {
+        match f {
+            super::FaultSpec::RadioSilence { agent, from_s, to_s } => {
+                if *agent == 0 || *agent > s.swarm.agents {
+                    return Err(FieldProblem::new(format!("faults[{k}].agent"), format!("no agent {agent} in a swarm of {}", s.swarm.agents)));
+                }
+                non_negative(&format!("faults[{k}].from_s"), *from_s)?;
+                non_negative(&format!("faults[{k}].to_s"), *to_s)?;
+                if to_s < from_s {
+                    return Err(FieldProblem::new(format!("faults[{k}].to_s"), "must not be before from_s"));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn validate_obstacles(s: &Scenario) -> Check {
@@ -191,10 +159,7 @@ fn validate_obstacles(s: &Scenario) -> Check {
                 }
                 let pts: Vec<Vec2> = points.iter().map(|p| Vec2::new(p.x, p.y)).collect();
                 if pts.len() < 3 || convex_hull(&pts).len() != pts.len() {
-                    return Err(FieldProblem::new(
-                        f("shape.points"),
-                        "must be 3 or more vertices of a convex polygon",
-                    ));
+                    return Err(FieldProblem::new(f("shape.points"), "must be 3 or more vertices of a convex polygon"));
                 }
             }
         }
@@ -206,10 +171,7 @@ fn validate_obstacles(s: &Scenario) -> Check {
             finite(&f(&format!("path[{k}].x")), w.x.into())?;
             finite(&f(&format!("path[{k}].y")), w.y.into())?;
             if k > 0 && w.t_s <= o.path[k - 1].t_s {
-                return Err(FieldProblem::new(
-                    f(&format!("path[{k}].t_s")),
-                    "waypoint times must increase",
-                ));
+                return Err(FieldProblem::new(f(&format!("path[{k}].t_s")), "waypoint times must increase"));
             }
         }
     }
@@ -218,10 +180,7 @@ fn validate_obstacles(s: &Scenario) -> Check {
 
 fn validate_destinations(s: &Scenario) -> Check {
     if s.destination.is_empty() {
-        return Err(FieldProblem::new(
-            "destination",
-            "needs at least one waypoint",
-        ));
+        return Err(FieldProblem::new("destination", "needs at least one waypoint"));
     }
     for (k, w) in s.destination.iter().enumerate() {
         let f = |name: &str| format!("destination[{k}].{name}");
@@ -229,25 +188,16 @@ fn validate_destinations(s: &Scenario) -> Check {
         finite(&f("x"), w.x.into())?;
         finite(&f("y"), w.y.into())?;
         if k == 0 && w.t_s != 0.0 {
-            return Err(FieldProblem::new(
-                f("t_s"),
-                "the first destination must start at t_s: 0",
-            ));
+            return Err(FieldProblem::new(f("t_s"), "the first destination must start at t_s: 0"));
         }
         if k > 0 && w.t_s <= s.destination[k - 1].t_s {
-            return Err(FieldProblem::new(
-                f("t_s"),
-                "destination times must increase",
-            ));
+            return Err(FieldProblem::new(f("t_s"), "destination times must increase"));
         }
         let p = Vec2::new(w.x, w.y);
         inside_arena(&format!("destination[{k}]"), p, s)?;
         for (i, o) in s.obstacles.iter().enumerate() {
             if o.path.is_empty() && obstacle_distance(o, p) <= s.swarm.arrival_radius_m {
-                return Err(FieldProblem::new(
-                    format!("destination[{k}]"),
-                    format!("lies inside obstacle {}", i + 1),
-                ));
+                return Err(FieldProblem::new(format!("destination[{k}]"), format!("lies inside obstacle {}", i + 1)));
             }
         }
     }
@@ -256,53 +206,30 @@ fn validate_destinations(s: &Scenario) -> Check {
 
 /// Distance from `p` to obstacle `o` at its start pose, m (0 inside).
 fn obstacle_distance(o: &super::ObstacleSpec, p: Vec2) -> f32 {
-    let start = o
-        .path
-        .first()
-        .map_or(Vec2::new(o.at.x, o.at.y), |w| Vec2::new(w.x, w.y));
-    build_shape(&o.shape).map_or(f32::INFINITY, |shape| {
-        shape.distance_to_point(&Pose::new(start, o.at.heading_deg.to_radians()), p, true)
-    })
+    let start = o.path.first().map_or(Vec2::new(o.at.x, o.at.y), |w| Vec2::new(w.x, w.y));
+    build_shape(&o.shape).map_or(f32::INFINITY, |shape| shape.distance_to_point(&Pose::new(start, o.at.heading_deg.to_radians()), p, true))
 }
 
 fn validate_start(s: &Scenario) -> Check {
     let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
     let heading = s.swarm.start.heading_deg.to_radians();
     let followers = s.swarm.agents as usize - 1;
-    let positions: Vec<Vec2> = std::iter::once(start)
-        .chain(
-            slot_offsets(&s.swarm.formation, followers)
-                .into_iter()
-                .map(|o| start + rotate(o, heading)),
-        )
-        .collect();
+    let positions: Vec<Vec2> =
+        std::iter::once(start).chain(slot_offsets(&s.swarm.formation, followers).into_iter().map(|o| start + rotate(o, heading))).collect();
     let r = s.swarm.body_radius_m;
     for (i, o) in s.obstacles.iter().enumerate() {
         for (k, &p) in positions.iter().enumerate() {
             if obstacle_distance(o, p) <= r {
                 return Err(FieldProblem::new(
                     format!("obstacles[{i}]"),
-                    format!(
-                        "overlaps agent {} at its start position ({}, {})",
-                        k + 1,
-                        p.x,
-                        p.y
-                    ),
+                    format!("overlaps agent {} at its start position ({}, {})", k + 1, p.x, p.y),
                 ));
             }
         }
     }
     for (k, &p) in positions.iter().enumerate() {
-        inside_arena(
-            if k == 0 {
-                "swarm.start"
-            } else {
-                "swarm.formation"
-            },
-            p,
-            s,
-        )
-        .map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", k + 1, e.message)))?;
+        inside_arena(if k == 0 { "swarm.start" } else { "swarm.formation" }, p, s)
+            .map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", k + 1, e.message)))?;
     }
     if s.swarm.agents > 1 {
         let spacing = match s.swarm.formation {
@@ -310,10 +237,7 @@ fn validate_start(s: &Scenario) -> Check {
             super::FormationSpec::Line { spacing_m } => spacing_m,
         };
         if spacing < 2.0 * r {
-            return Err(FieldProblem::new(
-                "swarm.formation",
-                format!("slots {spacing} m apart overlap agents of radius {r} m"),
-            ));
+            return Err(FieldProblem::new("swarm.formation", format!("slots {spacing} m apart overlap agents of radius {r} m")));
         }
     }
     Ok(())
@@ -323,14 +247,8 @@ fn validate_start(s: &Scenario) -> Check {
 pub fn validate_hardware(h: &HardwareProfile) -> Check {
     positive("lidar.power_w", h.lidar.power_w)?;
     positive("lidar.range_m", h.lidar.range_m.into())?;
-    non_negative(
-        "lidar.range_noise_sigma_m",
-        h.lidar.range_noise_sigma_m.into(),
-    )?;
-    for (name, c) in [
-        ("leader_compute", &h.leader_compute),
-        ("follower_compute", &h.follower_compute),
-    ] {
+    non_negative("lidar.range_noise_sigma_m", h.lidar.range_noise_sigma_m.into())?;
+    for (name, c) in [("leader_compute", &h.leader_compute), ("follower_compute", &h.follower_compute)] {
         non_negative(&format!("{name}.active_w"), c.active_w)?;
         non_negative(&format!("{name}.idle_w"), c.idle_w)?;
     }
@@ -339,10 +257,7 @@ pub fn validate_hardware(h: &HardwareProfile) -> Check {
     positive("radio.data_rate_bps", h.radio.data_rate_bps)?;
     positive("radio.range_m", h.radio.range_m.into())?;
     if h.radio.frame_payload_bytes == 0 {
-        return Err(FieldProblem::new(
-            "radio.frame_payload_bytes",
-            "must be at least 1",
-        ));
+        return Err(FieldProblem::new("radio.frame_payload_bytes", "must be at least 1"));
     }
     positive("battery.capacity_mah", h.battery.capacity_mah)?;
     positive("battery.voltage_v", h.battery.voltage_v)

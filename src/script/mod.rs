@@ -18,11 +18,7 @@ pub struct Destination {
 impl Destination {
     /// The destination in force at `t_s`.
     pub fn at(&self, t_s: f64) -> Vec2 {
-        self.schedule
-            .iter()
-            .rev()
-            .find(|(t, _)| *t <= t_s + 1e-9)
-            .map_or(self.schedule[0].1, |(_, p)| *p)
+        self.schedule.iter().rev().find(|(t, _)| *t <= t_s + 1e-9).map_or(self.schedule[0].1, |(_, p)| *p)
     }
 
     /// The last destination of the mission.
@@ -38,11 +34,7 @@ pub struct DestinationMoved {
 }
 
 /// Applies the destination timeline.
-pub fn update_destination(
-    clock: Res<SimClock>,
-    mut destination: ResMut<Destination>,
-    mut moved: MessageWriter<DestinationMoved>,
-) {
+pub fn update_destination(clock: Res<SimClock>, mut destination: ResMut<Destination>, mut moved: MessageWriter<DestinationMoved>) {
     let next = destination.at(clock.t_s);
     if next != destination.current {
         destination.current = next;
@@ -56,11 +48,7 @@ pub struct ScriptPlugin;
 impl SimPlugin for ScriptPlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         MessageRegistry::register_message::<DestinationMoved>(world);
-        schedule.add_systems(
-            (advance_clock, message_update_system)
-                .chain()
-                .in_set(ScriptSystems::Clock),
-        );
+        schedule.add_systems((advance_clock, message_update_system).chain().in_set(ScriptSystems::Clock));
         schedule.add_systems(update_destination.in_set(ScriptSystems::Timeline));
     }
 }

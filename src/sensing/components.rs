@@ -47,9 +47,18 @@ pub struct Detection {
     pub nearest: Edge,
     /// Hit points in the cluster.
     pub points: u16,
+    /// The right (clockwise) edge is not the obstacle's own edge: the cluster touches the
+    /// field-of-view crop there, or something nearer hides it.
+    pub right_clipped: bool,
+    /// As `right_clipped`, for the left edge.
+    pub left_clipped: bool,
+    /// Track id from the sensing agent's tracker (stable across scans; 0 before tracking).
+    pub track: u32,
+    /// The tracker found this obstacle moving (scan differencing over its baseline).
+    pub moving: bool,
 }
 
-/// Detections of the latest scan. Written by `scan_obstacles` (Sense); fresh when
+/// Detections of the latest scan. Written by `scan_obstacles` and `track_detections` (Sense); fresh when
 /// `tick` equals the clock's tick, empty and stale while the sensor is off.
 #[derive(Component, Debug, Clone, Default)]
 pub struct Detections {

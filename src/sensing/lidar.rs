@@ -20,79 +20,85 @@ pub struct ScanPoint {
 }
 
 /// Casts the rays of one scan from `origin` at `heading`, clockwise-most first.
-pub fn scan(
-    index: &ObstacleIndex,
-    origin: Vec2,
-    heading: f32,
-    sensor: &RangingSensor,
-    rng: &mut impl Rng,
-) -> Vec<ScanPoint> {
+pub fn scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingSensor, rng: &mut impl Rng) -> Vec<ScanPoint> {
     let half_rays = (sensor.fov_half_rad / sensor.resolution_rad + 1e-4).floor() as i32;
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
     (-half_rays..=half_rays)
         .map(|k| {
             let bearing = k as f32 * sensor.resolution_rad;
-            let range_m = index
-                .cast_ray(origin, unit(heading + bearing), sensor.range_m)
-                .map(|(toi, _)| {
-                    let n = match noise {
-                        Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
-                        _ => 0.0,
-                    };
-                    (toi + n).max(0.0)
-                });
-            ScanPoint {
-                bearing_rad: bearing,
-                range_m,
-            }
+            let range_m = index.cast_ray(origin, unit(heading + bearing), sensor.range_m).map(|(toi, _)| {
+                let n = match noise {
+                    Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
+                    _ => 0.0,
+                };
+                (toi + n).max(0.0)
+            });
+            ScanPoint { bearing_rad: bearing, range_m }
         })
         .collect()
 }
 
+/// An edge this close to the sensor's range may be where the surface leaves range, not its end, m.
+pub const RANGE_CLIP_BAND_M: f32 = 1.0;
+
+/// A detection and the scan rays it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cluster {
+    pub detection: Detection,
+    /// Indices into the scan's points, clockwise-most first.
+    pub rays: std::ops::Range<usize>,
+}
+
 /// Groups consecutive hits (no missed ray between them, points at most `gap_m` apart) into
-/// detections with their clockwise (right), counter-clockwise (left) and nearest points.
-pub fn cluster_points(points: &[ScanPoint], gap_m: f32) -> Vec<Detection> {
-    let mut out = Vec::new();
-    let mut current: Option<(Detection, Vec2)> = None;
-    for p in points {
-        let Some(range) = p.range_m else {
-            if let Some((d, _)) = current.take() {
-                out.push(d);
+/// detections with their clockwise (right), counter-clockwise (left) and nearest points. An edge
+/// is clipped when the cluster reaches the end of the crop, a nearer hit borders it, or it lies
+/// at the edge of the sensor's range.
+pub fn cluster_points(points: &[ScanPoint], gap_m: f32, max_range_m: f32) -> Vec<Cluster> {
+    let mut out: Vec<Cluster> = Vec::new();
+    let mut start: Option<usize> = None;
+    let xy = |i: usize| points[i].range_m.map(|r| unit(points[i].bearing_rad) * r);
+    let close = |i: usize| {
+        let range = points[i].range_m?;
+        let edge = Edge { range_m: range, bearing_rad: points[i].bearing_rad };
+        Some(edge)
+    };
+    let finish = |s: usize, e: usize, out: &mut Vec<Cluster>| {
+        let right = close(s).unwrap_or(Edge { range_m: 0.0, bearing_rad: 0.0 });
+        let left = close(e - 1).unwrap_or(right);
+        let nearest = (s..e).filter_map(close).min_by(|a, b| a.range_m.total_cmp(&b.range_m)).unwrap_or(right);
+        let nearer = |i: Option<usize>, r: f32| i.and_then(|i| points.get(i)).and_then(|p| p.range_m).is_some_and(|n| n < r);
+        out.push(Cluster {
+            detection: Detection {
+                right,
+                left,
+                nearest,
+                points: (e - s).min(u16::MAX as usize) as u16,
+                right_clipped: s == 0 || nearer(s.checked_sub(1), right.range_m) || right.range_m > max_range_m - RANGE_CLIP_BAND_M,
+                left_clipped: e == points.len() || nearer(Some(e), left.range_m) || left.range_m > max_range_m - RANGE_CLIP_BAND_M,
+                track: 0,
+                moving: false,
+            },
+            rays: s..e,
+        });
+    };
+    for i in 0..points.len() {
+        match (xy(i), start) {
+            (None, Some(s)) => {
+                finish(s, i, &mut out);
+                start = None;
             }
-            continue;
-        };
-        let edge = Edge {
-            range_m: range,
-            bearing_rad: p.bearing_rad,
-        };
-        let xy = unit(p.bearing_rad) * range;
-        match current.as_mut() {
-            Some((d, last)) if last.distance(xy) <= gap_m => {
-                d.left = edge;
-                if range < d.nearest.range_m {
-                    d.nearest = edge;
+            (None, None) => {}
+            (Some(p), Some(s)) => {
+                if xy(i - 1).is_some_and(|q| q.distance(p) > gap_m) {
+                    finish(s, i, &mut out);
+                    start = Some(i);
                 }
-                d.points = d.points.saturating_add(1);
-                *last = xy;
             }
-            _ => {
-                if let Some((d, _)) = current.take() {
-                    out.push(d);
-                }
-                current = Some((
-                    Detection {
-                        right: edge,
-                        left: edge,
-                        nearest: edge,
-                        points: 1,
-                    },
-                    xy,
-                ));
-            }
+            (Some(_), None) => start = Some(i),
         }
     }
-    if let Some((d, _)) = current {
-        out.push(d);
+    if let Some(s) = start {
+        finish(s, points.len(), &mut out);
     }
     out
 }
@@ -119,91 +125,57 @@ mod tests {
     fn two_boxes_give_two_detections_with_their_corner_edges() {
         // Boxes 4 m × 4 m centred at (50, 10) and (50, -10); the sensor at the origin looks along +x.
         let shapes = vec![SharedShape::cuboid(2.0, 2.0), SharedShape::cuboid(2.0, 2.0)];
-        let poses = vec![
-            Pose::new(Vec2::new(50.0, 10.0), 0.0),
-            Pose::new(Vec2::new(50.0, -10.0), 0.0),
-        ];
+        let poses = vec![Pose::new(Vec2::new(50.0, 10.0), 0.0), Pose::new(Vec2::new(50.0, -10.0), 0.0)];
         let index = ObstacleIndex::new(shapes, poses);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let points = scan(&index, Vec2::ZERO, 0.0, &sensor(), &mut rng);
         assert_eq!(points.len(), 301);
-        let dets = cluster_points(&points, 2.0);
+        let dets: Vec<Detection> = cluster_points(&points, 2.0, 100.0).into_iter().map(|c| c.detection).collect();
         assert_eq!(dets.len(), 2, "{dets:?}");
         let (low, high) = (dets[0], dets[1]);
+        // Both boxes are whole in view and nothing hides them.
+        assert!(!low.right_clipped && !low.left_clipped && !high.right_clipped && !high.left_clipped);
         // Seen from the origin, the lower box shows its west and top faces: its outline runs from
         // the bottom-left corner (48, -12) on the right to the top-right corner (52, -8) on the
         // left. The upper box mirrors it: (52, 8) on the right, (48, 12) on the left.
         let tol = 0.2f32.to_radians() + 1e-4;
-        assert!(
-            (low.right.bearing_rad - (-12f32).atan2(48.0)).abs() <= tol,
-            "{low:?}"
-        );
-        assert!(
-            (low.left.bearing_rad - (-8f32).atan2(52.0)).abs() <= tol,
-            "{low:?}"
-        );
-        assert!(
-            (high.right.bearing_rad - 8f32.atan2(52.0)).abs() <= tol,
-            "{high:?}"
-        );
-        assert!(
-            (high.left.bearing_rad - 12f32.atan2(48.0)).abs() <= tol,
-            "{high:?}"
-        );
+        assert!((low.right.bearing_rad - (-12f32).atan2(48.0)).abs() <= tol, "{low:?}");
+        assert!((low.left.bearing_rad - (-8f32).atan2(52.0)).abs() <= tol, "{low:?}");
+        assert!((high.right.bearing_rad - 8f32.atan2(52.0)).abs() <= tol, "{high:?}");
+        assert!((high.left.bearing_rad - 12f32.atan2(48.0)).abs() <= tol, "{high:?}");
         // The last ray to hit the top face grazes it, up to one ray step short of the corner.
         assert!((low.left.range_m - 52f32.hypot(8.0)).abs() < 0.5, "{low:?}");
-        assert!(
-            (high.nearest.range_m - 48f32.hypot(8.0)).abs() < 0.05,
-            "{high:?}"
-        );
+        assert!((high.nearest.range_m - 48f32.hypot(8.0)).abs() < 0.05, "{high:?}");
         assert!(low.points > 5 && high.points > 5);
     }
 
     #[test]
     fn a_range_jump_splits_a_cluster() {
         let pts = [
-            ScanPoint {
-                bearing_rad: 0.0,
-                range_m: Some(10.0),
-            },
-            ScanPoint {
-                bearing_rad: 0.01,
-                range_m: Some(10.0),
-            },
-            ScanPoint {
-                bearing_rad: 0.02,
-                range_m: Some(30.0),
-            },
-            ScanPoint {
-                bearing_rad: 0.03,
-                range_m: None,
-            },
-            ScanPoint {
-                bearing_rad: 0.04,
-                range_m: Some(30.0),
-            },
+            ScanPoint { bearing_rad: 0.0, range_m: Some(10.0) },
+            ScanPoint { bearing_rad: 0.01, range_m: Some(10.0) },
+            ScanPoint { bearing_rad: 0.02, range_m: Some(30.0) },
+            ScanPoint { bearing_rad: 0.03, range_m: None },
+            ScanPoint { bearing_rad: 0.04, range_m: Some(30.0) },
         ];
-        assert_eq!(cluster_points(&pts, 2.0).len(), 3);
+        let c = cluster_points(&pts, 2.0, 100.0);
+        assert_eq!(c.len(), 3);
+        assert_eq!(c[0].rays, 0..2);
+        // The first cluster starts at the crop's first ray; the second is bordered by nearer hits
+        // on its right, and the last ends at the crop's last ray.
+        assert!(c[0].detection.right_clipped && !c[0].detection.left_clipped);
+        assert!(c[1].detection.right_clipped);
+        assert!(c[2].detection.left_clipped);
     }
 
     #[test]
     fn range_noise_has_the_configured_spread() {
-        let index = ObstacleIndex::new(
-            vec![SharedShape::cuboid(1.0, 50.0)],
-            vec![Pose::new(Vec2::new(41.0, 0.0), 0.0)],
-        );
+        let index = ObstacleIndex::new(vec![SharedShape::cuboid(1.0, 50.0)], vec![Pose::new(Vec2::new(41.0, 0.0), 0.0)]);
         let mut s = sensor();
         s.noise_sigma_m = 0.03;
         s.fov_half_rad = 0.0;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let errs: Vec<f32> = (0..4000)
-            .map(|_| {
-                scan(&index, Vec2::ZERO, 0.0, &s, &mut rng)[0]
-                    .range_m
-                    .unwrap()
-                    - 40.0
-            })
-            .collect();
+        let errs: Vec<f32> = (0..4000).map(|_| scan(&index, Vec2::ZERO, 0.0, &s, &mut rng)[0].range_m.unwrap() - 40.0).collect();
         let mean = errs.iter().sum::<f32>() / errs.len() as f32;
         let sd = (errs.iter().map(|e| (e - mean).powi(2)).sum::<f32>() / errs.len() as f32).sqrt();
         assert!(mean.abs() < 0.003, "mean {mean}");

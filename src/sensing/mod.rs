@@ -4,7 +4,9 @@
 mod components;
 mod lidar;
 mod systems;
+mod track;
 
 pub use components::{Detection, Detections, Edge, RangingSensor, SensorRng, SensorState};
-pub use lidar::{ScanPoint, cluster_points, scan};
+pub use lidar::{Cluster, ScanPoint, cluster_points, scan};
 pub use systems::{SensingPlugin, scan_obstacles};
+pub use track::{Track, TrackScan, TrackerParams, Tracks};

@@ -1,48 +1,56 @@
 //! The Sense stage.
 
 use bevy_ecs::prelude::*;
+use glam::Vec2;
 
-use super::{Detections, RangingSensor, SensorRng, SensorState, cluster_points, scan};
+use super::{Detection, Detections, RangingSensor, SensorRng, SensorState, TrackerParams, Tracks, cluster_points, scan};
 use crate::agent::{MountedOn, Pose};
+use crate::geometry::unit;
 use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::time::SimClock;
 
-/// Every sensor that is on scans from its agent's pose; sensors that are off keep an empty,
-/// stale `Detections`. Reads `Pose` (end of last tick) and the obstacle index.
+/// Every sensor that is on scans from its agent's pose, clusters the points into detections
+/// and tracks them; a sensor that is off keeps an empty, stale `Detections` and forgets its
+/// tracks. Reads `Pose` (end of last tick) and the obstacle index.
 pub fn scan_obstacles(
     clock: Res<SimClock>,
     index: Res<ObstacleIndex>,
+    tracker: Res<TrackerParams>,
     poses: Query<&Pose>,
-    mut sensors: Query<(
-        &RangingSensor,
-        &SensorState,
-        &MountedOn,
-        &mut SensorRng,
-        &mut Detections,
-    )>,
+    mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut SensorRng, &mut Detections, &mut Tracks)>,
 ) {
-    for (sensor, state, mount, mut rng, mut detections) in &mut sensors {
+    for (sensor, state, mount, mut rng, mut detections, mut tracks) in &mut sensors {
         if !state.on {
-            if !detections.list.is_empty() {
+            if !detections.list.is_empty() || !tracks.list.is_empty() {
                 detections.list.clear();
+                *tracks = Tracks::default();
             }
             continue;
         }
-        let Ok(pose) = poses.get(mount.0) else {
-            continue;
-        };
+        let Ok(pose) = poses.get(mount.0) else { continue };
         let points = scan(&index, pose.position, pose.heading, sensor, &mut rng.0);
-        detections.list = cluster_points(&points, sensor.cluster_gap_m);
+        let clusters = cluster_points(&points, sensor.cluster_gap_m, sensor.range_m);
+        let world: Vec<(Vec<Vec2>, bool)> = clusters
+            .iter()
+            .map(|c| {
+                let pts =
+                    points[c.rays.clone()].iter().filter_map(|p| p.range_m.map(|r| pose.position + unit(pose.heading + p.bearing_rad) * r)).collect();
+                (pts, !c.detection.right_clipped && !c.detection.left_clipped)
+            })
+            .collect();
+        let ids = tracks.update(&world, clock.t_s, &tracker);
+        detections.list = clusters.into_iter().zip(ids).map(|(c, (track, moving))| Detection { track, moving, ..c.detection }).collect();
         detections.tick = Some(clock.tick);
     }
 }
 
-/// The LiDAR, in the Sense stage.
+/// The LiDAR and its tracker, in the Sense stage.
 pub struct SensingPlugin;
 
 impl SimPlugin for SensingPlugin {
-    fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        world.init_resource::<TrackerParams>();
         schedule.add_systems(scan_obstacles.in_set(SimSystems::Sense));
     }
 }

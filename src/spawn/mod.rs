@@ -7,21 +7,21 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Inbox, Radio, RadioLedger};
+use crate::comms::{Channel, Inbox, LossRng, Radio, RadioLedger};
+use crate::cross_check::{CrossCheckParams, Dynamic, ReplyRng};
 use crate::energy::{EnergyLedger, PowerProfile};
 use crate::formation::{FormationSlot, slot_offsets};
-use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, Reference, TranslatedDetections};
+use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
 use crate::geometry::rotate;
 use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
-use crate::mode::{LeaderLink, Mode, ModeParams};
-use crate::obstacles::{
-    ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape,
-};
+use crate::mode::{AdaptState, LeaderLink, Mode, ModeParams};
+use crate::obstacles::{ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
 use crate::policy::Policy;
 use crate::rng::{Purpose, stream};
+use crate::scenario::FaultSpec;
 use crate::scenario::LoadedScenario;
 use crate::script::Destination;
-use crate::sensing::{Detections, RangingSensor, SensorRng, SensorState};
+use crate::sensing::{Detections, RangingSensor, SensorRng, SensorState, Tracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
 
@@ -36,10 +36,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let hw = &loaded.hardware;
     let swarm = SwarmParams {
         cruise_speed: s.swarm.cruise_speed_m_s,
-        max_speed: s
-            .swarm
-            .max_speed_m_s
-            .unwrap_or(1.5 * s.swarm.cruise_speed_m_s),
+        max_speed: s.swarm.max_speed_m_s.unwrap_or(1.5 * s.swarm.cruise_speed_m_s),
         max_turn_rate: s.swarm.max_turn_rate_deg_s.to_radians(),
         safe_distance: s.swarm.safe_distance_m,
         body_radius: s.swarm.body_radius_m,
@@ -50,10 +47,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         range_m: s.sensor.range_m.unwrap_or(hw.lidar.range_m),
         resolution_rad: s.sensor.resolution_deg.to_radians(),
         fov_half_rad: s.sensor.fov_half_deg.to_radians(),
-        noise_sigma_m: s
-            .sensor
-            .noise_sigma_m
-            .unwrap_or(hw.lidar.range_noise_sigma_m),
+        noise_sigma_m: s.sensor.noise_sigma_m.unwrap_or(hw.lidar.range_noise_sigma_m),
         cluster_gap_m: s.sensor.cluster_gap_m,
         power_w: hw.lidar.power_w,
     };
@@ -67,55 +61,48 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     };
     let destination = Destination {
         current: Vec2::new(s.destination[0].x, s.destination[0].y),
-        schedule: s
-            .destination
-            .iter()
-            .map(|w| (w.t_s, Vec2::new(w.x, w.y)))
-            .collect(),
+        schedule: s.destination.iter().map(|w| (w.t_s, Vec2::new(w.x, w.y))).collect(),
     };
     world.insert_resource(SimClock::new(s.ticks_per_second, total_ticks(loaded)));
     world.insert_resource(swarm);
+    world.insert_resource(CrossCheckParams {
+        enabled: policy == Policy::Adaptive,
+        threshold_c_m: s.cross_check.threshold_c_m,
+        threshold_a_rad: s.cross_check.threshold_a_deg.to_radians(),
+    });
+    world.insert_resource(Channel {
+        loss_probability: f64::from(s.radio.loss_probability),
+        silences: s
+            .faults
+            .iter()
+            .map(|f| match *f {
+                FaultSpec::RadioSilence { agent, from_s, to_s } => (AgentId(agent), from_s, to_s),
+            })
+            .collect(),
+    });
     world.insert_resource(destination);
     world.insert_resource(AvoidSettings {
         horizon_m: s.avoidance.horizon_m,
         detection_range_m: sensor.range_m,
+        prediction_s: s.avoidance.prediction_s,
     });
     world.insert_resource(MapMemory::from(&s.avoidance));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
-    world.insert_resource(ModeParams {
-        policy,
-        timeout_s: f64::from(s.mode.timeout_s),
-    });
-    world.insert_resource(RunInfo {
-        scenario: s.name.clone(),
-        seed,
-        policy,
-        arrival_radius_m: s.swarm.arrival_radius_m,
-    });
-    world.insert_resource(Recorder {
-        every_ticks: s.output.record_every_ticks,
-        ..Default::default()
-    });
+    world.insert_resource(ModeParams { policy, timeout_s: f64::from(s.mode.timeout_s), release_s: f64::from(s.mode.release_s) });
+    world.insert_resource(RunInfo { scenario: s.name.clone(), seed, policy, arrival_radius_m: s.swarm.arrival_radius_m });
+    world.insert_resource(Recorder { every_ticks: s.output.record_every_ticks, ..Default::default() });
 
     let battery_mwh = hw.battery.capacity_mwh();
     let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
     let heading = s.swarm.start.heading_deg.to_radians();
     let spawn_devices = |world: &mut World, id: u32, on: bool| {
         let sensor_entity = world
-            .spawn((
-                sensor,
-                SensorState { on },
-                Detections::default(),
-                SensorRng(stream(seed, id, Purpose::RangeNoise)),
-            ))
+            .spawn((sensor, SensorState { on }, Detections::default(), Tracks::default(), SensorRng(stream(seed, id, Purpose::RangeNoise))))
             .id();
         let radio_entity = world
-            .spawn((radio, Inbox::default(), RadioLedger::default()))
+            .spawn((radio, Inbox::default(), RadioLedger::default(), LossRng(stream(seed, id, Purpose::RadioLoss)), ReplyRng::new(seed, id)))
             .id();
-        Devices {
-            sensor: sensor_entity,
-            radio: radio_entity,
-        }
+        Devices { sensor: sensor_entity, radio: radio_entity }
     };
     let common = |id: u32, position: Vec2, power: PowerProfile| {
         (
@@ -123,17 +110,9 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             Pose { position, heading },
             Velocity::default(),
             ObstacleMap::default(),
-            Steering {
-                heading,
-                speed: 0.0,
-            },
+            Steering { heading, speed: 0.0 },
             AvoidanceState::default(),
-            (
-                EnergyLedger::default(),
-                power,
-                DeviationLedger::default(),
-                ObstacleContact::default(),
-            ),
+            (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default()),
         )
     };
     let leader_power = PowerProfile {
@@ -144,30 +123,16 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         radio_rx_w: hw.radio.rx_w,
         battery_mwh,
     };
-    let follower_power = PowerProfile {
-        compute_active_w: hw.follower_compute.active_w,
-        compute_idle_w: hw.follower_compute.idle_w,
-        ..leader_power
-    };
+    let follower_power = PowerProfile { compute_active_w: hw.follower_compute.active_w, compute_idle_w: hw.follower_compute.idle_w, ..leader_power };
 
     let devices = spawn_devices(world, 1, true);
-    let leader = world
-        .spawn((
-            common(1, start, leader_power),
-            Role::Leader,
-            Mode::Leader,
-            devices,
-        ))
-        .id();
+    let leader = world.spawn((common(1, start, leader_power), Role::Leader, Mode::Leader, devices)).id();
     for entity in [devices.sensor, devices.radio] {
         world.entity_mut(entity).insert(MountedOn(leader));
     }
     let always_on = policy == Policy::AlwaysOn;
     let followers = s.swarm.agents as usize - 1;
-    for (k, offset) in slot_offsets(&s.swarm.formation, followers)
-        .into_iter()
-        .enumerate()
-    {
+    for (k, offset) in slot_offsets(&s.swarm.formation, followers).into_iter().enumerate() {
         let id = k as u32 + 2;
         let position = start + rotate(offset, heading);
         let devices = spawn_devices(world, id, always_on);
@@ -175,22 +140,17 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             .spawn((
                 common(id, position, follower_power),
                 Role::Follower,
-                if always_on {
-                    Mode::HighConscious
-                } else {
-                    Mode::LowConscious
-                },
+                if always_on { Mode::HighConscious } else { Mode::LowConscious },
                 devices,
                 FormationSlot { leader, offset },
                 (
-                    LeaderEstimate {
-                        position: start,
-                        heading,
-                        velocity: Vec2::ZERO,
-                        heard_s: None,
-                    },
+                    LeaderEstimate { position: start, heading, velocity: Vec2::ZERO, heard_s: None },
                     Reference { position },
                     TranslatedDetections::default(),
+                    ObstacleMotion::default(),
+                    Dynamic::default(),
+                    AdaptState::default(),
+                    Tracks::default(),
                     LeaderLink { alive: true },
                 ),
             ))
@@ -206,27 +166,11 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         let Some(shape) = build_shape(&o.shape) else {
             continue;
         };
-        let at = o
-            .path
-            .first()
-            .map_or(Vec2::new(o.at.x, o.at.y), |w| Vec2::new(w.x, w.y));
+        let at = o.path.first().map_or(Vec2::new(o.at.x, o.at.y), |w| Vec2::new(w.x, w.y));
         let angle = o.at.heading_deg.to_radians();
-        let mut e = world.spawn((
-            ObstacleId(i as u32 + 1),
-            ObstacleShape(shape.clone()),
-            ObstaclePose {
-                position: at,
-                angle,
-            },
-        ));
+        let mut e = world.spawn((ObstacleId(i as u32 + 1), ObstacleShape(shape.clone()), ObstaclePose { position: at, angle }));
         if !o.path.is_empty() {
-            e.insert(ObstaclePath {
-                waypoints: o
-                    .path
-                    .iter()
-                    .map(|w| (w.t_s, Vec2::new(w.x, w.y)))
-                    .collect(),
-            });
+            e.insert(ObstaclePath { waypoints: o.path.iter().map(|w| (w.t_s, Vec2::new(w.x, w.y))).collect() });
         }
         shapes.push(shape);
         poses.push(ShapePose::new(at, angle));

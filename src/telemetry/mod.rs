@@ -5,8 +5,6 @@ mod record;
 mod summary;
 mod write;
 
-pub use record::{
-    AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin, record_events, record_rows,
-};
+pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin, record_events, record_rows};
 pub use summary::{AgentSummary, RunInfo, Summary, summarize};
 pub use write::{RunOutputs, write_outputs};

@@ -6,6 +6,7 @@ use serde::Serialize;
 use crate::agent::{AgentId, Devices, Pose};
 use crate::avoidance::{AvoidanceChanged, Decision, Side};
 use crate::comms::RadioLedger;
+use crate::cross_check::{DynamicDeclared, DynamicReason};
 use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
 use crate::frames::Reference;
 use crate::metrics::{Collision, DeviationEnded};
@@ -66,6 +67,14 @@ pub enum EventKind {
         x_m: f32,
         y_m: f32,
     },
+    /// Set-Dynamic reached a follower whose flag was off: `motion` (the leader saw a moving
+    /// obstacle) or `mismatch` (its cross-check, with the deltas).
+    DynamicSet {
+        agent: u32,
+        reason: &'static str,
+        delta_c_m: Option<f32>,
+        delta_a_deg: Option<f32>,
+    },
 }
 
 impl EventKind {
@@ -76,7 +85,8 @@ impl EventKind {
             | EventKind::AvoidanceStarted { agent, .. }
             | EventKind::AvoidanceCleared { agent }
             | EventKind::DeviationEnded { agent, .. }
-            | EventKind::Collision { agent, .. } => *agent,
+            | EventKind::Collision { agent, .. }
+            | EventKind::DynamicSet { agent, .. } => *agent,
             EventKind::DestinationMoved { .. } => 0,
         }
     }
@@ -104,15 +114,7 @@ pub struct Recorder {
 pub fn record_rows(
     clock: Res<SimClock>,
     mut recorder: ResMut<Recorder>,
-    agents: Query<(
-        &AgentId,
-        &Pose,
-        &Mode,
-        &Devices,
-        &EnergyLedger,
-        &PowerProfile,
-        Option<&Reference>,
-    )>,
+    agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, &PowerProfile, Option<&Reference>)>,
     sensors: Query<&SensorState>,
     radios: Query<&RadioLedger>,
 ) {
@@ -123,20 +125,17 @@ pub fn record_rows(
     let t_s = clock.time_after(clock.tick);
     let mut rows: Vec<AgentRow> = agents
         .iter()
-        .map(
-            |(id, pose, mode, devices, ledger, power, reference)| AgentRow {
-                t_s,
-                agent: id.0,
-                x_m: pose.position.x,
-                y_m: pose.position.y,
-                heading_rad: pose.heading,
-                mode: mode.name(),
-                sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
-                energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok())
-                    .total,
-                slot_error_m: reference.map(|r| pose.position.distance(r.position)),
-            },
-        )
+        .map(|(id, pose, mode, devices, ledger, power, reference)| AgentRow {
+            t_s,
+            agent: id.0,
+            x_m: pose.position.x,
+            y_m: pose.position.y,
+            heading_rad: pose.heading,
+            mode: mode.name(),
+            sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
+            energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total,
+            slot_error_m: reference.map(|r| pose.position.distance(r.position)),
+        })
         .collect();
     rows.sort_by_key(|r| r.agent);
     recorder.rows.extend(rows);
@@ -146,14 +145,8 @@ fn decision_name(d: Decision) -> (&'static str, Option<&'static str>) {
     let side = |s: Side| Some(if s == Side::Left { "left" } else { "right" });
     match d {
         Decision::Clear => ("clear", None),
-        Decision::Bypass {
-            side: s,
-            merged: false,
-        } => ("bypass", side(s)),
-        Decision::Bypass {
-            side: s,
-            merged: true,
-        } => ("bypass-merged", side(s)),
+        Decision::Bypass { side: s, merged: false } => ("bypass", side(s)),
+        Decision::Bypass { side: s, merged: true } => ("bypass-merged", side(s)),
         Decision::Gap { side: s } => ("gap", side(s)),
         Decision::Boxed => ("boxed", None),
     }
@@ -170,49 +163,30 @@ pub fn record_events(
     mut deviations: MessageReader<DeviationEnded>,
     mut collisions: MessageReader<Collision>,
     mut destinations: MessageReader<DestinationMoved>,
+    mut dynamics: MessageReader<DynamicDeclared>,
 ) {
     let mut events: Vec<EventKind> = Vec::new();
-    events.extend(destinations.read().map(|m| EventKind::DestinationMoved {
-        x_m: m.to.x,
-        y_m: m.to.y,
-    }));
-    events.extend(modes.read().map(|m| EventKind::ModeChanged {
-        agent: m.agent.0,
-        from: m.from.name(),
-        to: m.to.name(),
-    }));
-    events.extend(sensors.read().map(|m| EventKind::SensorSwitched {
-        agent: m.agent.0,
-        on: m.on,
-    }));
+    events.extend(destinations.read().map(|m| EventKind::DestinationMoved { x_m: m.to.x, y_m: m.to.y }));
+    events.extend(modes.read().map(|m| EventKind::ModeChanged { agent: m.agent.0, from: m.from.name(), to: m.to.name() }));
+    events.extend(sensors.read().map(|m| EventKind::SensorSwitched { agent: m.agent.0, on: m.on }));
     events.extend(avoidance.read().map(|m| {
         if m.decision.is_avoiding() {
             let (decision, side) = decision_name(m.decision);
-            EventKind::AvoidanceStarted {
-                agent: m.agent.0,
-                decision,
-                side,
-                offline: !m.sensing,
-            }
+            EventKind::AvoidanceStarted { agent: m.agent.0, decision, side, offline: !m.sensing }
         } else {
             EventKind::AvoidanceCleared { agent: m.agent.0 }
         }
     }));
-    events.extend(deviations.read().map(|m| EventKind::DeviationEnded {
-        agent: m.agent.0,
-        max_deviation_m: m.max_deviation_m,
-    }));
-    events.extend(collisions.read().map(|m| EventKind::Collision {
-        agent: m.agent.0,
-        other_agent: m.other.map(|o| o.0),
+    events.extend(deviations.read().map(|m| EventKind::DeviationEnded { agent: m.agent.0, max_deviation_m: m.max_deviation_m }));
+    events.extend(collisions.read().map(|m| EventKind::Collision { agent: m.agent.0, other_agent: m.other.map(|o| o.0) }));
+    events.extend(dynamics.read().map(|m| match m.reason {
+        DynamicReason::Motion => EventKind::DynamicSet { agent: m.agent.0, reason: "motion", delta_c_m: None, delta_a_deg: None },
+        DynamicReason::Mismatch { delta_c_m, delta_a_rad } => {
+            EventKind::DynamicSet { agent: m.agent.0, reason: "mismatch", delta_c_m: Some(delta_c_m), delta_a_deg: Some(delta_a_rad.to_degrees()) }
+        }
     }));
     events.sort_by_key(EventKind::sort_key);
-    recorder
-        .events
-        .extend(events.into_iter().map(|kind| EventRow {
-            t_s: clock.t_s,
-            kind,
-        }));
+    recorder.events.extend(events.into_iter().map(|kind| EventRow { t_s: clock.t_s, kind }));
 }
 
 /// Telemetry, in the Record stage.
@@ -221,10 +195,6 @@ pub struct TelemetryPlugin;
 impl SimPlugin for TelemetryPlugin {
     fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
         world.init_resource::<Recorder>();
-        schedule.add_systems(
-            (record_rows, record_events)
-                .chain()
-                .in_set(SimSystems::Record),
-        );
+        schedule.add_systems((record_rows, record_events).chain().in_set(SimSystems::Record));
     }
 }

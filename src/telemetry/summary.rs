@@ -36,6 +36,10 @@ pub struct AgentSummary {
     pub battery_left_pct: f64,
     pub messages_sent: u64,
     pub messages_heard: u64,
+    /// Messages in range lost to the channel.
+    pub messages_lost: u64,
+    /// Time the radio spent transmitting, s.
+    pub radio_tx_s: f64,
 }
 
 /// The run's figures.
@@ -70,21 +74,9 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let final_destination = world.resource::<Destination>().last();
     let mut leader_distance = f32::INFINITY;
     let mut agents: Vec<AgentSummary> = Vec::new();
-    let mut q = world.query::<(
-        &AgentId,
-        &Role,
-        &Pose,
-        &Devices,
-        &EnergyLedger,
-        &PowerProfile,
-        &DeviationLedger,
-    )>();
-    let rows: Vec<_> = q
-        .iter(world)
-        .map(|(id, role, pose, devices, ledger, power, dev)| {
-            (*id, *role, *pose, *devices, ledger.clone(), *power, *dev)
-        })
-        .collect();
+    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger)>();
+    let rows: Vec<_> =
+        q.iter(world).map(|(id, role, pose, devices, ledger, power, dev)| (*id, *role, *pose, *devices, ledger.clone(), *power, *dev)).collect();
     for (id, role, pose, devices, ledger, power, dev) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();
         let energy = agent_energy(&clock, &ledger, &power, radio.as_ref());
@@ -103,12 +95,12 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
             battery_left_pct: 100.0 * (1.0 - energy.total / power.battery_mwh),
             messages_sent: radio.as_ref().map_or(0, |r| r.messages_sent),
             messages_heard: radio.as_ref().map_or(0, |r| r.messages_heard),
+            messages_lost: radio.as_ref().map_or(0, |r| r.messages_lost),
+            radio_tx_s: radio.as_ref().map_or(0.0, |r| r.tx_airtime_s),
         });
     }
     agents.sort_by_key(|a| a.id);
-    let energy = agents
-        .iter()
-        .fold(EnergyMwh::default(), |acc, a| acc + a.energy_mwh);
+    let energy = agents.iter().fold(EnergyMwh::default(), |acc, a| acc + a.energy_mwh);
     Summary {
         scenario: info.scenario,
         seed: info.seed,

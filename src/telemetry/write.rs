@@ -22,19 +22,13 @@ impl RunOutputs {
         for row in &recorder.rows {
             csv.serialize(row).map_err(std::io::Error::other)?;
         }
-        let agents_csv = csv
-            .into_inner()
-            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        let agents_csv = csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
         let mut events_jsonl = Vec::new();
         for e in &recorder.events {
             serde_json::to_writer(&mut events_jsonl, e).map_err(std::io::Error::other)?;
             events_jsonl.push(b'\n');
         }
-        Ok(Self {
-            summary_json,
-            agents_csv,
-            events_jsonl,
-        })
+        Ok(Self { summary_json, agents_csv, events_jsonl })
     }
 }
 
@@ -43,11 +37,7 @@ impl RunOutputs {
 /// a half-written file; the summary goes last.
 pub fn write_outputs(dir: &Path, outputs: &RunOutputs) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    for (name, bytes) in [
-        ("agents.csv", &outputs.agents_csv),
-        ("events.jsonl", &outputs.events_jsonl),
-        ("summary.json", &outputs.summary_json),
-    ] {
+    for (name, bytes) in [("agents.csv", &outputs.agents_csv), ("events.jsonl", &outputs.events_jsonl), ("summary.json", &outputs.summary_json)] {
         let tmp = dir.join(format!(".{name}.tmp"));
         {
             let mut f = std::fs::File::create(&tmp)?;

@@ -14,11 +14,7 @@ pub fn scenario(rel: &str) -> PathBuf {
 }
 
 pub fn load_static() -> LoadedScenario {
-    load(
-        &scenario("scenarios/paper/static.ron"),
-        &repo().join("assets"),
-    )
-    .expect("static scenario loads")
+    load(&scenario("scenarios/paper/static.ron"), &repo().join("assets")).expect("static scenario loads")
 }
 
 /// Runs a loaded scenario to the end and returns the simulation.
@@ -30,8 +26,5 @@ pub fn run(loaded: &LoadedScenario, policy: Option<Policy>) -> Simulation {
 
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }

@@ -1,0 +1,101 @@
+//! The leader's reverse cross-check (Algorithm 1, lines 8–13) and Set-Dynamic (Algorithm 3).
+//!
+//! Each tick a follower that translated detections sends them back (`d_ff`, a
+//! [`TranslationReply`]); the reply reaches the leader one tick later. The leader rebuilds each
+//! reported edge in the world from the follower's pose as it ranges it, and compares it with the
+//! same track's edge in its own fresh scan: `Δ_c = |p_E(now) − p̂_E|`, `Δ_a` the difference of
+//! their bearings from the leader. Above `threshold_c` or `threshold_a` it calls Set-Dynamic on
+//! that follower. Only edges that are the obstacle's own (not clipped by the field of view or
+//! hidden) are compared. A moving obstacle gives `Δ ≈ |v|·latency` (0.1 s here, so a few cm per
+//! m/s: under the default 0.5 m threshold); a follower whose localisation drifted gives `Δ`
+//! from its pose error. The leader also declares the environment dynamic when its tracker finds
+//! an obstacle moving (`moving` in the broadcast), which Set-Dynamics every follower that hears it.
+
+mod systems;
+
+pub use systems::{
+    CrossCheckPlugin, ReplyRng, apply_set_dynamic, cross_check_replies, flag_dynamic_environment, reply_deltas, send_translation_replies,
+};
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use crate::agent::AgentId;
+use crate::frames::TranslatedDetection;
+
+/// The paper's `Dynamic` flag of one follower. Set by `apply_set_dynamic` (CrossCheck),
+/// cleared by `apply_sensing_policy` (Adapt, Algorithm 6 line 12).
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct Dynamic {
+    pub on: bool,
+}
+
+/// The paper's `d_ff`: a follower's translated coordinates, sent back to its leader.
+#[derive(Debug, Clone)]
+pub struct TranslationReply {
+    pub from: AgentId,
+    pub from_entity: Entity,
+    pub leader: Entity,
+    /// The follower's position and heading as it believes them, used for the translation.
+    pub position: Vec2,
+    pub heading: f32,
+    /// Where the leader's ranging puts the follower when the reply is sent (its true
+    /// position), m: the leader's independent check on the follower's own localisation.
+    pub ranged_position: Vec2,
+    pub items: Vec<TranslatedDetection>,
+    pub bytes: u32,
+}
+
+impl TranslationReply {
+    /// Header (12 B), pose (12 B), count (1 B), and per item a track id, two edges and flags (19 B).
+    pub fn payload_bytes(items: usize) -> u32 {
+        25 + 19 * items as u32
+    }
+}
+
+/// Replies on their way to leaders: sent this tick, checked next tick. Written by the
+/// CrossCheck stage only.
+#[derive(Resource, Debug, Default)]
+pub struct ReplyChannel {
+    pub in_flight: Vec<TranslationReply>,
+}
+
+/// Cross-check tolerances and whether replies are sent at all (the adaptive policy only).
+/// Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct CrossCheckParams {
+    pub enabled: bool,
+    /// `Threshold_c`, m.
+    pub threshold_c_m: f32,
+    /// `Threshold_a`, rad.
+    pub threshold_a_rad: f32,
+}
+
+impl Default for CrossCheckParams {
+    fn default() -> Self {
+        Self { enabled: false, threshold_c_m: 0.5, threshold_a_rad: 1f32.to_radians() }
+    }
+}
+
+/// Why a follower was Set-Dynamic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DynamicReason {
+    /// The leader's tracker found a moving obstacle.
+    Motion,
+    /// The cross-check of the follower's reply exceeded a threshold.
+    Mismatch { delta_c_m: f32, delta_a_rad: f32 },
+}
+
+/// Algorithm 3: the leader sets a follower's `Dynamic` flag.
+#[derive(Message, Debug, Clone, Copy)]
+pub struct SetDynamic {
+    pub follower: Entity,
+    pub reason: DynamicReason,
+}
+
+/// A follower's `Dynamic` flag turned on (for telemetry).
+#[derive(Message, Debug, Clone, Copy)]
+pub struct DynamicDeclared {
+    pub agent: AgentId,
+    pub reason: DynamicReason,
+}

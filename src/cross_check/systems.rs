@@ -1,0 +1,173 @@
+//! The CrossCheck stage.
+
+use bevy_ecs::prelude::*;
+
+use super::{CrossCheckParams, Dynamic, DynamicDeclared, DynamicReason, ReplyChannel, SetDynamic, TranslationReply};
+use crate::agent::{AgentId, Devices, Pose};
+use crate::comms::{Channel, Radio, RadioLedger};
+use crate::formation::FormationSlot;
+use crate::frames::{TranslatedDetections, edge_to_world};
+use crate::geometry::wrap_angle;
+use crate::rng::Purpose;
+use crate::schedule::{SimPlugin, SimSystems};
+use crate::sensing::{Detections, Tracks};
+use crate::time::SimClock;
+
+/// Distance from `p` to the polyline through `line`, its end segments extended as lines, m.
+/// Near an obstacle's edge the scan samples the surface at grazing incidence, one ray apart:
+/// an edge point seen a tick earlier may lie just beyond this scan's last point, on the
+/// continuation of its last segment.
+fn extended_polyline_distance(p: glam::Vec2, line: &[glam::Vec2]) -> f32 {
+    if line.len() < 2 {
+        return line.first().map_or(f32::INFINITY, |q| p.distance(*q));
+    }
+    let last = line.len() - 2;
+    line.windows(2)
+        .enumerate()
+        .map(|(i, w)| {
+            let ab = w[1] - w[0];
+            let len2 = ab.length_squared();
+            let t = if len2 > 0.0 { (p - w[0]).dot(ab) / len2 } else { 0.0 };
+            let lo = if i == 0 { f32::NEG_INFINITY } else { 0.0 };
+            let hi = if i == last { f32::INFINITY } else { 1.0 };
+            p.distance(w[0] + ab * t.clamp(lo, hi))
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// The worst (Δ_c m, Δ_a rad) over the unclipped edges of a reply whose track the leader sees
+/// now. Each edge is rebuilt in the world from the follower's ranged position and reported heading; `Δ_c` is its
+/// distance from the track's surface in the leader's fresh scan (when it falls within the
+/// detection's angular extent) and `Δ_a` how far its bearing from the leader falls outside it. Comparing with the surface,
+/// not with this scan's edge point, keeps the ray-to-ray jitter of edges at grazing incidence
+/// out of the check: a static edge seen a tick ago still lies on the surface.
+pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, tracks: &Tracks) -> Option<(f32, f32)> {
+    let mut worst: Option<(f32, f32)> = None;
+    for item in &reply.items {
+        let Some(now) = scan.list.iter().find(|d| d.track == item.track) else { continue };
+        let Some(track) = tracks.list.iter().find(|t| t.id == item.track) else { continue };
+        for (theirs, clipped) in [(item.right, item.right_clipped || now.right_clipped), (item.left, item.left_clipped || now.left_clipped)] {
+            if clipped {
+                continue;
+            }
+            let rebuilt = edge_to_world(reply.ranged_position, reply.heading, theirs);
+            let bearing = wrap_angle((rebuilt - leader.position).to_angle() - leader.heading);
+            let da = (now.right.bearing_rad - bearing).max(bearing - now.left.bearing_rad).max(0.0);
+            // Outside the current extent the surface is not sampled: only the bearing compares.
+            let dc = if da > 0.0 { 0.0 } else { extended_polyline_distance(rebuilt, &track.latest.points) };
+            worst = Some(worst.map_or((dc, da), |(c, a)| (c.max(dc), a.max(da))));
+        }
+    }
+    worst
+}
+
+/// Algorithm 1, lines 8–13: checks last tick's replies against the leaders' fresh scans.
+pub fn cross_check_replies(
+    clock: Res<SimClock>,
+    params: Res<CrossCheckParams>,
+    mut channel: ResMut<ReplyChannel>,
+    poses: Query<(&Pose, &Devices)>,
+    scans: Query<(&Detections, &Tracks)>,
+    mut set: MessageWriter<SetDynamic>,
+) {
+    for reply in std::mem::take(&mut channel.in_flight) {
+        let Ok((leader, devices)) = poses.get(reply.leader) else { continue };
+        let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { continue };
+        if let Some((dc, da)) = reply_deltas(&reply, leader, scan, tracks) {
+            if dc > params.threshold_c_m || da > params.threshold_a_rad {
+                set.write(SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } });
+            }
+        }
+    }
+}
+
+/// A broadcast that reports a moving obstacle declares the environment dynamic for every
+/// follower that heard it.
+pub fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, &TranslatedDetections)>, mut set: MessageWriter<SetDynamic>) {
+    for (entity, translated) in &followers {
+        if translated.tick == Some(clock.tick) && translated.any_moving {
+            set.write(SetDynamic { follower: entity, reason: DynamicReason::Motion });
+        }
+    }
+}
+
+/// Algorithm 3 on the followers.
+pub fn apply_set_dynamic(
+    mut set: MessageReader<SetDynamic>,
+    mut followers: Query<(&AgentId, &mut Dynamic)>,
+    mut declared: MessageWriter<DynamicDeclared>,
+) {
+    for m in set.read() {
+        if let Ok((id, mut dynamic)) = followers.get_mut(m.follower) {
+            if !dynamic.on {
+                dynamic.on = true;
+                declared.write(DynamicDeclared { agent: *id, reason: m.reason });
+            }
+        }
+    }
+}
+
+/// The follower's own reply-loss stream (seed, agent id, `Purpose::ReplyLoss`).
+#[derive(Component)]
+pub struct ReplyRng(pub crate::comms::LossRng);
+
+impl ReplyRng {
+    pub fn new(seed: u64, agent: u32) -> Self {
+        Self(crate::comms::LossRng(crate::rng::stream(seed, agent, Purpose::ReplyLoss)))
+    }
+}
+
+/// Algorithm 4, line 5: each follower that translated detections this tick sends them back
+/// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply.
+#[allow(clippy::type_complexity)]
+pub fn send_translation_replies(
+    clock: Res<SimClock>,
+    params: Res<CrossCheckParams>,
+    link: Res<Channel>,
+    mut channel: ResMut<ReplyChannel>,
+    followers: Query<(Entity, &AgentId, &Pose, &FormationSlot, &Devices, &TranslatedDetections)>,
+    leaders: Query<(&Pose, &Devices)>,
+    mut radios: Query<(&Radio, &mut RadioLedger, &mut ReplyRng)>,
+) {
+    if !params.enabled {
+        return;
+    }
+    for (entity, id, pose, slot, devices, translated) in &followers {
+        if translated.tick != Some(clock.tick) || translated.list.is_empty() || link.is_silent(*id, clock.t_s) {
+            continue;
+        }
+        let Ok((leader_pose, leader_devices)) = leaders.get(slot.leader) else { continue };
+        let leader_range = radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m);
+        let Ok((radio, mut ledger, mut rng)) = radios.get_mut(devices.radio) else { continue };
+        let reply = TranslationReply {
+            from: *id,
+            from_entity: entity,
+            leader: slot.leader,
+            position: pose.position,
+            heading: pose.heading,
+            ranged_position: pose.position,
+            items: translated.list.clone(),
+            bytes: TranslationReply::payload_bytes(translated.list.len()),
+        };
+        ledger.send(radio, reply.bytes);
+        let in_range = pose.position.distance(leader_pose.position) <= radio.range_m.min(leader_range);
+        if in_range && !link.lost(&mut rng.0) {
+            channel.in_flight.push(reply);
+        }
+    }
+}
+
+/// The cross-check and Set-Dynamic, in the CrossCheck stage.
+pub struct CrossCheckPlugin;
+
+impl SimPlugin for CrossCheckPlugin {
+    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+        world.init_resource::<ReplyChannel>();
+        world.init_resource::<CrossCheckParams>();
+        bevy_ecs::message::MessageRegistry::register_message::<SetDynamic>(world);
+        bevy_ecs::message::MessageRegistry::register_message::<DynamicDeclared>(world);
+        schedule.add_systems(
+            (cross_check_replies, flag_dynamic_environment, apply_set_dynamic, send_translation_replies).chain().in_set(SimSystems::CrossCheck),
+        );
+    }
+}

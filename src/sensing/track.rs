@@ -1,0 +1,218 @@
+//! Tracking detections across scans: stable track ids, and motion found by differencing the
+//! scan against the same track's scan one baseline earlier (world frame, so the sensing agent's
+//! own motion cancels). A static surface seen again lies on its old polyline up to noise; a
+//! moving one is displaced by its speed × baseline along its normal.
+
+use glam::Vec2;
+
+/// Points kept per track scan (subsampled evenly).
+const MAX_TRACK_POINTS: usize = 48;
+
+/// Tracker settings. Inserted by `spawn`.
+#[derive(bevy_ecs::resource::Resource, Debug, Clone, Copy)]
+pub struct TrackerParams {
+    /// A detection continues a track whose last points are this close, m.
+    pub gate_m: f32,
+    /// Scans this far apart are differenced, s.
+    pub baseline_s: f64,
+    /// Median displacement over a baseline above which a track is moving, m.
+    pub motion_threshold_m: f32,
+    /// A track not seen for this long is dropped, s.
+    pub lost_after_s: f64,
+}
+
+impl Default for TrackerParams {
+    fn default() -> Self {
+        Self { gate_m: 3.0, baseline_s: 1.0, motion_threshold_m: 0.3, lost_after_s: 2.0 }
+    }
+}
+
+/// One scan of a tracked obstacle, world frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackScan {
+    pub t_s: f64,
+    /// Surface points, clockwise first.
+    pub points: Vec<Vec2>,
+    /// Midpoint of the right and left edges, m.
+    pub centre: Vec2,
+    /// Neither edge clipped.
+    pub whole: bool,
+}
+
+/// One tracked obstacle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    pub id: u32,
+    pub latest: TrackScan,
+    baseline: TrackScan,
+    /// Estimated over the last baseline, m/s, world frame.
+    pub velocity: Vec2,
+    pub moving: bool,
+    /// A baseline comparison has been made (motion is known).
+    pub motion_known: bool,
+}
+
+/// A sensor's tracks. Written by `scan_obstacles` (Sense).
+#[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
+pub struct Tracks {
+    next_id: u32,
+    pub list: Vec<Track>,
+}
+
+fn subsample(points: &[Vec2]) -> Vec<Vec2> {
+    if points.len() <= MAX_TRACK_POINTS {
+        return points.to_vec();
+    }
+    let step = (points.len() - 1) as f32 / (MAX_TRACK_POINTS - 1) as f32;
+    (0..MAX_TRACK_POINTS).map(|k| points[((k as f32 * step).round() as usize).min(points.len() - 1)]).collect()
+}
+
+fn set_distance(a: &[Vec2], b: &[Vec2]) -> f32 {
+    a.iter().flat_map(|p| b.iter().map(move |q| p.distance_squared(*q))).fold(f32::INFINITY, f32::min).sqrt()
+}
+
+/// Distance from `p` to the polyline through `line`, and the closest point on it — `None` when
+/// that closest point is one of the polyline's two ends (the point may lie on new surface,
+/// beyond what the older scan saw, and says nothing about motion).
+fn polyline_projection(p: Vec2, line: &[Vec2]) -> Option<(f32, Vec2)> {
+    if line.len() < 2 {
+        return None;
+    }
+    let last = line.len() - 2;
+    let mut best: Option<(f32, Vec2, bool)> = None;
+    for (i, w) in line.windows(2).enumerate() {
+        let ab = w[1] - w[0];
+        let len2 = ab.length_squared();
+        let t = if len2 > 0.0 { ((p - w[0]).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        let q = w[0] + ab * t;
+        let d = p.distance(q);
+        let at_end = (i == 0 && t <= 0.0) || (i == last && t >= 1.0);
+        if best.is_none_or(|(b, _, _)| d < b) {
+            best = Some((d, q, at_end));
+        }
+    }
+    best.filter(|(_, _, at_end)| !at_end).map(|(d, q, _)| (d, q))
+}
+
+/// Fewest points that must project inside the older scan for a motion verdict.
+const MIN_MATCHED_POINTS: usize = 5;
+
+/// Median displacement of `now` from `before` and the mean displacement vector (m), over the
+/// points that project inside `before`; `None` if too few do.
+fn displacement(now: &[Vec2], before: &[Vec2]) -> Option<(f32, Vec2)> {
+    let matched: Vec<(f32, Vec2)> = now.iter().filter_map(|&p| polyline_projection(p, before).map(|(d, q)| (d, p - q))).collect();
+    if matched.len() < MIN_MATCHED_POINTS {
+        return None;
+    }
+    let mut d: Vec<f32> = matched.iter().map(|m| m.0).collect();
+    d.sort_by(f32::total_cmp);
+    let mean = matched.iter().fold(Vec2::ZERO, |a, m| a + m.1) / matched.len() as f32;
+    Some((d[d.len() / 2], mean))
+}
+
+impl Tracks {
+    /// Associates this scan's clusters (world points, whether whole) with tracks and returns
+    /// each cluster's (track id, moving).
+    pub fn update(&mut self, clusters: &[(Vec<Vec2>, bool)], t_s: f64, params: &TrackerParams) -> Vec<(u32, bool)> {
+        let scans: Vec<TrackScan> = clusters
+            .iter()
+            .map(|(pts, whole)| {
+                let points = subsample(pts);
+                let centre = (pts[0] + pts[pts.len() - 1]) * 0.5;
+                TrackScan { t_s, points, centre, whole: *whole }
+            })
+            .collect();
+        let mut pairs: Vec<(f32, usize, usize)> = Vec::new();
+        for (ti, track) in self.list.iter().enumerate() {
+            for (ci, scan) in scans.iter().enumerate() {
+                let d = set_distance(&scan.points, &track.latest.points);
+                if d <= params.gate_m {
+                    pairs.push((d, ti, ci));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut assigned: Vec<Option<usize>> = vec![None; scans.len()];
+        let mut used = vec![false; self.list.len()];
+        for (_, ti, ci) in pairs {
+            if !used[ti] && assigned[ci].is_none() {
+                used[ti] = true;
+                assigned[ci] = Some(ti);
+            }
+        }
+        let mut out = Vec::with_capacity(scans.len());
+        for (ci, scan) in scans.into_iter().enumerate() {
+            match assigned[ci] {
+                Some(ti) => {
+                    let track = &mut self.list[ti];
+                    let dt = t_s - track.baseline.t_s;
+                    if dt >= params.baseline_s - 1e-9 {
+                        if let Some((median, mean)) = displacement(&scan.points, &track.baseline.points) {
+                            track.moving = median > params.motion_threshold_m;
+                            track.motion_known = true;
+                            let shift = if scan.whole && track.baseline.whole { scan.centre - track.baseline.centre } else { mean };
+                            track.velocity = if track.moving { shift / dt as f32 } else { Vec2::ZERO };
+                        }
+                        track.baseline = scan.clone();
+                    }
+                    track.latest = scan;
+                    out.push((track.id, track.moving));
+                }
+                None => {
+                    self.next_id += 1;
+                    let id = self.next_id;
+                    self.list.push(Track { id, latest: scan.clone(), baseline: scan, velocity: Vec2::ZERO, moving: false, motion_known: false });
+                    out.push((id, false));
+                }
+            }
+        }
+        self.list.retain(|t| t_s - t.latest.t_s <= params.lost_after_s);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn face(x: f32) -> Vec<Vec2> {
+        (0..20).map(|k| Vec2::new(x, k as f32 * 0.5)).collect()
+    }
+
+    #[test]
+    fn a_static_face_keeps_its_id_and_is_not_moving() {
+        let p = TrackerParams::default();
+        let mut tracks = Tracks::default();
+        let mut ids = Vec::new();
+        for tick in 0..30 {
+            // The viewer slides along the face: a different part of it is seen each scan.
+            let pts: Vec<Vec2> = face(50.0).into_iter().skip(tick % 4).collect();
+            ids.push(tracks.update(&[(pts, true)], tick as f64 * 0.1, &p)[0]);
+        }
+        assert!(ids.iter().all(|&(id, moving)| id == ids[0].0 && !moving), "{ids:?}");
+        assert!(tracks.list[0].motion_known);
+    }
+
+    #[test]
+    fn an_approaching_face_is_flagged_moving_with_its_velocity() {
+        let p = TrackerParams::default();
+        let mut tracks = Tracks::default();
+        let mut last = (0, false);
+        for tick in 0..25 {
+            last = tracks.update(&[(face(50.0 - 1.2 * tick as f32 * 0.1), true)], tick as f64 * 0.1, &p)[0];
+        }
+        assert!(last.1, "moving at 1.2 m/s");
+        let v = tracks.list[0].velocity;
+        assert!((v.x + 1.2).abs() < 0.05 && v.y.abs() < 0.05, "{v}");
+    }
+
+    #[test]
+    fn two_obstacles_get_two_ids_and_a_lost_one_is_dropped() {
+        let p = TrackerParams::default();
+        let mut tracks = Tracks::default();
+        let out = tracks.update(&[(face(20.0), true), (face(40.0), true)], 0.0, &p);
+        assert_ne!(out[0].0, out[1].0);
+        tracks.update(&[(face(20.0), true)], 3.0, &p);
+        assert_eq!(tracks.list.len(), 1);
+    }
+}

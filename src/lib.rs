@@ -9,6 +9,7 @@ pub mod avoidance;
 pub mod comms;
 pub mod cross_check;
 pub mod energy;
+pub mod experiments;
 pub mod formation;
 pub mod frames;
 pub mod geometry;

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use ecoswarm::experiments::CaseResult;
 use ecoswarm::prelude::*;
 
 #[derive(Parser)]
@@ -39,6 +40,18 @@ enum Command {
     },
     /// Check a scenario file: exit 0, or exit 2 with the error.
     Validate { scenario: PathBuf },
+    /// Run the paper's six Figure 8 cases and Figure 9; write reproduce.json, reproduce.csv, fig9.csv.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "runs/reproduce")]
+        out: PathBuf,
+        /// Folder with static.ron and dynamic_s{1,2,3}.ron (default: the crate's scenarios/paper).
+        #[arg(long)]
+        scenarios: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 /// Exit code for bad input (scenario or arguments).
@@ -84,6 +97,95 @@ fn print_table(s: &Summary) {
     );
 }
 
+/// `reproduce.csv`: one row per case; sensor-on seconds for agents 1 to 5 (empty where the
+/// case has no such agent or the paper states none).
+fn reproduce_csv(cases: &[CaseResult]) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> =
+        ["case", "paper_mwh", "sensor_mwh", "difference_pct", "compute_mwh", "radio_mwh", "total_mwh", "collisions"].map(String::from).to_vec();
+    for a in 1..=5 {
+        header.push(format!("on_s_{a}"));
+        header.push(format!("paper_on_s_{a}"));
+    }
+    w.write_record(&header)?;
+    for c in cases {
+        let mut row = vec![
+            c.case.to_string(),
+            c.paper_mwh.to_string(),
+            format!("{:.3}", c.sensor_mwh),
+            format!("{:.2}", c.difference_pct),
+            format!("{:.3}", c.compute_mwh),
+            format!("{:.3}", c.radio_mwh),
+            format!("{:.3}", c.total_mwh),
+            c.collisions.to_string(),
+        ];
+        for a in 1..=5 {
+            let key = a.to_string();
+            row.push(c.sensor_on_s.get(&key).map_or(String::new(), |v| format!("{v:.1}")));
+            row.push(c.paper_sensor_on_s.get(&key).map_or(String::new(), |v| format!("{v:.1}")));
+        }
+        w.write_record(&row)?;
+    }
+    w.into_inner().map_err(|e| csv::Error::from(std::io::Error::other(e.to_string())))
+}
+
+fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> ExitCode {
+    let report = |c: &CaseResult| {
+        if !quiet {
+            let on: Vec<String> = c
+                .sensor_on_s
+                .iter()
+                .filter(|(id, _)| id.as_str() != "1")
+                .map(|(id, t)| {
+                    let paper = c.paper_sensor_on_s.get(id).map_or("-".to_string(), |p| format!("{p:.0}"));
+                    format!("{id}:{t:.1}/{paper}")
+                })
+                .collect();
+            println!(
+                "{:<17} paper {:>6.0}  ours {:>7.1} mWh ({:+5.1}%)  total {:>7.1}  collisions {}  followers on s (ours/paper) {}",
+                c.case,
+                c.paper_mwh,
+                c.sensor_mwh,
+                c.difference_pct,
+                c.total_mwh,
+                c.collisions,
+                on.join(" ")
+            );
+        }
+    };
+    let cases = match ecoswarm::experiments::reproduce(scenarios, assets, report) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(BAD_INPUT);
+        }
+    };
+    let fig9 = match ecoswarm::experiments::figure9(scenarios, assets, |_| {}) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(BAD_INPUT);
+        }
+    };
+    let json = serde_json::to_vec_pretty(&serde_json::json!({ "cases": cases }));
+    let csv = reproduce_csv(&cases);
+    let mut fig9_csv = csv::Writer::from_writer(Vec::new());
+    let fig9_ok = fig9.iter().try_for_each(|r| fig9_csv.serialize(r));
+    let (Ok(mut json), Ok(csv), Ok(()), Ok(fig9_csv)) = (json, csv, fig9_ok, fig9_csv.into_inner()) else {
+        eprintln!("error: cannot serialise the reproduction");
+        return ExitCode::FAILURE;
+    };
+    json.push(b'\n');
+    if let Err(e) = ecoswarm::telemetry::write_files(out, &[("reproduce.csv", &csv), ("fig9.csv", &fig9_csv), ("reproduce.json", &json)]) {
+        eprintln!("error: cannot write {}: {e}", out.display());
+        return ExitCode::FAILURE;
+    }
+    if !quiet {
+        println!("wrote {}/{{reproduce.json, reproduce.csv, fig9.csv}}", out.display());
+    }
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -108,6 +210,10 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Reproduce { out, scenarios, quiet } => {
+            let scenarios = scenarios.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper"));
+            run_reproduce(&out, &scenarios, &assets, quiet)
+        }
         Command::Run { scenario, out, policy, seed, record_every, quiet } => {
             let mut loaded = match load_or_report(&scenario, &assets) {
                 Ok(l) => l,

@@ -32,12 +32,17 @@ impl RunOutputs {
     }
 }
 
-/// Writes `summary.json`, `agents.csv` and `events.jsonl` into `dir` (created if needed).
-/// Each file is written beside its final name and renamed into place, so a reader never sees
-/// a half-written file; the summary goes last.
+/// Writes `summary.json`, `agents.csv` and `events.jsonl` into `dir` (created if needed),
+/// the summary last.
 pub fn write_outputs(dir: &Path, outputs: &RunOutputs) -> std::io::Result<()> {
+    write_files(dir, &[("agents.csv", &outputs.agents_csv), ("events.jsonl", &outputs.events_jsonl), ("summary.json", &outputs.summary_json)])
+}
+
+/// Writes each (name, bytes) into `dir` (created if needed), in order. Each file is written
+/// beside its final name and renamed into place, so a reader never sees a half-written file.
+pub fn write_files(dir: &Path, files: &[(&str, &[u8])]) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    for (name, bytes) in [("agents.csv", &outputs.agents_csv), ("events.jsonl", &outputs.events_jsonl), ("summary.json", &outputs.summary_json)] {
+    for (name, bytes) in files {
         let tmp = dir.join(format!(".{name}.tmp"));
         {
             let mut f = std::fs::File::create(&tmp)?;

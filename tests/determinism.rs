@@ -34,3 +34,14 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
     assert_ne!(oa.agents_csv, ob.agents_csv, "range noise should move agent 3's offline bypass");
     assert_eq!(a.summary().energy_mwh.sensor, b.summary().energy_mwh.sensor);
 }
+
+/// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
+const GOLDEN_S2: &str = "2a75b1086a47699ebdc281a7003642abb37438ed570431dd3a31d3b399b39a3b";
+
+#[test]
+fn dynamic_s2_is_pinned_by_a_golden_hash() {
+    let loaded = common::load_paper("dynamic_s2.ron");
+    let out = common::run(&loaded, Some(Policy::Adaptive)).outputs().unwrap();
+    let all = [out.summary_json, out.agents_csv, out.events_jsonl].concat();
+    assert_eq!(common::sha256_hex(&all), GOLDEN_S2, "dynamic S2 outputs changed");
+}

@@ -74,14 +74,34 @@ pub struct Plan {
     pub decision: Decision,
 }
 
+/// One obstacle as Algorithm 7 sees it: a convex hull (world frame, m) and its velocity (m/s;
+/// zero for a static one).
+#[derive(Debug, Clone, Copy)]
+pub struct ObstacleView<'a> {
+    pub hull: &'a [Vec2],
+    pub velocity: Vec2,
+}
+
+impl<'a> ObstacleView<'a> {
+    pub fn fixed(hull: &'a [Vec2]) -> Self {
+        Self { hull, velocity: Vec2::ZERO }
+    }
+
+    fn is_moving(&self) -> bool {
+        self.velocity.length_squared() > 1e-6
+    }
+}
+
 struct Group {
     hull: Vec<Vec2>,
+    velocity: Vec2,
     members: usize,
 }
 
-/// Obstacles within detection range, with neighbours closer than `safe_dist` joined.
-fn group_obstacles(p: Vec2, hulls: &[&[Vec2]], params: &AvoidParams) -> Vec<Group> {
-    let near: Vec<&[Vec2]> = hulls.iter().copied().filter(|h| point_hull_distance(p, h) <= params.detection_range_m).collect();
+/// Obstacles within detection range, with static neighbours closer than `safe_dist` joined.
+/// Moving obstacles stay single: a gap to a moving obstacle is not a fixed gap.
+fn group_obstacles(p: Vec2, obstacles: &[ObstacleView], params: &AvoidParams) -> Vec<Group> {
+    let near: Vec<ObstacleView> = obstacles.iter().copied().filter(|o| point_hull_distance(p, o.hull) <= params.detection_range_m).collect();
     // Union-find over the (few) obstacles in range; parents are the lowest index, so the
     // result does not depend on anything but the input order.
     let mut parent: Vec<usize> = (0..near.len()).collect();
@@ -93,31 +113,46 @@ fn group_obstacles(p: Vec2, hulls: &[&[Vec2]], params: &AvoidParams) -> Vec<Grou
     }
     for i in 0..near.len() {
         for j in i + 1..near.len() {
-            if gap_decision(hull_hull_distance(near[i], near[j]), params.safe_distance_m) == GapDecision::TreatAsOne {
+            if near[i].is_moving() || near[j].is_moving() {
+                continue;
+            }
+            if gap_decision(hull_hull_distance(near[i].hull, near[j].hull), params.safe_distance_m) == GapDecision::TreatAsOne {
                 let (a, b) = (root(&mut parent, i), root(&mut parent, j));
                 parent[a.max(b)] = a.min(b);
             }
         }
     }
-    let mut groups: Vec<(usize, Vec<Vec2>, usize)> = Vec::new();
-    for i in 0..near.len() {
+    let mut groups: Vec<(usize, Group)> = Vec::new();
+    for (i, o) in near.iter().enumerate() {
         let r = root(&mut parent, i);
         match groups.iter_mut().find(|g| g.0 == r) {
-            Some(g) => {
-                g.1.extend_from_slice(near[i]);
-                g.2 += 1;
+            Some((_, g)) => {
+                g.hull.extend_from_slice(o.hull);
+                g.members += 1;
             }
-            None => groups.push((r, near[i].to_vec(), 1)),
+            None => groups.push((r, Group { hull: o.hull.to_vec(), velocity: o.velocity, members: 1 })),
         }
     }
-    groups.into_iter().map(|(_, pts, members)| Group { hull: if members > 1 { convex_hull(&pts) } else { pts }, members }).collect()
+    groups
+        .into_iter()
+        .map(|(_, mut g)| {
+            if g.members > 1 {
+                g.hull = convex_hull(&g.hull);
+            }
+            g
+        })
+        .collect()
 }
 
-/// Closest approach of the path along `heading` to `hull`, if it blocks that path.
-fn blocks(p: Vec2, heading: f32, hull: &[Vec2], params: &AvoidParams) -> Option<f32> {
+/// Closest approach of the path along `heading` at `speed` to a group, if it blocks that path.
+/// The path is taken relative to the group's motion over `horizon_s`: for a static group it is
+/// the straight segment of length `speed · horizon_s`; for a moving one it is where the agent
+/// goes as seen from the obstacle, so a heading that would meet it on its way is blocked.
+fn blocks(p: Vec2, heading: f32, speed: f32, horizon_s: f32, group: &Group, params: &AvoidParams) -> Option<f32> {
     let half = params.safe_distance_m / 2.0;
-    let now = point_hull_distance(p, hull);
-    let along = segment_hull_distance(p, p + unit(heading) * params.reach_m, hull);
+    let now = point_hull_distance(p, &group.hull);
+    let relative = unit(heading) * speed - group.velocity;
+    let along = segment_hull_distance(p, p + relative * horizon_s, &group.hull);
     (along < half.min(now) - 1e-3).then_some(along)
 }
 
@@ -136,17 +171,30 @@ fn angular_extent(p: Vec2, reference: f32, hull: &[Vec2], half: f32) -> (f32, f3
     (lo, hi)
 }
 
-/// Algorithm 7 for one agent at `p` wanting `desired` (rad), given its mapped hulls and the side
-/// it is committed to (kept by the caller through a manoeuvre).
-pub fn plan_heading(p: Vec2, desired: f32, hulls: &[&[Vec2]], params: &AvoidParams, last_side: Option<Side>) -> Plan {
-    let groups = group_obstacles(p, hulls, params);
-    let blocked_by = |heading: f32| groups.iter().position(|g| blocks(p, heading, &g.hull, params).is_some());
+/// Heading offsets tried against moving obstacles, rad (every 3° round the compass).
+fn sampled_offsets() -> impl Iterator<Item = f32> {
+    (-59..=59).map(|k| (k as f32 * 3.0).to_radians())
+}
+
+/// Algorithm 7 for one agent at `p` wanting `desired` (rad) at `speed` (m/s), given the
+/// obstacles it believes in and the side it is committed to (kept by the caller through a
+/// manoeuvre). Static obstacles are bypassed at their inflated edges; when a moving obstacle is
+/// in range, headings round the compass are tried as well, against its relative motion.
+pub fn plan_heading(p: Vec2, desired: f32, speed: f32, obstacles: &[ObstacleView], params: &AvoidParams, last_side: Option<Side>) -> Plan {
+    let speed = speed.max(0.1);
+    let horizon_s = params.reach_m / speed;
+    let groups = group_obstacles(p, obstacles, params);
+    let blocked_by = |heading: f32| groups.iter().position(|g| blocks(p, heading, speed, horizon_s, g, params).is_some());
     let Some(blocker) = blocked_by(desired) else {
         return Plan { heading: desired, decision: Decision::Clear };
     };
     let half = params.safe_distance_m / 2.0;
     let extents: Vec<(f32, f32)> = groups.iter().map(|g| angular_extent(p, desired, &g.hull, half)).collect();
     let mut candidates: Vec<f32> = extents.iter().flat_map(|&(lo, hi)| [lo - EDGE_MARGIN_RAD, hi + EDGE_MARGIN_RAD]).collect();
+    let any_moving = groups.iter().any(|g| g.velocity.length_squared() > 1e-6);
+    if any_moving {
+        candidates.extend(sampled_offsets());
+    }
     candidates.retain(|c| c.abs() < std::f32::consts::PI);
     candidates.sort_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
     let free: Vec<f32> = candidates.iter().copied().filter(|&c| blocked_by(desired + c).is_none()).collect();
@@ -155,12 +203,13 @@ pub fn plan_heading(p: Vec2, desired: f32, hulls: &[&[Vec2]], params: &AvoidPara
         (None, _) => None,
         // Once committed to a side, stay on it while it is free: slot keeping pulls the desired
         // heading back across the obstacle, which would otherwise flip the choice every tick.
-        (Some(&best), Some(side)) => Some(free.iter().copied().find(|&c| side_of(c) == side).unwrap_or(best)),
-        (Some(&best), None) => Some(best),
+        // A moving obstacle changes which side is safe, so it overrides the commitment.
+        (Some(&best), Some(side)) if !any_moving => Some(free.iter().copied().find(|&c| side_of(c) == side).unwrap_or(best)),
+        (Some(&best), _) => Some(best),
     };
     let Some(offset) = chosen else {
         // Boxed in: take the candidate whose path stays farthest from what blocks it.
-        let clearance = |c: f32| groups.iter().filter_map(|g| blocks(p, desired + c, &g.hull, params)).fold(f32::INFINITY, f32::min);
+        let clearance = |c: f32| groups.iter().filter_map(|g| blocks(p, desired + c, speed, horizon_s, g, params)).fold(f32::INFINITY, f32::min);
         let best = candidates.iter().copied().max_by(|&a, &b| clearance(a).total_cmp(&clearance(b))).unwrap_or(0.0);
         return Plan { heading: wrap_angle(desired + best), decision: Decision::Boxed };
     };
@@ -201,7 +250,7 @@ mod tests {
     #[test]
     fn a_gap_just_wider_than_safe_dist_is_flown_through() {
         let [a, b] = pair(10.2);
-        let plan = plan_heading(Vec2::ZERO, 0.0, &[&a, &b], &params(), None);
+        let plan = plan_heading(Vec2::ZERO, 0.0, 1.0, &[ObstacleView::fixed(&a), ObstacleView::fixed(&b)], &params(), None);
         assert_eq!(plan.decision, Decision::Clear);
         assert_eq!(plan.heading, 0.0);
     }
@@ -209,7 +258,7 @@ mod tests {
     #[test]
     fn a_gap_just_narrower_than_safe_dist_makes_one_obstacle() {
         let [a, b] = pair(9.8);
-        let plan = plan_heading(Vec2::ZERO, 0.0, &[&a, &b], &params(), None);
+        let plan = plan_heading(Vec2::ZERO, 0.0, 1.0, &[ObstacleView::fixed(&a), ObstacleView::fixed(&b)], &params(), None);
         assert!(matches!(plan.decision, Decision::Bypass { merged: true, .. }), "{plan:?}");
         // The bypass clears the far corner of the pair (y = ±14.9 at x = 35) by safe_dist / 2.
         assert!(plan.heading.abs() > (19.9f32).atan2(35.0) - 0.05, "{plan:?}");
@@ -219,7 +268,7 @@ mod tests {
     fn one_obstacle_is_bypassed_on_the_nearer_side() {
         // Centre 2 m to the right of the path: the left edge is the smaller turn.
         let o = square(40.0, -2.0, 5.0);
-        let plan = plan_heading(Vec2::ZERO, 0.0, &[&o], &params(), None);
+        let plan = plan_heading(Vec2::ZERO, 0.0, 1.0, &[ObstacleView::fixed(&o)], &params(), None);
         assert_eq!(plan.decision, Decision::Bypass { side: Side::Left, merged: false });
         assert!(plan.heading > 0.0 && plan.heading < 0.5, "{plan:?}");
         // The new path clears the obstacle by at least safe_dist / 2.
@@ -228,8 +277,25 @@ mod tests {
     }
 
     #[test]
+    fn a_crossing_obstacle_on_a_collision_course_is_avoided_in_its_relative_motion() {
+        // The agent flies east at 1.5 m/s; a 4 m box 30 m ahead and 20 m to its left moves south
+        // at 1 m/s and would arrive on the agent's line just as the agent does (t = 20 s).
+        let o = square(30.0, 20.0, 2.0);
+        let v = Vec2::new(0.0, -1.0);
+        let plan = plan_heading(Vec2::ZERO, 0.0, 1.5, &[ObstacleView { hull: &o, velocity: v }], &params(), None);
+        assert!(plan.decision.is_avoiding(), "{plan:?}");
+        // The new heading's path, seen from the moving box, clears it by safe_dist / 2.
+        let horizon = params().reach_m / 1.5;
+        let relative = unit(plan.heading) * 1.5 - v;
+        let clearance = segment_hull_distance(Vec2::ZERO, relative * horizon, &o);
+        assert!(clearance >= 5.0 - 1e-3, "{plan:?} clears by {clearance}");
+        // A static box in the same place is no obstacle at all.
+        assert_eq!(plan_heading(Vec2::ZERO, 0.0, 1.5, &[ObstacleView::fixed(&o)], &params(), None).decision, Decision::Clear);
+    }
+
+    #[test]
     fn an_obstacle_beside_the_path_changes_nothing() {
         let o = square(40.0, 12.0, 5.0);
-        assert_eq!(plan_heading(Vec2::ZERO, 0.0, &[&o], &params(), None).decision, Decision::Clear);
+        assert_eq!(plan_heading(Vec2::ZERO, 0.0, 1.0, &[ObstacleView::fixed(&o)], &params(), None).decision, Decision::Clear);
     }
 }

@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{AvoidParams, Decision, Side, plan_heading};
+use super::{AvoidParams, Decision, ObstacleView, Side, plan_heading};
 use crate::agent::{AgentId, Pose, SwarmParams};
 use crate::formation::{homing_velocity, keeping_velocity};
 use crate::frames::{LeaderEstimate, ObstacleMap, Reference};
@@ -52,26 +52,13 @@ pub struct AvoidSettings {
     pub horizon_m: f32,
     /// Obstacles beyond this are ignored, m (the sensor's range).
     pub detection_range_m: f32,
-    /// A moving obstacle is avoided as the area it sweeps over this long, s.
-    pub prediction_s: f32,
-}
-
-/// The hull of a moving obstacle swept over `prediction_s` (its hull unchanged when static).
-pub fn swept_hull(hull: &[glam::Vec2], velocity: Option<glam::Vec2>, prediction_s: f32) -> Vec<glam::Vec2> {
-    match velocity {
-        Some(v) if v.length_squared() > 1e-6 => {
-            let ahead = v * prediction_s;
-            let pts: Vec<glam::Vec2> = hull.iter().copied().chain(hull.iter().map(|p| *p + ahead)).collect();
-            crate::geometry::convex_hull(&pts)
-        }
-        _ => hull.to_vec(),
-    }
 }
 
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader
 /// and self-leaders), then Algorithm 7 on its obstacle map.
 #[allow(clippy::type_complexity)]
 pub fn steer_agents(
+    clock: Res<crate::time::SimClock>,
     destination: Res<Destination>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
@@ -92,10 +79,19 @@ pub fn steer_agents(
         let speed = velocity.length();
         let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
         let plan = if speed > 1e-3 && !map.obstacles.is_empty() {
-            let swept: Vec<Vec<glam::Vec2>> = map.obstacles.iter().map(|o| swept_hull(&o.hull, o.velocity, settings.prediction_s)).collect();
-            let hulls: Vec<&[glam::Vec2]> = swept.iter().map(Vec::as_slice).collect();
+            // A moving obstacle is dead-reckoned from its last observation to now.
+            let now: Vec<(Vec<glam::Vec2>, glam::Vec2)> = map
+                .obstacles
+                .iter()
+                .map(|o| {
+                    let v = o.velocity.unwrap_or_default();
+                    let since = (clock.t_s - o.last_seen_s) as f32;
+                    (o.hull.iter().map(|p| *p + v * since).collect(), v)
+                })
+                .collect();
+            let views: Vec<ObstacleView> = now.iter().map(|(hull, v)| ObstacleView { hull, velocity: *v }).collect();
             let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
-            plan_heading(pose.position, desired, &hulls, &params, state.side)
+            plan_heading(pose.position, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
         } else {
             super::Plan { heading: desired, decision: Decision::Clear }
         };

@@ -6,8 +6,8 @@ use glam::Vec2;
 
 /// Translated readings this far apart are differenced, s.
 pub const MOTION_BASELINE_S: f64 = 1.0;
-/// A track not reported for this long is dropped, s.
-pub const MOTION_FORGET_S: f64 = 2.0;
+/// A track not reported for this long is dropped, s; until then it is dead-reckoned.
+pub const MOTION_FORGET_S: f64 = 10.0;
 
 /// One obstacle as the follower follows it, keyed by the leader's track id.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,6 +29,13 @@ pub struct MotionTrack {
 #[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
 pub struct ObstacleMotion {
     pub tracks: Vec<MotionTrack>,
+}
+
+impl MotionTrack {
+    /// Where the obstacle is at `t_s`, dead-reckoned from its last report, m.
+    pub fn predicted(&self, t_s: f64) -> Vec2 {
+        self.position + self.velocity.unwrap_or_default() * (t_s - self.last_s) as f32
+    }
 }
 
 impl ObstacleMotion {
@@ -74,7 +81,7 @@ mod tests {
         }
         let v = m.moving_velocity(3).unwrap();
         assert!((v.x + 1.5).abs() < 1e-3 && v.y.abs() < 1e-3, "{v}");
-        m.forget_stale(10.0);
+        m.forget_stale(20.0);
         assert!(m.tracks.is_empty());
     }
 }

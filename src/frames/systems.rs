@@ -54,7 +54,7 @@ pub struct MapMemory {
 
 impl From<&AvoidanceSpec> for MapMemory {
     fn from(a: &AvoidanceSpec) -> Self {
-        Self { memory_s: f64::from(a.memory_s), moving_memory_s: 2.0, shadow_depth_m: a.shadow_depth_m }
+        Self { memory_s: f64::from(a.memory_s), moving_memory_s: 10.0, shadow_depth_m: a.shadow_depth_m }
     }
 }
 

@@ -41,13 +41,42 @@ pub fn update_leader_links(clock: Res<SimClock>, params: Res<ModeParams>, inboxe
     }
 }
 
-/// What the follower's own sensor shows: whether a tracked obstacle in range is moving, or too
-/// new for its motion to be known.
-fn own_sensor_busy(tracks: &Tracks, pose: &Pose, range_m: f32, t_s: f64) -> bool {
+/// Whether a moving obstacle at `centre` (radius m) moving at `v_obs` has not been passed yet by
+/// an agent at `pose` moving at `v_agent`: its closest approach is still ahead and it is within
+/// `range_m`, or it is still within `1.5 · safe_dist + radius`.
+fn not_yet_passed(pose: &Pose, v_agent: glam::Vec2, centre: glam::Vec2, v_obs: glam::Vec2, radius: f32, range_m: f32, safe_m: f32) -> bool {
+    let r = centre - pose.position;
+    let closing = r.dot(v_obs - v_agent) < 0.0;
+    (closing && r.length() <= range_m) || r.length() < 1.5 * safe_m + radius
+}
+
+/// What the follower's own sensor shows: an obstacle in range too new for its motion to be
+/// known, or a moving one not yet passed (followed out of view by dead reckoning).
+fn own_sensor_busy(tracks: &Tracks, pose: &Pose, velocity: glam::Vec2, range_m: f32, safe_m: f32, t_s: f64) -> bool {
     tracks.list.iter().any(|t| {
         let seen_now = (t.latest.t_s - t_s).abs() < 1e-9;
-        let in_range = t.latest.points.iter().any(|p| p.distance(pose.position) <= range_m);
-        seen_now && in_range && (t.moving || !t.motion_known)
+        if !t.motion_known {
+            return seen_now && t.latest.points.iter().any(|p| p.distance(pose.position) <= range_m);
+        }
+        if !t.moving {
+            return false;
+        }
+        let centre = t.latest.centre + t.velocity * (t_s - t.latest.t_s) as f32;
+        let radius = t.latest.points.iter().map(|p| p.distance(t.latest.centre)).fold(0.0, f32::max);
+        not_yet_passed(pose, velocity, centre, t.velocity, radius, range_m, safe_m)
+    })
+}
+
+/// What the leader reported: a moving obstacle still a threat, or not yet passed (dead-reckoned
+/// since its last report). The leader may see motion the follower's own scans cannot: motion along a smooth
+/// visible surface leaves the surface where it was.
+fn reports_busy(motion: &ObstacleMotion, pose: &Pose, velocity: glam::Vec2, range_m: f32, safe_m: f32, t_s: f64) -> bool {
+    motion.tracks.iter().filter(|m| m.moving).any(|m| {
+        m.velocity.is_some_and(|v| {
+            let at = m.predicted(t_s);
+            threat::threat(pose.position, velocity, at, v, m.radius, safe_m).is_some()
+                || not_yet_passed(pose, velocity, at, v, m.radius, range_m, safe_m)
+        })
     })
 }
 
@@ -93,7 +122,7 @@ pub fn apply_sensing_policy(
         let threatened = dynamic.on
             && motion.tracks.iter().filter(|m| m.moving).any(|m| {
                 m.velocity
-                    .and_then(|v| threat::threat(pose.position, velocity.0, m.position, v, m.radius, swarm.safe_distance))
+                    .and_then(|v| threat::threat(pose.position, velocity.0, m.predicted(clock.t_s), v, m.radius, swarm.safe_distance))
                     .is_some_and(|t| t.d_imp_m < range)
             });
         let next = if !link.alive {
@@ -110,7 +139,10 @@ pub fn apply_sensing_policy(
                 }
                 Policy::Adaptive => match *mode {
                     Mode::HighConscious if sensor.on => {
-                        if threatened || own_sensor_busy(tracks, pose, range, clock.t_s) {
+                        if threatened
+                            || own_sensor_busy(tracks, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
+                            || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
+                        {
                             adapt.quiet_since_s = None;
                             Mode::HighConscious
                         } else {

@@ -211,13 +211,11 @@ pub struct AvoidanceSpec {
     /// An obstacle is assumed to reach this far behind the edges seen of it, m: the unseen
     /// back of a detection is mapped as occupied.
     pub shadow_depth_m: f32,
-    /// A moving obstacle is avoided as the area it sweeps over this long, s.
-    pub prediction_s: f32,
 }
 
 impl Default for AvoidanceSpec {
     fn default() -> Self {
-        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 10.0, prediction_s: 4.0 }
+        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 10.0 }
     }
 }
 

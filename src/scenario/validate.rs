@@ -117,7 +117,6 @@ fn validate_sensing(s: &Scenario) -> Check {
     positive("avoidance.memory_s", s.avoidance.memory_s.into())?;
     positive("avoidance.rejoin_tolerance_m", s.avoidance.rejoin_tolerance_m.into())?;
     non_negative("avoidance.shadow_depth_m", s.avoidance.shadow_depth_m.into())?;
-    non_negative("avoidance.prediction_s", s.avoidance.prediction_s.into())?;
     positive("mode.timeout_s", s.mode.timeout_s.into())?;
     positive("mode.release_s", s.mode.release_s.into())?;
     let p = s.radio.loss_probability;

@@ -23,7 +23,7 @@ pub struct TrackerParams {
 
 impl Default for TrackerParams {
     fn default() -> Self {
-        Self { gate_m: 3.0, baseline_s: 1.0, motion_threshold_m: 0.3, lost_after_s: 2.0 }
+        Self { gate_m: 3.0, baseline_s: 1.0, motion_threshold_m: 0.3, lost_after_s: 10.0 }
     }
 }
 
@@ -50,7 +50,13 @@ pub struct Track {
     pub moving: bool,
     /// A baseline comparison has been made (motion is known).
     pub motion_known: bool,
+    /// Consecutive baselines that found no motion while `moving`.
+    still_baselines: u32,
 }
+
+/// A moving track is declared static only after this many still baselines in a row: motion
+/// along a smooth visible surface can hide for a while (the aperture problem).
+const STILL_BASELINES_TO_STOP: u32 = 3;
 
 /// A sensor's tracks. Written by `scan_obstacles` (Sense).
 #[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
@@ -148,10 +154,21 @@ impl Tracks {
                     let dt = t_s - track.baseline.t_s;
                     if dt >= params.baseline_s - 1e-9 {
                         if let Some((median, mean)) = displacement(&scan.points, &track.baseline.points) {
-                            track.moving = median > params.motion_threshold_m;
                             track.motion_known = true;
                             let shift = if scan.whole && track.baseline.whole { scan.centre - track.baseline.centre } else { mean };
-                            track.velocity = if track.moving { shift / dt as f32 } else { Vec2::ZERO };
+                            if median > params.motion_threshold_m {
+                                track.moving = true;
+                                track.still_baselines = 0;
+                                track.velocity = shift / dt as f32;
+                            } else if track.moving {
+                                track.still_baselines += 1;
+                                if track.still_baselines >= STILL_BASELINES_TO_STOP {
+                                    track.moving = false;
+                                    track.velocity = Vec2::ZERO;
+                                } else if scan.whole && track.baseline.whole {
+                                    track.velocity = shift / dt as f32;
+                                }
+                            }
                         }
                         track.baseline = scan.clone();
                     }
@@ -161,7 +178,15 @@ impl Tracks {
                 None => {
                     self.next_id += 1;
                     let id = self.next_id;
-                    self.list.push(Track { id, latest: scan.clone(), baseline: scan, velocity: Vec2::ZERO, moving: false, motion_known: false });
+                    self.list.push(Track {
+                        id,
+                        latest: scan.clone(),
+                        baseline: scan,
+                        velocity: Vec2::ZERO,
+                        moving: false,
+                        motion_known: false,
+                        still_baselines: 0,
+                    });
                     out.push((id, false));
                 }
             }
@@ -212,7 +237,7 @@ mod tests {
         let mut tracks = Tracks::default();
         let out = tracks.update(&[(face(20.0), true), (face(40.0), true)], 0.0, &p);
         assert_ne!(out[0].0, out[1].0);
-        tracks.update(&[(face(20.0), true)], 3.0, &p);
+        tracks.update(&[(face(20.0), true)], p.lost_after_s + 1.0, &p);
         assert_eq!(tracks.list.len(), 1);
     }
 }

@@ -81,11 +81,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             .collect(),
     });
     world.insert_resource(destination);
-    world.insert_resource(AvoidSettings {
-        horizon_m: s.avoidance.horizon_m,
-        detection_range_m: sensor.range_m,
-        prediction_s: s.avoidance.prediction_s,
-    });
+    world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m });
     world.insert_resource(MapMemory::from(&s.avoidance));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
     world.insert_resource(ModeParams { policy, timeout_s: f64::from(s.mode.timeout_s), release_s: f64::from(s.mode.release_s) });

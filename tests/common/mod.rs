@@ -28,3 +28,27 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
+
+pub fn load_paper(file: &str) -> LoadedScenario {
+    load(&scenario(&format!("scenarios/paper/{file}")), &repo().join("assets")).expect("paper scenario loads")
+}
+
+/// (t_s, agent, on) of every sensor switch in an events.jsonl.
+pub fn sensor_switches(events_jsonl: &[u8]) -> Vec<(f64, u32, bool)> {
+    String::from_utf8_lossy(events_jsonl)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["event"] == "sensor_switched")
+        .map(|v| (v["t_s"].as_f64().unwrap(), v["agent"].as_u64().unwrap() as u32, v["on"].as_bool().unwrap()))
+        .collect()
+}
+
+/// (t_s, agent, to) of every mode change in an events.jsonl.
+pub fn mode_changes(events_jsonl: &[u8]) -> Vec<(f64, u32, String)> {
+    String::from_utf8_lossy(events_jsonl)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["event"] == "mode_changed")
+        .map(|v| (v["t_s"].as_f64().unwrap(), v["agent"].as_u64().unwrap() as u32, v["to"].as_str().unwrap().to_string()))
+        .collect()
+}

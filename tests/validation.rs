@@ -160,3 +160,34 @@ fn cli_run_writes_the_three_outputs() {
     assert_eq!(csv.lines().count(), 1 + 91 * 3);
     assert!(dir.path().join("events.jsonl").is_file());
 }
+
+#[test]
+fn cli_reproduce_writes_the_figure_8_table_and_figure_9() {
+    let bin = env!("CARGO_BIN_EXE_ecoswarm");
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(bin).args(["reproduce", "--quiet", "--out"]).arg(dir.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("reproduce.json")).unwrap()).unwrap();
+    let cases = json["cases"].as_array().unwrap();
+    let names: Vec<&str> = cases.iter().map(|c| c["case"].as_str().unwrap()).collect();
+    assert_eq!(names, ["always-on", "leader-triggered", "adaptive-static", "dynamic-s1", "dynamic-s2", "dynamic-s3"]);
+    for c in cases {
+        for key in ["paper_mwh", "sensor_mwh", "total_mwh", "collisions", "sensor_on_s"] {
+            assert!(c.get(key).is_some(), "{key} missing in {c}");
+        }
+        assert!(c["total_mwh"].as_f64().unwrap() > c["sensor_mwh"].as_f64().unwrap(), "totals include compute and radio");
+    }
+    assert_eq!(cases[5]["sensor_on_s"].as_object().unwrap().len(), 5);
+    let csv = std::fs::read_to_string(dir.path().join("reproduce.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    let fig9 = std::fs::read_to_string(dir.path().join("fig9.csv")).unwrap();
+    assert!(fig9.starts_with("kind,agents_high,avg_high_s,sensor_mwh,label"));
+    // Model lines for A = 1, 2, 3, 5 (21 points each), the paper's 3 points, and 15 runs.
+    assert_eq!(fig9.lines().count(), 1 + 4 * 21 + 3 + 15);
+    // Every run lies on its model line: sensor energy = 1000 + A · 8 W · t̄ / 3.6.
+    for line in fig9.lines().filter(|l| l.starts_with("run,")) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (a, t, e): (f64, f64, f64) = (f[1].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap());
+        assert!((e - (1000.0 + a * 8.0 * t / 3.6)).abs() < 1e-6, "{line}");
+    }
+}

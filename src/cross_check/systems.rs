@@ -35,8 +35,8 @@ fn extended_polyline_distance(p: glam::Vec2, line: &[glam::Vec2]) -> f32 {
         .fold(f32::INFINITY, f32::min)
 }
 
-/// The worst (Δ_c m, Δ_a rad) over the unclipped edges of a reply whose track the leader sees
-/// now. Each edge is rebuilt in the world from the follower's ranged position and reported heading; `Δ_c` is its
+/// The worst (Δ_c m, Δ_a rad) over the unclipped edges (and the nearest point) of a reply whose
+/// track the leader sees now. Each edge is rebuilt in the world from the follower's ranged position and reported heading; `Δ_c` is its
 /// distance from the track's surface in the leader's fresh scan (when it falls within the
 /// detection's angular extent) and `Δ_a` how far its bearing from the leader falls outside it. Comparing with the surface,
 /// not with this scan's edge point, keeps the ray-to-ray jitter of edges at grazing incidence
@@ -46,7 +46,14 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
     for item in &reply.items {
         let Some(now) = scan.list.iter().find(|d| d.track == item.track) else { continue };
         let Some(track) = tracks.list.iter().find(|t| t.id == item.track) else { continue };
-        for (theirs, clipped) in [(item.right, item.right_clipped || now.right_clipped), (item.left, item.left_clipped || now.left_clipped)] {
+        // (edge, clipped, is the nearest point): the nearest point slides along the surface from
+        // scan to scan, so only its distance from the surface is compared.
+        let edges = [
+            (item.right, item.right_clipped || now.right_clipped, false),
+            (item.left, item.left_clipped || now.left_clipped, false),
+            (item.nearest, false, true),
+        ];
+        for (theirs, clipped, nearest) in edges {
             if clipped {
                 continue;
             }
@@ -55,6 +62,7 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
             let da = (now.right.bearing_rad - bearing).max(bearing - now.left.bearing_rad).max(0.0);
             // Outside the current extent the surface is not sampled: only the bearing compares.
             let dc = if da > 0.0 { 0.0 } else { extended_polyline_distance(rebuilt, &track.latest.points) };
+            let da = if nearest { 0.0 } else { da };
             worst = Some(worst.map_or((dc, da), |(c, a)| (c.max(dc), a.max(da))));
         }
     }
@@ -169,5 +177,70 @@ impl SimPlugin for CrossCheckPlugin {
         schedule.add_systems(
             (cross_check_replies, flag_dynamic_environment, apply_set_dynamic, send_translation_replies).chain().in_set(SimSystems::CrossCheck),
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frames::translate_detection;
+    use crate::sensing::{Detection, Edge, TrackerParams};
+    use glam::Vec2;
+
+    /// A leader at the origin heading +x sees a 10 m wall at x = 40 (y from -5 to 5), tracked.
+    fn leader_view() -> (Pose, Detections, Tracks) {
+        let leader = Pose { position: Vec2::ZERO, heading: 0.0 };
+        let wall: Vec<Vec2> = (0..=50).map(|k| Vec2::new(40.0, -5.0 + 0.2 * k as f32)).collect();
+        let mut tracks = Tracks::default();
+        let (track, _) = tracks.update(&[(wall.clone(), true)], 0.0, &TrackerParams::default())[0];
+        let edge = |p: Vec2| Edge { range_m: p.length(), bearing_rad: p.to_angle() };
+        let d = Detection {
+            right: edge(wall[0]),
+            left: edge(wall[50]),
+            nearest: edge(Vec2::new(40.0, 0.0)),
+            points: 51,
+            right_clipped: false,
+            left_clipped: false,
+            track,
+            moving: false,
+        };
+        (leader, Detections { tick: Some(0), list: vec![d] }, tracks)
+    }
+
+    fn reply_from(follower: Pose, ranged: Vec2, scan: &Detections) -> TranslationReply {
+        let items = scan.list.iter().map(|d| translate_detection(Vec2::ZERO, 0.0, d, follower.position, follower.heading)).collect();
+        TranslationReply {
+            from: AgentId(2),
+            from_entity: Entity::PLACEHOLDER,
+            leader: Entity::PLACEHOLDER,
+            position: follower.position,
+            heading: follower.heading,
+            ranged_position: ranged,
+            items,
+            bytes: 0,
+        }
+    }
+
+    #[test]
+    fn a_consistent_reply_passes_the_cross_check() {
+        let (leader, scan, tracks) = leader_view();
+        let follower = Pose { position: Vec2::new(-20.0, -20.0), heading: 0.1 };
+        let (dc, da) = reply_deltas(&reply_from(follower, follower.position, &scan), &leader, &scan, &tracks).unwrap();
+        assert!(dc < 0.05 && da < 1e-3, "Δc {dc}, Δa {da}");
+    }
+
+    #[test]
+    fn a_follower_that_believes_itself_elsewhere_fails_it() {
+        // The follower thinks it is 3 m east of where the leader ranges it (GPS loss, IMU drift):
+        // its translation puts the wall's edges 3 m off the surface the leader sees.
+        let (leader, scan, tracks) = leader_view();
+        let truth = Vec2::new(-20.0, -20.0);
+        let belief = Pose { position: truth + Vec2::new(3.0, 0.0), heading: 0.0 };
+        let (dc, _) = reply_deltas(&reply_from(belief, truth, &scan), &leader, &scan, &tracks).unwrap();
+        assert!(dc > 0.5, "Δc {dc} must exceed threshold_c");
+        // Sideways drift moves the edges off the wall's angular extent instead.
+        let belief = Pose { position: truth + Vec2::new(0.0, 3.0), heading: 0.0 };
+        let (_, da) = reply_deltas(&reply_from(belief, truth, &scan), &leader, &scan, &tracks).unwrap();
+        assert!(da > 1f32.to_radians(), "Δa {}° must exceed threshold_a", da.to_degrees());
     }
 }

@@ -17,7 +17,8 @@
 //! 10. `Record`    telemetry rows and events
 
 use bevy_ecs::prelude::*;
-use bevy_ecs::schedule::{LogLevel, Schedule, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor};
+use bevy_ecs::schedule::{IntoScheduleConfigs, LogLevel, Schedule, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor};
+use bevy_ecs::system::ScheduleSystem;
 
 /// The stages of one tick, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -77,16 +78,56 @@ pub struct Tick;
 
 /// A stage's resources and systems. Plugins are added in [`crate::plugins`] order.
 pub trait SimPlugin {
-    fn build(&self, world: &mut World, schedule: &mut Schedule);
+    fn build(&self, world: &mut World, stages: &mut Stages);
 }
 
-/// An empty tick schedule: stages chained, single-threaded, ambiguities are errors.
-pub fn new_tick_schedule() -> Schedule {
-    let mut schedule = Schedule::new(Tick);
+/// Label of one stage's own schedule, when stages run (and are timed) one by one.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct StageTick(pub SimSystems);
+
+/// Where plugins put their systems: one schedule with the stages chained (a normal run), or
+/// one schedule per stage run in `SimSystems::ORDER` (to time each stage). Both hold the same
+/// systems in the same order.
+pub enum Stages {
+    Combined(Schedule),
+    Split(Vec<(SimSystems, Schedule)>),
+}
+
+fn configured(mut schedule: Schedule) -> Schedule {
     schedule.set_executor(SingleThreadedExecutor::new());
     schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
-    let [a, b, c, d, e, f, g, h, i, j] = SimSystems::ORDER;
-    schedule.configure_sets((a, b, c, d, e, f, g, h, i, j).chain());
     schedule.configure_sets((ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script));
     schedule
+}
+
+impl Stages {
+    /// One tick schedule: stages chained, single-threaded, ambiguities are errors.
+    pub fn combined() -> Self {
+        let mut schedule = configured(Schedule::new(Tick));
+        let [a, b, c, d, e, f, g, h, i, j] = SimSystems::ORDER;
+        schedule.configure_sets((a, b, c, d, e, f, g, h, i, j).chain());
+        Stages::Combined(schedule)
+    }
+
+    /// One schedule per stage, each single-threaded with ambiguities as errors.
+    pub fn split() -> Self {
+        Stages::Split(SimSystems::ORDER.iter().map(|&s| (s, configured(Schedule::new(StageTick(s))))).collect())
+    }
+
+    fn schedule_of(&mut self, stage: SimSystems) -> &mut Schedule {
+        match self {
+            Stages::Combined(s) => s,
+            Stages::Split(v) => &mut v.iter_mut().find(|(s, _)| *s == stage).expect("every stage has a schedule").1,
+        }
+    }
+
+    /// Puts `systems` in `stage`.
+    pub fn add<M>(&mut self, stage: SimSystems, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
+        self.schedule_of(stage).add_systems(systems.in_set(stage));
+    }
+
+    /// Puts `systems` in a sub-stage of `Script`.
+    pub fn add_script<M>(&mut self, sub: ScriptSystems, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
+        self.schedule_of(SimSystems::Script).add_systems(systems.in_set(sub));
+    }
 }

@@ -1,38 +1,62 @@
-//! A run: the world, the tick schedule, and stepping to the end of the mission.
+//! A run: the world, the tick schedule(s), and stepping to the end of the mission.
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::Schedule;
 
 use crate::policy::Policy;
 use crate::scenario::LoadedScenario;
-use crate::schedule::new_tick_schedule;
+use crate::schedule::{SimSystems, Stages};
 use crate::telemetry::{Recorder, RunOutputs, Summary, summarize};
 use crate::time::SimClock;
 
 /// One simulation run.
 pub struct Simulation {
     pub world: World,
-    schedule: Schedule,
+    stages: Stages,
     ticks_run: u64,
 }
 
-/// The tick schedule with every stage's plugin, for `world` (resources are registered).
-pub fn build_schedule(world: &mut World) -> Schedule {
-    let mut schedule = new_tick_schedule();
+/// Every stage's plugin into `stages`, for `world` (resources are registered).
+pub fn build_stages(world: &mut World, mut stages: Stages) -> Stages {
     for plugin in crate::plugins() {
-        plugin.build(world, &mut schedule);
+        plugin.build(world, &mut stages);
     }
-    schedule
+    stages
+}
+
+/// The one tick schedule with every stage's plugin, for `world`.
+pub fn build_schedule(world: &mut World) -> Schedule {
+    match build_stages(world, Stages::combined()) {
+        Stages::Combined(s) => s,
+        Stages::Split(_) => unreachable!("combined() builds one schedule"),
+    }
+}
+
+fn initialize(schedule: &mut Schedule, world: &mut World) {
+    schedule.initialize(world).unwrap_or_else(|e| panic!("the tick schedule does not build: {}", e.to_string(schedule.graph(), world)));
 }
 
 impl Simulation {
     /// A run of `loaded` under `policy` (default: the file's) and `seed` (default: the file's).
     pub fn new(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> Self {
+        Self::with_stages(loaded, policy, seed, Stages::combined())
+    }
+
+    /// As [`new`](Self::new), with one schedule per stage so that each can be timed
+    /// ([`step_stages`](Self::step_stages)); the results are the same bytes.
+    pub fn new_split(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> Self {
+        Self::with_stages(loaded, policy, seed, Stages::split())
+    }
+
+    fn with_stages(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>, stages: Stages) -> Self {
         let mut world = World::new();
-        let mut schedule = build_schedule(&mut world);
+        let mut stages = build_stages(&mut world, stages);
         crate::spawn::populate(&mut world, loaded, policy.unwrap_or(loaded.scenario.policy), seed.unwrap_or(loaded.scenario.seed));
-        schedule.initialize(&mut world).unwrap_or_else(|e| panic!("the tick schedule does not build: {}", e.to_string(schedule.graph(), &world)));
-        Self { world, schedule, ticks_run: 0 }
+        match &mut stages {
+            Stages::Combined(s) => initialize(s, &mut world),
+            Stages::Split(v) => v.iter_mut().for_each(|(_, s)| initialize(s, &mut world)),
+        }
+        Self { world, stages, ticks_run: 0 }
     }
 
     /// Ticks in the mission.
@@ -47,7 +71,26 @@ impl Simulation {
 
     /// Runs one tick.
     pub fn step(&mut self) {
-        self.schedule.run(&mut self.world);
+        self.step_stages(|_, _| {});
+    }
+
+    /// Runs one tick, calling `around(stage, false)` before and `around(stage, true)` after
+    /// each stage when the stages are split (once for the whole tick, as `Script`, otherwise).
+    pub fn step_stages(&mut self, mut around: impl FnMut(SimSystems, bool)) {
+        match &mut self.stages {
+            Stages::Combined(s) => {
+                around(SimSystems::Script, false);
+                s.run(&mut self.world);
+                around(SimSystems::Script, true);
+            }
+            Stages::Split(v) => {
+                for (stage, s) in v.iter_mut() {
+                    around(*stage, false);
+                    s.run(&mut self.world);
+                    around(*stage, true);
+                }
+            }
+        }
         self.ticks_run += 1;
     }
 

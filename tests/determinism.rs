@@ -45,3 +45,13 @@ fn dynamic_s2_is_pinned_by_a_golden_hash() {
     let all = [out.summary_json, out.agents_csv, out.events_jsonl].concat();
     assert_eq!(common::sha256_hex(&all), GOLDEN_S2, "dynamic S2 outputs changed");
 }
+
+#[test]
+fn stage_by_stage_schedules_give_the_same_bytes() {
+    let loaded = common::load_paper("dynamic_s1.ron");
+    let mut split = Simulation::new_split(&loaded, None, None);
+    split.run();
+    let a = split.outputs().unwrap();
+    let b = common::run(&loaded, None).outputs().unwrap();
+    assert_eq!(a, b);
+}

@@ -120,8 +120,8 @@ pub fn steer_agents(
 pub struct AvoidancePlugin;
 
 impl SimPlugin for AvoidancePlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         bevy_ecs::message::MessageRegistry::register_message::<AvoidanceChanged>(world);
-        schedule.add_systems(steer_agents.in_set(SimSystems::Avoid));
+        stages.add(SimSystems::Avoid, steer_agents);
     }
 }

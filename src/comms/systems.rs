@@ -82,9 +82,9 @@ pub fn deliver_broadcasts(
 pub struct CommsPlugin;
 
 impl SimPlugin for CommsPlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<Airwaves>();
         world.init_resource::<Channel>();
-        schedule.add_systems((broadcast_leader_state, deliver_broadcasts).chain().in_set(SimSystems::Broadcast));
+        stages.add(SimSystems::Broadcast, (broadcast_leader_state, deliver_broadcasts).chain());
     }
 }

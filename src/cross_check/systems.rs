@@ -169,14 +169,12 @@ pub fn send_translation_replies(
 pub struct CrossCheckPlugin;
 
 impl SimPlugin for CrossCheckPlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<ReplyChannel>();
         world.init_resource::<CrossCheckParams>();
         bevy_ecs::message::MessageRegistry::register_message::<SetDynamic>(world);
         bevy_ecs::message::MessageRegistry::register_message::<DynamicDeclared>(world);
-        schedule.add_systems(
-            (cross_check_replies, flag_dynamic_environment, apply_set_dynamic, send_translation_replies).chain().in_set(SimSystems::CrossCheck),
-        );
+        stages.add(SimSystems::CrossCheck, (cross_check_replies, flag_dynamic_environment, apply_set_dynamic, send_translation_replies).chain());
     }
 }
 

@@ -86,8 +86,8 @@ pub fn agent_energy(clock: &SimClock, ledger: &EnergyLedger, power: &PowerProfil
 pub struct EnergyPlugin;
 
 impl SimPlugin for EnergyPlugin {
-    fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
-        schedule.add_systems(account_energy.in_set(SimSystems::Account));
+    fn build(&self, _world: &mut World, stages: &mut crate::schedule::Stages) {
+        stages.add(SimSystems::Account, account_energy);
     }
 }
 

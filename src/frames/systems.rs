@@ -157,7 +157,7 @@ pub fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut 
 pub struct FramesPlugin;
 
 impl SimPlugin for FramesPlugin {
-    fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
-        schedule.add_systems((translate_detections, map_own_detections, forget_stale_obstacles).chain().in_set(SimSystems::Translate));
+    fn build(&self, _world: &mut World, stages: &mut crate::schedule::Stages) {
+        stages.add(SimSystems::Translate, (translate_detections, map_own_detections, forget_stale_obstacles).chain());
     }
 }

@@ -29,7 +29,7 @@ pub fn integrate_poses(clock: Res<SimClock>, swarm: Res<SwarmParams>, mut agents
 pub struct KinematicsPlugin;
 
 impl SimPlugin for KinematicsPlugin {
-    fn build(&self, _world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
-        schedule.add_systems(integrate_poses.in_set(SimSystems::Move));
+    fn build(&self, _world: &mut World, stages: &mut crate::schedule::Stages) {
+        stages.add(SimSystems::Move, integrate_poses);
     }
 }

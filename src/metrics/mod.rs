@@ -172,10 +172,10 @@ pub struct RejoinTolerance(pub f32);
 pub struct MetricsPlugin;
 
 impl SimPlugin for MetricsPlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<SafetyLedger>();
         bevy_ecs::message::MessageRegistry::register_message::<Collision>(world);
         bevy_ecs::message::MessageRegistry::register_message::<DeviationEnded>(world);
-        schedule.add_systems((measure_safety, track_deviation).chain().in_set(SimSystems::Account));
+        stages.add(SimSystems::Account, (measure_safety, track_deviation).chain());
     }
 }

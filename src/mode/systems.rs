@@ -189,9 +189,9 @@ pub fn apply_sensing_policy(
 pub struct ModePlugin;
 
 impl SimPlugin for ModePlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         bevy_ecs::message::MessageRegistry::register_message::<ModeChanged>(world);
         bevy_ecs::message::MessageRegistry::register_message::<SensorSwitched>(world);
-        schedule.add_systems((update_leader_links, apply_sensing_policy).chain().in_set(SimSystems::Adapt));
+        stages.add(SimSystems::Adapt, (update_leader_links, apply_sensing_policy).chain());
     }
 }

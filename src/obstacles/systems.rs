@@ -34,8 +34,8 @@ pub fn rebuild_obstacle_index(
 pub struct ObstaclesPlugin;
 
 impl SimPlugin for ObstaclesPlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<ObstacleIndex>();
-        schedule.add_systems((move_obstacles, rebuild_obstacle_index).chain().in_set(ScriptSystems::Obstacles));
+        stages.add_script(ScriptSystems::Obstacles, (move_obstacles, rebuild_obstacle_index).chain());
     }
 }

@@ -46,9 +46,9 @@ pub fn update_destination(clock: Res<SimClock>, mut destination: ResMut<Destinat
 pub struct ScriptPlugin;
 
 impl SimPlugin for ScriptPlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         MessageRegistry::register_message::<DestinationMoved>(world);
-        schedule.add_systems((advance_clock, message_update_system).chain().in_set(ScriptSystems::Clock));
-        schedule.add_systems(update_destination.in_set(ScriptSystems::Timeline));
+        stages.add_script(ScriptSystems::Clock, (advance_clock, message_update_system).chain());
+        stages.add_script(ScriptSystems::Timeline, update_destination);
     }
 }

@@ -49,8 +49,8 @@ pub fn scan_obstacles(
 pub struct SensingPlugin;
 
 impl SimPlugin for SensingPlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<TrackerParams>();
-        schedule.add_systems(scan_obstacles.in_set(SimSystems::Sense));
+        stages.add(SimSystems::Sense, scan_obstacles);
     }
 }

@@ -193,8 +193,8 @@ pub fn record_events(
 pub struct TelemetryPlugin;
 
 impl SimPlugin for TelemetryPlugin {
-    fn build(&self, world: &mut World, schedule: &mut bevy_ecs::schedule::Schedule) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<Recorder>();
-        schedule.add_systems((record_rows, record_events).chain().in_set(SimSystems::Record));
+        stages.add(SimSystems::Record, (record_rows, record_events).chain());
     }
 }

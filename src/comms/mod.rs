@@ -123,9 +123,9 @@ pub struct Airwaves {
     pub broadcasts: Vec<LeaderBroadcast>,
 }
 
-impl Airwaves {
-    /// This tick's broadcast from `leader`, if any.
-    pub fn from_leader(&self, leader: Entity) -> Option<usize> {
-        self.broadcasts.iter().position(|b| b.from_entity == leader)
-    }
+/// On a broadcaster: where its broadcast of this tick sits in `Airwaves::broadcasts`.
+/// Written by `broadcast_leader_state`.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct Outbox {
+    pub this_tick: Option<usize>,
 }

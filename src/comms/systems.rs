@@ -2,66 +2,97 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{Airwaves, Channel, Inbox, LeaderBroadcast, LossRng, Radio, RadioLedger};
+use super::{Airwaves, Channel, Inbox, LeaderBroadcast, LossRng, Outbox, Radio, RadioLedger};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
+use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
+use crate::frames::{TranslatedDetection, TranslatedDetections};
 use crate::schedule::{SimPlugin, SimSystems};
+use crate::sensing::Detection;
 use crate::sensing::Detections;
 use crate::time::SimClock;
 
-/// Each leader whose radio is not silenced puts its pose, velocity and fresh detections on the
-/// air and pays the airtime.
+/// Each broadcaster whose radio is not silenced puts its pose, velocity and detections on the
+/// air and pays the airtime: the leader its own fresh scan, a sub-leader (a tree's inner
+/// follower) what it translated last tick, relayed in its own frame — one tick per hop.
+#[allow(clippy::type_complexity)]
 pub fn broadcast_leader_state(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut air: ResMut<Airwaves>,
-    leaders: Query<(Entity, &AgentId, &Role, &Pose, &Velocity, &Devices)>,
+    mut broadcasters: Query<(Entity, &AgentId, &Role, &Pose, &Velocity, &Devices, Option<&TranslatedDetections>, &mut Outbox), With<Broadcaster>>,
     detections: Query<&Detections>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
     air.broadcasts.clear();
-    let mut sent: Vec<LeaderBroadcast> = leaders
-        .iter()
-        .filter(|(_, id, role, ..)| **role == Role::Leader && !channel.is_silent(**id, clock.t_s))
-        .map(|(entity, id, _, pose, vel, devices)| {
-            let list = detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)).map(|d| d.list.clone()).unwrap_or_default();
-            LeaderBroadcast {
-                from: *id,
-                from_entity: entity,
-                position: pose.position,
-                heading: pose.heading,
-                velocity: vel.0,
-                bytes: LeaderBroadcast::payload_bytes(list.len()),
-                detections: list,
+    let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
+    for (entity, id, role, pose, vel, devices, translated, mut outbox) in &mut broadcasters {
+        outbox.this_tick = None;
+        if channel.is_silent(*id, clock.t_s) {
+            continue;
+        }
+        let list: Vec<Detection> = match (role, translated) {
+            (Role::Leader, _) => {
+                detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)).map(|d| d.list.clone()).unwrap_or_default()
             }
-        })
-        .collect();
-    sent.sort_by_key(|b| b.from);
-    for b in &sent {
-        let Ok((.., devices)) = leaders.get(b.from_entity) else { continue };
-        if let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) {
+            (Role::Follower, Some(t)) if t.tick.is_some_and(|k| k + 1 == clock.tick) => t.list.iter().map(relayed).collect(),
+            (Role::Follower, _) => Vec::new(),
+        };
+        let b = LeaderBroadcast {
+            from: *id,
+            from_entity: entity,
+            position: pose.position,
+            heading: pose.heading,
+            velocity: vel.0,
+            bytes: LeaderBroadcast::payload_bytes(list.len()),
+            detections: list,
+        };
+        sent.push((b, devices.radio));
+    }
+    sent.sort_by_key(|(b, _)| b.from);
+    for (b, radio_entity) in &sent {
+        if let Ok((radio, mut ledger)) = radios.get_mut(*radio_entity) {
             ledger.send(radio, b.bytes);
         }
     }
-    air.broadcasts = sent;
+    air.broadcasts = sent.into_iter().map(|(b, _)| b).collect();
+    for (index, b) in air.broadcasts.iter().enumerate() {
+        if let Ok((.., mut outbox)) = broadcasters.get_mut(b.from_entity) {
+            outbox.this_tick = Some(index);
+        }
+    }
 }
 
-/// The medium: a follower hears its own leader's broadcast when within the range of both
-/// radios and the channel does not lose it (one loss draw per message in range).
+/// A translated detection as a relay sends it on: the same edges, now in the relay's frame.
+fn relayed(t: &TranslatedDetection) -> Detection {
+    Detection {
+        right: t.right,
+        left: t.left,
+        nearest: t.nearest,
+        points: 0,
+        right_clipped: t.right_clipped,
+        left_clipped: t.left_clipped,
+        track: t.track,
+        moving: t.moving,
+    }
+}
+
+/// The medium: a follower hears the agent it follows when within the range of both radios
+/// and the channel does not lose the message (one loss draw per message in range).
 pub fn deliver_broadcasts(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     air: Res<Airwaves>,
     followers: Query<(&Pose, &FormationSlot, &Devices)>,
-    leader_radios: Query<&Devices>,
+    senders: Query<(&Outbox, &Devices)>,
     mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger, &mut LossRng)>,
 ) {
     for (pose, slot, devices) in &followers {
-        let in_range = air.from_leader(slot.leader).filter(|&i| {
-            let b = &air.broadcasts[i];
-            let tx_range = leader_radios.get(b.from_entity).ok().and_then(|d| radios.get(d.radio).ok()).map_or(0.0, |(r, ..)| r.range_m);
+        let in_range = senders.get(slot.leader).ok().and_then(|(outbox, sender)| {
+            let i = outbox.this_tick?;
+            let tx_range = radios.get(sender.radio).map_or(0.0, |(r, ..)| r.range_m);
             let rx_range = radios.get(devices.radio).map_or(0.0, |(r, ..)| r.range_m);
-            pose.position.distance(b.position) <= tx_range.min(rx_range)
+            (pose.position.distance(air.broadcasts[i].position) <= tx_range.min(rx_range)).then_some(i)
         });
         if let Ok((_, mut inbox, mut ledger, mut rng)) = radios.get_mut(devices.radio) {
             let heard = in_range.filter(|_| {

@@ -96,6 +96,13 @@ pub enum FormationSpec {
     V { back_m: f32, lateral_m: f32 },
     /// A line abreast through the leader, followers alternating left and right.
     Line { spacing_m: f32 },
+    /// Rows of `columns` behind the leader, `spacing_m` apart, all following the leader.
+    Grid { spacing_m: f32, columns: u32 },
+    /// A tree: agent 1 is the root, each agent leads up to `branching` followers (breadth-first
+    /// order), and coordinates are relayed hop by hop, one tick per hop. Each agent sits at the
+    /// centre of its square region, its children at the centres of its region's sub-cells (a
+    /// quadtree for branching 4); the smallest cells are `spacing_m` wide.
+    Tree { branching: u32, spacing_m: f32 },
 }
 
 /// The swarm: one leader (agent 1) and `agents - 1` followers.

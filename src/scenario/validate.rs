@@ -5,7 +5,7 @@ use glam::Vec2;
 use parry2d::math::Pose;
 
 use super::{FieldProblem, HardwareProfile, Scenario, ShapeSpec};
-use crate::formation::slot_offsets;
+use crate::formation::slot_positions;
 use crate::geometry::{convex_hull, rotate};
 use crate::obstacles::build_shape;
 
@@ -76,6 +76,18 @@ fn validate_swarm(s: &Scenario) -> Check {
             positive("swarm.formation.lateral_m", lateral_m.into())?;
         }
         super::FormationSpec::Line { spacing_m } => positive("swarm.formation.spacing_m", spacing_m.into())?,
+        super::FormationSpec::Grid { spacing_m, columns } => {
+            positive("swarm.formation.spacing_m", spacing_m.into())?;
+            if columns == 0 {
+                return Err(FieldProblem::new("swarm.formation.columns", "must be at least 1"));
+            }
+        }
+        super::FormationSpec::Tree { branching, spacing_m } => {
+            positive("swarm.formation.spacing_m", spacing_m.into())?;
+            if !(2..=64).contains(&branching) {
+                return Err(FieldProblem::new("swarm.formation.branching", format!("must be 2 to 64 (got {branching})")));
+            }
+        }
     }
     finite("swarm.start.x", w.start.x.into())?;
     finite("swarm.start.y", w.start.y.into())?;
@@ -214,7 +226,7 @@ fn validate_start(s: &Scenario) -> Check {
     let heading = s.swarm.start.heading_deg.to_radians();
     let followers = s.swarm.agents as usize - 1;
     let positions: Vec<Vec2> =
-        std::iter::once(start).chain(slot_offsets(&s.swarm.formation, followers).into_iter().map(|o| start + rotate(o, heading))).collect();
+        std::iter::once(start).chain(slot_positions(&s.swarm.formation, followers).into_iter().map(|o| start + rotate(o, heading))).collect();
     let r = s.swarm.body_radius_m;
     for (i, o) in s.obstacles.iter().enumerate() {
         for (k, &p) in positions.iter().enumerate() {
@@ -233,7 +245,9 @@ fn validate_start(s: &Scenario) -> Check {
     if s.swarm.agents > 1 {
         let spacing = match s.swarm.formation {
             super::FormationSpec::V { back_m, lateral_m } => back_m.hypot(lateral_m),
-            super::FormationSpec::Line { spacing_m } => spacing_m,
+            super::FormationSpec::Line { spacing_m } | super::FormationSpec::Grid { spacing_m, .. } => spacing_m,
+            // The closest tree slots are half a leaf cell apart on each axis.
+            super::FormationSpec::Tree { spacing_m, .. } => spacing_m / 2.0,
         };
         if spacing < 2.0 * r {
             return Err(FieldProblem::new("swarm.formation", format!("slots {spacing} m apart overlap agents of radius {r} m")));

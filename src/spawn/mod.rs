@@ -7,10 +7,10 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Channel, Inbox, LossRng, Radio, RadioLedger};
+use crate::comms::{Channel, Inbox, LossRng, Outbox, Radio, RadioLedger};
 use crate::cross_check::{CrossCheckParams, Dynamic, ReplyRng};
 use crate::energy::{EnergyLedger, PowerProfile};
-use crate::formation::{FormationSlot, slot_offsets};
+use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
 use crate::geometry::rotate;
 use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
@@ -128,9 +128,20 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     }
     let always_on = policy == Policy::AlwaysOn;
     let followers = s.swarm.agents as usize - 1;
-    for (k, offset) in slot_offsets(&s.swarm.formation, followers).into_iter().enumerate() {
+    let slots = slots(&s.swarm.formation, followers);
+    // Entity and start position of every agent by slot index (0 = the leader); parents come
+    // before their followers in slot order.
+    let mut placed: Vec<(Entity, Vec2)> = Vec::with_capacity(followers + 1);
+    placed.push((leader, start));
+    let mut broadcasts = vec![false; followers + 1];
+    for slot in &slots {
+        broadcasts[slot.parent] = true;
+    }
+    for (k, slot) in slots.iter().enumerate() {
         let id = k as u32 + 2;
-        let position = start + rotate(offset, heading);
+        let (parent, parent_position) = placed[slot.parent];
+        let offset = slot.offset;
+        let position = parent_position + rotate(offset, heading);
         let devices = spawn_devices(world, id, always_on);
         let follower = world
             .spawn((
@@ -138,21 +149,26 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
                 Role::Follower,
                 if always_on { Mode::HighConscious } else { Mode::LowConscious },
                 devices,
-                FormationSlot { leader, offset },
+                FormationSlot { leader: parent, offset },
                 (
-                    LeaderEstimate { position: start, heading, velocity: Vec2::ZERO, heard_s: None },
+                    LeaderEstimate { position: parent_position, heading, velocity: Vec2::ZERO, heard_s: None },
                     Reference { position },
                     TranslatedDetections::default(),
                     ObstacleMotion::default(),
                     Dynamic::default(),
                     AdaptState::default(),
-                    Tracks::default(),
                     LeaderLink { alive: true },
                 ),
             ))
             .id();
         for entity in [devices.sensor, devices.radio] {
             world.entity_mut(entity).insert(MountedOn(follower));
+        }
+        placed.push((follower, position));
+    }
+    for (k, &(entity, _)) in placed.iter().enumerate() {
+        if broadcasts[k] {
+            world.entity_mut(entity).insert((Broadcaster, Outbox::default()));
         }
     }
 

@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+mod cli;
 use ecoswarm::experiments::CaseResult;
 use ecoswarm::prelude::*;
 
@@ -40,6 +42,26 @@ enum Command {
     },
     /// Check a scenario file: exit 0, or exit 2 with the error.
     Validate { scenario: PathBuf },
+    /// Time the static paper world with many followers; print one JSON line.
+    Bench {
+        /// Followers (besides the leader).
+        #[arg(long, default_value_t = 10_000)]
+        followers: u32,
+        /// tree:B (branching B), line, v or grid.
+        #[arg(long, default_value = "tree:4")]
+        formation: String,
+        /// Ticks to time.
+        #[arg(long, default_value_t = 100)]
+        ticks: u64,
+        /// Threads to use (the simulation runs single-threaded; other values are refused).
+        #[arg(long, default_value_t = 1)]
+        threads: u32,
+        #[arg(long, value_parser = ["adaptive", "always-on"], default_value = "adaptive")]
+        policy: String,
+        /// Give every sensor a 360° sweep of this many rays.
+        #[arg(long)]
+        rays: Option<u32>,
+    },
     /// Run the paper's six Figure 8 cases and Figure 9; write reproduce.json, reproduce.csv, fig9.csv.
     Reproduce {
         /// Output folder.
@@ -210,6 +232,30 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Bench { followers, formation, ticks, threads, policy, rays } => {
+            if threads != 1 {
+                eprintln!("error: --threads {threads}: the simulation is single-threaded for now");
+                return ExitCode::from(BAD_INPUT);
+            }
+            let args = cli::bench::BenchArgs { followers, formation, ticks, policy: Policy::from_name(&policy).unwrap_or_default(), rays };
+            let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper");
+            match cli::bench::run(&args, &scenarios, &assets) {
+                Ok(report) => match serde_json::to_string(&report) {
+                    Ok(line) => {
+                        println!("{line}");
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        ExitCode::FAILURE
+                    }
+                },
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(BAD_INPUT)
+                }
+            }
+        }
         Command::Reproduce { out, scenarios, quiet } => {
             let scenarios = scenarios.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper"));
             run_reproduce(&out, &scenarios, &assets, quiet)

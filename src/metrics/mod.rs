@@ -1,5 +1,5 @@
 //! Safety and formation metrics, in the Account stage: clearance to obstacle surfaces,
-//! separation between agents (through a uniform grid, never all pairs), contacts, and the
+//! separation between agents (every pair in swarms of up to 64, a uniform grid beyond), contacts, and the
 //! deviation from the slot that avoidance causes.
 
 use bevy_ecs::prelude::*;
@@ -13,8 +13,12 @@ use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::script::Destination;
 
-/// Clearance and separation are measured exactly below this distance, m.
+/// Clearance is measured exactly below this distance, and separation too in small swarms, m.
 pub const METRIC_RADIUS_M: f32 = 50.0;
+/// Swarms up to this size check every pair of agents for separation.
+pub const SMALL_SWARM: usize = 64;
+/// In larger swarms separation is measured exactly below this distance (the grid's cell), m.
+pub const SEPARATION_CELL_M: f32 = 10.0;
 
 /// Swarm-wide safety figures. Written by `measure_safety`.
 #[derive(Resource, Debug, Clone)]
@@ -60,7 +64,7 @@ pub fn measure_safety(
     mut collisions: MessageWriter<Collision>,
 ) {
     let touch = swarm.body_radius;
-    let mut cells: Vec<((i32, i32), u32, Vec2)> = Vec::new();
+    let mut agents_xy: Vec<(u32, Vec2)> = Vec::new();
     for (id, pose, mut contact) in &mut agents {
         if let Some(c) = index.clearance(pose.position, METRIC_RADIUS_M) {
             ledger.min_clearance_m = min_opt(ledger.min_clearance_m, c);
@@ -73,32 +77,56 @@ pub fn measure_safety(
         } else {
             contact.0 = false;
         }
-        let cell = ((pose.position.x / METRIC_RADIUS_M).floor() as i32, (pose.position.y / METRIC_RADIUS_M).floor() as i32);
-        cells.push((cell, id.0, pose.position));
+        agents_xy.push((id.0, pose.position));
     }
-    cells.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut contacts = Vec::new();
-    for &(cell, id, p) in &cells {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                let key = (cell.0 + dx, cell.1 + dy);
-                let start = cells.partition_point(|c| c.0 < key);
-                for &(k, other, q) in &cells[start..] {
-                    if k != key {
-                        break;
-                    }
-                    if other <= id {
+    let mut pair = |a: (u32, Vec2), b: (u32, Vec2), radius: f32, ledger: &mut SafetyLedger| {
+        let d = a.1.distance(b.1);
+        if d <= radius {
+            ledger.min_separation_m = min_opt(ledger.min_separation_m, d);
+        }
+        if d < 2.0 * touch {
+            contacts.push((a.0.min(b.0), a.0.max(b.0)));
+        }
+    };
+    if agents_xy.len() <= SMALL_SWARM {
+        // A few agents: every pair, exactly.
+        for i in 0..agents_xy.len() {
+            for j in i + 1..agents_xy.len() {
+                pair(agents_xy[i], agents_xy[j], METRIC_RADIUS_M, &mut ledger);
+            }
+        }
+    } else {
+        // A uniform grid of SEPARATION_CELL_M cells, sorted by (cell, id): each agent meets the
+        // agents of its own and the eight neighbouring cells.
+        let cell_of = |p: Vec2| ((p.x / SEPARATION_CELL_M).floor() as i32, (p.y / SEPARATION_CELL_M).floor() as i32);
+        let mut cells: Vec<((i32, i32), u32, Vec2)> = agents_xy.iter().map(|&(id, p)| (cell_of(p), id, p)).collect();
+        cells.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
+        // One run of equal cells at a time; its neighbour cells are looked up once per run.
+        let mut run_start = 0;
+        while run_start < cells.len() {
+            let cell = cells[run_start].0;
+            let run_end = run_start + cells[run_start..].partition_point(|c| c.0 == cell);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    let key = (cell.0 + dx, cell.1 + dy);
+                    if key < cell {
                         continue;
                     }
-                    let d = p.distance(q);
-                    if d <= METRIC_RADIUS_M {
-                        ledger.min_separation_m = min_opt(ledger.min_separation_m, d);
-                    }
-                    if d < 2.0 * touch {
-                        contacts.push((id, other));
+                    let start = cells.partition_point(|c| c.0 < key);
+                    let end = start + cells[start..].partition_point(|c| c.0 == key);
+                    for i in run_start..run_end {
+                        let (_, id, p) = cells[i];
+                        for &(_, other, q) in &cells[start..end] {
+                            if key == cell && other <= id {
+                                continue;
+                            }
+                            pair((id, p), (other, q), SEPARATION_CELL_M, &mut ledger);
+                        }
                     }
                 }
             }
+            run_start = run_end;
         }
     }
     contacts.sort_unstable();

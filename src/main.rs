@@ -6,6 +6,14 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod cli;
+
+/// Prints a line to stdout; a closed pipe (`ecoswarm … | head`) is not an error worth a panic.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
 use ecoswarm::experiments::CaseResult;
 use ecoswarm::prelude::*;
 
@@ -87,13 +95,22 @@ fn load_or_report(path: &Path, assets: &Path) -> Result<LoadedScenario, ExitCode
 }
 
 fn print_table(s: &Summary) {
-    println!("{} · policy {} · seed {} · {} ticks of {} s", s.scenario, s.policy, s.seed, s.ticks, s.dt_s);
-    println!(
+    say!("{} · policy {} · seed {} · {} ticks of {} s", s.scenario, s.policy, s.seed, s.ticks, s.dt_s);
+    say!(
         "{:>5} {:>8} {:>9} {:>7} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8}",
-        "agent", "role", "sensor_s", "high_s", "dev_m", "sensor", "compute", "radio", "total", "batt_%"
+        "agent",
+        "role",
+        "sensor_s",
+        "high_s",
+        "dev_m",
+        "sensor",
+        "compute",
+        "radio",
+        "total",
+        "batt_%"
     );
     for a in &s.agents {
-        println!(
+        say!(
             "{:>5} {:>8} {:>9.1} {:>7.1} {:>8} {:>9.1} {:>9.1} {:>9.2} {:>9.1} {:>8.2}",
             a.id,
             a.role,
@@ -108,9 +125,9 @@ fn print_table(s: &Summary) {
         );
     }
     let e = &s.energy_mwh;
-    println!("energy mWh: sensor {:.1} · compute {:.1} · radio {:.2} · total {:.1}", e.sensor, e.compute, e.radio, e.total);
+    say!("energy mWh: sensor {:.1} · compute {:.1} · radio {:.2} · total {:.1}", e.sensor, e.compute, e.radio, e.total);
     let fmt = |v: Option<f32>| v.map_or("none within 50 m".to_string(), |v| format!("{v:.2} m"));
-    println!(
+    say!(
         "collisions {} · min clearance {} · min separation {} · destination {}",
         s.collisions,
         fmt(s.min_clearance_m),
@@ -163,7 +180,7 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
                     format!("{id}:{t:.1}/{paper}")
                 })
                 .collect();
-            println!(
+            say!(
                 "{:<17} paper {:>6.0}  ours {:>7.1} mWh ({:+5.1}%)  total {:>7.1}  collisions {}  followers on s (ours/paper) {}",
                 c.case,
                 c.paper_mwh,
@@ -203,7 +220,7 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
         return ExitCode::FAILURE;
     }
     if !quiet {
-        println!("wrote {}/{{reproduce.json, reproduce.csv, fig9.csv}}", out.display());
+        say!("wrote {}/{{reproduce.json, reproduce.csv, fig9.csv}}", out.display());
     }
     ExitCode::SUCCESS
 }
@@ -221,7 +238,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Validate { scenario } => match load_or_report(&scenario, &assets) {
             Ok(loaded) => {
-                println!(
+                say!(
                     "{}: ok ({} agents, {} obstacles, {} s)",
                     scenario.display(),
                     loaded.scenario.swarm.agents,
@@ -242,7 +259,7 @@ fn main() -> ExitCode {
             match cli::bench::run(&args, &scenarios, &assets) {
                 Ok(report) => match serde_json::to_string(&report) {
                     Ok(line) => {
-                        println!("{line}");
+                        say!("{line}");
                         ExitCode::SUCCESS
                     }
                     Err(e) => {
@@ -290,7 +307,7 @@ fn main() -> ExitCode {
             }
             if !quiet {
                 print_table(&summary);
-                println!("wrote {}/{{summary.json, agents.csv, events.jsonl}}", out.display());
+                say!("wrote {}/{{summary.json, agents.csv, events.jsonl}}", out.display());
             }
             ExitCode::SUCCESS
         }

@@ -1,5 +1,8 @@
-//! Seeded random streams: one per purpose and per agent, keyed by the stable agent id
-//! (never by `Entity` bits or iteration order), so adding a consumer never shifts another.
+//! Seeded random streams: one per purpose, per agent and per tick, keyed by the stable agent
+//! id (never by `Entity` bits or iteration order). A draw for agent `a` at tick `k` comes from
+//! ChaCha8 stream `(a, purpose)` at word position `k · 2^24`, so it depends on nothing else:
+//! adding a consumer, skipping a draw, or changing a probability never shifts another draw, and
+//! no agent stores a generator.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -13,9 +16,35 @@ pub enum Purpose {
     ReplyLoss = 3,
 }
 
-/// The stream of `purpose` for agent `agent_id` under scenario `seed`.
+/// Words of randomness reserved for one agent, purpose and tick (2^24 = 16 M).
+const WORDS_PER_TICK: u128 = 1 << 24;
+
+/// The stream of `purpose` for agent `agent_id` under scenario `seed`, from its start.
 pub fn stream(seed: u64, agent_id: u32, purpose: Purpose) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream((u64::from(agent_id) << 8) | purpose as u64);
     rng
+}
+
+/// The draws of `purpose` for agent `agent_id` during tick `tick`.
+pub fn stream_at(seed: u64, agent_id: u32, purpose: Purpose, tick: u64) -> ChaCha8Rng {
+    let mut rng = stream(seed, agent_id, purpose);
+    rng.set_word_pos(u128::from(tick) * WORDS_PER_TICK);
+    rng
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    #[test]
+    fn streams_differ_by_agent_purpose_and_tick_and_repeat_exactly() {
+        let a = stream_at(7, 3, Purpose::RadioLoss, 10).next_u64();
+        assert_eq!(a, stream_at(7, 3, Purpose::RadioLoss, 10).next_u64());
+        assert_ne!(a, stream_at(7, 4, Purpose::RadioLoss, 10).next_u64());
+        assert_ne!(a, stream_at(7, 3, Purpose::ReplyLoss, 10).next_u64());
+        assert_ne!(a, stream_at(7, 3, Purpose::RadioLoss, 11).next_u64());
+        assert_ne!(a, stream_at(8, 3, Purpose::RadioLoss, 10).next_u64());
+    }
 }

@@ -6,8 +6,8 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "265ec02330fd590c695de0843362e493b2d25130f5ccb1059ea89a4ddd380895";
-const GOLDEN_AGENTS: &str = "ee1a903ae336ccb1d16375f5089b2b28cee11ff26968833dad978009192be36f";
+const GOLDEN_SUMMARY: &str = "033651cb4aa85e19e1475381021d91362215d56db5cd1c9f01f0747b7dc1a778";
+const GOLDEN_AGENTS: &str = "a5e2b8add97a611b97ee0128bf173a739fabf795b532b2020b8559708def5c5c";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();
@@ -36,7 +36,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "2a75b1086a47699ebdc281a7003642abb37438ed570431dd3a31d3b399b39a3b";
+const GOLDEN_S2: &str = "ae4776841881c528452d6928ba6415001e7a631bee5c687457aa249d3b6d0b2d";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

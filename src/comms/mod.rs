@@ -56,14 +56,11 @@ impl RadioLedger {
     }
 }
 
-/// A radio's loss stream (seed, agent id, `Purpose::RadioLoss`): one draw per message it could
-/// receive, whatever the loss probability, so changing it never shifts other draws.
-#[derive(Component)]
-pub struct LossRng(pub rand_chacha::ChaCha8Rng);
-
 /// Channel parameters and scripted silences. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Default)]
 pub struct Channel {
+    /// The run's seed (loss draws).
+    pub seed: u64,
     /// Probability that one message is lost (Algorithm 4).
     pub loss_probability: f64,
     /// (agent id, from s, to s): that agent's radio sends nothing meanwhile.
@@ -76,10 +73,14 @@ impl Channel {
         self.silences.iter().any(|&(a, from, to)| a == agent && t_s >= from && t_s < to)
     }
 
-    /// Draws whether a message in range is lost.
-    pub fn lost(&self, rng: &mut LossRng) -> bool {
+    /// Whether the message `receiver` could receive at `tick` for `purpose` is lost: one draw
+    /// from that agent's stream for that tick (none at all on an ideal link).
+    pub fn lost(&self, receiver: AgentId, tick: u64, purpose: crate::rng::Purpose) -> bool {
         use rand::RngExt;
-        let u: f64 = rng.0.random();
+        if self.loss_probability <= 0.0 {
+            return false;
+        }
+        let u: f64 = crate::rng::stream_at(self.seed, receiver.0, purpose, tick).random();
         u < self.loss_probability
     }
 }

@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{Airwaves, Channel, Inbox, LeaderBroadcast, LossRng, Outbox, Radio, RadioLedger};
+use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Outbox, Radio, RadioLedger};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
@@ -78,25 +78,25 @@ fn relayed(t: &TranslatedDetection) -> Detection {
 }
 
 /// The medium: a follower hears the agent it follows when within the range of both radios
-/// and the channel does not lose the message (one loss draw per message in range).
+/// and the channel does not lose the message (Algorithm 4's random transfer failure).
 pub fn deliver_broadcasts(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     air: Res<Airwaves>,
-    followers: Query<(&Pose, &FormationSlot, &Devices)>,
+    followers: Query<(&AgentId, &Pose, &FormationSlot, &Devices)>,
     senders: Query<(&Outbox, &Devices)>,
-    mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger, &mut LossRng)>,
+    mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger)>,
 ) {
-    for (pose, slot, devices) in &followers {
+    for (id, pose, slot, devices) in &followers {
         let in_range = senders.get(slot.leader).ok().and_then(|(outbox, sender)| {
             let i = outbox.this_tick?;
             let tx_range = radios.get(sender.radio).map_or(0.0, |(r, ..)| r.range_m);
             let rx_range = radios.get(devices.radio).map_or(0.0, |(r, ..)| r.range_m);
             (pose.position.distance(air.broadcasts[i].position) <= tx_range.min(rx_range)).then_some(i)
         });
-        if let Ok((_, mut inbox, mut ledger, mut rng)) = radios.get_mut(devices.radio) {
+        if let Ok((_, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
             let heard = in_range.filter(|_| {
-                let lost = channel.lost(&mut rng);
+                let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss);
                 ledger.messages_lost += u64::from(lost);
                 !lost
             });

@@ -13,9 +13,7 @@
 
 mod systems;
 
-pub use systems::{
-    CrossCheckPlugin, ReplyRng, apply_set_dynamic, cross_check_replies, flag_dynamic_environment, reply_deltas, send_translation_replies,
-};
+pub use systems::{CrossCheckPlugin, apply_set_dynamic, cross_check_replies, flag_dynamic_environment, reply_deltas, send_translation_replies};
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;

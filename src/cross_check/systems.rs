@@ -115,16 +115,6 @@ pub fn apply_set_dynamic(
     }
 }
 
-/// The follower's own reply-loss stream (seed, agent id, `Purpose::ReplyLoss`).
-#[derive(Component)]
-pub struct ReplyRng(pub crate::comms::LossRng);
-
-impl ReplyRng {
-    pub fn new(seed: u64, agent: u32) -> Self {
-        Self(crate::comms::LossRng(crate::rng::stream(seed, agent, Purpose::ReplyLoss)))
-    }
-}
-
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back
 /// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply.
 #[allow(clippy::type_complexity)]
@@ -135,7 +125,7 @@ pub fn send_translation_replies(
     mut channel: ResMut<ReplyChannel>,
     followers: Query<(Entity, &AgentId, &Pose, &FormationSlot, &Devices, &TranslatedDetections)>,
     leaders: Query<(&Pose, &Devices)>,
-    mut radios: Query<(&Radio, &mut RadioLedger, &mut ReplyRng)>,
+    mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
     if !params.enabled {
         return;
@@ -146,7 +136,7 @@ pub fn send_translation_replies(
         }
         let Ok((leader_pose, leader_devices)) = leaders.get(slot.leader) else { continue };
         let leader_range = radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m);
-        let Ok((radio, mut ledger, mut rng)) = radios.get_mut(devices.radio) else { continue };
+        let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) else { continue };
         let reply = TranslationReply {
             from: *id,
             from_entity: entity,
@@ -159,7 +149,7 @@ pub fn send_translation_replies(
         };
         ledger.send(radio, reply.bytes);
         let in_range = pose.position.distance(leader_pose.position) <= radio.range_m.min(leader_range);
-        if in_range && !link.lost(&mut rng.0) {
+        if in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss) {
             channel.in_flight.push(reply);
         }
     }

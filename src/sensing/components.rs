@@ -1,7 +1,6 @@
 //! Components of a ranging-sensor entity.
 
 use bevy_ecs::prelude::*;
-use rand_chacha::ChaCha8Rng;
 
 /// A ranging sensor's fixed parameters. Written by `spawn`.
 #[derive(Component, Debug, Clone, Copy)]
@@ -65,7 +64,3 @@ pub struct Detections {
     pub tick: Option<u64>,
     pub list: Vec<Detection>,
 }
-
-/// The sensor's own noise stream (seed, agent id, `Purpose::RangeNoise`).
-#[derive(Component)]
-pub struct SensorRng(pub ChaCha8Rng);

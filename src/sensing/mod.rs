@@ -6,7 +6,7 @@ mod lidar;
 mod systems;
 mod track;
 
-pub use components::{Detection, Detections, Edge, RangingSensor, SensorRng, SensorState};
+pub use components::{Detection, Detections, Edge, RangingSensor, SensorState};
 pub use lidar::{Cluster, ScanPoint, cluster_points, scan};
-pub use systems::{SensingPlugin, scan_obstacles};
+pub use systems::{RunSeed, SensingPlugin, scan_obstacles};
 pub use track::{Track, TrackScan, TrackerParams, Tracks};

@@ -3,10 +3,12 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{Detection, Detections, RangingSensor, SensorRng, SensorState, TrackerParams, Tracks, cluster_points, scan};
+use super::{Detection, Detections, RangingSensor, SensorState, TrackerParams, Tracks, cluster_points, scan};
+use crate::agent::AgentId;
 use crate::agent::{MountedOn, Pose};
 use crate::geometry::unit;
 use crate::obstacles::ObstacleIndex;
+use crate::rng::{Purpose, stream_at};
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::time::SimClock;
 
@@ -17,10 +19,11 @@ pub fn scan_obstacles(
     clock: Res<SimClock>,
     index: Res<ObstacleIndex>,
     tracker: Res<TrackerParams>,
-    poses: Query<&Pose>,
-    mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut SensorRng, &mut Detections, &mut Tracks)>,
+    seed: Res<RunSeed>,
+    poses: Query<(&Pose, &AgentId)>,
+    mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut Detections, &mut Tracks)>,
 ) {
-    for (sensor, state, mount, mut rng, mut detections, mut tracks) in &mut sensors {
+    for (sensor, state, mount, mut detections, mut tracks) in &mut sensors {
         if !state.on {
             if !detections.list.is_empty() || !tracks.list.is_empty() {
                 detections.list.clear();
@@ -28,8 +31,9 @@ pub fn scan_obstacles(
             }
             continue;
         }
-        let Ok(pose) = poses.get(mount.0) else { continue };
-        let points = scan(&index, pose.position, pose.heading, sensor, &mut rng.0);
+        let Ok((pose, id)) = poses.get(mount.0) else { continue };
+        let mut rng = stream_at(seed.0, id.0, Purpose::RangeNoise, clock.tick);
+        let points = scan(&index, pose.position, pose.heading, sensor, &mut rng);
         let clusters = cluster_points(&points, sensor.cluster_gap_m, sensor.range_m);
         let world: Vec<(Vec<Vec2>, bool)> = clusters
             .iter()
@@ -45,12 +49,17 @@ pub fn scan_obstacles(
     }
 }
 
+/// The run's seed. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy, Default)]
+pub struct RunSeed(pub u64);
+
 /// The LiDAR and its tracker, in the Sense stage.
 pub struct SensingPlugin;
 
 impl SimPlugin for SensingPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<TrackerParams>();
+        world.init_resource::<RunSeed>();
         stages.add(SimSystems::Sense, scan_obstacles);
     }
 }

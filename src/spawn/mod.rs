@@ -7,8 +7,8 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Channel, Inbox, LossRng, Outbox, Radio, RadioLedger};
-use crate::cross_check::{CrossCheckParams, Dynamic, ReplyRng};
+use crate::comms::{Channel, Inbox, Outbox, Radio, RadioLedger};
+use crate::cross_check::{CrossCheckParams, Dynamic};
 use crate::energy::{EnergyLedger, PowerProfile};
 use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
@@ -17,11 +17,10 @@ use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
 use crate::mode::{AdaptState, LeaderLink, Mode, ModeParams};
 use crate::obstacles::{ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
 use crate::policy::Policy;
-use crate::rng::{Purpose, stream};
 use crate::scenario::FaultSpec;
 use crate::scenario::LoadedScenario;
 use crate::script::Destination;
-use crate::sensing::{Detections, RangingSensor, SensorRng, SensorState, Tracks};
+use crate::sensing::{Detections, RangingSensor, SensorState, Tracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
 
@@ -65,12 +64,14 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     };
     world.insert_resource(SimClock::new(s.ticks_per_second, total_ticks(loaded)));
     world.insert_resource(swarm);
+    world.insert_resource(crate::sensing::RunSeed(seed));
     world.insert_resource(CrossCheckParams {
         enabled: policy == Policy::Adaptive,
         threshold_c_m: s.cross_check.threshold_c_m,
         threshold_a_rad: s.cross_check.threshold_a_deg.to_radians(),
     });
     world.insert_resource(Channel {
+        seed,
         loss_probability: f64::from(s.radio.loss_probability),
         silences: s
             .faults
@@ -91,13 +92,9 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let battery_mwh = hw.battery.capacity_mwh();
     let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
     let heading = s.swarm.start.heading_deg.to_radians();
-    let spawn_devices = |world: &mut World, id: u32, on: bool| {
-        let sensor_entity = world
-            .spawn((sensor, SensorState { on }, Detections::default(), Tracks::default(), SensorRng(stream(seed, id, Purpose::RangeNoise))))
-            .id();
-        let radio_entity = world
-            .spawn((radio, Inbox::default(), RadioLedger::default(), LossRng(stream(seed, id, Purpose::RadioLoss)), ReplyRng::new(seed, id)))
-            .id();
+    let spawn_devices = |world: &mut World, on: bool| {
+        let sensor_entity = world.spawn((sensor, SensorState { on }, Detections::default(), Tracks::default())).id();
+        let radio_entity = world.spawn((radio, Inbox::default(), RadioLedger::default())).id();
         Devices { sensor: sensor_entity, radio: radio_entity }
     };
     let common = |id: u32, position: Vec2, power: PowerProfile| {
@@ -121,7 +118,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     };
     let follower_power = PowerProfile { compute_active_w: hw.follower_compute.active_w, compute_idle_w: hw.follower_compute.idle_w, ..leader_power };
 
-    let devices = spawn_devices(world, 1, true);
+    let devices = spawn_devices(world, true);
     let leader = world.spawn((common(1, start, leader_power), Role::Leader, Mode::Leader, devices)).id();
     for entity in [devices.sensor, devices.radio] {
         world.entity_mut(entity).insert(MountedOn(leader));
@@ -142,7 +139,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         let (parent, parent_position) = placed[slot.parent];
         let offset = slot.offset;
         let position = parent_position + rotate(offset, heading);
-        let devices = spawn_devices(world, id, always_on);
+        let devices = spawn_devices(world, always_on);
         let follower = world
             .spawn((
                 common(id, position, follower_power),

@@ -102,6 +102,9 @@ pub struct LeaderBroadcast {
     /// Leader's position, m, and heading, rad, at the start of the tick.
     pub position: Vec2,
     pub heading: f32,
+    /// The formation's heading: the root leader's, relayed unchanged down a tree, rad. Slots
+    /// are laid out along it, so a sub-leader's own turns do not swing its followers.
+    pub formation_heading: f32,
     /// Leader's ground velocity, m/s.
     pub velocity: Vec2,
     /// Leader-frame detections of this tick's scan.

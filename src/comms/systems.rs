@@ -6,7 +6,7 @@ use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Outbox, Radio, RadioLedge
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
-use crate::frames::{TranslatedDetection, TranslatedDetections};
+use crate::frames::{LeaderEstimate, TranslatedDetection, TranslatedDetections};
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::Detection;
 use crate::sensing::Detections;
@@ -20,13 +20,16 @@ pub fn broadcast_leader_state(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut air: ResMut<Airwaves>,
-    mut broadcasters: Query<(Entity, &AgentId, &Role, &Pose, &Velocity, &Devices, Option<&TranslatedDetections>, &mut Outbox), With<Broadcaster>>,
+    mut broadcasters: Query<
+        (Entity, &AgentId, &Role, &Pose, &Velocity, &Devices, Option<&TranslatedDetections>, Option<&LeaderEstimate>, &mut Outbox),
+        With<Broadcaster>,
+    >,
     detections: Query<&Detections>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
     air.broadcasts.clear();
     let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
-    for (entity, id, role, pose, vel, devices, translated, mut outbox) in &mut broadcasters {
+    for (entity, id, role, pose, vel, devices, translated, heard, mut outbox) in &mut broadcasters {
         outbox.this_tick = None;
         if channel.is_silent(*id, clock.t_s) {
             continue;
@@ -43,6 +46,10 @@ pub fn broadcast_leader_state(
             from_entity: entity,
             position: pose.position,
             heading: pose.heading,
+            formation_heading: match (role, heard) {
+                (Role::Follower, Some(h)) if h.heard_s.is_some() => h.formation_heading,
+                _ => pose.heading,
+            },
             velocity: vel.0,
             bytes: LeaderBroadcast::payload_bytes(list.len()),
             detections: list,

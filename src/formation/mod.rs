@@ -90,9 +90,9 @@ fn tree_slots(branching: usize, spacing: f32, followers: usize) -> Vec<Slot> {
         level[i] = level[parent] + 1;
         // The parent's region is g^(depth − level(parent)) leaf cells wide.
         let cell = spacing * (g as f32).powi((depth - level[i]) as i32);
-        let (cx, cy) = ((child % g) as f32, (child / g) as f32);
+        let (column, row) = ((child % g) as f32, (child / g) as f32);
         let half = (g as f32 - 1.0) / 2.0;
-        pos[i] = pos[parent] + Vec2::new(-(cy - half) * cell, (cx - half) * cell);
+        pos[i] = pos[parent] + Vec2::new(-row * cell, (column - half) * cell);
         out.push(Slot { parent, offset: pos[i] - pos[parent] });
     }
     out

@@ -18,6 +18,8 @@ use crate::time::SimClock;
 pub struct LeaderEstimate {
     pub position: Vec2,
     pub heading: f32,
+    /// The formation's heading it relayed, rad.
+    pub formation_heading: f32,
     /// m/s, world frame.
     pub velocity: Vec2,
     /// When heard, s; `None` before the first message.
@@ -105,8 +107,8 @@ pub fn translate_detections(
         let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.broadcasts[i]) else {
             continue;
         };
-        *leader = LeaderEstimate { position: b.position, heading: b.heading, velocity: b.velocity, heard_s: Some(clock.t_s) };
-        reference.position = b.position + rotate(slot.offset, b.heading);
+        *leader = LeaderEstimate { position: b.position, heading: b.heading, formation_heading: b.formation_heading, velocity: b.velocity, heard_s: Some(clock.t_s) };
+        reference.position = b.position + rotate(slot.offset, b.formation_heading);
         translated.tick = Some(clock.tick);
         translated.any_moving = b.detections.iter().any(|d| d.moving);
         translated.list.clear();

@@ -100,8 +100,9 @@ pub enum FormationSpec {
     Grid { spacing_m: f32, columns: u32 },
     /// A tree: agent 1 is the root, each agent leads up to `branching` followers (breadth-first
     /// order), and coordinates are relayed hop by hop, one tick per hop. Each agent sits at the
-    /// centre of its square region, its children at the centres of its region's sub-cells (a
-    /// quadtree for branching 4); the smallest cells are `spacing_m` wide.
+    /// front centre of its square region, its followers at the front centres of the sub-cells
+    /// behind it (a quadtree for branching 4), so nobody flies ahead of the leader; the smallest
+    /// cells are `spacing_m` wide. Slots are laid out along the root's heading.
     Tree { branching: u32, spacing_m: f32 },
 }
 

@@ -148,7 +148,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
                 devices,
                 FormationSlot { leader: parent, offset },
                 (
-                    LeaderEstimate { position: parent_position, heading, velocity: Vec2::ZERO, heard_s: None },
+                    LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
                     Reference { position },
                     TranslatedDetections::default(),
                     ObstacleMotion::default(),

@@ -6,8 +6,8 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "033651cb4aa85e19e1475381021d91362215d56db5cd1c9f01f0747b7dc1a778";
-const GOLDEN_AGENTS: &str = "a5e2b8add97a611b97ee0128bf173a739fabf795b532b2020b8559708def5c5c";
+const GOLDEN_SUMMARY: &str = "191b4d8382c93c76af8f6f2178505ad621b0175e45eb727d8821241bff2c18e7";
+const GOLDEN_AGENTS: &str = "d260a16fa7208f1036b4ebebc7d0392768ad93f0fb0ac330a2b6f851702f0a04";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();

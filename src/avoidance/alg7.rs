@@ -183,6 +183,15 @@ fn sampled_offsets() -> impl Iterator<Item = f32> {
 pub fn plan_heading(p: Vec2, desired: f32, speed: f32, obstacles: &[ObstacleView], params: &AvoidParams, last_side: Option<Side>) -> Plan {
     let speed = speed.max(0.1);
     let horizon_s = params.reach_m / speed;
+    // Fast path: a heading no single obstacle blocks is clear (a gap narrower than `safe_dist`
+    // cannot be flown through without coming within safe_dist / 2 of one side).
+    let single_blocks = |o: &ObstacleView| {
+        let g = Group { hull: o.hull.to_vec(), velocity: o.velocity, members: 1 };
+        point_hull_distance(p, o.hull) <= params.detection_range_m && blocks(p, desired, speed, horizon_s, &g, params).is_some()
+    };
+    if !obstacles.iter().any(single_blocks) {
+        return Plan { heading: desired, decision: Decision::Clear };
+    }
     let groups = group_obstacles(p, obstacles, params);
     let blocked_by = |heading: f32| groups.iter().position(|g| blocks(p, heading, speed, horizon_s, g, params).is_some());
     let Some(blocker) = blocked_by(desired) else {

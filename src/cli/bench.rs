@@ -80,17 +80,17 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
     s.name = format!("bench-{}-{}", args.formation, args.followers);
     s.swarm.agents = args.followers + 1;
     s.swarm.formation = formation(&args.formation, args.followers)?;
-    // The formation starts 100 m from the plane's south-west corner; the paper's obstacles and
-    // destination keep their places relative to the leader's path, east of the formation.
+    // The formation starts 100 m from the plane's south-west corner, nobody ahead of the
+    // leader; the paper's obstacles keep their places relative to the leader's path, moved
+    // 100 m closer so that the leader sees obstacle 1 (then 60 m ahead) from the first tick and
+    // every follower has detections to translate.
     let slots = ecoswarm::formation::slot_positions(&s.swarm.formation, args.followers as usize);
-    let ahead = slots.iter().map(|p| p.x).fold(0.0f32, f32::max);
     let behind = slots.iter().map(|p| -p.x).fold(0.0f32, f32::max);
     let across = slots.iter().map(|p| p.y.abs()).fold(0.0f32, f32::max);
     let (x0, y0) = (s.swarm.start.x, s.swarm.start.y);
     s.swarm.start.x = 100.0 + behind;
     s.swarm.start.y = 100.0 + across;
-    let first_obstacle_x = s.obstacles.iter().map(|o| o.at.x).fold(f32::INFINITY, f32::min) - 30.0;
-    let shift = glam::Vec2::new((s.swarm.start.x + ahead + 40.0 - first_obstacle_x).max(s.swarm.start.x - x0), s.swarm.start.y - y0);
+    let shift = glam::Vec2::new(s.swarm.start.x - x0 - 100.0, s.swarm.start.y - y0);
     for w in &mut s.destination {
         w.x += shift.x;
         w.y += shift.y;
@@ -99,7 +99,7 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
         o.at.x += shift.x;
         o.at.y += shift.y;
     }
-    s.arena.width_m = s.destination.iter().map(|w| w.x).fold(s.swarm.start.x + ahead, f32::max) + 500.0;
+    s.arena.width_m = s.destination.iter().map(|w| w.x).fold(s.swarm.start.x, f32::max) + 500.0;
     s.arena.height_m = 2.0 * (s.swarm.start.y) + 500.0;
     ecoswarm::scenario::validate(s).map_err(|p| format!("bench scenario: {}: {}", p.field, p.message))?;
     // Every link in range: the bench measures the simulator, not the radio's reach.

@@ -125,6 +125,7 @@ pub fn send_translation_replies(
     mut channel: ResMut<ReplyChannel>,
     followers: Query<(Entity, &AgentId, &Pose, &FormationSlot, &Devices, &TranslatedDetections)>,
     leaders: Query<(&Pose, &Devices)>,
+    sensors: Query<&crate::sensing::SensorState>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
     if !params.enabled {
@@ -135,6 +136,10 @@ pub fn send_translation_replies(
             continue;
         }
         let Ok((leader_pose, leader_devices)) = leaders.get(slot.leader) else { continue };
+        // Only an agent that senses can check a reply: no reply goes to a relay whose sensor is off.
+        if !sensors.get(leader_devices.sensor).is_ok_and(|s| s.on) {
+            continue;
+        }
         let leader_range = radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m);
         let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) else { continue };
         let reply = TranslationReply {

@@ -8,7 +8,7 @@
 
 use glam::Vec2;
 
-use crate::geometry::{convex_hull, hull_hull_distance};
+use crate::geometry::{convex_hull, hull_hull_distance, point_hull_distance};
 
 /// Most vertices kept per mapped obstacle; a larger hull loses its least significant vertex.
 pub const MAX_HULL_VERTICES: usize = 12;
@@ -16,6 +16,8 @@ pub const MAX_HULL_VERTICES: usize = 12;
 pub const MAX_MAPPED_OBSTACLES: usize = 16;
 /// Observations closer than this to a mapped obstacle extend it rather than add one, m.
 pub const ASSOCIATION_M: f32 = 1.5;
+/// Points this close to a mapped hull add nothing to it (range noise is 3 cm), m.
+pub const INSIDE_TOLERANCE_M: f32 = 0.1;
 
 /// Whose track an observation belongs to: the agent's own tracker or its leader's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,6 +49,14 @@ impl ObstacleMap {
     /// Adds the world points of one static detection: merged with every static mapped obstacle
     /// within `ASSOCIATION_M`, or added as a new one.
     pub fn observe(&mut self, points: &[Vec2], t_s: f64, track: Option<TrackKey>) {
+        // Fast path: the same track seen again within what is already mapped (the usual case,
+        // a static surface scanned once more) only refreshes the entry.
+        if let Some(o) = self.obstacles.iter_mut().find(|o| o.velocity.is_none() && track.is_some() && o.track == track) {
+            if points.iter().all(|&p| point_hull_distance(p, &o.hull) <= INSIDE_TOLERANCE_M) {
+                o.last_seen_s = t_s;
+                return;
+            }
+        }
         let fresh = convex_hull(points);
         if fresh.is_empty() {
             return;

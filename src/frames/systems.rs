@@ -43,6 +43,11 @@ pub struct TranslatedDetections {
     pub any_moving: bool,
 }
 
+/// Static obstacles farther than this (nearest edge) are mapped at a lower rate, m.
+pub const FAR_M: f32 = 60.0;
+/// How often a far static obstacle's map entry is merged again, s.
+pub const FAR_REFRESH_S: f64 = 1.0;
+
 /// How obstacles are mapped. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
 pub struct MapMemory {
@@ -63,7 +68,18 @@ impl From<&AvoidanceSpec> for MapMemory {
 impl MapMemory {
     /// Maps one detection (right, nearest, left edges) seen from `pose` at time `t_s`: a moving
     /// one (with its velocity) replaces its track's entry, a static one extends the map.
+    ///
+    /// A static obstacle already mapped and farther than `FAR_M` is refreshed at most once per
+    /// `FAR_REFRESH_S`: it cannot be reached before then, and merging its hull is most of the
+    /// cost of a low-conscious follower.
     pub fn map_detection(&self, map: &mut ObstacleMap, pose: &Pose, edges: [Edge; 3], t_s: f64, track: TrackKey, velocity: Option<Vec2>) {
+        if velocity.is_none() && edges[1].range_m > FAR_M {
+            if let Some(o) = map.obstacles.iter_mut().find(|o| o.velocity.is_none() && o.track == Some(track)) {
+                if t_s - o.last_seen_s < FAR_REFRESH_S {
+                    return;
+                }
+            }
+        }
         let points = detection_points(pose.position, pose.heading, edges, self.shadow_depth_m);
         match velocity {
             Some(v) => map.observe_moving(&points, t_s, track, v),
@@ -107,7 +123,13 @@ pub fn translate_detections(
         let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.broadcasts[i]) else {
             continue;
         };
-        *leader = LeaderEstimate { position: b.position, heading: b.heading, formation_heading: b.formation_heading, velocity: b.velocity, heard_s: Some(clock.t_s) };
+        *leader = LeaderEstimate {
+            position: b.position,
+            heading: b.heading,
+            formation_heading: b.formation_heading,
+            velocity: b.velocity,
+            heard_s: Some(clock.t_s),
+        };
         reference.position = b.position + rotate(slot.offset, b.formation_heading);
         translated.tick = Some(clock.tick);
         translated.any_moving = b.detections.iter().any(|d| d.moving);

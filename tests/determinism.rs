@@ -36,7 +36,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "ae4776841881c528452d6928ba6415001e7a631bee5c687457aa249d3b6d0b2d";
+const GOLDEN_S2: &str = "8e2afef6e705a72cb3f985cdc2ef09a1179425679062e0268ec91eb156b15506";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

@@ -58,11 +58,12 @@ fn own_sensor_busy(tracks: &Tracks, pose: &Pose, velocity: glam::Vec2, range_m: 
         if !t.motion_known {
             return seen_now && t.latest.points.iter().any(|p| p.distance(pose.position) <= range_m);
         }
+        let radius = t.latest.points.iter().map(|p| p.distance(t.latest.centre)).fold(0.0, f32::max);
         if !t.moving {
-            return false;
+            // Once seen moving, an obstacle that now looks still keeps the sensor on while near.
+            return t.ever_moving && t.latest.centre.distance(pose.position) < 1.5 * safe_m + radius;
         }
         let centre = t.latest.centre + t.velocity * (t_s - t.latest.t_s) as f32;
-        let radius = t.latest.points.iter().map(|p| p.distance(t.latest.centre)).fold(0.0, f32::max);
         not_yet_passed(pose, velocity, centre, t.velocity, radius, range_m, safe_m)
     })
 }

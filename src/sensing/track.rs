@@ -52,6 +52,8 @@ pub struct Track {
     pub motion_known: bool,
     /// Consecutive baselines that found no motion while `moving`.
     still_baselines: u32,
+    /// It has been found moving at some time (it may only look still, moving along its surface).
+    pub ever_moving: bool,
 }
 
 /// A moving track is declared static only after this many still baselines in a row: motion
@@ -158,6 +160,7 @@ impl Tracks {
                             let shift = if scan.whole && track.baseline.whole { scan.centre - track.baseline.centre } else { mean };
                             if median > params.motion_threshold_m {
                                 track.moving = true;
+                                track.ever_moving = true;
                                 track.still_baselines = 0;
                                 track.velocity = shift / dt as f32;
                             } else if track.moving {
@@ -186,6 +189,7 @@ impl Tracks {
                         moving: false,
                         motion_known: false,
                         still_baselines: 0,
+                        ever_moving: false,
                     });
                     out.push((id, false));
                 }

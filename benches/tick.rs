@@ -24,6 +24,13 @@ fn line_scenario(followers: u32) -> LoadedScenario {
     l
 }
 
+/// The static world with `followers` followers in a tree of branching 4, all in radio range.
+fn tree_scenario(followers: u32) -> LoadedScenario {
+    let mut l = line_scenario(followers);
+    l.scenario.swarm.formation = FormationSpec::Tree { branching: 4, spacing_m: 5.0 };
+    l
+}
+
 /// Times `iters` ticks, starting a fresh run (untimed) whenever a mission ends.
 fn time_ticks(loaded: &LoadedScenario, warmup_ticks: u64, iters: u64) -> Duration {
     let fresh = || {
@@ -54,6 +61,15 @@ fn bench_ticks(c: &mut Criterion) {
     let line = line_scenario(10_000);
     group.sample_size(20).measurement_time(Duration::from_secs(20));
     group.bench_function("line_10000_followers", |b| b.iter_custom(|iters| time_ticks(&line, 10, iters)));
+    group.finish();
+    // Trees of branching 4 in the static paper world (the `ecoswarm bench` layout), 10^3 to 10^5
+    // followers; `ecoswarm bench --followers 1000000` times 10^6 stage by stage.
+    let mut group = c.benchmark_group("tree4");
+    group.sample_size(10).measurement_time(Duration::from_secs(15));
+    for n in [1_000u32, 10_000, 100_000] {
+        let tree = tree_scenario(n);
+        group.bench_function(format!("{n}_followers"), |b| b.iter_custom(|iters| time_ticks(&tree, 5, iters)));
+    }
     group.finish();
 }
 

@@ -9,7 +9,7 @@
 //! 2. `Sense`      agents whose sensor is on scan; detections to the sensor's `Detections`
 //! 3. `Broadcast`  leaders publish pose + detections; the medium delivers to inboxes
 //! 4. `Translate`  followers turn leader-frame detections into their own frame; maps updated
-//! 5. `CrossCheck` leaders compare followers' translations with their own view (issue 3)
+//! 5. `CrossCheck` leaders check last tick's follower replies; Set-Dynamic; followers reply
 //! 6. `Adapt`      mode and sensor state per policy; leader timeout → self-leader
 //! 7. `Avoid`      guidance to slot or destination, then Algorithm 7 on each agent's map
 //! 8. `Move`       turn-rate and speed limits, integrate poses
@@ -31,7 +31,7 @@ pub enum SimSystems {
     Broadcast,
     /// `translate_detections`, `map_own_detections`, `forget_stale_obstacles`.
     Translate,
-    /// Reserved for the leader's reverse cross-check (Algorithm 1, lines 8–13).
+    /// `cross_check_replies`, `flag_dynamic_environment`, `apply_set_dynamic`, `send_translation_replies` (Algorithm 1, lines 8–13).
     CrossCheck,
     /// `update_leader_links`, `apply_sensing_policy`.
     Adapt,

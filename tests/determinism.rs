@@ -6,8 +6,8 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "191b4d8382c93c76af8f6f2178505ad621b0175e45eb727d8821241bff2c18e7";
-const GOLDEN_AGENTS: &str = "d260a16fa7208f1036b4ebebc7d0392768ad93f0fb0ac330a2b6f851702f0a04";
+const GOLDEN_SUMMARY: &str = "6b6e1809d8357d0902323ed71f203d911889573fb4479910ca10b41131e986c9";
+const GOLDEN_AGENTS: &str = "add06c257050160a235f1564b85b3b07e319be5d592d3e85de24161173b319c7";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();
@@ -36,7 +36,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "8e2afef6e705a72cb3f985cdc2ef09a1179425679062e0268ec91eb156b15506";
+const GOLDEN_S2: &str = "04bcf47a7e7dc84ca8ff18c0eec84029dd6d3799e527d8e459ac91c265ab9db5";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

@@ -109,6 +109,10 @@ pub struct LeaderBroadcast {
     pub velocity: Vec2,
     /// Leader-frame detections of this tick's scan.
     pub detections: Vec<Detection>,
+    /// Each detection's (right, nearest, left) edge in the world, m: `p_E = p_L + D·(cos(ψ_L+θ),
+    /// sin(ψ_L+θ))`, the first half of every receiver's translation, worked out once per message
+    /// (it is the same for every receiver).
+    pub world: Vec<[Vec2; 3]>,
     /// Payload size, bytes.
     pub bytes: u32,
 }

@@ -6,7 +6,7 @@ use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Outbox, Radio, RadioLedge
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
-use crate::frames::{LeaderEstimate, TranslatedDetection, TranslatedDetections};
+use crate::frames::{LeaderEstimate, TranslatedDetection, TranslatedDetections, edge_to_world};
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::Detection;
 use crate::sensing::Detections;
@@ -52,6 +52,7 @@ pub fn broadcast_leader_state(
             },
             velocity: vel.0,
             bytes: LeaderBroadcast::payload_bytes(list.len()),
+            world: list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(pose.position, pose.heading, e))).collect(),
             detections: list,
         };
         sent.push((b, devices.radio));

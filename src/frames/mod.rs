@@ -11,7 +11,7 @@ mod translate;
 pub use map::{MappedObstacle, ObstacleMap, TrackKey};
 pub use motion::{MotionTrack, ObstacleMotion};
 pub use systems::{
-    FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, detection_points, forget_stale_obstacles, map_own_detections,
+    FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, forget_stale_obstacles, map_own_detections, shadowed_points,
     translate_detections,
 };
 pub use translate::{TranslatedDetection, edge_to_world, translate_detection, translate_edge, world_to_edge};

@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{ObstacleMap, ObstacleMotion, TrackKey, TranslatedDetection, edge_to_world, translate_detection};
+use super::{ObstacleMap, ObstacleMotion, TrackKey, TranslatedDetection, edge_to_world};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox};
 use crate::formation::FormationSlot;
@@ -66,21 +66,22 @@ impl From<&AvoidanceSpec> for MapMemory {
 }
 
 impl MapMemory {
-    /// Maps one detection (right, nearest, left edges) seen from `pose` at time `t_s`: a moving
-    /// one (with its velocity) replaces its track's entry, a static one extends the map.
+    /// Maps one detection, given as the world points of its (right, nearest, left) edges as seen
+    /// from `viewer`, at time `t_s`: a moving one (with its velocity) replaces its track's entry,
+    /// a static one extends the map.
     ///
     /// A static obstacle already mapped and farther than `FAR_M` is refreshed at most once per
     /// `FAR_REFRESH_S`: it cannot be reached before then, and merging its hull is most of the
     /// cost of a low-conscious follower.
-    pub fn map_detection(&self, map: &mut ObstacleMap, pose: &Pose, edges: [Edge; 3], t_s: f64, track: TrackKey, velocity: Option<Vec2>) {
-        if velocity.is_none() && edges[1].range_m > FAR_M {
+    pub fn map_detection(&self, map: &mut ObstacleMap, viewer: Vec2, points: [Vec2; 3], t_s: f64, track: TrackKey, velocity: Option<Vec2>) {
+        if velocity.is_none() && points[1].distance(viewer) > FAR_M {
             if let Some(o) = map.obstacles.iter_mut().find(|o| o.velocity.is_none() && o.track == Some(track)) {
                 if t_s - o.last_seen_s < FAR_REFRESH_S {
                     return;
                 }
             }
         }
-        let points = detection_points(pose.position, pose.heading, edges, self.shadow_depth_m);
+        let points = shadowed_points(viewer, points, self.shadow_depth_m);
         match velocity {
             Some(v) => map.observe_moving(&points, t_s, track, v),
             None => map.observe(&points, t_s, Some(track)),
@@ -88,13 +89,46 @@ impl MapMemory {
     }
 }
 
-/// The world points mapped for one detection seen from `origin` at `heading`: its right,
-/// nearest and left edges, and the two side edges pushed `shadow_depth_m` further along their
-/// rays (the obstacle's unseen back).
-pub fn detection_points(origin: Vec2, heading: f32, d: [Edge; 3], shadow_depth_m: f32) -> [Vec2; 5] {
-    let [right, nearest, left] = d;
-    let deeper = |e: Edge| Edge { range_m: e.range_m + shadow_depth_m, ..e };
-    [right, nearest, left, deeper(right), deeper(left)].map(|e| edge_to_world(origin, heading, e))
+/// The points mapped for one detection seen from `viewer`: its right, nearest and left edges,
+/// and the two side edges pushed `shadow_depth_m` further along their rays from the viewer (the
+/// obstacle's unseen back).
+pub fn shadowed_points(viewer: Vec2, [right, nearest, left]: [Vec2; 3], shadow_depth_m: f32) -> [Vec2; 5] {
+    let deeper = |p: Vec2| p + (p - viewer).normalize_or_zero() * shadow_depth_m;
+    [right, nearest, left, deeper(right), deeper(left)]
+}
+
+/// A follower's frame, with its rotation worked out once for all the points it translates.
+struct FollowerFrame {
+    origin: Vec2,
+    sin: f32,
+    cos: f32,
+}
+
+impl FollowerFrame {
+    fn new(pose: &Pose) -> Self {
+        let (sin, cos) = pose.heading.sin_cos();
+        Self { origin: pose.position, sin, cos }
+    }
+
+    /// `r = R(−ψ_F)(p_E − p_F)`, `D_F = |r|`, `φ_F = atan2(r_y, r_x)` (DESIGN.md §4).
+    fn edge(&self, p: Vec2) -> Edge {
+        let d = p - self.origin;
+        let r = Vec2::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y);
+        Edge { range_m: r.length(), bearing_rad: r.y.atan2(r.x) }
+    }
+
+    /// The follower-frame detection (`d_ff`) of a leader detection whose edges are at `world`.
+    fn translate(&self, d: &crate::sensing::Detection, world: &[Vec2; 3]) -> TranslatedDetection {
+        TranslatedDetection {
+            right: self.edge(world[0]),
+            nearest: self.edge(world[1]),
+            left: self.edge(world[2]),
+            track: d.track,
+            moving: d.moving,
+            right_clipped: d.right_clipped,
+            left_clipped: d.left_clipped,
+        }
+    }
 }
 
 /// Followers that heard their leader translate its detections into their own frame, move
@@ -134,15 +168,14 @@ pub fn translate_detections(
         translated.tick = Some(clock.tick);
         translated.any_moving = b.detections.iter().any(|d| d.moving);
         translated.list.clear();
-        translated.list.extend(b.detections.iter().map(|d| translate_detection(b.position, b.heading, d, pose.position, pose.heading)));
+        let frame = FollowerFrame::new(pose);
+        translated.list.extend(b.detections.iter().zip(&b.world).map(|(d, w)| frame.translate(d, w)));
         let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
-        for d in &translated.list {
-            let right = edge_to_world(pose.position, pose.heading, d.right);
-            let left = edge_to_world(pose.position, pose.heading, d.left);
+        for (d, &[right, nearest, left]) in b.detections.iter().zip(&b.world) {
             motion.record(d.track, (right + left) * 0.5, right.distance(left) * 0.5, d.moving, clock.t_s);
             if !sensing_itself {
                 let velocity = d.moving.then(|| motion.moving_velocity(d.track).unwrap_or(Vec2::ZERO));
-                memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s, TrackKey::Leader(d.track), velocity);
+                memory.map_detection(&mut map, pose.position, [right, nearest, left], clock.t_s, TrackKey::Leader(d.track), velocity);
             }
         }
     }
@@ -162,7 +195,8 @@ pub fn map_own_detections(
         }
         for d in &detections.list {
             let velocity = d.moving.then(|| tracks.list.iter().find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
-            memory.map_detection(&mut map, pose, [d.right, d.nearest, d.left], clock.t_s, TrackKey::Own(d.track), velocity);
+            let points = [d.right, d.nearest, d.left].map(|e| edge_to_world(pose.position, pose.heading, e));
+            memory.map_detection(&mut map, pose.position, points, clock.t_s, TrackKey::Own(d.track), velocity);
         }
     }
 }

@@ -120,6 +120,20 @@ pub fn segment_hull_distance(a: Vec2, b: Vec2, poly: &[Vec2]) -> f32 {
     hull_edges(poly).map(|(c, d)| segment_segment_distance(a, b, c, d)).fold(f32::INFINITY, f32::min)
 }
 
+/// Distance between the axis-aligned bounding boxes of two point sets: a lower bound of the
+/// distance between their hulls, m.
+pub fn bounds_distance(p: &[Vec2], q: &[Vec2]) -> f32 {
+    let bounds = |s: &[Vec2]| s.iter().fold((Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let ((plo, phi), (qlo, qhi)) = (bounds(p), bounds(q));
+    let gap = (qlo - phi).max(plo - qhi).max(Vec2::ZERO);
+    gap.length()
+}
+
+/// Whether two convex hulls are within `limit` of each other (bounding boxes first).
+pub fn hulls_within(p: &[Vec2], q: &[Vec2], limit: f32) -> bool {
+    bounds_distance(p, q) <= limit && hull_hull_distance(p, q) <= limit
+}
+
 /// Distance between two convex hulls (0 if they overlap).
 pub fn hull_hull_distance(p: &[Vec2], q: &[Vec2]) -> f32 {
     if p.iter().any(|&v| convex_contains(q, v)) || q.iter().any(|&v| convex_contains(p, v)) {
@@ -160,6 +174,16 @@ mod tests {
         let h = convex_hull(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(2.0, 2.0)]);
         assert_eq!(h, vec![Vec2::new(0.0, 0.0), Vec2::new(2.0, 2.0)]);
         assert!((point_hull_distance(Vec2::new(2.0, 0.0), &h) - 2f32.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bounding_boxes_bound_the_hull_distance() {
+        let a = convex_hull(&[Vec2::new(0.0, 0.0), Vec2::new(2.0, 0.0), Vec2::new(0.0, 2.0)]);
+        let b = convex_hull(&[Vec2::new(5.0, 5.0), Vec2::new(7.0, 5.0), Vec2::new(5.0, 7.0)]);
+        let exact = hull_hull_distance(&a, &b);
+        assert!(bounds_distance(&a, &b) <= exact + 1e-6);
+        assert!((bounds_distance(&a, &b) - 3f32.hypot(3.0)).abs() < 1e-5);
+        assert!(hulls_within(&a, &b, exact + 0.01) && !hulls_within(&a, &b, exact - 0.01));
     }
 
     #[test]

@@ -12,7 +12,7 @@
 
 use glam::Vec2;
 
-use crate::geometry::{convex_hull, hull_hull_distance, point_hull_distance, segment_hull_distance, unit, wrap_angle};
+use crate::geometry::{convex_hull, hull_hull_distance, hulls_within, point_hull_distance, segment_hull_distance, unit, wrap_angle};
 
 /// Extra turn past an obstacle's inflated edge, rad.
 const EDGE_MARGIN_RAD: f32 = 0.02;
@@ -116,7 +116,10 @@ fn group_obstacles(p: Vec2, obstacles: &[ObstacleView], params: &AvoidParams) ->
             if near[i].is_moving() || near[j].is_moving() {
                 continue;
             }
-            if gap_decision(hull_hull_distance(near[i].hull, near[j].hull), params.safe_distance_m) == GapDecision::TreatAsOne {
+            // Bounding boxes farther apart than safe_dist cannot hide a narrower gap.
+            if hulls_within(near[i].hull, near[j].hull, params.safe_distance_m)
+                && gap_decision(hull_hull_distance(near[i].hull, near[j].hull), params.safe_distance_m) == GapDecision::TreatAsOne
+            {
                 let (a, b) = (root(&mut parent, i), root(&mut parent, j));
                 parent[a.max(b)] = a.min(b);
             }

@@ -8,7 +8,7 @@
 
 use glam::Vec2;
 
-use crate::geometry::{convex_hull, hull_hull_distance, point_hull_distance};
+use crate::geometry::{convex_hull, hulls_within, point_hull_distance};
 
 /// Most vertices kept per mapped obstacle; a larger hull loses its least significant vertex.
 pub const MAX_HULL_VERTICES: usize = 12;
@@ -64,7 +64,7 @@ impl ObstacleMap {
         let mut merged_points = fresh.clone();
         let mut keep = Vec::with_capacity(self.obstacles.len() + 1);
         for o in self.obstacles.drain(..) {
-            if o.velocity.is_none() && hull_hull_distance(&o.hull, &fresh) <= ASSOCIATION_M {
+            if o.velocity.is_none() && hulls_within(&o.hull, &fresh, ASSOCIATION_M) {
                 merged_points.extend_from_slice(&o.hull);
             } else {
                 keep.push(o);

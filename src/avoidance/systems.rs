@@ -79,17 +79,22 @@ pub fn steer_agents(
         let speed = velocity.length();
         let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
         let plan = if speed > 1e-3 && !map.obstacles.is_empty() {
-            // A moving obstacle is dead-reckoned from its last observation to now.
-            let now: Vec<(Vec<glam::Vec2>, glam::Vec2)> = map
+            // A moving obstacle is dead-reckoned from its last observation to now; static ones
+            // are used where they are.
+            let moved: Vec<Vec<glam::Vec2>> = map
                 .obstacles
                 .iter()
-                .map(|o| {
-                    let v = o.velocity.unwrap_or_default();
-                    let since = (clock.t_s - o.last_seen_s) as f32;
-                    (o.hull.iter().map(|p| *p + v * since).collect(), v)
+                .filter_map(|o| o.velocity.map(|v| o.hull.iter().map(|p| *p + v * (clock.t_s - o.last_seen_s) as f32).collect()))
+                .collect();
+            let mut moved_iter = moved.iter();
+            let views: Vec<ObstacleView> = map
+                .obstacles
+                .iter()
+                .map(|o| match o.velocity {
+                    Some(v) => ObstacleView { hull: moved_iter.next().map_or(&o.hull[..], |h| &h[..]), velocity: v },
+                    None => ObstacleView::fixed(&o.hull),
                 })
                 .collect();
-            let views: Vec<ObstacleView> = now.iter().map(|(hull, v)| ObstacleView { hull, velocity: *v }).collect();
             let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
             plan_heading(pose.position, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
         } else {

@@ -60,6 +60,8 @@ pub struct SwarmParams {
     pub safe_distance: f32,
     /// Body radius for contact tests, m.
     pub body_radius: f32,
+    /// Followers push away from agents closer than this, m.
+    pub min_separation: f32,
     /// Slot-keeping gain, 1/s.
     pub slot_gain: f32,
     /// Arrival radius of the leader at the destination, m.

@@ -24,6 +24,7 @@ pub mod schedule;
 pub mod script;
 pub mod sensing;
 pub mod sim;
+pub mod spatial;
 pub mod spawn;
 pub mod telemetry;
 pub mod time;

@@ -1,6 +1,7 @@
 //! The Avoid stage: guidance, then Algorithm 7.
 
 use bevy_ecs::prelude::*;
+use glam::Vec2;
 
 use super::{AvoidParams, Decision, ObstacleView, Side, plan_heading};
 use crate::agent::{AgentId, Pose, SwarmParams};
@@ -45,6 +46,36 @@ pub struct AvoidanceChanged {
     pub sensing: bool,
 }
 
+/// This tick's separation push per agent, m/s, indexed by agent id (0 unused). Written by
+/// `push_apart`, read by `steer_agents`.
+#[derive(Resource, Debug, Default)]
+pub struct SeparationPush {
+    pub by_id: Vec<Vec2>,
+}
+
+/// Separation keeping: every pair of agents closer than `min_separation` pushes apart, each by
+/// `max_speed · (1 − d / min_separation)` along the line between them (found through the
+/// uniform grid, never all pairs). Agents know their neighbours' positions from the radio:
+/// every message carries its sender's position.
+pub fn push_apart(swarm: Res<SwarmParams>, agents: Query<(&AgentId, &Pose)>, mut push: ResMut<SeparationPush>) {
+    let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
+    let n = positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
+    push.by_id.clear();
+    push.by_id.resize(n, Vec2::ZERO);
+    let mut at = vec![Vec2::ZERO; n];
+    for &(id, p) in &positions {
+        at[id as usize] = p;
+    }
+    let r = swarm.min_separation;
+    crate::spatial::for_each_near_pair(&positions, |a, b, d| {
+        if d < r && d > 1e-6 {
+            let away = (at[a as usize] - at[b as usize]) / d * swarm.max_speed * (1.0 - d / r);
+            push.by_id[a as usize] += away;
+            push.by_id[b as usize] -= away;
+        }
+    });
+}
+
 /// Avoidance reach and range. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
 pub struct AvoidSettings {
@@ -59,6 +90,7 @@ pub struct AvoidSettings {
 #[allow(clippy::type_complexity)]
 pub fn steer_agents(
     clock: Res<crate::time::SimClock>,
+    push: Res<SeparationPush>,
     destination: Res<Destination>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
@@ -75,6 +107,11 @@ pub fn steer_agents(
                 homing_velocity(pose.position, destination.current, swarm.cruise_speed, swarm.arrival_radius),
                 settings.horizon_m.min(to_destination),
             ),
+        };
+        // Followers also keep clear of their neighbours; the leader holds its course.
+        let velocity = match (follow, push.by_id.get(id.0 as usize)) {
+            (Some(_), Some(p)) if *p != Vec2::ZERO => (velocity + *p).clamp_length_max(swarm.max_speed),
+            _ => velocity,
         };
         let speed = velocity.length();
         let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
@@ -127,6 +164,38 @@ pub struct AvoidancePlugin;
 impl SimPlugin for AvoidancePlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         bevy_ecs::message::MessageRegistry::register_message::<AvoidanceChanged>(world);
-        stages.add(SimSystems::Avoid, steer_agents);
+        world.init_resource::<SeparationPush>();
+        stages.add(SimSystems::Avoid, (push_apart, steer_agents).chain());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bevy_ecs::system::RunSystemOnce;
+
+    #[test]
+    fn agents_closer_than_min_separation_are_pushed_apart_equally() {
+        let mut world = World::new();
+        world.insert_resource(SwarmParams {
+            cruise_speed: 1.5,
+            max_speed: 2.0,
+            max_turn_rate: 1.0,
+            safe_distance: 10.0,
+            body_radius: 0.5,
+            min_separation: 3.0,
+            slot_gain: 0.3,
+            arrival_radius: 3.0,
+        });
+        world.init_resource::<SeparationPush>();
+        for (id, x) in [(1u32, 0.0f32), (2, 1.0), (3, 20.0)] {
+            world.spawn((AgentId(id), Pose { position: Vec2::new(x, 0.0), heading: 0.0 }));
+        }
+        world.run_system_once(push_apart).unwrap();
+        let push = &world.resource::<SeparationPush>().by_id;
+        // 1 m apart with 3 m wanted: each pushed at 2 m/s · (1 − 1/3) away from the other.
+        assert!((push[1] - Vec2::new(-4.0 / 3.0, 0.0)).length() < 1e-5, "{push:?}");
+        assert!((push[2] - Vec2::new(4.0 / 3.0, 0.0)).length() < 1e-5, "{push:?}");
+        assert_eq!(push[3], Vec2::ZERO);
     }
 }

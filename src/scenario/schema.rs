@@ -128,6 +128,9 @@ pub struct SwarmSpec {
     /// Body radius for contact tests, m.
     #[serde(default = "default_body_radius")]
     pub body_radius_m: f32,
+    /// Followers push away from any agent closer than this (centre to centre), m.
+    #[serde(default = "default_min_separation")]
+    pub min_separation_m: f32,
     /// Gain of the slot-keeping loop, 1/s.
     #[serde(default = "default_slot_gain")]
     pub slot_gain_per_s: f32,
@@ -141,6 +144,9 @@ fn default_turn_rate() -> f32 {
 }
 fn default_body_radius() -> f32 {
     0.5
+}
+fn default_min_separation() -> f32 {
+    3.0
 }
 fn default_slot_gain() -> f32 {
     0.3

@@ -102,6 +102,7 @@ fn validate_swarm(s: &Scenario) -> Check {
     positive("swarm.max_turn_rate_deg_s", w.max_turn_rate_deg_s.into())?;
     positive("swarm.safe_distance_m", w.safe_distance_m.into())?;
     positive("swarm.body_radius_m", w.body_radius_m.into())?;
+    positive("swarm.min_separation_m", w.min_separation_m.into())?;
     positive("swarm.slot_gain_per_s", w.slot_gain_per_s.into())?;
     positive("swarm.arrival_radius_m", w.arrival_radius_m.into())
 }

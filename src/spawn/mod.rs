@@ -39,6 +39,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         max_turn_rate: s.swarm.max_turn_rate_deg_s.to_radians(),
         safe_distance: s.swarm.safe_distance_m,
         body_radius: s.swarm.body_radius_m,
+        min_separation: s.swarm.min_separation_m,
         slot_gain: s.swarm.slot_gain_per_s,
         arrival_radius: s.swarm.arrival_radius_m,
     };

@@ -146,7 +146,7 @@ fn default_body_radius() -> f32 {
     0.5
 }
 fn default_min_separation() -> f32 {
-    3.0
+    2.0
 }
 fn default_slot_gain() -> f32 {
     0.3

@@ -253,6 +253,12 @@ fn validate_start(s: &Scenario) -> Check {
         if spacing < 2.0 * r {
             return Err(FieldProblem::new("swarm.formation", format!("slots {spacing} m apart overlap agents of radius {r} m")));
         }
+        if spacing < s.swarm.min_separation_m {
+            return Err(FieldProblem::new(
+                "swarm.formation",
+                format!("slots {spacing} m apart are closer than swarm.min_separation_m ({} m)", s.swarm.min_separation_m),
+            ));
+        }
     }
     Ok(())
 }

@@ -36,10 +36,10 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f3
     let mut ahead = 0;
     for (r, &((x, y), start, end)) in runs.iter().enumerate() {
         let mut neighbours: [Option<(usize, usize)>; 4] = [None; 4];
-        if let Some(&(cell, s2, e2)) = runs.get(r + 1) {
-            if cell == (x, y + 1) {
-                neighbours[0] = Some((s2, e2));
-            }
+        if let Some(&(cell, s2, e2)) = runs.get(r + 1)
+            && cell == (x, y + 1)
+        {
+            neighbours[0] = Some((s2, e2));
         }
         while ahead < runs.len() && runs[ahead].0 < (x + 1, y - 1) {
             ahead += 1;

@@ -81,10 +81,10 @@ pub fn cross_check_replies(
     for reply in std::mem::take(&mut channel.in_flight) {
         let Ok((leader, devices)) = poses.get(reply.leader) else { continue };
         let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { continue };
-        if let Some((dc, da)) = reply_deltas(&reply, leader, scan, tracks) {
-            if dc > params.threshold_c_m || da > params.threshold_a_rad {
-                set.write(SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } });
-            }
+        if let Some((dc, da)) = reply_deltas(&reply, leader, scan, tracks)
+            && (dc > params.threshold_c_m || da > params.threshold_a_rad)
+        {
+            set.write(SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } });
         }
     }
 }
@@ -106,11 +106,11 @@ pub fn apply_set_dynamic(
     mut declared: MessageWriter<DynamicDeclared>,
 ) {
     for m in set.read() {
-        if let Ok((id, mut dynamic)) = followers.get_mut(m.follower) {
-            if !dynamic.on {
-                dynamic.on = true;
-                declared.write(DynamicDeclared { agent: *id, reason: m.reason });
-            }
+        if let Ok((id, mut dynamic)) = followers.get_mut(m.follower)
+            && !dynamic.on
+        {
+            dynamic.on = true;
+            declared.write(DynamicDeclared { agent: *id, reason: m.reason });
         }
     }
 }

@@ -41,7 +41,7 @@ pub fn slots(formation: &FormationSpec, followers: usize) -> Vec<Slot> {
 /// Offset of follower `k` (0-based) of a one-level formation, in the leader's frame.
 fn flat_offset(formation: &FormationSpec, k: usize) -> Vec2 {
     let rank = (k / 2 + 1) as f32;
-    let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+    let side = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
     match *formation {
         FormationSpec::V { back_m, lateral_m } => Vec2::new(-rank * back_m, side * rank * lateral_m),
         FormationSpec::Line { spacing_m } => Vec2::new(0.0, side * rank * spacing_m),

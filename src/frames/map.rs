@@ -51,11 +51,11 @@ impl ObstacleMap {
     pub fn observe(&mut self, points: &[Vec2], t_s: f64, track: Option<TrackKey>) {
         // Fast path: the same track seen again within what is already mapped (the usual case,
         // a static surface scanned once more) only refreshes the entry.
-        if let Some(o) = self.obstacles.iter_mut().find(|o| o.velocity.is_none() && track.is_some() && o.track == track) {
-            if points.iter().all(|&p| point_hull_distance(p, &o.hull) <= INSIDE_TOLERANCE_M) {
-                o.last_seen_s = t_s;
-                return;
-            }
+        if let Some(o) = self.obstacles.iter_mut().find(|o| o.velocity.is_none() && track.is_some() && o.track == track)
+            && points.iter().all(|&p| point_hull_distance(p, &o.hull) <= INSIDE_TOLERANCE_M)
+        {
+            o.last_seen_s = t_s;
+            return;
         }
         let fresh = convex_hull(points);
         if fresh.is_empty() {

@@ -74,12 +74,12 @@ impl MapMemory {
     /// `FAR_REFRESH_S`: it cannot be reached before then, and merging its hull is most of the
     /// cost of a low-conscious follower.
     pub fn map_detection(&self, map: &mut ObstacleMap, viewer: Vec2, points: [Vec2; 3], t_s: f64, track: TrackKey, velocity: Option<Vec2>) {
-        if velocity.is_none() && points[1].distance(viewer) > FAR_M {
-            if let Some(o) = map.obstacles.iter_mut().find(|o| o.velocity.is_none() && o.track == Some(track)) {
-                if t_s - o.last_seen_s < FAR_REFRESH_S {
-                    return;
-                }
-            }
+        if velocity.is_none()
+            && points[1].distance(viewer) > FAR_M
+            && let Some(o) = map.obstacles.iter_mut().find(|o| o.velocity.is_none() && o.track == Some(track))
+            && t_s - o.last_seen_s < FAR_REFRESH_S
+        {
+            return;
         }
         let points = shadowed_points(viewer, points, self.shadow_depth_m);
         match velocity {

@@ -18,7 +18,7 @@ use crate::spatial::{SEPARATION_CELL_M, SMALL_SWARM, for_each_near_pair};
 pub const METRIC_RADIUS_M: f32 = 50.0;
 
 /// Swarm-wide safety figures. Written by `measure_safety`.
-#[derive(Resource, Debug, Clone)]
+#[derive(Resource, Debug, Clone, Default)]
 pub struct SafetyLedger {
     /// Closest approach of any agent centre to any obstacle surface, m (`None`: never within 50 m).
     pub min_clearance_m: Option<f32>,
@@ -28,12 +28,6 @@ pub struct SafetyLedger {
     pub collisions: u64,
     /// Agent pairs (ids) in contact last tick, sorted.
     agent_contacts: Vec<(u32, u32)>,
-}
-
-impl Default for SafetyLedger {
-    fn default() -> Self {
-        Self { min_clearance_m: None, min_separation_m: None, collisions: 0, agent_contacts: Vec::new() }
-    }
 }
 
 /// Whether an agent touched an obstacle last tick. Written by `measure_safety`.

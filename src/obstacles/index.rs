@@ -46,10 +46,10 @@ impl ObstacleIndex {
         let ray = Ray::new(origin, dir);
         let mut best: Option<(f32, u32)> = None;
         for (i, (s, p)) in self.shapes.iter().zip(&self.poses).enumerate() {
-            if let Some(t) = s.cast_ray(p, &ray, max_range_m, true) {
-                if best.is_none_or(|(b, _)| t < b) {
-                    best = Some((t, i as u32));
-                }
+            if let Some(t) = s.cast_ray(p, &ray, max_range_m, true)
+                && best.is_none_or(|(b, _)| t < b)
+            {
+                best = Some((t, i as u32));
             }
         }
         best

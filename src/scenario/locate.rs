@@ -123,12 +123,10 @@ pub fn locate(src: &str, path: &str) -> Option<(usize, usize)> {
                 j += 1;
             }
             let is_key = chars.get(j) == Some(&':') && chars.get(j + 1) != Some(&':');
-            if is_key {
-                if let Some(Frame::Struct { key }) = stack.last_mut() {
-                    *key = Some(ident.trim_start_matches("r#").to_string());
-                    if consider(&stack, (start_line, start_col), &mut best) {
-                        return Some((start_line, start_col));
-                    }
+            if is_key && let Some(Frame::Struct { key }) = stack.last_mut() {
+                *key = Some(ident.trim_start_matches("r#").to_string());
+                if consider(&stack, (start_line, start_col), &mut best) {
+                    return Some((start_line, start_col));
                 }
             }
             continue;

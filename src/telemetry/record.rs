@@ -119,7 +119,7 @@ pub fn record_rows(
     radios: Query<&RadioLedger>,
 ) {
     let every = u64::from(recorder.every_ticks.max(1));
-    if clock.tick % every != 0 && !clock.is_last_tick() {
+    if !clock.tick.is_multiple_of(every) && !clock.is_last_tick() {
         return;
     }
     let t_s = clock.time_after(clock.tick);

@@ -3,14 +3,14 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{ObstacleMap, ObstacleMotion, TrackKey, TranslatedDetection, edge_to_world};
+use super::{AgentFrame, ObstacleMap, ObstacleMotion, TrackKey, TranslatedDetection, edge_to_world};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox};
 use crate::formation::FormationSlot;
 use crate::geometry::rotate;
 use crate::scenario::AvoidanceSpec;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::sensing::{Detections, Edge, SensorState, Tracks};
+use crate::sensing::{Detections, SensorState, Tracks};
 use crate::time::SimClock;
 
 /// The leader as a follower last heard it. Written by `translate_detections`.
@@ -97,40 +97,6 @@ pub fn shadowed_points(viewer: Vec2, [right, nearest, left]: [Vec2; 3], shadow_d
     [right, nearest, left, deeper(right), deeper(left)]
 }
 
-/// A follower's frame, with its rotation worked out once for all the points it translates.
-struct FollowerFrame {
-    origin: Vec2,
-    sin: f32,
-    cos: f32,
-}
-
-impl FollowerFrame {
-    fn new(pose: &Pose) -> Self {
-        let (sin, cos) = pose.heading.sin_cos();
-        Self { origin: pose.position, sin, cos }
-    }
-
-    /// `r = R(−ψ_F)(p_E − p_F)`, `D_F = |r|`, `φ_F = atan2(r_y, r_x)` (DESIGN.md §4).
-    fn edge(&self, p: Vec2) -> Edge {
-        let d = p - self.origin;
-        let r = Vec2::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y);
-        Edge { range_m: r.length(), bearing_rad: r.y.atan2(r.x) }
-    }
-
-    /// The follower-frame detection (`d_ff`) of a leader detection whose edges are at `world`.
-    fn translate(&self, d: &crate::sensing::Detection, world: &[Vec2; 3]) -> TranslatedDetection {
-        TranslatedDetection {
-            right: self.edge(world[0]),
-            nearest: self.edge(world[1]),
-            left: self.edge(world[2]),
-            track: d.track,
-            moving: d.moving,
-            right_clipped: d.right_clipped,
-            left_clipped: d.left_clipped,
-        }
-    }
-}
-
 /// Followers that heard their leader translate its detections into their own frame, move
 /// their reference to their slot, and follow each reported obstacle's motion. A follower whose
 /// sensor is off (low-conscious) maps the translated edges — offline, without sensing.
@@ -168,7 +134,7 @@ pub fn translate_detections(
         translated.tick = Some(clock.tick);
         translated.any_moving = b.detections.iter().any(|d| d.moving);
         translated.list.clear();
-        let frame = FollowerFrame::new(pose);
+        let frame = AgentFrame::new(pose.position, pose.heading);
         translated.list.extend(b.detections.iter().zip(&b.world).map(|(d, w)| frame.translate(d, w)));
         let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         for (d, &[right, nearest, left]) in b.detections.iter().zip(&b.world) {

@@ -4,7 +4,7 @@
 
 use glam::Vec2;
 
-use crate::geometry::{rotate, unit};
+use crate::geometry::unit;
 use crate::sensing::{Detection, Edge};
 
 /// An edge seen from `origin` at `heading`, in world coordinates, m.
@@ -12,10 +12,45 @@ pub fn edge_to_world(origin: Vec2, heading: f32, edge: Edge) -> Vec2 {
     origin + unit(heading + edge.bearing_rad) * edge.range_m
 }
 
+/// An agent's frame, its rotation worked out once for every point it takes in.
+#[derive(Debug, Clone, Copy)]
+pub struct AgentFrame {
+    origin: Vec2,
+    sin: f32,
+    cos: f32,
+}
+
+impl AgentFrame {
+    pub fn new(origin: Vec2, heading: f32) -> Self {
+        let (sin, cos) = heading.sin_cos();
+        Self { origin, sin, cos }
+    }
+
+    /// `r = R(−ψ)(p − origin)`, `D = |r|`, `φ = atan2(r_y, r_x)` (DESIGN.md §4).
+    pub fn edge(&self, p: Vec2) -> Edge {
+        let d = p - self.origin;
+        let r = Vec2::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y);
+        Edge { range_m: r.length(), bearing_rad: r.y.atan2(r.x) }
+    }
+
+    /// The follower-frame detection (`d_ff`) of a detection whose (right, nearest, left) edges
+    /// are at `world`.
+    pub fn translate(&self, d: &Detection, world: &[Vec2; 3]) -> TranslatedDetection {
+        TranslatedDetection {
+            right: self.edge(world[0]),
+            nearest: self.edge(world[1]),
+            left: self.edge(world[2]),
+            track: d.track,
+            moving: d.moving,
+            right_clipped: d.right_clipped,
+            left_clipped: d.left_clipped,
+        }
+    }
+}
+
 /// A world point as an edge (range, bearing) from `origin` at `heading`.
 pub fn world_to_edge(origin: Vec2, heading: f32, point: Vec2) -> Edge {
-    let r = rotate(point - origin, -heading);
-    Edge { range_m: r.length(), bearing_rad: r.y.atan2(r.x) }
+    AgentFrame::new(origin, heading).edge(point)
 }
 
 /// The leader's edge as the follower computes it (paper `D_1L`, `φ_F1L`, …).
@@ -40,16 +75,8 @@ pub struct TranslatedDetection {
 
 /// Translates all three edges of a leader-frame detection into the follower's frame.
 pub fn translate_detection(leader: Vec2, leader_heading: f32, d: &Detection, follower: Vec2, follower_heading: f32) -> TranslatedDetection {
-    let t = |e| translate_edge(leader, leader_heading, e, follower, follower_heading);
-    TranslatedDetection {
-        right: t(d.right),
-        left: t(d.left),
-        nearest: t(d.nearest),
-        track: d.track,
-        moving: d.moving,
-        right_clipped: d.right_clipped,
-        left_clipped: d.left_clipped,
-    }
+    let world = [d.right, d.nearest, d.left].map(|e| edge_to_world(leader, leader_heading, e));
+    AgentFrame::new(follower, follower_heading).translate(d, &world)
 }
 
 #[cfg(test)]

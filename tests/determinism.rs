@@ -6,7 +6,7 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "6b6e1809d8357d0902323ed71f203d911889573fb4479910ca10b41131e986c9";
+const GOLDEN_SUMMARY: &str = "138ceef198462d0c1625bc8dd4f68ec85b050b43147fe774e167b77182e855a4";
 const GOLDEN_AGENTS: &str = "add06c257050160a235f1564b85b3b07e319be5d592d3e85de24161173b319c7";
 
 fn outputs() -> RunOutputs {
@@ -36,7 +36,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "04bcf47a7e7dc84ca8ff18c0eec84029dd6d3799e527d8e459ac91c265ab9db5";
+const GOLDEN_S2: &str = "6e3d9baa00442bce8024ff537f0a2f2677f9128425b86c6fe0d933b39957b0c2";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

@@ -82,3 +82,86 @@ fn every_tree_follower_hears_its_parent_and_reaches_the_slot_of_a_moving_swarm()
         }
     }
 }
+
+/// (agent, Δ_c m) of every cross-check mismatch in an events.jsonl.
+fn mismatches(events_jsonl: &[u8]) -> Vec<(u32, f64)> {
+    String::from_utf8_lossy(events_jsonl)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["event"] == "dynamic_set" && v["reason"] == "mismatch")
+        .map(|v| (v["agent"].as_u64().unwrap() as u32, v["delta_c_m"].as_f64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leaders_own() {
+    let mut loaded = hovering_tree(6);
+    loaded.scenario.radio.hop_latency_s = 0.3;
+    loaded.scenario.duration_s = 3.0;
+    let mut sim = common::run(&loaded, Some(Policy::Adaptive));
+    let world = &mut sim.world;
+    let mut agents = world.query::<(Entity, &AgentId, &Pose, &Devices)>();
+    let all: Vec<(Entity, u32, Pose, Devices)> = agents.iter(world).map(|(e, id, p, d)| (e, id.0, *p, *d)).collect();
+    let (_, _, leader_pose, leader_devices) = all.iter().find(|a| a.1 == 1).unwrap();
+    let scan = world.get::<Detections>(leader_devices.sensor).unwrap().clone();
+    let now = world.resource::<ecoswarm::time::SimClock>().t_s;
+    // Agents 4..7 are depth 2: two hops of 3 ticks plus one relay tick behind the leader.
+    for (entity, id, pose, _) in all.iter().filter(|a| (4..=7).contains(&a.1)) {
+        let translated = world.get::<TranslatedDetections>(*entity).unwrap();
+        assert_eq!(translated.list.len(), scan.list.len(), "agent {id}");
+        assert!((now - translated.origin_s - 0.7).abs() < 1e-6, "agent {id}: data from {} s", translated.origin_s);
+        for (t, d) in translated.list.iter().zip(&scan.list) {
+            let relayed = edge_to_world(pose.position, pose.heading, t.left);
+            let direct = edge_to_world(leader_pose.position, leader_pose.heading, d.left);
+            assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
+        }
+    }
+}
+
+/// (agent, reason) of every Set-Dynamic in an events.jsonl.
+fn dynamic_sets(events_jsonl: &[u8]) -> Vec<(u32, String)> {
+    String::from_utf8_lossy(events_jsonl)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["event"] == "dynamic_set")
+        .map(|v| (v["agent"].as_u64().unwrap() as u32, v["reason"].as_str().unwrap().to_string()))
+        .collect()
+}
+
+#[test]
+fn with_hop_latency_the_cross_check_flags_every_link_that_sees_a_moving_obstacle() {
+    // A hovering binary tree of 6 (depths 1 and 2); a box comes straight at it at 2 m/s while in
+    // the leader's view, and stops. A reply describes the box as it was one hop (0.5 s) and a
+    // tick earlier: about 1.2 m behind where the leader now sees it. The sub-leaders' links
+    // (agents 4–7) are checked against what the sub-leader relayed, and the motion reaches them
+    // as the relayed `moving` flag.
+    let mut loaded = hovering_tree(6);
+    let s = &mut loaded.scenario;
+    s.radio.hop_latency_s = 0.5;
+    s.duration_s = 12.0;
+    s.obstacles.clear();
+    let path = vec![Waypoint { t_s: 0.0, x: 170.0, y: 250.0 }, Waypoint { t_s: 5.0, x: 160.0, y: 250.0 }];
+    s.obstacles.push(ecoswarm::scenario::ObstacleSpec {
+        name: Some("mover".into()),
+        shape: ecoswarm::scenario::ShapeSpec::Rectangle { width_m: 4.0, height_m: 10.0 },
+        at: ecoswarm::scenario::PoseSpec { x: 170.0, y: 250.0, heading_deg: 0.0 },
+        path,
+    });
+    let static_run = {
+        let mut l = loaded.clone();
+        l.scenario.obstacles[0].path.clear();
+        common::run(&l, Some(Policy::Adaptive)).outputs().unwrap()
+    };
+    assert!(dynamic_sets(&static_run.events_jsonl).is_empty(), "a static box: {:?}", dynamic_sets(&static_run.events_jsonl));
+    let moving = common::run(&loaded, Some(Policy::Adaptive)).outputs().unwrap();
+    let flagged = mismatches(&moving.events_jsonl);
+    for id in 2..=3u32 {
+        let worst = flagged.iter().filter(|m| m.0 == id).map(|m| m.1).fold(0.0, f64::max);
+        assert!(worst > 0.5 && worst < 3.0, "agent {id}: worst Δc {worst} m in {flagged:?}");
+    }
+    let sets = dynamic_sets(&moving.events_jsonl);
+    for id in 4..=7u32 {
+        assert!(sets.iter().any(|(a, _)| *a == id), "agent {id} is never Set-Dynamic: {sets:?}");
+        assert!(!flagged.iter().any(|m| m.0 == id), "agent {id} translated what it heard: no mismatch");
+    }
+}

@@ -88,7 +88,7 @@ impl Channel {
 /// The latest broadcast this radio heard. Written by `deliver_broadcasts` (Broadcast).
 #[derive(Component, Debug, Clone, Default)]
 pub struct Inbox {
-    /// Index into `Airwaves::broadcasts` when heard this tick, else `None`.
+    /// Index into `Airwaves::arriving()` when heard this tick, else `None`.
     pub this_tick: Option<usize>,
     /// When the leader was last heard, s.
     pub last_heard_s: Option<f64>,
@@ -113,6 +113,9 @@ pub struct LeaderBroadcast {
     /// sin(ψ_L+θ))`, the first half of every receiver's translation, worked out once per message
     /// (it is the same for every receiver).
     pub world: Vec<[Vec2; 3]>,
+    /// When the root leader's scan behind these detections was taken, s: a relay passes it on,
+    /// so `t − origin_s` is a message's end-to-end latency.
+    pub origin_s: f64,
     /// Payload size, bytes.
     pub bytes: u32,
 }
@@ -125,15 +128,65 @@ impl LeaderBroadcast {
     }
 }
 
-/// Everything on the air this tick, in sender-id order. Written by `broadcast_leader_state`.
-#[derive(Resource, Debug, Default)]
-pub struct Airwaves {
-    pub broadcasts: Vec<LeaderBroadcast>,
+/// On a sub-leader: the world points of the detections it relayed lately, by the time of the
+/// root leader's scan behind them, so it can check its followers' replies against what they
+/// heard. Written by `broadcast_leader_state`; read by `cross_check_replies`.
+#[derive(Component, Debug, Clone, Default)]
+pub struct RelayedRecently {
+    /// (origin_s, what was relayed from that scan), oldest first.
+    pub entries: std::collections::VecDeque<(f64, Vec<RelayedPoints>)>,
 }
 
-/// On a broadcaster: where its broadcast of this tick sits in `Airwaves::broadcasts`.
-/// Written by `broadcast_leader_state`.
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct Outbox {
-    pub this_tick: Option<usize>,
+/// A relayed detection's track and its right, nearest and left edges in the world, m.
+pub type RelayedPoints = (u32, [Vec2; 3]);
+
+impl RelayedRecently {
+    /// What was relayed from the scan taken at `origin_s`.
+    pub fn from_scan_at(&self, origin_s: f64) -> Option<&[RelayedPoints]> {
+        self.entries.iter().rev().find(|(t, _)| *t == origin_s).map(|(_, list)| list.as_slice())
+    }
+}
+
+/// Everything on the air. Broadcasts sent at tick k are delivered at tick k + `latency_ticks`
+/// (the per-hop latency); each tick's list is in sender-id order. Written by
+/// `broadcast_leader_state` only.
+#[derive(Resource, Debug, Default)]
+pub struct Airwaves {
+    /// Per-hop latency, ticks (0: heard in the tick it is sent).
+    pub latency_ticks: u32,
+    /// The lists of the last `latency_ticks + 1` ticks, oldest first; the last is this tick's.
+    in_flight: std::collections::VecDeque<Vec<LeaderBroadcast>>,
+}
+
+impl Airwaves {
+    pub fn with_latency(latency_ticks: u32) -> Self {
+        Self { latency_ticks, in_flight: Default::default() }
+    }
+
+    /// Puts this tick's broadcasts (in sender-id order) on the air.
+    pub fn send(&mut self, sent: Vec<LeaderBroadcast>) {
+        debug_assert!(sent.windows(2).all(|w| w[0].from < w[1].from));
+        self.in_flight.push_back(sent);
+        while self.in_flight.len() > self.latency_ticks as usize + 1 {
+            self.in_flight.pop_front();
+        }
+    }
+
+    /// The broadcasts that arrive this tick (sent `latency_ticks` ago), in sender-id order.
+    pub fn arriving(&self) -> &[LeaderBroadcast] {
+        match self.in_flight.front() {
+            Some(list) if self.in_flight.len() == self.latency_ticks as usize + 1 => list,
+            _ => &[],
+        }
+    }
+
+    /// Index in [`Self::arriving`] of `sender`'s broadcast, if one arrives this tick.
+    pub fn arriving_from(&self, sender: AgentId) -> Option<usize> {
+        self.arriving().binary_search_by_key(&sender, |b| b.from).ok()
+    }
+
+    /// This tick's broadcasts, as sent.
+    pub fn sent_this_tick(&self) -> &[LeaderBroadcast] {
+        self.in_flight.back().map_or(&[], Vec::as_slice)
+    }
 }

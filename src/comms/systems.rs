@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Outbox, Radio, RadioLedger};
+use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Radio, RadioLedger, RelayedRecently};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
@@ -14,32 +14,31 @@ use crate::time::SimClock;
 
 /// Each broadcaster whose radio is not silenced puts its pose, velocity and detections on the
 /// air and pays the airtime: the leader its own fresh scan, a sub-leader (a tree's inner
-/// follower) what it translated last tick, relayed in its own frame — one tick per hop.
+/// follower) what it translated last tick, relayed in its own frame — one tick per hop plus
+/// the channel's per-hop latency.
 #[allow(clippy::type_complexity)]
 pub fn broadcast_leader_state(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut air: ResMut<Airwaves>,
     mut broadcasters: Query<
-        (Entity, &AgentId, &Role, &Pose, &Velocity, &Devices, Option<&TranslatedDetections>, Option<&LeaderEstimate>, &mut Outbox),
+        (Entity, &AgentId, &Role, &Pose, &Velocity, &Devices, Option<&TranslatedDetections>, Option<&LeaderEstimate>, Option<&mut RelayedRecently>),
         With<Broadcaster>,
     >,
     detections: Query<&Detections>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
-    air.broadcasts.clear();
     let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
-    for (entity, id, role, pose, vel, devices, translated, heard, mut outbox) in &mut broadcasters {
-        outbox.this_tick = None;
+    for (entity, id, role, pose, vel, devices, translated, heard, recent) in &mut broadcasters {
         if channel.is_silent(*id, clock.t_s) {
             continue;
         }
-        let list: Vec<Detection> = match (role, translated) {
+        let (list, origin_s): (Vec<Detection>, f64) = match (role, translated) {
             (Role::Leader, _) => {
-                detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)).map(|d| d.list.clone()).unwrap_or_default()
+                (detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)).map(|d| d.list.clone()).unwrap_or_default(), clock.t_s)
             }
-            (Role::Follower, Some(t)) if t.tick.is_some_and(|k| k + 1 == clock.tick) => t.list.iter().map(relayed).collect(),
-            (Role::Follower, _) => Vec::new(),
+            (Role::Follower, Some(t)) if t.tick.is_some_and(|k| k + 1 == clock.tick) => (t.list.iter().map(relayed).collect(), t.origin_s),
+            (Role::Follower, _) => (Vec::new(), clock.t_s),
         };
         let b = LeaderBroadcast {
             from: *id,
@@ -54,7 +53,16 @@ pub fn broadcast_leader_state(
             bytes: LeaderBroadcast::payload_bytes(list.len()),
             world: list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(pose.position, pose.heading, e))).collect(),
             detections: list,
+            origin_s,
         };
+        if let Some(mut recent) = recent
+            && !b.detections.is_empty()
+        {
+            recent.entries.push_back((origin_s, b.detections.iter().zip(&b.world).map(|(d, w)| (d.track, *w)).collect()));
+            while recent.entries.len() > air.latency_ticks as usize + 3 {
+                recent.entries.pop_front();
+            }
+        }
         sent.push((b, devices.radio));
     }
     sent.sort_by_key(|(b, _)| b.from);
@@ -63,12 +71,7 @@ pub fn broadcast_leader_state(
             ledger.send(radio, b.bytes);
         }
     }
-    air.broadcasts = sent.into_iter().map(|(b, _)| b).collect();
-    for (index, b) in air.broadcasts.iter().enumerate() {
-        if let Ok((.., mut outbox)) = broadcasters.get_mut(b.from_entity) {
-            outbox.this_tick = Some(index);
-        }
-    }
+    air.send(sent.into_iter().map(|(b, _)| b).collect());
 }
 
 /// A translated detection as a relay sends it on: the same edges, now in the relay's frame.
@@ -85,22 +88,24 @@ fn relayed(t: &TranslatedDetection) -> Detection {
     }
 }
 
-/// The medium: a follower hears the agent it follows when within the range of both radios
-/// and the channel does not lose the message (Algorithm 4's random transfer failure).
+/// The medium: a follower hears the agent it follows when the broadcast arriving this tick was
+/// sent within the range of both radios and the channel does not lose it (Algorithm 4's random
+/// transfer failure).
 pub fn deliver_broadcasts(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     air: Res<Airwaves>,
     followers: Query<(&AgentId, &Pose, &FormationSlot, &Devices)>,
-    senders: Query<(&Outbox, &Devices)>,
+    senders: Query<(&AgentId, &Devices)>,
     mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger)>,
 ) {
+    let arriving = air.arriving();
     for (id, pose, slot, devices) in &followers {
-        let in_range = senders.get(slot.leader).ok().and_then(|(outbox, sender)| {
-            let i = outbox.this_tick?;
+        let in_range = senders.get(slot.leader).ok().and_then(|(sender_id, sender)| {
+            let i = air.arriving_from(*sender_id)?;
             let tx_range = radios.get(sender.radio).map_or(0.0, |(r, ..)| r.range_m);
             let rx_range = radios.get(devices.radio).map_or(0.0, |(r, ..)| r.range_m);
-            (pose.position.distance(air.broadcasts[i].position) <= tx_range.min(rx_range)).then_some(i)
+            (pose.position.distance(arriving[i].position) <= tx_range.min(rx_range)).then_some(i)
         });
         if let Ok((_, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
             let heard = in_range.filter(|_| {

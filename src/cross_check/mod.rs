@@ -13,7 +13,9 @@
 
 mod systems;
 
-pub use systems::{CrossCheckPlugin, apply_set_dynamic, cross_check_replies, flag_dynamic_environment, reply_deltas, send_translation_replies};
+pub use systems::{
+    CrossCheckPlugin, apply_set_dynamic, cross_check_replies, flag_dynamic_environment, relay_reply_deltas, reply_deltas, send_translation_replies,
+};
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
@@ -41,6 +43,8 @@ pub struct TranslationReply {
     /// position), m: the leader's independent check on the follower's own localisation.
     pub ranged_position: Vec2,
     pub items: Vec<TranslatedDetection>,
+    /// When the root leader took the scan these items come from, s.
+    pub origin_s: f64,
     pub bytes: u32,
 }
 

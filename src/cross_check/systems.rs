@@ -3,8 +3,8 @@
 use bevy_ecs::prelude::*;
 
 use super::{CrossCheckParams, Dynamic, DynamicDeclared, DynamicReason, ReplyChannel, SetDynamic, TranslationReply};
-use crate::agent::{AgentId, Devices, Pose};
-use crate::comms::{Channel, Radio, RadioLedger};
+use crate::agent::{AgentId, Devices, Pose, Role};
+use crate::comms::{Channel, Radio, RadioLedger, RelayedPoints, RelayedRecently};
 use crate::formation::FormationSlot;
 use crate::frames::{TranslatedDetections, edge_to_world};
 use crate::geometry::wrap_angle;
@@ -69,19 +69,52 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
     worst
 }
 
-/// Algorithm 1, lines 8–13: checks last tick's replies against the leaders' fresh scans.
+/// The same check on a relay link. A sub-leader does not sense, so it cannot see the obstacle
+/// move; it checks that its follower translated what it relayed: each edge rebuilt in the world
+/// from the reply (from where the follower is ranged) is compared with the world point the relay
+/// sent for the same scan, `Δ_c = |p_E(sent) − p̂_E|`, `Δ_a` their bearing difference from the
+/// relay. Both describe the same scan, so `Δ ≈ 0` whatever the obstacle does and whatever the
+/// latency; a follower whose own position or heading is wrong gives `Δ` from its error. Motion
+/// reaches deeper links as the relayed `moving` flag (Set-Dynamic on every hearer).
+pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &[RelayedPoints]) -> Option<(f32, f32)> {
+    let mut worst: Option<(f32, f32)> = None;
+    for item in &reply.items {
+        let Some((_, world)) = sent.iter().find(|(track, _)| *track == item.track) else { continue };
+        for (theirs, ours) in [item.right, item.nearest, item.left].into_iter().zip(world) {
+            let rebuilt = edge_to_world(reply.ranged_position, reply.heading, theirs);
+            let dc = rebuilt.distance(*ours);
+            let da = wrap_angle((rebuilt - relay.position).to_angle() - (*ours - relay.position).to_angle()).abs();
+            worst = Some(worst.map_or((dc, da), |(c, a)| (c.max(dc), a.max(da))));
+        }
+    }
+    worst
+}
+
+/// Algorithm 1, lines 8–13, per link: each reply of last tick is checked by the agent it went
+/// to — the leader against its fresh scan, a sub-leader against its fresh translation.
+#[allow(clippy::type_complexity)]
 pub fn cross_check_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     mut channel: ResMut<ReplyChannel>,
-    poses: Query<(&Pose, &Devices)>,
+    checkers: Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
 ) {
     for reply in std::mem::take(&mut channel.in_flight) {
-        let Ok((leader, devices)) = poses.get(reply.leader) else { continue };
-        let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { continue };
-        if let Some((dc, da)) = reply_deltas(&reply, leader, scan, tracks)
+        let Ok((pose, role, devices, relayed)) = checkers.get(reply.leader) else { continue };
+        let deltas = match (role, relayed) {
+            (Role::Leader, _) => {
+                let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { continue };
+                reply_deltas(&reply, pose, scan, tracks)
+            }
+            (Role::Follower, Some(r)) => {
+                let Some(sent) = r.from_scan_at(reply.origin_s) else { continue };
+                relay_reply_deltas(&reply, pose, sent)
+            }
+            (Role::Follower, None) => continue,
+        };
+        if let Some((dc, da)) = deltas
             && (dc > params.threshold_c_m || da > params.threshold_a_rad)
         {
             set.write(SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } });
@@ -117,14 +150,14 @@ pub fn apply_set_dynamic(
 
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back
 /// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply.
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 pub fn send_translation_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     link: Res<Channel>,
     mut channel: ResMut<ReplyChannel>,
     followers: Query<(Entity, &AgentId, &Pose, &FormationSlot, &Devices, &TranslatedDetections)>,
-    leaders: Query<(&Pose, &Devices)>,
+    leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<&crate::sensing::SensorState>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
@@ -135,9 +168,10 @@ pub fn send_translation_replies(
         if translated.tick != Some(clock.tick) || translated.list.is_empty() || link.is_silent(*id, clock.t_s) {
             continue;
         }
-        let Ok((leader_pose, leader_devices)) = leaders.get(slot.leader) else { continue };
-        // Only an agent that senses can check a reply: no reply goes to a relay whose sensor is off.
-        if !sensors.get(leader_devices.sensor).is_ok_and(|s| s.on) {
+        let Ok((leader_pose, leader_role, leader_devices)) = leaders.get(slot.leader) else { continue };
+        // The leader checks a reply against its scan, so none goes to it while its sensor is off;
+        // a sub-leader checks against its translation.
+        if *leader_role == Role::Leader && !sensors.get(leader_devices.sensor).is_ok_and(|s| s.on) {
             continue;
         }
         let leader_range = radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m);
@@ -150,6 +184,7 @@ pub fn send_translation_replies(
             heading: pose.heading,
             ranged_position: pose.position,
             items: translated.list.clone(),
+            origin_s: translated.origin_s,
             bytes: TranslationReply::payload_bytes(translated.list.len()),
         };
         ledger.send(radio, reply.bytes);
@@ -210,6 +245,7 @@ mod tests {
             heading: follower.heading,
             ranged_position: ranged,
             items,
+            origin_s: 0.0,
             bytes: 0,
         }
     }
@@ -235,5 +271,21 @@ mod tests {
         let belief = Pose { position: truth + Vec2::new(0.0, 3.0), heading: 0.0 };
         let (_, da) = reply_deltas(&reply_from(belief, truth, &scan), &leader, &scan, &tracks).unwrap();
         assert!(da > 1f32.to_radians(), "Δa {}° must exceed threshold_a", da.to_degrees());
+    }
+
+    #[test]
+    fn a_relay_link_passes_a_true_translation_and_fails_a_drifted_one() {
+        // The relay at (-10, 0) sent the wall's points; its follower at (-20, -20) translated them.
+        let (_, scan, _) = leader_view();
+        let relay = Pose { position: Vec2::new(-10.0, 0.0), heading: 0.0 };
+        let sent: Vec<(u32, [Vec2; 3])> =
+            scan.list.iter().map(|d| (d.track, [d.right, d.nearest, d.left].map(|e| edge_to_world(Vec2::ZERO, 0.0, e)))).collect();
+        let truth = Vec2::new(-20.0, -20.0);
+        let honest = reply_from(Pose { position: truth, heading: 0.2 }, truth, &scan);
+        let (dc, da) = relay_reply_deltas(&honest, &relay, &sent).unwrap();
+        assert!(dc < 1e-3 && da < 1e-4, "Δc {dc}, Δa {da}");
+        let drifted = reply_from(Pose { position: truth + Vec2::new(2.0, 1.0), heading: 0.2 }, truth, &scan);
+        let (dc, _) = relay_reply_deltas(&drifted, &relay, &sent).unwrap();
+        assert!((dc - 5f32.sqrt()).abs() < 1e-3, "Δc {dc} is the follower's position error");
     }
 }

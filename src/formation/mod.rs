@@ -16,6 +16,8 @@ pub struct FormationSlot {
     pub leader: Entity,
     /// Offset of the slot in the followed agent's frame (x forward, y left), m.
     pub offset: Vec2,
+    /// Hops from the root leader: 1 for its own followers.
+    pub depth: u32,
 }
 
 /// On an agent that others follow: it broadcasts every tick. Written by `spawn`.

@@ -41,6 +41,8 @@ pub struct TranslatedDetections {
     pub list: Vec<TranslatedDetection>,
     /// Whether the leader's broadcast reported any moving obstacle.
     pub any_moving: bool,
+    /// When the root leader's scan behind them was taken, s.
+    pub origin_s: f64,
 }
 
 /// Static obstacles farther than this (nearest edge) are mapped at a lower rate, m.
@@ -120,7 +122,7 @@ pub fn translate_detections(
 ) {
     for (pose, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map) in &mut followers {
         motion.forget_stale(clock.t_s);
-        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.broadcasts[i]) else {
+        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.arriving()[i]) else {
             continue;
         };
         *leader = LeaderEstimate {
@@ -133,6 +135,7 @@ pub fn translate_detections(
         reference.position = b.position + rotate(slot.offset, b.formation_heading);
         translated.tick = Some(clock.tick);
         translated.any_moving = b.detections.iter().any(|d| d.moving);
+        translated.origin_s = b.origin_s;
         translated.list.clear();
         let frame = AgentFrame::new(pose.position, pose.heading);
         translated.list.extend(b.detections.iter().zip(&b.world).map(|(d, w)| frame.translate(d, w)));

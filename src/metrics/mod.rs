@@ -7,12 +7,14 @@ use glam::Vec2;
 
 use crate::agent::{AgentId, Pose, Role, SwarmParams};
 use crate::avoidance::AvoidanceState;
-use crate::frames::Reference;
+use crate::formation::FormationSlot;
+use crate::frames::{Reference, TranslatedDetections};
 use crate::geometry::point_segment_distance;
 use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::script::Destination;
 use crate::spatial::{SEPARATION_CELL_M, SMALL_SWARM, for_each_near_pair};
+use crate::time::SimClock;
 
 /// Clearance is measured exactly below this distance, and separation too in small swarms, m.
 pub const METRIC_RADIUS_M: f32 = 50.0;
@@ -40,6 +42,30 @@ pub struct Collision {
     pub agent: AgentId,
     /// The other agent, or `None` for an obstacle.
     pub other: Option<AgentId>,
+}
+
+/// End-to-end latency of the coordinates followers heard, by depth in the formation: the age of
+/// the root leader's scan behind each fresh translation of obstacle coordinates. Written by `measure_latency`.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct LatencyLedger {
+    /// Index `depth − 1`: (sum of latencies s, translations counted, largest latency s).
+    pub by_depth: Vec<(f64, u64, f64)>,
+}
+
+/// Adds this tick's fresh translations to the latency ledger.
+pub fn measure_latency(clock: Res<SimClock>, mut ledger: ResMut<LatencyLedger>, followers: Query<(&FormationSlot, &TranslatedDetections)>) {
+    for (slot, translated) in &followers {
+        if translated.tick != Some(clock.tick) || translated.list.is_empty() {
+            continue;
+        }
+        let depth = slot.depth.max(1) as usize;
+        if ledger.by_depth.len() < depth {
+            ledger.by_depth.resize(depth, (0.0, 0, 0.0));
+        }
+        let latency = clock.t_s - translated.origin_s;
+        let entry = &mut ledger.by_depth[depth - 1];
+        *entry = (entry.0 + latency, entry.1 + 1, entry.2.max(latency));
+    }
 }
 
 fn min_opt(a: Option<f32>, b: f32) -> Option<f32> {
@@ -153,8 +179,9 @@ pub struct MetricsPlugin;
 impl SimPlugin for MetricsPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<SafetyLedger>();
+        world.init_resource::<LatencyLedger>();
         bevy_ecs::message::MessageRegistry::register_message::<Collision>(world);
         bevy_ecs::message::MessageRegistry::register_message::<DeviationEnded>(world);
-        stages.add(SimSystems::Account, (measure_safety, track_deviation).chain());
+        stages.add(SimSystems::Account, (measure_safety, track_deviation, measure_latency).chain());
     }
 }

@@ -186,6 +186,9 @@ pub struct RadioSpec {
     pub range_m: Option<f32>,
     /// Probability that one message is lost, 0 to 1.
     pub loss_probability: f32,
+    /// Delay of every hop (leader → follower, sub-leader → its followers), s; rounded to whole
+    /// ticks. A relay adds one tick of its own per hop.
+    pub hop_latency_s: f32,
 }
 
 /// The leader's reverse cross-check (Algorithm 1, lines 8–13).

@@ -132,6 +132,10 @@ fn validate_sensing(s: &Scenario) -> Check {
     non_negative("avoidance.shadow_depth_m", s.avoidance.shadow_depth_m.into())?;
     positive("mode.timeout_s", s.mode.timeout_s.into())?;
     positive("mode.release_s", s.mode.release_s.into())?;
+    non_negative("radio.hop_latency_s", s.radio.hop_latency_s.into())?;
+    if s.radio.hop_latency_s > 60.0 {
+        return Err(FieldProblem::new("radio.hop_latency_s", format!("must be at most 60 s (got {})", s.radio.hop_latency_s)));
+    }
     let p = s.radio.loss_probability;
     if !(0.0..=1.0).contains(&p) {
         return Err(FieldProblem::new("radio.loss_probability", format!("must be between 0 and 1 (got {p})")));

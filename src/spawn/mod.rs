@@ -7,7 +7,7 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Channel, Inbox, Outbox, Radio, RadioLedger};
+use crate::comms::{Airwaves, Channel, Inbox, Radio, RadioLedger, RelayedRecently};
 use crate::cross_check::{CrossCheckParams, Dynamic};
 use crate::energy::{EnergyLedger, PowerProfile};
 use crate::formation::{Broadcaster, FormationSlot, slots};
@@ -83,6 +83,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             .collect(),
     });
     world.insert_resource(destination);
+    world.insert_resource(Airwaves::with_latency((s.radio.hop_latency_s * s.ticks_per_second as f32).round() as u32));
     world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m });
     world.insert_resource(MapMemory::from(&s.avoidance));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
@@ -129,15 +130,16 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let slots = slots(&s.swarm.formation, followers);
     // Entity and start position of every agent by slot index (0 = the leader); parents come
     // before their followers in slot order.
-    let mut placed: Vec<(Entity, Vec2)> = Vec::with_capacity(followers + 1);
-    placed.push((leader, start));
+    let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
+    placed.push((leader, start, 0));
     let mut broadcasts = vec![false; followers + 1];
     for slot in &slots {
         broadcasts[slot.parent] = true;
     }
     for (k, slot) in slots.iter().enumerate() {
         let id = k as u32 + 2;
-        let (parent, parent_position) = placed[slot.parent];
+        let (parent, parent_position, parent_depth) = placed[slot.parent];
+        let depth = parent_depth + 1;
         let offset = slot.offset;
         let position = parent_position + rotate(offset, heading);
         let devices = spawn_devices(world, always_on);
@@ -147,7 +149,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
                 Role::Follower,
                 if always_on { Mode::HighConscious } else { Mode::LowConscious },
                 devices,
-                FormationSlot { leader: parent, offset },
+                FormationSlot { leader: parent, offset, depth },
                 (
                     LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
                     Reference { position },
@@ -162,11 +164,14 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         for entity in [devices.sensor, devices.radio] {
             world.entity_mut(entity).insert(MountedOn(follower));
         }
-        placed.push((follower, position));
+        placed.push((follower, position, depth));
     }
-    for (k, &(entity, _)) in placed.iter().enumerate() {
+    for (k, &(entity, ..)) in placed.iter().enumerate() {
         if broadcasts[k] {
-            world.entity_mut(entity).insert((Broadcaster, Outbox::default()));
+            world.entity_mut(entity).insert(Broadcaster);
+            if k > 0 {
+                world.entity_mut(entity).insert(RelayedRecently::default());
+            }
         }
     }
 

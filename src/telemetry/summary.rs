@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::agent::{AgentId, Devices, Pose, Role};
 use crate::comms::RadioLedger;
 use crate::energy::{EnergyLedger, EnergyMwh, PowerProfile, agent_energy};
-use crate::metrics::{DeviationLedger, SafetyLedger};
+use crate::metrics::{DeviationLedger, LatencyLedger, SafetyLedger};
 use crate::policy::Policy;
 use crate::script::Destination;
 use crate::time::SimClock;
@@ -42,6 +42,16 @@ pub struct AgentSummary {
     pub radio_tx_s: f64,
 }
 
+/// End-to-end latency of the coordinates heard at one depth of the formation.
+#[derive(Debug, Clone, Serialize)]
+pub struct DepthLatency {
+    /// Hops from the root leader.
+    pub depth: u32,
+    /// Age of the root leader's scan when translated, averaged over every fresh translation, s.
+    pub mean_s: f64,
+    pub max_s: f64,
+}
+
 /// The run's figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -63,6 +73,8 @@ pub struct Summary {
     pub leader_distance_to_destination_m: f32,
     /// All agents together.
     pub energy_mwh: EnergyMwh,
+    /// By depth, from 1 (the root leader's own followers).
+    pub latency_by_depth: Vec<DepthLatency>,
     pub agents: Vec<AgentSummary>,
 }
 
@@ -71,6 +83,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let clock = *world.resource::<SimClock>();
     let info = world.resource::<RunInfo>().clone();
     let safety = world.resource::<SafetyLedger>().clone();
+    let latency = world.resource::<LatencyLedger>().clone();
     let final_destination = world.resource::<Destination>().last();
     let mut leader_distance = f32::INFINITY;
     let mut agents: Vec<AgentSummary> = Vec::new();
@@ -115,6 +128,12 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         reached_destination: leader_distance <= info.arrival_radius_m,
         leader_distance_to_destination_m: leader_distance,
         energy_mwh: energy,
+        latency_by_depth: latency
+            .by_depth
+            .iter()
+            .enumerate()
+            .map(|(k, &(sum, n, max))| DepthLatency { depth: k as u32 + 1, mean_s: if n > 0 { sum / n as f64 } else { 0.0 }, max_s: max })
+            .collect(),
         agents,
     }
 }

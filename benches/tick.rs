@@ -1,5 +1,7 @@
-//! Criterion benches of whole ticks: the paper's static scenario, and 10,000 followers in a
-//! line abreast. Run: `cargo bench --bench tick`. Figures per machine go in benches/README.md.
+//! Criterion benches of whole ticks (the paper's static scenario, 10,000 followers in a line
+//! abreast, trees of 10^3 to 10^6 followers) and of each stage of a tick at 10^3 to 10^6
+//! followers. Run: `cargo bench --bench tick` (a filter such as `cargo bench --bench tick --
+//! stage/translate` runs fewer). Figures per machine go in benches/README.md.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -7,6 +9,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::FormationSpec;
+use ecoswarm::schedule::SimSystems;
 
 fn static_scenario() -> LoadedScenario {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -66,16 +69,58 @@ fn bench_ticks(c: &mut Criterion) {
     // followers; `ecoswarm bench --followers 1000000` times 10^6 stage by stage.
     let mut group = c.benchmark_group("tree4");
     group.sample_size(10).measurement_time(Duration::from_secs(15));
-    for n in [1_000u32, 10_000, 100_000] {
+    for n in [1_000u32, 10_000, 100_000, 1_000_000] {
         let tree = tree_scenario(n);
         group.bench_function(format!("{n}_followers"), |b| b.iter_custom(|iters| time_ticks(&tree, 5, iters)));
     }
     group.finish();
 }
 
+/// Ticks of the crowded world a stage bench samples (the first 30 s: obstacle 1 in view) before
+/// it starts a fresh run, untimed.
+const STAGE_WINDOW_TICKS: u64 = 300;
+
+/// Times one stage of `iters` ticks of a tree run (whole ticks run; only `stage` is counted).
+fn time_stage(sim: &mut Simulation, crowd: &LoadedScenario, stage: SimSystems, iters: u64) -> Duration {
+    let mut total = Duration::ZERO;
+    let mut started = Instant::now();
+    for _ in 0..iters {
+        if sim.ticks_run() >= STAGE_WINDOW_TICKS {
+            *sim = Simulation::new_split(crowd, None, None);
+        }
+        sim.step_stages(|s, done| {
+            if s == stage {
+                if done {
+                    total += started.elapsed();
+                } else {
+                    started = Instant::now();
+                }
+            }
+        });
+    }
+    total
+}
+
+fn bench_stages(c: &mut Criterion) {
+    for n in [1_000u32, 10_000, 100_000, 1_000_000] {
+        let mut group = c.benchmark_group(format!("stage_{n}"));
+        group.sample_size(10).measurement_time(Duration::from_secs(if n >= 1_000_000 { 1 } else { 5 })).warm_up_time(Duration::from_millis(500));
+        // The world of `ecoswarm bench --followers n`: obstacle 1 in the leader's view from the
+        // first tick.
+        let mut crowd = static_scenario();
+        ecoswarm::experiments::crowd_paper_world(&mut crowd, "tree:4", FormationSpec::Tree { branching: 4, spacing_m: 5.0 }, n, STAGE_WINDOW_TICKS)
+            .expect("bench world");
+        let mut sim = Simulation::new_split(&crowd, None, None);
+        for stage in SimSystems::ORDER {
+            group.bench_function(format!("{stage:?}").to_lowercase(), |b| b.iter_custom(|iters| time_stage(&mut sim, &crowd, stage, iters)));
+        }
+        group.finish();
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = bench_ticks
+    targets = bench_ticks, bench_stages
 }
 criterion_main!(benches);

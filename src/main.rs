@@ -25,6 +25,9 @@ struct Cli {
     /// Folder holding `hardware/<profile>.ron` (default: the crate's `assets/`, or $ECOSWARM_ASSETS).
     #[arg(long, global = true)]
     assets: Option<PathBuf>,
+    /// Worker threads for the stages' parallel loops (outputs are the same bytes for any count).
+    #[arg(long, global = true, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=256))]
+    threads: u32,
 }
 
 #[derive(Subcommand)]
@@ -61,14 +64,26 @@ enum Command {
         /// Ticks to time.
         #[arg(long, default_value_t = 100)]
         ticks: u64,
-        /// Threads to use (the simulation runs single-threaded; other values are refused).
-        #[arg(long, default_value_t = 1)]
-        threads: u32,
         #[arg(long, value_parser = ["adaptive", "always-on"], default_value = "adaptive")]
         policy: String,
         /// Give every sensor a 360° sweep of this many rays.
         #[arg(long)]
         rays: Option<u32>,
+    },
+    /// The swarm-depth experiment: trees of depth 1 to --max-depth through a scenario, adaptive and
+    /// always-on; writes depth.csv and depth.json (energy saved, collisions, end-to-end latency).
+    Depth {
+        /// Base scenario (its tree spacing, hop latency, obstacles and mission are kept).
+        #[arg(default_value = "scenarios/scale/tree_depth3.ron")]
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=16))]
+        branching: u32,
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=8))]
+        max_depth: u32,
+        #[arg(long, default_value = "runs/depth")]
+        out: PathBuf,
+        #[arg(long)]
+        quiet: bool,
     },
     /// Run the paper's six Figure 8 cases and Figure 9; write reproduce.json, reproduce.csv, fig9.csv.
     Reproduce {
@@ -225,6 +240,57 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
     ExitCode::SUCCESS
 }
 
+fn run_depth(loaded: &LoadedScenario, branching: u32, max_depth: u32, out: &Path, quiet: bool) -> ExitCode {
+    let rows = ecoswarm::experiments::depth_sweep(loaded, branching, max_depth, |d| {
+        if !quiet {
+            say!("depth {d} …");
+        }
+    });
+    let mut csv_out = csv::Writer::from_writer(Vec::new());
+    for r in &rows {
+        if let Err(e) = csv_out.serialize(r) {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    let csv_bytes = csv_out.into_inner().unwrap_or_default();
+    let json_bytes = serde_json::to_vec_pretty(&rows).unwrap_or_default();
+    if let Err(e) = ecoswarm::telemetry::write_files(out, &[("depth.csv", &csv_bytes), ("depth.json", &json_bytes)]) {
+        eprintln!("error: {}: {e}", out.display());
+        return ExitCode::FAILURE;
+    }
+    if !quiet {
+        say!(
+            "{:>5} {:>9} {:>12} {:>12} {:>8} {:>10} {:>10} {:>9} {:>12}",
+            "depth",
+            "followers",
+            "adaptive_mWh",
+            "always_mWh",
+            "saved_%",
+            "coll_adapt",
+            "coll_alway",
+            "sensing",
+            "latency_s"
+        );
+        for r in &rows {
+            say!(
+                "{:>5} {:>9} {:>12.1} {:>12.1} {:>8.1} {:>10} {:>10} {:>9} {:>12.2}",
+                r.depth,
+                r.followers,
+                r.adaptive_sensor_mwh,
+                r.always_on_sensor_mwh,
+                r.sensor_energy_saved_pct,
+                r.adaptive_collisions,
+                r.always_on_collisions,
+                r.followers_sensing,
+                r.deepest_latency_max_s
+            );
+        }
+        say!("wrote {}/depth.csv and depth.json", out.display());
+    }
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -234,7 +300,8 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    let assets = cli.assets.unwrap_or_else(default_assets_dir);
+    let assets = cli.assets.clone().unwrap_or_else(default_assets_dir);
+    ecoswarm::sim::init_threads(cli.threads as usize);
     match cli.command {
         Command::Validate { scenario } => match load_or_report(&scenario, &assets) {
             Ok(loaded) => {
@@ -249,12 +316,15 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Command::Bench { followers, formation, ticks, threads, policy, rays } => {
-            if threads != 1 {
-                eprintln!("error: --threads {threads}: the simulation is single-threaded for now");
-                return ExitCode::from(BAD_INPUT);
-            }
-            let args = cli::bench::BenchArgs { followers, formation, ticks, policy: Policy::from_name(&policy).unwrap_or_default(), rays };
+        Command::Bench { followers, formation, ticks, policy, rays } => {
+            let args = cli::bench::BenchArgs {
+                followers,
+                formation,
+                ticks,
+                threads: cli.threads,
+                policy: Policy::from_name(&policy).unwrap_or_default(),
+                rays,
+            };
             let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper");
             match cli::bench::run(&args, &scenarios, &assets) {
                 Ok(report) => match serde_json::to_string(&report) {
@@ -272,6 +342,13 @@ fn main() -> ExitCode {
                     ExitCode::from(BAD_INPUT)
                 }
             }
+        }
+        Command::Depth { scenario, branching, max_depth, out, quiet } => {
+            let loaded = match load_or_report(&scenario, &assets) {
+                Ok(l) => l,
+                Err(code) => return code,
+            };
+            run_depth(&loaded, branching, max_depth, &out, quiet)
         }
         Command::Reproduce { out, scenarios, quiet } => {
             let scenarios = scenarios.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper"));

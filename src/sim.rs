@@ -32,6 +32,15 @@ pub fn build_schedule(world: &mut World) -> Schedule {
     }
 }
 
+/// Sets the number of worker threads the stages' parallel loops use, before the first run in this
+/// process (the default is 1). Outputs are byte-identical whatever the count: a parallel loop
+/// only lets each entity write its own components. Returns the count in force, which stays the
+/// first one set.
+pub fn init_threads(threads: usize) -> usize {
+    bevy_tasks::ComputeTaskPool::get_or_init(|| bevy_tasks::TaskPoolBuilder::new().num_threads(threads.max(1)).thread_name("ecoswarm".into()).build())
+        .thread_num()
+}
+
 fn initialize(schedule: &mut Schedule, world: &mut World) {
     schedule.initialize(world).unwrap_or_else(|e| panic!("the tick schedule does not build: {}", e.to_string(schedule.graph(), world)));
 }
@@ -39,12 +48,14 @@ fn initialize(schedule: &mut Schedule, world: &mut World) {
 impl Simulation {
     /// A run of `loaded` under `policy` (default: the file's) and `seed` (default: the file's).
     pub fn new(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> Self {
+        init_threads(1);
         Self::with_stages(loaded, policy, seed, Stages::combined())
     }
 
     /// As [`new`](Self::new), with one schedule per stage so that each can be timed
     /// ([`step_stages`](Self::step_stages)); the results are the same bytes.
     pub fn new_split(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> Self {
+        init_threads(1);
         Self::with_stages(loaded, policy, seed, Stages::split())
     }
 

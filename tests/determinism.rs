@@ -55,3 +55,25 @@ fn stage_by_stage_schedules_give_the_same_bytes() {
     let b = common::run(&loaded, None).outputs().unwrap();
     assert_eq!(a, b);
 }
+
+/// The CLI's outputs of one run with `--threads threads`.
+fn cli_run_with_threads(scenario: &std::path::Path, threads: u32, out: &std::path::Path) -> Vec<u8> {
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+        .args(["run", scenario.to_str().unwrap(), "--quiet", "--threads", &threads.to_string(), "--out", out.to_str().unwrap()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    ["summary.json", "agents.csv", "events.jsonl"].iter().flat_map(|f| std::fs::read(out.join(f)).unwrap()).collect()
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    for scenario in ["scenarios/scale/tree_depth3.ron", "scenarios/paper/dynamic_s2.ron"] {
+        let path = common::scenario(scenario);
+        let one = cli_run_with_threads(&path, 1, &dir.path().join("one"));
+        let two = cli_run_with_threads(&path, 2, &dir.path().join("two"));
+        assert!(!one.is_empty());
+        assert!(one == two, "{scenario}: outputs differ between 1 and 2 threads");
+    }
+}

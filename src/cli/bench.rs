@@ -14,6 +14,7 @@ pub struct BenchArgs {
     pub followers: u32,
     pub formation: String,
     pub ticks: u64,
+    pub threads: u32,
     pub policy: Policy,
     pub rays: Option<u32>,
 }
@@ -25,7 +26,7 @@ pub struct BenchReport {
     pub formation: String,
     pub policy: &'static str,
     pub ticks: u64,
-    /// Threads the simulation ran on (it is single-threaded).
+    /// Worker threads of the parallel loops.
     pub threads: u32,
     pub wall_s: f64,
     pub follower_steps_per_s: f64,
@@ -76,36 +77,9 @@ fn stage_name(s: SimSystems) -> &'static str {
 /// Builds the world, runs `ticks` ticks stage by stage and reports.
 pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchReport, String> {
     let mut loaded = load(&scenarios.join("static.ron"), assets).map_err(|e| e.to_string())?;
+    let formation = formation(&args.formation, args.followers)?;
+    ecoswarm::experiments::crowd_paper_world(&mut loaded, &args.formation, formation, args.followers, args.ticks)?;
     let s = &mut loaded.scenario;
-    s.name = format!("bench-{}-{}", args.formation, args.followers);
-    s.swarm.agents = args.followers + 1;
-    s.swarm.formation = formation(&args.formation, args.followers)?;
-    // The formation starts 100 m from the plane's south-west corner, nobody ahead of the
-    // leader; the paper's obstacles keep their places relative to the leader's path, moved
-    // 100 m closer so that the leader sees obstacle 1 (then 60 m ahead) from the first tick and
-    // every follower has detections to translate.
-    let slots = ecoswarm::formation::slot_positions(&s.swarm.formation, args.followers as usize);
-    let behind = slots.iter().map(|p| -p.x).fold(0.0f32, f32::max);
-    let across = slots.iter().map(|p| p.y.abs()).fold(0.0f32, f32::max);
-    let (x0, y0) = (s.swarm.start.x, s.swarm.start.y);
-    s.swarm.start.x = 100.0 + behind;
-    s.swarm.start.y = 100.0 + across;
-    let shift = glam::Vec2::new(s.swarm.start.x - x0 - 100.0, s.swarm.start.y - y0);
-    for w in &mut s.destination {
-        w.x += shift.x;
-        w.y += shift.y;
-    }
-    for o in &mut s.obstacles {
-        o.at.x += shift.x;
-        o.at.y += shift.y;
-    }
-    s.arena.width_m = s.destination.iter().map(|w| w.x).fold(s.swarm.start.x, f32::max) + 500.0;
-    s.arena.height_m = 2.0 * (s.swarm.start.y) + 500.0;
-    ecoswarm::scenario::validate(s).map_err(|p| format!("bench scenario: {}: {}", p.field, p.message))?;
-    // Every link in range: the bench measures the simulator, not the radio's reach.
-    s.radio.range_m = Some(1.0e7);
-    s.output.record_every_ticks = 100;
-    s.duration_s = (args.ticks as f64 / f64::from(s.ticks_per_second)).max(1.0) + 1.0;
     if let Some(rays) = args.rays {
         if rays == 0 {
             return Err("--rays must be at least 1".into());
@@ -136,7 +110,7 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
         formation: args.formation.clone(),
         policy: args.policy.name(),
         ticks: args.ticks,
-        threads: 1,
+        threads: args.threads,
         wall_s,
         follower_steps_per_s: steps / wall_s,
         ns_per_follower_step: wall_s * 1e9 / steps,

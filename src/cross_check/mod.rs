@@ -55,11 +55,30 @@ impl TranslationReply {
     }
 }
 
-/// Replies on their way to leaders: sent this tick, checked next tick. Written by the
-/// CrossCheck stage only.
-#[derive(Resource, Debug, Default)]
-pub struct ReplyChannel {
-    pub in_flight: Vec<TranslationReply>,
+impl Default for TranslationReply {
+    fn default() -> Self {
+        Self {
+            from: AgentId(0),
+            from_entity: Entity::PLACEHOLDER,
+            leader: Entity::PLACEHOLDER,
+            position: Vec2::ZERO,
+            heading: 0.0,
+            ranged_position: Vec2::ZERO,
+            items: Vec::new(),
+            origin_s: 0.0,
+            bytes: 0,
+        }
+    }
+}
+
+/// On a follower: its latest reply, on its way to the agent it follows — sent in one tick's
+/// CrossCheck stage, checked in the next one's (one buffer per follower, reused every tick).
+/// Written by `send_translation_replies`; read by `cross_check_replies`.
+#[derive(Component, Debug, Clone, Default)]
+pub struct ReplyOutbox {
+    /// Tick it was sent, if it reached its receiver (range and channel).
+    pub delivered_tick: Option<u64>,
+    pub reply: TranslationReply,
 }
 
 /// Cross-check tolerances and whether replies are sent at all (the adaptive policy only).

@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{CrossCheckParams, Dynamic, DynamicDeclared, DynamicReason, ReplyChannel, SetDynamic, TranslationReply};
+use super::{CrossCheckParams, Dynamic, DynamicDeclared, DynamicReason, ReplyOutbox, SetDynamic, TranslationReply};
 use crate::agent::{AgentId, Devices, Pose, Role};
 use crate::comms::{Channel, Radio, RadioLedger, RelayedPoints, RelayedRecently};
 use crate::formation::FormationSlot;
@@ -96,21 +96,25 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &[Relaye
 pub fn cross_check_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
-    mut channel: ResMut<ReplyChannel>,
+    outboxes: Query<&ReplyOutbox>,
     checkers: Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
 ) {
-    for reply in std::mem::take(&mut channel.in_flight) {
+    for outbox in &outboxes {
+        if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
+            continue;
+        }
+        let reply = &outbox.reply;
         let Ok((pose, role, devices, relayed)) = checkers.get(reply.leader) else { continue };
         let deltas = match (role, relayed) {
             (Role::Leader, _) => {
                 let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { continue };
-                reply_deltas(&reply, pose, scan, tracks)
+                reply_deltas(reply, pose, scan, tracks)
             }
             (Role::Follower, Some(r)) => {
                 let Some(sent) = r.from_scan_at(reply.origin_s) else { continue };
-                relay_reply_deltas(&reply, pose, sent)
+                relay_reply_deltas(reply, pose, sent)
             }
             (Role::Follower, None) => continue,
         };
@@ -150,13 +154,12 @@ pub fn apply_set_dynamic(
 
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back
 /// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply.
-#[allow(clippy::type_complexity, clippy::too_many_arguments)]
+#[allow(clippy::type_complexity)]
 pub fn send_translation_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     link: Res<Channel>,
-    mut channel: ResMut<ReplyChannel>,
-    followers: Query<(Entity, &AgentId, &Pose, &FormationSlot, &Devices, &TranslatedDetections)>,
+    mut followers: Query<(Entity, &AgentId, &Pose, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<&crate::sensing::SensorState>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
@@ -164,34 +167,32 @@ pub fn send_translation_replies(
     if !params.enabled {
         return;
     }
-    for (entity, id, pose, slot, devices, translated) in &followers {
+    for (entity, id, pose, slot, devices, translated, mut outbox) in &mut followers {
         if translated.tick != Some(clock.tick) || translated.list.is_empty() || link.is_silent(*id, clock.t_s) {
             continue;
         }
         let Ok((leader_pose, leader_role, leader_devices)) = leaders.get(slot.leader) else { continue };
         // The leader checks a reply against its scan, so none goes to it while its sensor is off;
-        // a sub-leader checks against its translation.
+        // a sub-leader checks against what it relayed.
         if *leader_role == Role::Leader && !sensors.get(leader_devices.sensor).is_ok_and(|s| s.on) {
             continue;
         }
         let leader_range = radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m);
         let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) else { continue };
-        let reply = TranslationReply {
-            from: *id,
-            from_entity: entity,
-            leader: slot.leader,
-            position: pose.position,
-            heading: pose.heading,
-            ranged_position: pose.position,
-            items: translated.list.clone(),
-            origin_s: translated.origin_s,
-            bytes: TranslationReply::payload_bytes(translated.list.len()),
-        };
+        let ReplyOutbox { delivered_tick, reply } = &mut *outbox;
+        reply.from = *id;
+        reply.from_entity = entity;
+        reply.leader = slot.leader;
+        reply.position = pose.position;
+        reply.heading = pose.heading;
+        reply.ranged_position = pose.position;
+        reply.items.clear();
+        reply.items.extend_from_slice(&translated.list);
+        reply.origin_s = translated.origin_s;
+        reply.bytes = TranslationReply::payload_bytes(translated.list.len());
         ledger.send(radio, reply.bytes);
         let in_range = pose.position.distance(leader_pose.position) <= radio.range_m.min(leader_range);
-        if in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss) {
-            channel.in_flight.push(reply);
-        }
+        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss)).then_some(clock.tick);
     }
 }
 
@@ -200,7 +201,6 @@ pub struct CrossCheckPlugin;
 
 impl SimPlugin for CrossCheckPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
-        world.init_resource::<ReplyChannel>();
         world.init_resource::<CrossCheckParams>();
         bevy_ecs::message::MessageRegistry::register_message::<SetDynamic>(world);
         bevy_ecs::message::MessageRegistry::register_message::<DynamicDeclared>(world);

@@ -120,10 +120,11 @@ pub fn translate_detections(
         &mut ObstacleMap,
     )>,
 ) {
-    for (pose, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map) in &mut followers {
+    // Each follower writes only its own components: the result is the same on any number of threads.
+    followers.par_iter_mut().for_each(|(pose, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map)| {
         motion.forget_stale(clock.t_s);
         let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.arriving()[i]) else {
-            continue;
+            return;
         };
         *leader = LeaderEstimate {
             position: b.position,
@@ -147,7 +148,7 @@ pub fn translate_detections(
                 memory.map_detection(&mut map, pose.position, [right, nearest, left], clock.t_s, TrackKey::Leader(d.track), velocity);
             }
         }
-    }
+    });
 }
 
 /// Agents whose sensor is on map their own fresh detections, with their own tracker's motion.

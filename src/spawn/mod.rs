@@ -8,7 +8,7 @@ use parry2d::math::Pose as ShapePose;
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
 use crate::comms::{Airwaves, Channel, Inbox, Radio, RadioLedger, RelayedRecently};
-use crate::cross_check::{CrossCheckParams, Dynamic};
+use crate::cross_check::{CrossCheckParams, Dynamic, ReplyOutbox};
 use crate::energy::{EnergyLedger, PowerProfile};
 use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
@@ -156,6 +156,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
                     TranslatedDetections::default(),
                     ObstacleMotion::default(),
                     Dynamic::default(),
+                    ReplyOutbox::default(),
                     AdaptState::default(),
                     LeaderLink { alive: true },
                 ),

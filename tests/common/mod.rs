@@ -52,3 +52,8 @@ pub fn mode_changes(events_jsonl: &[u8]) -> Vec<(f64, u32, String)> {
         .map(|v| (v["t_s"].as_f64().unwrap(), v["agent"].as_u64().unwrap() as u32, v["to"].as_str().unwrap().to_string()))
         .collect()
 }
+
+/// Loads a scenario by its path from the repository root.
+pub fn load_path(rel: &str) -> LoadedScenario {
+    load(&scenario(rel), &repo().join("assets")).expect("scenario loads")
+}

@@ -1,0 +1,40 @@
+//! The crowded paper world of `ecoswarm bench` and the criterion benches: the static paper
+//! scenario with very many followers, obstacle 1 in the leader's view from the first tick.
+
+use crate::scenario::{FormationSpec, LoadedScenario};
+
+/// Turns the paper's static scenario into `followers` followers in `formation` (named `label`),
+/// for a run of `ticks` ticks.
+pub fn crowd_paper_world(loaded: &mut LoadedScenario, label: &str, formation: FormationSpec, followers: u32, ticks: u64) -> Result<(), String> {
+    let s = &mut loaded.scenario;
+    s.name = format!("bench-{label}-{followers}");
+    s.swarm.agents = followers + 1;
+    s.swarm.formation = formation;
+    // The formation starts 100 m from the plane's south-west corner, nobody ahead of the
+    // leader; the paper's obstacles keep their places relative to the leader's path, moved
+    // 100 m closer so that the leader sees obstacle 1 (then 60 m ahead) from the first tick and
+    // every follower has detections to translate.
+    let slots = crate::formation::slot_positions(&s.swarm.formation, followers as usize);
+    let behind = slots.iter().map(|p| -p.x).fold(0.0f32, f32::max);
+    let across = slots.iter().map(|p| p.y.abs()).fold(0.0f32, f32::max);
+    let (x0, y0) = (s.swarm.start.x, s.swarm.start.y);
+    s.swarm.start.x = 100.0 + behind;
+    s.swarm.start.y = 100.0 + across;
+    let shift = glam::Vec2::new(s.swarm.start.x - x0 - 100.0, s.swarm.start.y - y0);
+    for w in &mut s.destination {
+        w.x += shift.x;
+        w.y += shift.y;
+    }
+    for o in &mut s.obstacles {
+        o.at.x += shift.x;
+        o.at.y += shift.y;
+    }
+    s.arena.width_m = s.destination.iter().map(|w| w.x).fold(s.swarm.start.x, f32::max) + 500.0;
+    s.arena.height_m = 2.0 * (s.swarm.start.y) + 500.0;
+    crate::scenario::validate(s).map_err(|p| format!("bench scenario: {}: {}", p.field, p.message))?;
+    // Every link in range: the bench measures the simulator, not the radio's reach.
+    s.radio.range_m = Some(1.0e7);
+    s.output.record_every_ticks = 100;
+    s.duration_s = (ticks as f64 / f64::from(s.ticks_per_second)).max(1.0) + 1.0;
+    Ok(())
+}

@@ -1,0 +1,65 @@
+//! The swarm-depth experiment: the same mission flown by trees of depth 1, 2, …, with a latency
+//! on every hop; sensor energy saved against always-on sensing, collisions, and the end-to-end
+//! latency of the coordinates at the deepest level.
+
+use serde::Serialize;
+
+use super::run_to_end;
+use crate::policy::Policy;
+use crate::scenario::{FormationSpec, LoadedScenario};
+
+/// One depth's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct DepthRow {
+    pub depth: u32,
+    pub followers: u32,
+    pub adaptive_sensor_mwh: f64,
+    pub always_on_sensor_mwh: f64,
+    /// `1 − adaptive / always-on`, %.
+    pub sensor_energy_saved_pct: f64,
+    pub adaptive_collisions: u64,
+    pub always_on_collisions: u64,
+    /// Followers whose sensor was ever on (adaptive).
+    pub followers_sensing: usize,
+    /// Age of the root leader's scan when the deepest level translated it, s (adaptive).
+    pub deepest_latency_mean_s: f64,
+    pub deepest_latency_max_s: f64,
+}
+
+/// `base` flown as a tree of `branching` and each depth 1 to `max_depth` (the base's heading must
+/// be 0°, east). The leader is moved east when needed so that the tree's last row starts at least
+/// 10 m inside the arena; the mission is otherwise the base's.
+pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, mut progress: impl FnMut(u32)) -> Vec<DepthRow> {
+    let spacing = match base.scenario.swarm.formation {
+        FormationSpec::Tree { spacing_m, .. } => spacing_m,
+        _ => 6.0,
+    };
+    (1..=max_depth)
+        .map(|depth| {
+            progress(depth);
+            let followers: u32 = (1..=depth).map(|d| branching.pow(d)).sum();
+            let mut loaded = base.clone();
+            let swarm = &mut loaded.scenario.swarm;
+            swarm.formation = FormationSpec::Tree { branching, spacing_m: spacing };
+            swarm.agents = followers + 1;
+            let rearmost = crate::formation::slot_positions(&swarm.formation, followers as usize).iter().map(|p| p.x).fold(0.0, f32::min);
+            swarm.start.x = swarm.start.x.max(10.0 - rearmost);
+            loaded.scenario.name = format!("{}-depth{depth}", base.scenario.name);
+            let adaptive = run_to_end(&loaded, Policy::Adaptive);
+            let always_on = run_to_end(&loaded, Policy::AlwaysOn);
+            let deepest = adaptive.latency_by_depth.last();
+            DepthRow {
+                depth,
+                followers,
+                adaptive_sensor_mwh: adaptive.energy_mwh.sensor,
+                always_on_sensor_mwh: always_on.energy_mwh.sensor,
+                sensor_energy_saved_pct: 100.0 * (1.0 - adaptive.energy_mwh.sensor / always_on.energy_mwh.sensor),
+                adaptive_collisions: adaptive.collisions,
+                always_on_collisions: always_on.collisions,
+                followers_sensing: adaptive.agents.iter().filter(|a| a.role == "follower" && a.sensor_on_s > 0.0).count(),
+                deepest_latency_mean_s: deepest.map_or(0.0, |l| l.mean_s),
+                deepest_latency_max_s: deepest.map_or(0.0, |l| l.max_s),
+            }
+        })
+        .collect()
+}

@@ -10,6 +10,7 @@ pub mod comms;
 pub mod cross_check;
 pub mod energy;
 pub mod experiments;
+pub mod faults;
 pub mod formation;
 pub mod frames;
 pub mod geometry;
@@ -36,6 +37,7 @@ use schedule::SimPlugin;
 pub fn plugins() -> Vec<Box<dyn SimPlugin>> {
     vec![
         Box::new(script::ScriptPlugin),
+        Box::new(faults::FaultsPlugin),
         Box::new(obstacles::ObstaclesPlugin),
         Box::new(sensing::SensingPlugin),
         Box::new(comms::CommsPlugin),

@@ -5,12 +5,12 @@
 //! *within* their own set. The schedule is built with ambiguity detection as an error, so two
 //! systems that touch the same data without an order fail the build (tested).
 //!
-//! 1. `Script`     clock, messages, destination timeline, obstacle motion, obstacle index
+//! 1. `Script`     clock, messages, destination timeline, faults, obstacle motion, obstacle index
 //! 2. `Sense`      agents whose sensor is on scan; detections to the sensor's `Detections`
 //! 3. `Broadcast`  leaders publish pose + detections; the medium delivers to inboxes
 //! 4. `Translate`  followers turn leader-frame detections into their own frame; maps updated
 //! 5. `CrossCheck` leaders check last tick's follower replies; Set-Dynamic; followers reply
-//! 6. `Adapt`      mode and sensor state per policy; leader timeout → self-leader
+//! 6. `Adapt`      leader timeout → self-leader; a lost leader's followers elect one; mode and sensor per policy
 //! 7. `Avoid`      guidance to slot or destination, then Algorithm 7 on each agent's map
 //! 8. `Move`       turn-rate and speed limits, integrate poses
 //! 9. `Account`    energy per component, battery, clearance, separation, collisions, deviation
@@ -33,7 +33,7 @@ pub enum SimSystems {
     Translate,
     /// `cross_check_replies`, `flag_dynamic_environment`, `apply_set_dynamic`, `send_translation_replies` (Algorithm 1, lines 8–13).
     CrossCheck,
-    /// `update_leader_links`, `apply_sensing_policy`.
+    /// `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`.
     Adapt,
     /// `steer_agents`.
     Avoid,
@@ -68,6 +68,8 @@ pub enum ScriptSystems {
     Clock,
     /// `update_destination`.
     Timeline,
+    /// `apply_faults`.
+    Faults,
     /// `move_obstacles`, `rebuild_obstacle_index`.
     Obstacles,
 }
@@ -96,7 +98,9 @@ pub enum Stages {
 fn configured(mut schedule: Schedule) -> Schedule {
     schedule.set_executor(SingleThreadedExecutor::new());
     schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
-    schedule.configure_sets((ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script));
+    schedule.configure_sets(
+        (ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Faults, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script),
+    );
     schedule
 }
 

@@ -6,7 +6,7 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "138ceef198462d0c1625bc8dd4f68ec85b050b43147fe774e167b77182e855a4";
+const GOLDEN_SUMMARY: &str = "43204161ffdaa7bca9e4d285745e27b0f0fe6c0c6fd2918db24e9ec4e58642ce";
 const GOLDEN_AGENTS: &str = "add06c257050160a235f1564b85b3b07e319be5d592d3e85de24161173b319c7";
 
 fn outputs() -> RunOutputs {
@@ -36,7 +36,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "6e3d9baa00442bce8024ff537f0a2f2677f9128425b86c6fe0d933b39957b0c2";
+const GOLDEN_S2: &str = "a2f60b1ebe835d47097f3d8942a0f36a3fc5c491dfd0b1091d78f43a560ea7b4";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

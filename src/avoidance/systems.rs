@@ -5,6 +5,7 @@ use glam::Vec2;
 
 use super::{AvoidParams, Decision, ObstacleView, Side, plan_heading};
 use crate::agent::{AgentId, Pose, SwarmParams};
+use crate::faults::Health;
 use crate::formation::{homing_velocity, keeping_velocity};
 use crate::frames::{LeaderEstimate, ObstacleMap, Reference};
 use crate::mode::Mode;
@@ -94,19 +95,22 @@ pub fn steer_agents(
     destination: Res<Destination>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
-    mut agents: Query<(&AgentId, &Pose, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering, &mut AvoidanceState)>,
+    mut agents: Query<(&AgentId, &Pose, &Health, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering, &mut AvoidanceState)>,
     mut changes: MessageWriter<AvoidanceChanged>,
 ) {
-    for (id, pose, mode, map, follow, mut steering, mut state) in &mut agents {
-        let to_destination = (destination.current - pose.position).length();
+    for (id, pose, health, mode, map, follow, mut steering, mut state) in &mut agents {
+        if health.is_lost() {
+            *steering = Steering { heading: pose.heading, speed: 0.0 };
+            continue;
+        }
+        // An agent steers by where it believes it is (wrong under GPS drift).
+        let believed = pose.position + health.position_error;
+        let to_destination = (destination.current - believed).length();
         let (velocity, reach) = match (mode, follow) {
             (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
-                (keeping_velocity(pose.position, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
+                (keeping_velocity(believed, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
             }
-            _ => (
-                homing_velocity(pose.position, destination.current, swarm.cruise_speed, swarm.arrival_radius),
-                settings.horizon_m.min(to_destination),
-            ),
+            _ => (homing_velocity(believed, destination.current, swarm.cruise_speed, swarm.arrival_radius), settings.horizon_m.min(to_destination)),
         };
         // Followers also keep clear of their neighbours; the leader holds its course.
         let velocity = match (follow, push.by_id.get(id.0 as usize)) {
@@ -133,7 +137,7 @@ pub fn steer_agents(
                 })
                 .collect();
             let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
-            plan_heading(pose.position, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
+            plan_heading(believed, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
         } else {
             super::Plan { heading: desired, decision: Decision::Clear }
         };

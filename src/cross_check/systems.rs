@@ -138,14 +138,17 @@ pub fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, 
 
 /// Algorithm 3 on the followers.
 pub fn apply_set_dynamic(
+    clock: Res<SimClock>,
     mut set: MessageReader<SetDynamic>,
-    mut followers: Query<(&AgentId, &mut Dynamic)>,
+    mut followers: Query<(&AgentId, &mut Dynamic, &mut crate::mode::AdaptState)>,
     mut declared: MessageWriter<DynamicDeclared>,
 ) {
     for m in set.read() {
-        if let Ok((id, mut dynamic)) = followers.get_mut(m.follower)
-            && !dynamic.on
-        {
+        let Ok((id, mut dynamic, mut adapt)) = followers.get_mut(m.follower) else { continue };
+        if matches!(m.reason, DynamicReason::Mismatch { .. }) {
+            adapt.mismatch_s = Some(clock.t_s);
+        }
+        if !dynamic.on {
             dynamic.on = true;
             declared.write(DynamicDeclared { agent: *id, reason: m.reason });
         }
@@ -159,7 +162,7 @@ pub fn send_translation_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     link: Res<Channel>,
-    mut followers: Query<(Entity, &AgentId, &Pose, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
+    mut followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<&crate::sensing::SensorState>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
@@ -167,7 +170,7 @@ pub fn send_translation_replies(
     if !params.enabled {
         return;
     }
-    for (entity, id, pose, slot, devices, translated, mut outbox) in &mut followers {
+    for (entity, id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
         if translated.tick != Some(clock.tick) || translated.list.is_empty() || link.is_silent(*id, clock.t_s) {
             continue;
         }
@@ -183,7 +186,8 @@ pub fn send_translation_replies(
         reply.from = *id;
         reply.from_entity = entity;
         reply.leader = slot.leader;
-        reply.position = pose.position;
+        // What the follower believes, and where the leader's ranging puts it.
+        reply.position = pose.position + health.position_error;
         reply.heading = pose.heading;
         reply.ranged_position = pose.position;
         reply.items.clear();

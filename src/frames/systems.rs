@@ -111,6 +111,7 @@ pub fn translate_detections(
     sensors: Query<&SensorState>,
     mut followers: Query<(
         &Pose,
+        &crate::faults::Health,
         &FormationSlot,
         &Devices,
         &mut LeaderEstimate,
@@ -121,7 +122,7 @@ pub fn translate_detections(
     )>,
 ) {
     // Each follower writes only its own components: the result is the same on any number of threads.
-    followers.par_iter_mut().for_each(|(pose, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map)| {
+    followers.par_iter_mut().for_each(|(pose, health, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map)| {
         motion.forget_stale(clock.t_s);
         let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.arriving()[i]) else {
             return;
@@ -138,14 +139,16 @@ pub fn translate_detections(
         translated.any_moving = b.detections.iter().any(|d| d.moving);
         translated.origin_s = b.origin_s;
         translated.list.clear();
-        let frame = AgentFrame::new(pose.position, pose.heading);
+        // Into the frame the follower believes it has (off by its own position error).
+        let believed = pose.position + health.position_error;
+        let frame = AgentFrame::new(believed, pose.heading);
         translated.list.extend(b.detections.iter().zip(&b.world).map(|(d, w)| frame.translate(d, w)));
         let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         for (d, &[right, nearest, left]) in b.detections.iter().zip(&b.world) {
             motion.record(d.track, (right + left) * 0.5, right.distance(left) * 0.5, d.moving, clock.t_s);
             if !sensing_itself {
                 let velocity = d.moving.then(|| motion.moving_velocity(d.track).unwrap_or(Vec2::ZERO));
-                memory.map_detection(&mut map, pose.position, [right, nearest, left], clock.t_s, TrackKey::Leader(d.track), velocity);
+                memory.map_detection(&mut map, believed, [right, nearest, left], clock.t_s, TrackKey::Leader(d.track), velocity);
             }
         }
     });

@@ -6,6 +6,7 @@ use super::{LeaderLink, Mode, ModeChanged, SensorSwitched, threat};
 use crate::agent::{AgentId, Devices, Pose, SwarmParams, Velocity};
 use crate::comms::Inbox;
 use crate::cross_check::Dynamic;
+use crate::faults::SensorFault;
 use crate::frames::{ObstacleMotion, TranslatedDetections};
 use crate::policy::Policy;
 use crate::schedule::{SimPlugin, SimSystems};
@@ -27,6 +28,9 @@ pub struct ModeParams {
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct AdaptState {
     pub quiet_since_s: Option<f64>,
+    /// When the cross-check last found this follower's translation wrong, s (written by
+    /// `apply_set_dynamic`, CrossCheck).
+    pub mismatch_s: Option<f64>,
 }
 
 /// `Lead_is_Alive`: heard within `timeout_s` (Algorithm 5, lines 2 and 9). A follower that has
@@ -111,13 +115,16 @@ pub fn apply_sensing_policy(
         &mut AdaptState,
         &mut Mode,
     )>,
-    mut sensors: Query<(&mut SensorState, &RangingSensor, &Tracks)>,
+    mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, &Tracks)>,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
     for (id, pose, velocity, link, devices, translated, motion, mut dynamic, mut adapt, mut mode) in &mut followers {
-        let Ok((mut sensor, ranging, tracks)) = sensors.get_mut(devices.sensor) else { continue };
+        let Ok((mut sensor, fault, ranging, tracks)) = sensors.get_mut(devices.sensor) else { continue };
         let range = ranging.range_m;
+        // A follower whose translation the cross-check found wrong (its own localisation, say)
+        // cannot trust the leader's coordinates: it senses for itself while that lasts.
+        let mismatched = adapt.mismatch_s.is_some_and(|t| clock.t_s - t < params.release_s + 1e-9);
         // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
         // approach is a threat at a distance to impact within the sensor's range.
         let threatened = dynamic.on
@@ -141,6 +148,7 @@ pub fn apply_sensing_policy(
                 Policy::Adaptive => match *mode {
                     Mode::HighConscious if sensor.on => {
                         if threatened
+                            || mismatched
                             || own_sensor_busy(tracks, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
                             || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
                         {
@@ -157,7 +165,7 @@ pub fn apply_sensing_policy(
                         }
                     }
                     _ if dynamic.on => {
-                        if threatened {
+                        if threatened || mismatched {
                             adapt.quiet_since_s = None;
                             Mode::HighConscious
                         } else {
@@ -178,7 +186,7 @@ pub fn apply_sensing_policy(
             mode_changes.write(ModeChanged { agent: *id, from: *mode, to: next });
             *mode = next;
         }
-        let sensor_on = next != Mode::LowConscious;
+        let sensor_on = next != Mode::LowConscious && !fault.failed;
         if sensor.on != sensor_on {
             sensor.on = sensor_on;
             switches.write(SensorSwitched { agent: *id, on: sensor_on });

@@ -213,6 +213,14 @@ impl Default for CrossCheckSpec {
 pub enum FaultSpec {
     /// Agent `agent`'s radio sends nothing from `from_s` to `to_s`.
     RadioSilence { agent: u32, from_s: f64, to_s: f64 },
+    /// Agent `agent` is lost at `at_s`: it stops, its radio goes silent and its sensor off. For the
+    /// leader (agent 1) its followers elect a new one once they time out.
+    AgentLoss { agent: u32, at_s: f64 },
+    /// From `from_s` agent `agent`'s own position estimate drifts from the truth at
+    /// (`drift_x_m_s`, `drift_y_m_s`) (GPS loss with IMU dead reckoning).
+    GpsDrift { agent: u32, from_s: f64, drift_x_m_s: f32, drift_y_m_s: f32 },
+    /// Agent `agent`'s sensor cannot be turned on from `from_s` to `to_s`.
+    SensorFailure { agent: u32, from_s: f64, to_s: f64 },
 }
 
 /// Parameters of Algorithm 7 and the agents' obstacle memory.

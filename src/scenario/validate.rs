@@ -4,7 +4,7 @@
 use glam::Vec2;
 use parry2d::math::Pose;
 
-use super::{FieldProblem, HardwareProfile, Scenario, ShapeSpec};
+use super::{FaultSpec, FieldProblem, HardwareProfile, Scenario, ShapeSpec};
 use crate::formation::slot_positions;
 use crate::geometry::{convex_hull, rotate};
 use crate::obstacles::build_shape;
@@ -143,16 +143,29 @@ fn validate_sensing(s: &Scenario) -> Check {
     positive("cross_check.threshold_c_m", s.cross_check.threshold_c_m.into())?;
     positive("cross_check.threshold_a_deg", s.cross_check.threshold_a_deg.into())?;
     for (k, f) in s.faults.iter().enumerate() {
-        match f {
-            super::FaultSpec::RadioSilence { agent, from_s, to_s } => {
-                if *agent == 0 || *agent > s.swarm.agents {
-                    return Err(FieldProblem::new(format!("faults[{k}].agent"), format!("no agent {agent} in a swarm of {}", s.swarm.agents)));
-                }
-                non_negative(&format!("faults[{k}].from_s"), *from_s)?;
-                non_negative(&format!("faults[{k}].to_s"), *to_s)?;
+        let field = |name: &str| format!("faults[{k}].{name}");
+        let agent = match *f {
+            FaultSpec::RadioSilence { agent, .. }
+            | FaultSpec::AgentLoss { agent, .. }
+            | FaultSpec::GpsDrift { agent, .. }
+            | FaultSpec::SensorFailure { agent, .. } => agent,
+        };
+        if agent == 0 || agent > s.swarm.agents {
+            return Err(FieldProblem::new(field("agent"), format!("no agent {agent} in a swarm of {}", s.swarm.agents)));
+        }
+        match *f {
+            FaultSpec::RadioSilence { from_s, to_s, .. } | FaultSpec::SensorFailure { from_s, to_s, .. } => {
+                non_negative(&field("from_s"), from_s)?;
+                non_negative(&field("to_s"), to_s)?;
                 if to_s < from_s {
-                    return Err(FieldProblem::new(format!("faults[{k}].to_s"), "must not be before from_s"));
+                    return Err(FieldProblem::new(field("to_s"), "must not be before from_s"));
                 }
+            }
+            FaultSpec::AgentLoss { at_s, .. } => non_negative(&field("at_s"), at_s)?,
+            FaultSpec::GpsDrift { from_s, drift_x_m_s, drift_y_m_s, .. } => {
+                non_negative(&field("from_s"), from_s)?;
+                finite(&field("drift_x_m_s"), drift_x_m_s.into())?;
+                finite(&field("drift_y_m_s"), drift_y_m_s.into())?;
             }
         }
     }

@@ -10,6 +10,7 @@ use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
 use crate::comms::{Airwaves, Channel, Inbox, Radio, RadioLedger, RelayedRecently};
 use crate::cross_check::{CrossCheckParams, Dynamic, ReplyOutbox};
 use crate::energy::{EnergyLedger, PowerProfile};
+use crate::faults::{FaultPlan, Health, SensorFault};
 use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
 use crate::geometry::rotate;
@@ -77,11 +78,25 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         silences: s
             .faults
             .iter()
-            .map(|f| match *f {
-                FaultSpec::RadioSilence { agent, from_s, to_s } => (AgentId(agent), from_s, to_s),
+            .filter_map(|f| match *f {
+                FaultSpec::RadioSilence { agent, from_s, to_s } => Some((AgentId(agent), from_s, to_s)),
+                FaultSpec::AgentLoss { agent, at_s } => Some((AgentId(agent), at_s, f64::INFINITY)),
+                _ => None,
             })
             .collect(),
     });
+    let mut plan = FaultPlan::default();
+    for f in &s.faults {
+        match *f {
+            FaultSpec::AgentLoss { agent, at_s } => plan.leader_losses.push((AgentId(agent), at_s)),
+            FaultSpec::GpsDrift { agent, from_s, drift_x_m_s, drift_y_m_s } => {
+                plan.gps_drifts.push((AgentId(agent), from_s, Vec2::new(drift_x_m_s, drift_y_m_s)))
+            }
+            FaultSpec::SensorFailure { agent, from_s, to_s } => plan.sensor_failures.push((AgentId(agent), from_s, to_s)),
+            FaultSpec::RadioSilence { .. } => {}
+        }
+    }
+    world.insert_resource(plan);
     world.insert_resource(destination);
     world.insert_resource(Airwaves::with_latency((s.radio.hop_latency_s * s.ticks_per_second as f32).round() as u32));
     world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m });
@@ -95,7 +110,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
     let heading = s.swarm.start.heading_deg.to_radians();
     let spawn_devices = |world: &mut World, on: bool| {
-        let sensor_entity = world.spawn((sensor, SensorState { on }, Detections::default(), Tracks::default())).id();
+        let sensor_entity = world.spawn((sensor, SensorState { on }, SensorFault::default(), Detections::default(), Tracks::default())).id();
         let radio_entity = world.spawn((radio, Inbox::default(), RadioLedger::default())).id();
         Devices { sensor: sensor_entity, radio: radio_entity }
     };
@@ -107,7 +122,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             ObstacleMap::default(),
             Steering { heading, speed: 0.0 },
             AvoidanceState::default(),
-            (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default()),
+            (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default(), Health::default()),
         )
     };
     let leader_power = PowerProfile {

@@ -6,6 +6,7 @@ use serde::Serialize;
 use crate::agent::{AgentId, Devices, Pose, Role};
 use crate::comms::RadioLedger;
 use crate::energy::{EnergyLedger, EnergyMwh, PowerProfile, agent_energy};
+use crate::faults::Health;
 use crate::metrics::{DeviationLedger, LatencyLedger, SafetyLedger};
 use crate::policy::Policy;
 use crate::script::Destination;
@@ -68,7 +69,9 @@ pub struct Summary {
     pub min_clearance_m: Option<f32>,
     /// Closest approach between two agent centres, m (null: never within 50 m).
     pub min_separation_m: Option<f32>,
-    /// The leader ended within its arrival radius of the final destination.
+    /// The swarm's leader at the end (agent 1, or the one elected after it was lost).
+    pub final_leader: u32,
+    /// That leader ended within its arrival radius of the final destination.
     pub reached_destination: bool,
     pub leader_distance_to_destination_m: f32,
     /// All agents together.
@@ -86,14 +89,19 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let latency = world.resource::<LatencyLedger>().clone();
     let final_destination = world.resource::<Destination>().last();
     let mut leader_distance = f32::INFINITY;
+    let mut leader_id = u32::MAX;
     let mut agents: Vec<AgentSummary> = Vec::new();
-    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger)>();
-    let rows: Vec<_> =
-        q.iter(world).map(|(id, role, pose, devices, ledger, power, dev)| (*id, *role, *pose, *devices, ledger.clone(), *power, *dev)).collect();
-    for (id, role, pose, devices, ledger, power, dev) in rows {
+    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger, &Health)>();
+    let rows: Vec<_> = q
+        .iter(world)
+        .map(|(id, role, pose, devices, ledger, power, dev, health)| (*id, *role, *pose, *devices, ledger.clone(), *power, *dev, health.is_lost()))
+        .collect();
+    for (id, role, pose, devices, ledger, power, dev, lost) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();
         let energy = agent_energy(&clock, &ledger, &power, radio.as_ref());
-        if role == Role::Leader && id == AgentId(1) {
+        // The swarm's leader at the end: the lowest-id leader not lost (agent 1 unless elected).
+        if role == Role::Leader && !lost && id.0 < leader_id {
+            leader_id = id.0;
             leader_distance = pose.position.distance(final_destination);
         }
         agents.push(AgentSummary {
@@ -125,6 +133,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         collisions: safety.collisions,
         min_clearance_m: safety.min_clearance_m,
         min_separation_m: safety.min_separation_m,
+        final_leader: leader_id,
         reached_destination: leader_distance <= info.arrival_radius_m,
         leader_distance_to_destination_m: leader_distance,
         energy_mwh: energy,

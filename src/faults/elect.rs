@@ -1,0 +1,98 @@
+//! The election that replaces a lost leader.
+
+use bevy_ecs::prelude::*;
+
+use super::Health;
+use crate::agent::{AgentId, Devices, Role};
+use crate::comms::{RadioLedger, RelayedRecently};
+use crate::cross_check::ReplyOutbox;
+use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
+use crate::formation::{Broadcaster, FormationSlot};
+use crate::frames::{LeaderEstimate, Reference};
+use crate::mode::{LeaderLink, Mode, ModeChanged, SensorSwitched};
+use crate::sensing::SensorState;
+use crate::time::SimClock;
+
+type Agent<'a> = (
+    Entity,
+    &'a AgentId,
+    &'a mut Health,
+    Option<&'a mut FormationSlot>,
+    Option<&'a LeaderLink>,
+    &'a Devices,
+    &'a EnergyLedger,
+    &'a PowerProfile,
+    &'a mut Role,
+    &'a mut Mode,
+);
+
+/// For each lost agent that others follow: once every one of its followers that is not lost
+/// itself has timed out (Algorithm 5), the one with the most battery left (mWh; ties to the
+/// lowest id) takes its place. A successor to the root leader becomes `Role::Leader` with its
+/// sensor on and flies to the destination; a successor to a sub-leader takes its slot under its
+/// leader. The others follow the successor, their slot offsets moved by its old offset, so the
+/// formation keeps its shape.
+#[allow(clippy::too_many_arguments)]
+pub fn elect_new_leaders(
+    mut commands: Commands,
+    clock: Res<SimClock>,
+    mut agents: Query<Agent>,
+    radios: Query<&RadioLedger>,
+    mut sensors: Query<&mut SensorState>,
+    mut mode_changes: MessageWriter<ModeChanged>,
+    mut switches: MessageWriter<SensorSwitched>,
+) {
+    let mut vacancies: Vec<(AgentId, Entity, Option<FormationSlot>)> =
+        agents.iter().filter(|a| a.2.is_lost() && !a.2.succeeded).map(|a| (*a.1, a.0, a.3.copied())).collect();
+    if vacancies.is_empty() {
+        return;
+    }
+    vacancies.sort_by_key(|v| v.0);
+    for (_, vacant, vacant_slot) in vacancies {
+        // (id, entity, timed out, offset, battery left mWh) of each live follower of the lost agent.
+        let mut followers: Vec<(AgentId, Entity, bool, glam::Vec2, f64)> = agents
+            .iter()
+            .filter(|a| !a.2.is_lost() && a.3.as_ref().is_some_and(|s| s.leader == vacant))
+            .map(|(e, id, _, slot, link, devices, ledger, power, ..)| {
+                let used = agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total;
+                (*id, e, link.is_some_and(|l| !l.alive), slot.map_or(glam::Vec2::ZERO, |s| s.offset), power.battery_mwh - used)
+            })
+            .collect();
+        if !followers.iter().all(|f| f.2) {
+            continue;
+        }
+        if let Ok((.., mut health, _, _, _, _, _, _, _)) = agents.get_mut(vacant) {
+            health.succeeded = true;
+        }
+        followers.sort_by(|a, b| b.4.total_cmp(&a.4).then(a.0.cmp(&b.0)));
+        let Some(&(successor_id, successor, _, moved_by, _)) = followers.first() else { continue };
+        for &(_, sibling, ..) in &followers[1..] {
+            if let Ok((_, _, _, Some(mut slot), ..)) = agents.get_mut(sibling) {
+                slot.leader = successor;
+                slot.offset -= moved_by;
+            }
+        }
+        let Ok((_, _, _, slot, _, devices, _, _, mut role, mut mode)) = agents.get_mut(successor) else { continue };
+        let sensor_entity = devices.sensor;
+        match vacant_slot {
+            None => {
+                *role = Role::Leader;
+                mode_changes.write(ModeChanged { agent: successor_id, from: *mode, to: Mode::Leader });
+                *mode = Mode::Leader;
+                commands.entity(successor).remove::<(FormationSlot, LeaderLink, LeaderEstimate, Reference, ReplyOutbox)>().insert(Broadcaster);
+                if let Ok(mut sensor) = sensors.get_mut(sensor_entity)
+                    && !sensor.on
+                {
+                    sensor.on = true;
+                    switches.write(SensorSwitched { agent: successor_id, on: true });
+                }
+            }
+            Some(inherited) => {
+                if let Some(mut slot) = slot {
+                    *slot = inherited;
+                }
+                commands.entity(successor).insert((Broadcaster, RelayedRecently::default()));
+            }
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! Faults a scenario injects (`faults: [...]`), applied at the start of each tick (Script stage),
+//! and the swarm's answer to losing its leader: an election.
+//!
+//! - `LeaderLoss`: the agent stops where it is, its radio goes silent and its sensor off.
+//! - `GpsDrift`: a follower's own position estimate drifts from the truth at a constant rate;
+//!   it translates, replies and keeps its slot with the wrong position (the leader ranges the
+//!   true one, which is how the cross-check finds it).
+//! - `SensorFailure`: the sensor cannot be turned on for a while.
+//! - `RadioSilence` lives in [`crate::comms::Channel`].
+//!
+//! Election (beyond the paper): once the followers of a lost leader have timed out (Algorithm 5),
+//! the one with the most battery left becomes the leader, ties to the lowest id. Its former
+//! siblings follow it, their slots moved so that the formation keeps its shape around it.
+
+mod elect;
+
+pub use elect::elect_new_leaders;
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use crate::agent::{AgentId, Devices};
+use crate::mode::SensorSwitched;
+use crate::schedule::{ScriptSystems, SimPlugin, SimSystems};
+use crate::sensing::SensorState;
+use crate::time::SimClock;
+
+/// The scenario's agent faults, by kind. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct FaultPlan {
+    /// (agent, at s).
+    pub leader_losses: Vec<(AgentId, f64)>,
+    /// (agent, from s, drift m/s).
+    pub gps_drifts: Vec<(AgentId, f64, Vec2)>,
+    /// (agent, from s, to s).
+    pub sensor_failures: Vec<(AgentId, f64, f64)>,
+}
+
+/// An agent's health and its own position error. Written by `apply_faults` (Script) and
+/// `elect_new_leaders` (Adapt).
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct Health {
+    /// Lost (stopped, silent, blind) since this time, s.
+    pub lost_since_s: Option<f64>,
+    /// A lost leader whose followers have elected a successor.
+    pub succeeded: bool,
+    /// Its position estimate minus its true position, m.
+    pub position_error: Vec2,
+}
+
+impl Health {
+    pub fn is_lost(&self) -> bool {
+        self.lost_since_s.is_some()
+    }
+}
+
+/// On a sensor: it cannot be turned on now. Written by `apply_faults`; read by the Adapt stage.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct SensorFault {
+    pub failed: bool,
+}
+
+/// Applies the fault plan at this tick's time.
+pub fn apply_faults(
+    clock: Res<SimClock>,
+    plan: Res<FaultPlan>,
+    mut agents: Query<(&AgentId, &Devices, &mut Health)>,
+    mut sensors: Query<(&mut SensorState, &mut SensorFault)>,
+    mut switches: MessageWriter<SensorSwitched>,
+) {
+    if plan.leader_losses.is_empty() && plan.gps_drifts.is_empty() && plan.sensor_failures.is_empty() {
+        return;
+    }
+    let t = clock.t_s;
+    for (id, devices, mut health) in &mut agents {
+        let lost = plan.leader_losses.iter().filter(|(a, _)| a == id).map(|&(_, at)| at).find(|&at| t >= at - 1e-9);
+        if health.lost_since_s.is_none() && lost.is_some() {
+            health.lost_since_s = lost;
+        }
+        if let Some(&(_, from, rate)) = plan.gps_drifts.iter().find(|(a, from, _)| a == id && t >= *from - 1e-9) {
+            health.position_error = rate * (t - from) as f32;
+        }
+        let failed = health.is_lost() || plan.sensor_failures.iter().any(|&(a, from, to)| a == *id && t >= from - 1e-9 && t < to);
+        if let Ok((mut state, mut fault)) = sensors.get_mut(devices.sensor) {
+            fault.failed = failed;
+            if failed && state.on {
+                state.on = false;
+                switches.write(SensorSwitched { agent: *id, on: false });
+            }
+        }
+    }
+}
+
+/// Faults in Script, the election in Adapt.
+pub struct FaultsPlugin;
+
+impl SimPlugin for FaultsPlugin {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
+        world.init_resource::<FaultPlan>();
+        stages.add_script(ScriptSystems::Faults, apply_faults);
+        stages.add(SimSystems::Adapt, elect_new_leaders.after(crate::mode::update_leader_links).before(crate::mode::apply_sensing_policy));
+    }
+}

@@ -1,0 +1,62 @@
+//! Faults: leader loss and election, GPS drift caught by the cross-check, a failed sensor.
+
+mod common;
+
+use ecoswarm::prelude::*;
+use ecoswarm::scenario::FaultSpec;
+
+#[test]
+fn a_lost_leader_is_replaced_within_the_timeout_and_the_swarm_reaches_the_destination() {
+    let mut loaded = common::load_static();
+    loaded.scenario.faults.push(FaultSpec::AgentLoss { agent: 1, at_s: 100.0 });
+    let timeout = f64::from(loaded.scenario.mode.timeout_s);
+    let mut sim = common::run(&loaded, Some(Policy::Adaptive));
+    let summary = sim.summary();
+    let out = sim.outputs().unwrap();
+    let elected: Vec<(f64, u32, String)> = common::mode_changes(&out.events_jsonl).into_iter().filter(|m| m.2 == "leader").collect();
+    assert_eq!(elected.len(), 1, "one election: {elected:?}");
+    let (t, agent, _) = &elected[0];
+    assert!(*t > 100.0 && *t <= 100.0 + timeout + 1e-6, "elected at {t} s, loss at 100 s, timeout {timeout} s");
+    // Agents 2 and 3 have spent the same energy (nobody sensed): the tie goes to the lowest id.
+    assert_eq!(*agent, 2);
+    assert_eq!(summary.final_leader, 2);
+    assert!(summary.reached_destination, "{summary:?}");
+    assert_eq!(summary.collisions, 0);
+    // Agent 3 follows agent 2 again after the election: it heard it for the rest of the mission.
+    let follower = &summary.agents[2];
+    assert!(follower.messages_heard > 4400 - 40, "{follower:?}");
+}
+
+#[test]
+fn gps_drift_is_caught_by_the_cross_check_and_turns_the_sensor_on() {
+    // From 60 s (obstacle 1 is in the leader's view) agent 3's own position drifts north at
+    // 0.2 m/s: 0.5 m (threshold_c) after 2.5 s; the edges it reports leave the obstacle's angular
+    // extent (threshold_a, 1°) a little sooner.
+    let mut loaded = common::load_static();
+    loaded.scenario.faults.push(FaultSpec::GpsDrift { agent: 3, from_s: 60.0, drift_x_m_s: 0.0, drift_y_m_s: 0.2 });
+    let mut sim = common::run(&loaded, Some(Policy::Adaptive));
+    let out = sim.outputs().unwrap();
+    let events = String::from_utf8_lossy(&out.events_jsonl).to_string();
+    let first_mismatch = events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|v| v["event"] == "dynamic_set" && v["reason"] == "mismatch" && v["agent"] == 3)
+        .map(|v| v["t_s"].as_f64().unwrap())
+        .expect("agent 3's drift is flagged");
+    assert!((61.0..=62.6).contains(&first_mismatch), "flagged at {first_mismatch} s");
+    let on = common::sensor_switches(&out.events_jsonl).into_iter().find(|s| s.1 == 3 && s.2).expect("agent 3 turns its sensor on");
+    assert!(on.0 >= first_mismatch && on.0 <= first_mismatch + 0.2, "sensor on at {} s, flagged at {first_mismatch} s", on.0);
+    // Agent 2 has no drift and is never flagged.
+    assert!(!events.lines().any(|l| l.contains("\"mismatch\"") && l.contains("\"agent\":2,")));
+}
+
+#[test]
+fn a_failed_sensor_never_turns_on() {
+    let mut loaded = common::load_paper("dynamic_s1.ron");
+    let healthy = common::run(&loaded, Some(Policy::Adaptive)).summary();
+    assert!(healthy.agents[2].sensor_on_s > 10.0, "agent 3 senses in S1: {:?}", healthy.agents[2]);
+    loaded.scenario.faults.push(FaultSpec::SensorFailure { agent: 3, from_s: 0.0, to_s: 450.0 });
+    let failed = common::run(&loaded, Some(Policy::Adaptive)).summary();
+    assert_eq!(failed.agents[2].sensor_on_s, 0.0, "{:?}", failed.agents[2]);
+    assert_eq!(failed.agents[2].energy_mwh.sensor, 0.0);
+}

@@ -14,6 +14,10 @@ pub enum Purpose {
     RangeNoise = 1,
     RadioLoss = 2,
     ReplyLoss = 3,
+    /// Gilbert–Elliott state transitions of a receiver's link.
+    BurstState = 4,
+    /// Extra delay of a message, by its send tick.
+    Jitter = 5,
 }
 
 /// Words of randomness reserved for one agent, purpose and tick (2^24 = 16 M).

@@ -60,3 +60,75 @@ fn a_failed_sensor_never_turns_on() {
     assert_eq!(failed.agents[2].sensor_on_s, 0.0, "{:?}", failed.agents[2]);
     assert_eq!(failed.agents[2].energy_mwh.sensor, 0.0);
 }
+
+#[test]
+fn burst_loss_in_s1_loses_messages_in_bursts_and_nobody_collides() {
+    // Bad for 10 ticks on average (bad_to_good 0.1), entered every 100 ticks on average: about
+    // 9% of the time bad, every message lost while bad.
+    let mut loaded = common::load_paper("dynamic_s1.ron");
+    loaded.scenario.radio.burst = Some(ecoswarm::scenario::BurstSpec { good_to_bad: 0.01, bad_to_good: 0.1, loss_good: 0.0, loss_bad: 1.0 });
+    let summary = common::run(&loaded, Some(Policy::Adaptive)).summary();
+    assert_eq!(summary.collisions, 0, "{summary:?}");
+    for a in &summary.agents[1..] {
+        let rate = a.messages_lost as f64 / (a.messages_lost + a.messages_heard) as f64;
+        assert!((0.04..0.16).contains(&rate), "agent {}: loss rate {rate}", a.id);
+    }
+}
+
+#[test]
+fn thirty_percent_loss_with_jitter_in_s1_has_no_collisions() {
+    let mut loaded = common::load_paper("dynamic_s1.ron");
+    loaded.scenario.radio.loss_probability = 0.3;
+    loaded.scenario.radio.hop_latency_s = 0.1;
+    loaded.scenario.radio.hop_jitter_s = 0.3;
+    let summary = common::run(&loaded, Some(Policy::Adaptive)).summary();
+    assert_eq!(summary.collisions, 0, "{summary:?}");
+}
+
+#[test]
+fn an_airtime_limit_drops_replies_that_do_not_fit_and_counts_them() {
+    // 0.2 ms of each 100 ms tick: a broadcast with three detections (120 B, two frames: 4.45 ms
+    // at 250 kbit/s) never fits, so the leader sends nothing and followers fly on their own.
+    let mut loaded = common::load_static();
+    loaded.scenario.radio.max_airtime_fraction = 0.002;
+    loaded.scenario.duration_s = 30.0;
+    let summary = common::run(&loaded, Some(Policy::Adaptive)).summary();
+    let leader = &summary.agents[0];
+    assert_eq!(leader.messages_sent, 0, "{leader:?}");
+    assert_eq!(leader.messages_dropped, 300, "every tick's broadcast dropped: {leader:?}");
+    // A budget that fits one broadcast a tick: nothing dropped.
+    loaded.scenario.radio.max_airtime_fraction = 0.05;
+    let summary = common::run(&loaded, Some(Policy::Adaptive)).summary();
+    assert!(summary.agents.iter().all(|a| a.messages_dropped == 0), "{:?}", summary.agents);
+}
+
+#[test]
+fn an_obstacle_that_appears_on_agent_3s_path_is_avoided() {
+    // A 6 m box appears at 200 s, 80 m ahead of the leader and on agent 3's course, in the
+    // leader's view; before that nobody has a reason to leave its slot there.
+    let mut loaded = common::load_static();
+    loaded.scenario.obstacles.push(ecoswarm::scenario::ObstacleSpec {
+        name: Some("sudden".into()),
+        shape: ecoswarm::scenario::ShapeSpec::Rectangle { width_m: 6.0, height_m: 6.0 },
+        at: ecoswarm::scenario::PoseSpec { x: 420.0, y: 232.0, heading_deg: 0.0 },
+        path: vec![],
+        appears_s: Some(200.0),
+    });
+    let mut sim = common::run(&loaded, Some(Policy::Adaptive));
+    let summary = sim.summary();
+    assert_eq!(summary.collisions, 0, "{summary:?}");
+    let out = sim.outputs().unwrap();
+    let events = String::from_utf8_lossy(&out.events_jsonl).to_string();
+    let avoided = events.lines().filter(|l| l.contains("avoidance_started")).map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap());
+    let t = |v: &serde_json::Value| v["t_s"].as_f64().unwrap();
+    assert!(avoided.clone().any(|v| v["agent"] == 3 && t(&v) > 200.0), "agent 3 avoids the new obstacle after it appears");
+    // Without it, agent 3 makes no manoeuvre after 200 s.
+    loaded.scenario.obstacles.pop();
+    let quiet = common::run(&loaded, Some(Policy::Adaptive)).outputs().unwrap();
+    let later = String::from_utf8_lossy(&quiet.events_jsonl)
+        .lines()
+        .filter(|l| l.contains("avoidance_started"))
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .any(|v| v["agent"] == 3 && t(&v) > 200.0);
+    assert!(!later);
+}

@@ -146,6 +146,7 @@ fn with_hop_latency_the_cross_check_flags_every_link_that_sees_a_moving_obstacle
         shape: ecoswarm::scenario::ShapeSpec::Rectangle { width_m: 4.0, height_m: 10.0 },
         at: ecoswarm::scenario::PoseSpec { x: 170.0, y: 250.0, heading_deg: 0.0 },
         path,
+        appears_s: None,
     });
     let static_run = {
         let mut l = loaded.clone();

@@ -45,15 +45,37 @@ pub struct RadioLedger {
     pub messages_heard: u64,
     /// Messages in range but lost to the channel.
     pub messages_lost: u64,
+    /// Messages not sent: no airtime left in their tick (`radio.max_airtime_fraction`).
+    pub messages_dropped: u64,
+    /// (tick, airtime used in it s) of the latest tick it transmitted in.
+    tick_airtime: (u64, f64),
 }
 
 impl RadioLedger {
-    /// Counts one transmission of `bytes` on `radio`.
-    pub fn send(&mut self, radio: &Radio, bytes: u32) {
-        self.tx_airtime_s += radio.airtime_s(bytes);
+    /// Sends `bytes` on `radio` in `tick` if its airtime fits in what is left of `budget_s` for
+    /// that tick, and counts it; otherwise counts a drop. Returns whether it was sent.
+    pub fn try_send(&mut self, radio: &Radio, bytes: u32, tick: u64, budget_s: f64) -> bool {
+        let airtime = radio.airtime_s(bytes);
+        let used = if self.tick_airtime.0 == tick { self.tick_airtime.1 } else { 0.0 };
+        if used + airtime > budget_s + 1e-12 {
+            self.messages_dropped += 1;
+            return false;
+        }
+        self.tick_airtime = (tick, used + airtime);
+        self.tx_airtime_s += airtime;
         self.messages_sent += 1;
         self.bytes_sent += u64::from(bytes);
+        true
     }
+}
+
+/// A Gilbert–Elliott channel: per-tick transition and per-state loss probabilities.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GilbertElliott {
+    pub good_to_bad: f64,
+    pub bad_to_good: f64,
+    pub loss_good: f64,
+    pub loss_bad: f64,
 }
 
 /// Channel parameters and scripted silences. Inserted by `spawn`.
@@ -61,8 +83,14 @@ impl RadioLedger {
 pub struct Channel {
     /// The run's seed (loss draws).
     pub seed: u64,
-    /// Probability that one message is lost (Algorithm 4).
+    /// Probability that one message is lost (Algorithm 4), without `burst`.
     pub loss_probability: f64,
+    /// Burst loss, replacing `loss_probability`.
+    pub burst: Option<GilbertElliott>,
+    /// Largest extra delay of a message, ticks.
+    pub jitter_ticks: u32,
+    /// Airtime a radio may use per tick, s.
+    pub airtime_budget_s: f64,
     /// (agent id, from s, to s): that agent's radio sends nothing meanwhile.
     pub silences: Vec<(AgentId, f64, f64)>,
 }
@@ -73,23 +101,48 @@ impl Channel {
         self.silences.iter().any(|&(a, from, to)| a == agent && t_s >= from && t_s < to)
     }
 
-    /// Whether the message `receiver` could receive at `tick` for `purpose` is lost: one draw
-    /// from that agent's stream for that tick (none at all on an ideal link).
-    pub fn lost(&self, receiver: AgentId, tick: u64, purpose: crate::rng::Purpose) -> bool {
+    /// Whether the message `receiver` could receive at `tick` for `purpose` is lost, its link
+    /// in the bad burst state or not: one draw from that agent's stream for that tick (none at all
+    /// on an ideal link).
+    pub fn lost(&self, receiver: AgentId, tick: u64, purpose: crate::rng::Purpose, bad: bool) -> bool {
         use rand::RngExt;
-        if self.loss_probability <= 0.0 {
+        let p = match self.burst {
+            Some(ge) if bad => ge.loss_bad,
+            Some(ge) => ge.loss_good,
+            None => self.loss_probability,
+        };
+        if p <= 0.0 {
             return false;
         }
         let u: f64 = crate::rng::stream_at(self.seed, receiver.0, purpose, tick).random();
-        u < self.loss_probability
+        u < p
+    }
+
+    /// The burst state of `receiver`'s link at `tick`, from its state a tick earlier.
+    pub fn next_burst_state(&self, receiver: AgentId, tick: u64, bad: bool) -> bool {
+        use rand::RngExt;
+        let Some(ge) = self.burst else { return false };
+        let u: f64 = crate::rng::stream_at(self.seed, receiver.0, crate::rng::Purpose::BurstState, tick).random();
+        if bad { u >= ge.bad_to_good } else { u < ge.good_to_bad }
+    }
+
+    /// The extra delay, ticks, of the message `receiver` hears from a broadcast sent at `sent_tick`.
+    pub fn jitter(&self, receiver: AgentId, sent_tick: u64) -> u32 {
+        use rand::RngExt;
+        if self.jitter_ticks == 0 {
+            return 0;
+        }
+        crate::rng::stream_at(self.seed, receiver.0, crate::rng::Purpose::Jitter, sent_tick).random_range(0..=self.jitter_ticks)
     }
 }
 
 /// The latest broadcast this radio heard. Written by `deliver_broadcasts` (Broadcast).
 #[derive(Component, Debug, Clone, Default)]
 pub struct Inbox {
-    /// Index into `Airwaves::arriving()` when heard this tick, else `None`.
-    pub this_tick: Option<usize>,
+    /// (age in ticks, index) in `Airwaves::sent_ago(age)` of the message heard this tick.
+    pub this_tick: Option<(u32, usize)>,
+    /// Its link is in the bad burst state (Gilbert–Elliott).
+    pub burst_bad: bool,
     /// When the leader was last heard, s.
     pub last_heard_s: Option<f64>,
 }
@@ -147,46 +200,64 @@ impl RelayedRecently {
     }
 }
 
-/// Everything on the air. Broadcasts sent at tick k are delivered at tick k + `latency_ticks`
-/// (the per-hop latency); each tick's list is in sender-id order. Written by
+/// Everything on the air. Broadcasts sent at tick k arrive at tick k + `latency_ticks` + a
+/// receiver's jitter; each tick's list is in sender-id order. Written by
 /// `broadcast_leader_state` only.
 #[derive(Resource, Debug, Default)]
 pub struct Airwaves {
     /// Per-hop latency, ticks (0: heard in the tick it is sent).
     pub latency_ticks: u32,
-    /// The lists of the last `latency_ticks + 1` ticks, oldest first; the last is this tick's.
+    /// Largest jitter, ticks.
+    pub jitter_ticks: u32,
+    /// The lists of the last `latency_ticks + jitter_ticks + 1` ticks, oldest first; the last is this tick's.
     in_flight: std::collections::VecDeque<Vec<LeaderBroadcast>>,
 }
 
 impl Airwaves {
-    pub fn with_latency(latency_ticks: u32) -> Self {
-        Self { latency_ticks, in_flight: Default::default() }
+    pub fn new(latency_ticks: u32, jitter_ticks: u32) -> Self {
+        Self { latency_ticks, jitter_ticks, in_flight: Default::default() }
     }
 
     /// Puts this tick's broadcasts (in sender-id order) on the air.
     pub fn send(&mut self, sent: Vec<LeaderBroadcast>) {
         debug_assert!(sent.windows(2).all(|w| w[0].from < w[1].from));
         self.in_flight.push_back(sent);
-        while self.in_flight.len() > self.latency_ticks as usize + 1 {
+        while self.in_flight.len() > (self.latency_ticks + self.jitter_ticks) as usize + 1 {
             self.in_flight.pop_front();
         }
     }
 
-    /// The broadcasts that arrive this tick (sent `latency_ticks` ago), in sender-id order.
-    pub fn arriving(&self) -> &[LeaderBroadcast] {
-        match self.in_flight.front() {
-            Some(list) if self.in_flight.len() == self.latency_ticks as usize + 1 => list,
-            _ => &[],
-        }
+    /// The broadcasts sent `age` ticks ago, in sender-id order (empty before the run began).
+    pub fn sent_ago(&self, age: u32) -> &[LeaderBroadcast] {
+        let n = self.in_flight.len();
+        if (age as usize) < n { &self.in_flight[n - 1 - age as usize] } else { &[] }
     }
 
-    /// Index in [`Self::arriving`] of `sender`'s broadcast, if one arrives this tick.
-    pub fn arriving_from(&self, sender: AgentId) -> Option<usize> {
-        self.arriving().binary_search_by_key(&sender, |b| b.from).ok()
+    /// Index in [`Self::sent_ago`]`(age)` of `sender`'s broadcast, if it sent one then.
+    pub fn sent_by(&self, age: u32, sender: AgentId) -> Option<usize> {
+        self.sent_ago(age).binary_search_by_key(&sender, |b| b.from).ok()
+    }
+
+    /// The message `receiver` hears from `sender` at `tick`: the newest broadcast whose latency
+    /// plus `receiver`'s jitter for it ends now, as (age, index).
+    pub fn arriving(&self, channel: &Channel, receiver: AgentId, sender: AgentId, tick: u64) -> Option<(u32, usize)> {
+        (0..=self.jitter_ticks).find_map(|extra| {
+            let age = self.latency_ticks + extra;
+            let sent_tick = tick.checked_sub(u64::from(age))?;
+            if channel.jitter(receiver, sent_tick) != extra {
+                return None;
+            }
+            self.sent_by(age, sender).map(|i| (age, i))
+        })
+    }
+
+    /// The broadcast an inbox holds this tick.
+    pub fn heard(&self, inbox: &Inbox) -> Option<&LeaderBroadcast> {
+        inbox.this_tick.map(|(age, i)| &self.sent_ago(age)[i])
     }
 
     /// This tick's broadcasts, as sent.
     pub fn sent_this_tick(&self) -> &[LeaderBroadcast] {
-        self.in_flight.back().map_or(&[], Vec::as_slice)
+        self.sent_ago(0)
     }
 }

@@ -66,11 +66,10 @@ pub fn broadcast_leader_state(
         sent.push((b, devices.radio));
     }
     sent.sort_by_key(|(b, _)| b.from);
-    for (b, radio_entity) in &sent {
-        if let Ok((radio, mut ledger)) = radios.get_mut(*radio_entity) {
-            ledger.send(radio, b.bytes);
-        }
-    }
+    // A broadcast that does not fit in its radio's airtime this tick is not sent.
+    sent.retain(|(b, radio_entity)| {
+        radios.get_mut(*radio_entity).is_ok_and(|(radio, mut ledger)| ledger.try_send(radio, b.bytes, clock.tick, channel.airtime_budget_s))
+    });
     air.send(sent.into_iter().map(|(b, _)| b).collect());
 }
 
@@ -88,9 +87,9 @@ fn relayed(t: &TranslatedDetection) -> Detection {
     }
 }
 
-/// The medium: a follower hears the agent it follows when the broadcast arriving this tick was
-/// sent within the range of both radios and the channel does not lose it (Algorithm 4's random
-/// transfer failure).
+/// The medium: a follower hears the agent it follows when the broadcast arriving this tick
+/// (after latency and jitter) was sent within the range of both radios and the channel does not
+/// lose it (Algorithm 4's random transfer failure, or a Gilbert–Elliott burst).
 pub fn deliver_broadcasts(
     clock: Res<SimClock>,
     channel: Res<Channel>,
@@ -99,17 +98,18 @@ pub fn deliver_broadcasts(
     senders: Query<(&AgentId, &Devices)>,
     mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger)>,
 ) {
-    let arriving = air.arriving();
     for (id, pose, slot, devices) in &followers {
         let in_range = senders.get(slot.leader).ok().and_then(|(sender_id, sender)| {
-            let i = air.arriving_from(*sender_id)?;
+            let (age, i) = air.arriving(&channel, *id, *sender_id, clock.tick)?;
             let tx_range = radios.get(sender.radio).map_or(0.0, |(r, ..)| r.range_m);
             let rx_range = radios.get(devices.radio).map_or(0.0, |(r, ..)| r.range_m);
-            (pose.position.distance(arriving[i].position) <= tx_range.min(rx_range)).then_some(i)
+            (pose.position.distance(air.sent_ago(age)[i].position) <= tx_range.min(rx_range)).then_some((age, i))
         });
         if let Ok((_, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
+            inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
+            let bad = inbox.burst_bad;
             let heard = in_range.filter(|_| {
-                let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss);
+                let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss, bad);
                 ledger.messages_lost += u64::from(lost);
                 !lost
             });

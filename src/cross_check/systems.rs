@@ -166,6 +166,7 @@ pub fn send_translation_replies(
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<&crate::sensing::SensorState>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
+    inboxes: Query<&crate::comms::Inbox>,
 ) {
     if !params.enabled {
         return;
@@ -194,9 +195,13 @@ pub fn send_translation_replies(
         reply.items.extend_from_slice(&translated.list);
         reply.origin_s = translated.origin_s;
         reply.bytes = TranslationReply::payload_bytes(translated.list.len());
-        ledger.send(radio, reply.bytes);
+        if !ledger.try_send(radio, reply.bytes, clock.tick, link.airtime_budget_s) {
+            *delivered_tick = None;
+            continue;
+        }
+        let bad = inboxes.get(devices.radio).is_ok_and(|i| i.burst_bad);
         let in_range = pose.position.distance(leader_pose.position) <= radio.range_m.min(leader_range);
-        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss)).then_some(clock.tick);
+        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss, bad)).then_some(clock.tick);
     }
 }
 

@@ -124,7 +124,7 @@ pub fn translate_detections(
     // Each follower writes only its own components: the result is the same on any number of threads.
     followers.par_iter_mut().for_each(|(pose, health, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map)| {
         motion.forget_stale(clock.t_s);
-        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| i.this_tick).map(|i| &air.arriving()[i]) else {
+        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i)) else {
             return;
         };
         *leader = LeaderEstimate {

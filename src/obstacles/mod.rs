@@ -11,6 +11,13 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 use parry2d::shape::SharedShape;
 
+/// An obstacle absent until `at_s` (it appears suddenly). Written by `reveal_obstacles`.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct Appears {
+    pub at_s: f64,
+    pub present: bool,
+}
+
 /// Stable obstacle number (1-based, file order). Written by `spawn`.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct ObstacleId(pub u32);

@@ -179,7 +179,7 @@ impl Default for SensorSpec {
 
 /// The radio medium: range-limited, with an independent loss draw per message (Algorithm 4's
 /// transfer failure; default 0, the paper's ideal link).
-#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RadioSpec {
     /// Overrides the profile's range, m.
@@ -189,6 +189,40 @@ pub struct RadioSpec {
     /// Delay of every hop (leader → follower, sub-leader → its followers), s; rounded to whole
     /// ticks. A relay adds one tick of its own per hop.
     pub hop_latency_s: f32,
+    /// Largest extra delay of a message on top of `hop_latency_s`, s (uniform over whole ticks
+    /// 0 ..= jitter, drawn per message and receiver; a receiver uses the newest message arriving).
+    pub hop_jitter_s: f32,
+    /// Burst loss: a Gilbert–Elliott channel per receiver, replacing `loss_probability`.
+    pub burst: Option<BurstSpec>,
+    /// Most of each tick a radio may spend transmitting, 0 to 1 (its share of the medium); a
+    /// message that does not fit in what is left this tick is dropped and counted.
+    pub max_airtime_fraction: f32,
+}
+
+/// A two-state (good/bad) Markov channel; transitions are drawn once per tick per receiver.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BurstSpec {
+    /// Per-tick probability of going from good to bad.
+    pub good_to_bad: f32,
+    /// Per-tick probability of going from bad to good.
+    pub bad_to_good: f32,
+    /// Message loss probability in the good state.
+    #[serde(default)]
+    pub loss_good: f32,
+    /// Message loss probability in the bad state.
+    #[serde(default = "default_loss_bad")]
+    pub loss_bad: f32,
+}
+
+fn default_loss_bad() -> f32 {
+    1.0
+}
+
+impl Default for RadioSpec {
+    fn default() -> Self {
+        Self { range_m: None, loss_probability: 0.0, hop_latency_s: 0.0, hop_jitter_s: 0.0, burst: None, max_airtime_fraction: 1.0 }
+    }
 }
 
 /// The leader's reverse cross-check (Algorithm 1, lines 8–13).
@@ -298,6 +332,9 @@ pub struct ObstacleSpec {
     /// Timed piecewise-linear path of the shape's origin: (t_s, x, y) in time order.
     #[serde(default)]
     pub path: Vec<Waypoint>,
+    /// The obstacle is absent until this time, s (it appears suddenly).
+    #[serde(default)]
+    pub appears_s: Option<f64>,
 }
 
 /// What the recorder keeps.

@@ -133,6 +133,21 @@ fn validate_sensing(s: &Scenario) -> Check {
     positive("mode.timeout_s", s.mode.timeout_s.into())?;
     positive("mode.release_s", s.mode.release_s.into())?;
     non_negative("radio.hop_latency_s", s.radio.hop_latency_s.into())?;
+    non_negative("radio.hop_jitter_s", s.radio.hop_jitter_s.into())?;
+    if s.radio.hop_jitter_s > 10.0 {
+        return Err(FieldProblem::new("radio.hop_jitter_s", format!("must be at most 10 s (got {})", s.radio.hop_jitter_s)));
+    }
+    let fraction = s.radio.max_airtime_fraction;
+    if !(fraction > 0.0 && fraction <= 1.0) {
+        return Err(FieldProblem::new("radio.max_airtime_fraction", format!("must be above 0 and at most 1 (got {fraction})")));
+    }
+    if let Some(b) = &s.radio.burst {
+        for (name, v) in [("good_to_bad", b.good_to_bad), ("bad_to_good", b.bad_to_good), ("loss_good", b.loss_good), ("loss_bad", b.loss_bad)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(FieldProblem::new(format!("radio.burst.{name}"), format!("must be between 0 and 1 (got {v})")));
+            }
+        }
+    }
     if s.radio.hop_latency_s > 60.0 {
         return Err(FieldProblem::new("radio.hop_latency_s", format!("must be at most 60 s (got {})", s.radio.hop_latency_s)));
     }
@@ -195,6 +210,9 @@ fn validate_obstacles(s: &Scenario) -> Check {
         finite(&f("at.x"), o.at.x.into())?;
         finite(&f("at.y"), o.at.y.into())?;
         finite(&f("at.heading_deg"), o.at.heading_deg.into())?;
+        if let Some(t) = o.appears_s {
+            non_negative(&f("appears_s"), t)?;
+        }
         for (k, w) in o.path.iter().enumerate() {
             non_negative(&f(&format!("path[{k}].t_s")), w.t_s)?;
             finite(&f(&format!("path[{k}].x")), w.x.into())?;

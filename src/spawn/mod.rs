@@ -7,7 +7,7 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Airwaves, Channel, Inbox, Radio, RadioLedger, RelayedRecently};
+use crate::comms::{Airwaves, Channel, GilbertElliott, Inbox, Radio, RadioLedger, RelayedRecently};
 use crate::cross_check::{CrossCheckParams, Dynamic, ReplyOutbox};
 use crate::energy::{EnergyLedger, PowerProfile};
 use crate::faults::{FaultPlan, Health, SensorFault};
@@ -16,7 +16,7 @@ use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Refe
 use crate::geometry::rotate;
 use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
 use crate::mode::{AdaptState, LeaderLink, Mode, ModeParams};
-use crate::obstacles::{ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
+use crate::obstacles::{Appears, ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
 use crate::policy::Policy;
 use crate::scenario::FaultSpec;
 use crate::scenario::LoadedScenario;
@@ -72,9 +72,18 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         threshold_c_m: s.cross_check.threshold_c_m,
         threshold_a_rad: s.cross_check.threshold_a_deg.to_radians(),
     });
+    let tps = s.ticks_per_second as f32;
     world.insert_resource(Channel {
         seed,
         loss_probability: f64::from(s.radio.loss_probability),
+        burst: s.radio.burst.map(|b| GilbertElliott {
+            good_to_bad: b.good_to_bad.into(),
+            bad_to_good: b.bad_to_good.into(),
+            loss_good: b.loss_good.into(),
+            loss_bad: b.loss_bad.into(),
+        }),
+        jitter_ticks: (s.radio.hop_jitter_s * tps).round() as u32,
+        airtime_budget_s: f64::from(s.radio.max_airtime_fraction) / f64::from(s.ticks_per_second),
         silences: s
             .faults
             .iter()
@@ -98,7 +107,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     }
     world.insert_resource(plan);
     world.insert_resource(destination);
-    world.insert_resource(Airwaves::with_latency((s.radio.hop_latency_s * s.ticks_per_second as f32).round() as u32));
+    world.insert_resource(Airwaves::new((s.radio.hop_latency_s * tps).round() as u32, (s.radio.hop_jitter_s * tps).round() as u32));
     world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m });
     world.insert_resource(MapMemory::from(&s.avoidance));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
@@ -200,11 +209,16 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         let at = o.path.first().map_or(Vec2::new(o.at.x, o.at.y), |w| Vec2::new(w.x, w.y));
         let angle = o.at.heading_deg.to_radians();
         let mut e = world.spawn((ObstacleId(i as u32 + 1), ObstacleShape(shape.clone()), ObstaclePose { position: at, angle }));
+        if let Some(at_s) = o.appears_s {
+            e.insert(Appears { at_s, present: false });
+        }
         if !o.path.is_empty() {
             e.insert(ObstaclePath { waypoints: o.path.iter().map(|w| (w.t_s, Vec2::new(w.x, w.y))).collect() });
         }
-        shapes.push(shape);
-        poses.push(ShapePose::new(at, angle));
+        if o.appears_s.is_none_or(|t| t <= 0.0) {
+            shapes.push(shape);
+            poses.push(ShapePose::new(at, angle));
+        }
     }
     world.insert_resource(ObstacleIndex::new(shapes, poses));
 }

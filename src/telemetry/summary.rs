@@ -39,6 +39,8 @@ pub struct AgentSummary {
     pub messages_heard: u64,
     /// Messages in range lost to the channel.
     pub messages_lost: u64,
+    /// Messages not sent for want of airtime (`radio.max_airtime_fraction`).
+    pub messages_dropped: u64,
     /// Time the radio spent transmitting, s.
     pub radio_tx_s: f64,
 }
@@ -117,6 +119,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
             messages_sent: radio.as_ref().map_or(0, |r| r.messages_sent),
             messages_heard: radio.as_ref().map_or(0, |r| r.messages_heard),
             messages_lost: radio.as_ref().map_or(0, |r| r.messages_lost),
+            messages_dropped: radio.as_ref().map_or(0, |r| r.messages_dropped),
             radio_tx_s: radio.as_ref().map_or(0.0, |r| r.tx_airtime_s),
         });
     }

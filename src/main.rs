@@ -16,6 +16,7 @@ macro_rules! say {
 }
 use ecoswarm::experiments::CaseResult;
 use ecoswarm::prelude::*;
+use ecoswarm::sim::RunEnd;
 
 #[derive(Parser)]
 #[command(name = "ecoswarm", version, about = "Energy-aware leader–follower drone swarm simulator")]
@@ -301,6 +302,8 @@ fn main() -> ExitCode {
         }
     };
     let assets = cli.assets.clone().unwrap_or_else(default_assets_dir);
+    // The first Ctrl-C stops a run between ticks, and its outputs are still written.
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed));
     ecoswarm::sim::init_threads(cli.threads as usize);
     match cli.command {
         Command::Validate { scenario } => match load_or_report(&scenario, &assets) {
@@ -369,7 +372,7 @@ fn main() -> ExitCode {
             let policy = policy.as_deref().and_then(Policy::from_name);
             let out = out.unwrap_or_else(|| Path::new("runs").join(&loaded.scenario.name));
             let mut sim = Simulation::new(&loaded, policy, seed);
-            sim.run();
+            let end = sim.run_until(|_| interrupted());
             let summary = sim.summary();
             let outputs = match sim.outputs() {
                 Ok(o) => o,
@@ -386,7 +389,29 @@ fn main() -> ExitCode {
                 print_table(&summary);
                 say!("wrote {}/{{summary.json, agents.csv, events.jsonl}}", out.display());
             }
-            ExitCode::SUCCESS
+            match end {
+                RunEnd::Completed => ExitCode::SUCCESS,
+                RunEnd::Interrupted => {
+                    eprintln!(
+                        "interrupted after {} of {} ticks: {} holds the partial run (\"complete\": false)",
+                        summary.ticks,
+                        sim.total_ticks(),
+                        out.display()
+                    );
+                    ExitCode::from(130)
+                }
+                RunEnd::NumericalFailure { .. } => {
+                    eprintln!("error: {end}; {} holds the run up to it (\"complete\": false)", out.display());
+                    ExitCode::FAILURE
+                }
+            }
         }
     }
+}
+
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether SIGINT (Ctrl-C) arrived; the run loops check it between ticks.
+fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed)
 }

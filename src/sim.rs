@@ -3,11 +3,41 @@
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::Schedule;
 
+use crate::kinematics::PoseFault;
 use crate::policy::Policy;
 use crate::scenario::LoadedScenario;
 use crate::schedule::{SimSystems, Stages};
 use crate::telemetry::{Recorder, RunOutputs, Summary, summarize};
 use crate::time::SimClock;
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    Completed,
+    /// Stopped from outside (SIGINT) before the end.
+    Interrupted,
+    /// An agent's pose stopped being finite in `tick`.
+    NumericalFailure {
+        tick: u64,
+        agent: u32,
+    },
+}
+
+impl std::fmt::Display for RunEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunEnd::Completed => write!(f, "completed"),
+            RunEnd::Interrupted => write!(f, "interrupted"),
+            RunEnd::NumericalFailure { tick, agent } => write!(f, "numerical failure: agent {agent}'s pose is not finite after tick {tick}"),
+        }
+    }
+}
+
+/// Whether the run was stopped from outside. Written by `Simulation::run_until`.
+#[derive(Resource, Debug, Clone, Copy, Default)]
+pub struct RunStatus {
+    pub interrupted: bool,
+}
 
 /// One simulation run.
 pub struct Simulation {
@@ -61,6 +91,7 @@ impl Simulation {
 
     fn with_stages(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>, stages: Stages) -> Self {
         let mut world = World::new();
+        world.init_resource::<RunStatus>();
         let mut stages = build_stages(&mut world, stages);
         crate::spawn::populate(&mut world, loaded, policy.unwrap_or(loaded.scenario.policy), seed.unwrap_or(loaded.scenario.seed));
         match &mut stages {
@@ -105,16 +136,37 @@ impl Simulation {
         self.ticks_run += 1;
     }
 
-    /// Runs to the end of the mission.
-    pub fn run(&mut self) {
+    /// Runs to the end of the mission, or until a numerical failure.
+    pub fn run(&mut self) -> RunEnd {
+        self.run_until(|_| false)
+    }
+
+    /// Runs until the end of the mission, a numerical failure, or `stop(ticks run)` says so
+    /// (checked before each tick).
+    pub fn run_until(&mut self, mut stop: impl FnMut(u64) -> bool) -> RunEnd {
         while self.ticks_run < self.total_ticks() {
+            if stop(self.ticks_run) {
+                self.world.resource_mut::<RunStatus>().interrupted = true;
+                return RunEnd::Interrupted;
+            }
             self.step();
+            if let Some((tick, agent)) = self.world.resource::<PoseFault>().first {
+                return RunEnd::NumericalFailure { tick, agent: agent.0 };
+            }
         }
+        RunEnd::Completed
     }
 
     /// The summary of what has run so far.
     pub fn summary(&mut self) -> Summary {
-        summarize(&mut self.world, self.ticks_run)
+        let end = match (self.world.resource::<PoseFault>().first, self.world.resource::<RunStatus>().interrupted) {
+            (Some((tick, agent)), _) => Some(RunEnd::NumericalFailure { tick, agent: agent.0 }),
+            (None, true) => Some(RunEnd::Interrupted),
+            (None, false) => None,
+        };
+        let mut summary = summarize(&mut self.world, self.ticks_run);
+        summary.stopped = end.map(|e| e.to_string());
+        summary
     }
 
     /// The three output files of what has run so far.

@@ -6,7 +6,7 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "18e052952f0e670b3f11aa3c805e37d6513fb15a00cc305ec8fc44e375b94808";
+const GOLDEN_SUMMARY: &str = "6f53370125798c6e5eb78018cc823586d41295e7e0d62d37d7301a0de149b845";
 const GOLDEN_AGENTS: &str = "add06c257050160a235f1564b85b3b07e319be5d592d3e85de24161173b319c7";
 
 fn outputs() -> RunOutputs {
@@ -36,7 +36,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "cbbd93b3d6b5f9e0eb181fc6ec85523992cc58d91d36c0e2c18b75d464c15e3c";
+const GOLDEN_S2: &str = "77b39359f1453bc14d52a098723641ba17a18e3de2e6c7ac18a9597d3610414d";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

@@ -191,3 +191,26 @@ fn cli_reproduce_writes_the_figure_8_table_and_figure_9() {
         assert!((e - (1000.0 + a * 8.0 * t / 3.6)).abs() < 1e-6, "{line}");
     }
 }
+
+#[test]
+fn agents_spawned_on_each_other_are_rejected() {
+    let e = invalid(&mutated("formation: V(back_m: 20.0, lateral_m: 20.0)", "formation: V(back_m: 0.3, lateral_m: 0.3)"));
+    assert_eq!(e.field(), Some("swarm.formation"), "{e}");
+}
+
+#[test]
+fn more_agents_than_the_formation_can_place_in_the_arena_are_rejected() {
+    let e = invalid(&mutated("agents: 3,", "agents: 200,"));
+    assert_eq!(e.field(), Some("swarm.formation"), "{e}");
+    assert!(e.to_string().contains("outside"), "{e}");
+    let e = invalid(&mutated("agents: 3,", "agents: 4000001,"));
+    assert_eq!(e.field(), Some("swarm.agents"), "{e}");
+}
+
+#[test]
+fn a_fault_naming_a_missing_agent_or_a_bad_rate_names_the_field() {
+    let e = invalid(&mutated("    policy: Adaptive,", "    policy: Adaptive,\n    faults: [AgentLoss(agent: 9, at_s: 10.0)],"));
+    assert_eq!(e.field(), Some("faults[0].agent"), "{e}");
+    let e = invalid(&mutated("    policy: Adaptive,", "    policy: Adaptive,\n    radio: (burst: Some((good_to_bad: 1.5, bad_to_good: 0.1))),"));
+    assert_eq!(e.field(), Some("radio.burst.good_to_bad"), "{e}");
+}

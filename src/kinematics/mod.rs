@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::agent::{Pose, SwarmParams, Velocity};
+use crate::agent::{AgentId, Pose, SwarmParams, Velocity};
 use crate::avoidance::Steering;
 use crate::geometry::{unit, wrap_angle};
 use crate::schedule::{SimPlugin, SimSystems};
@@ -10,10 +10,15 @@ use crate::time::SimClock;
 
 /// Turns each agent toward its commanded heading by at most `max_turn_rate·dt`, slows it while
 /// the heading error exceeds 90° (a drone turns before it flies back), and integrates the pose.
-pub fn integrate_poses(clock: Res<SimClock>, swarm: Res<SwarmParams>, mut agents: Query<(&Steering, &mut Pose, &mut Velocity)>) {
+pub fn integrate_poses(
+    clock: Res<SimClock>,
+    swarm: Res<SwarmParams>,
+    mut fault: ResMut<PoseFault>,
+    mut agents: Query<(&AgentId, &Steering, &mut Pose, &mut Velocity)>,
+) {
     let dt = clock.dt_s as f32;
     let max_turn = swarm.max_turn_rate * dt;
-    for (steering, mut pose, mut velocity) in &mut agents {
+    for (id, steering, mut pose, mut velocity) in &mut agents {
         let error = wrap_angle(steering.heading - pose.heading);
         let heading = wrap_angle(pose.heading + error.clamp(-max_turn, max_turn));
         let remaining = wrap_angle(steering.heading - heading);
@@ -22,14 +27,25 @@ pub fn integrate_poses(clock: Res<SimClock>, swarm: Res<SwarmParams>, mut agents
         pose.heading = heading;
         pose.position += v * dt;
         velocity.0 = v;
+        if fault.first.is_none() && !(pose.position.is_finite() && pose.heading.is_finite()) {
+            fault.first = Some((clock.tick, *id));
+        }
     }
+}
+
+/// The first agent whose pose stopped being a finite number, and the tick. Written by
+/// `integrate_poses`; a run stops on it.
+#[derive(Resource, Debug, Clone, Copy, Default)]
+pub struct PoseFault {
+    pub first: Option<(u64, AgentId)>,
 }
 
 /// Pose integration, in the Move stage.
 pub struct KinematicsPlugin;
 
 impl SimPlugin for KinematicsPlugin {
-    fn build(&self, _world: &mut World, stages: &mut crate::schedule::Stages) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
+        world.init_resource::<PoseFault>();
         stages.add(SimSystems::Move, integrate_poses);
     }
 }

@@ -63,6 +63,8 @@ pub struct Summary {
     pub policy: &'static str,
     /// False if the run stopped before its last tick.
     pub complete: bool,
+    /// Why it stopped early ("interrupted", or the numerical failure), null when complete.
+    pub stopped: Option<String>,
     pub ticks: u64,
     pub dt_s: f64,
     pub duration_s: f64,
@@ -130,6 +132,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         seed: info.seed,
         policy: info.policy.name(),
         complete: ticks_run == clock.total_ticks,
+        stopped: None,
         ticks: ticks_run,
         dt_s: clock.dt_s,
         duration_s: ticks_run as f64 / f64::from(clock.ticks_per_second),

@@ -86,6 +86,21 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Seeded random obstacle fields (static and moving) with random fault mixes, each flown under
+    /// every policy; prints the table and writes stress.csv and stress.json.
+    Stress {
+        #[arg(long, default_value_t = 20)]
+        runs: u32,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The mission the fields are put in (the swarm, its start and destination are kept).
+        #[arg(long, default_value = "scenarios/paper/static.ron")]
+        scenario: PathBuf,
+        #[arg(long, default_value = "runs/stress")]
+        out: PathBuf,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Run the paper's six Figure 8 cases and Figure 9; write reproduce.json, reproduce.csv, fig9.csv.
     Reproduce {
         /// Output folder.
@@ -292,6 +307,64 @@ fn run_depth(loaded: &LoadedScenario, branching: u32, max_depth: u32, out: &Path
     ExitCode::SUCCESS
 }
 
+fn run_stress(loaded: &LoadedScenario, runs: u32, seed: u64, out: &Path, quiet: bool) -> ExitCode {
+    let report = ecoswarm::experiments::stress(loaded, runs, seed, |_| {});
+    let mut csv_out = csv::Writer::from_writer(Vec::new());
+    for r in &report.rows {
+        if let Err(e) = csv_out.serialize(r) {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    let csv_bytes = csv_out.into_inner().unwrap_or_default();
+    let json_bytes = serde_json::to_vec_pretty(&report).unwrap_or_default();
+    if let Err(e) = ecoswarm::telemetry::write_files(out, &[("stress.csv", &csv_bytes), ("stress.json", &json_bytes)]) {
+        eprintln!("error: {}: {e}", out.display());
+        return ExitCode::FAILURE;
+    }
+    // Each field as a scenario file, to fly it again with `ecoswarm run`.
+    for run in 0..runs {
+        let (field, _) = ecoswarm::experiments::random_field(loaded, seed, run);
+        let text = ron::ser::to_string_pretty(&field.scenario, ron::ser::PrettyConfig::default()).unwrap_or_default();
+        if let Err(e) = ecoswarm::telemetry::write_files(&out.join("fields"), &[(&format!("field-{run}.ron"), text.as_bytes())]) {
+            eprintln!("error: {}: {e}", out.display());
+            return ExitCode::FAILURE;
+        }
+    }
+    if !quiet {
+        say!("{runs} random fields from seed {seed}, each under every policy");
+        say!(
+            "{:<17} {:>5} {:>10} {:>14} {:>11} {:>16} {:>15}",
+            "policy",
+            "runs",
+            "collisions",
+            "runs_collided",
+            "near_misses",
+            "danger_off_s",
+            "sensor_mWh"
+        );
+        for t in &report.totals {
+            say!(
+                "{:<17} {:>5} {:>10} {:>14} {:>11} {:>16.1} {:>15.1}",
+                t.policy,
+                t.runs,
+                t.collisions,
+                t.runs_with_collisions,
+                t.near_misses,
+                t.danger_sensor_off_s,
+                t.mean_sensor_mwh
+            );
+        }
+        if report.adaptive_worse_on.is_empty() {
+            say!("adaptive collided on no field where always-on did not");
+        } else {
+            say!("adaptive collided where always-on did not on fields {:?}", report.adaptive_worse_on);
+        }
+        say!("wrote {}/stress.csv, stress.json and fields/field-K.ron", out.display());
+    }
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -345,6 +418,13 @@ fn main() -> ExitCode {
                     ExitCode::from(BAD_INPUT)
                 }
             }
+        }
+        Command::Stress { runs, seed, scenario, out, quiet } => {
+            let loaded = match load_or_report(&scenario, &assets) {
+                Ok(l) => l,
+                Err(code) => return code,
+            };
+            run_stress(&loaded, runs, seed, &out, quiet)
         }
         Command::Depth { scenario, branching, max_depth, out, quiet } => {
             let loaded = match load_or_report(&scenario, &assets) {

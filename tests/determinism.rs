@@ -6,8 +6,8 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "6f53370125798c6e5eb78018cc823586d41295e7e0d62d37d7301a0de149b845";
-const GOLDEN_AGENTS: &str = "add06c257050160a235f1564b85b3b07e319be5d592d3e85de24161173b319c7";
+const GOLDEN_SUMMARY: &str = "6947b70a489d76c993770bdfb7be24028d5757bce18cfd4d0e2277c9dc46ad5b";
+const GOLDEN_AGENTS: &str = "662daa881c7ca1d5c5b76b90cbf1584e41383907fee9e8ed592a72aafcbac468";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();
@@ -36,7 +36,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "77b39359f1453bc14d52a098723641ba17a18e3de2e6c7ac18a9597d3610414d";
+const GOLDEN_S2: &str = "32f4ee84d3440f97bdd816817befc59516008268dfd27a01337259a427f199d6";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

@@ -1,15 +1,18 @@
-//! Experiments built from whole runs: the paper's Figure 8 cases and Figure 9, and the swarm-depth sweep. Not imported by
+//! Experiments built from whole runs: the paper's Figure 8 cases and Figure 9, the swarm-depth
+//! sweep, the stress test of random fields, and the crowded bench world. Not imported by
 //! any simulation stage.
 
 mod crowd;
 mod depth;
 mod fig9;
 mod reproduce;
+mod stress;
 
 pub use crowd::crowd_paper_world;
 pub use depth::{DepthRow, depth_sweep};
 pub use fig9::{Fig9Row, figure9};
 pub use reproduce::{CaseResult, PaperCase, paper_cases, reproduce, run_case};
+pub use stress::{FieldInfo, POLICIES, PolicyTotals, StressReport, StressRow, random_field, stress};
 
 use std::path::Path;
 

@@ -5,7 +5,7 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use crate::agent::{AgentId, Pose, Role, SwarmParams};
+use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams};
 use crate::avoidance::AvoidanceState;
 use crate::formation::FormationSlot;
 use crate::frames::{Reference, TranslatedDetections};
@@ -13,6 +13,7 @@ use crate::geometry::point_segment_distance;
 use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::script::Destination;
+use crate::sensing::SensorState;
 use crate::spatial::{SEPARATION_CELL_M, SMALL_SWARM, for_each_near_pair};
 use crate::time::SimClock;
 
@@ -28,13 +29,19 @@ pub struct SafetyLedger {
     pub min_separation_m: Option<f32>,
     /// Contacts begun: an agent touching an obstacle or another agent (body radius).
     pub collisions: u64,
+    /// Near misses begun: an agent's centre within `safe_distance/2` of an obstacle surface
+    /// without touching it.
+    pub near_misses: u64,
+    /// Follower-seconds spent within `safe_distance` of an obstacle surface with the sensor off, s.
+    pub danger_sensor_off_s: f64,
     /// Agent pairs (ids) in contact last tick, sorted.
     agent_contacts: Vec<(u32, u32)>,
 }
 
-/// Whether an agent touched an obstacle last tick. Written by `measure_safety`.
+/// Whether an agent touched an obstacle last tick, and whether it was in a near miss. Written by
+/// `measure_safety`.
 #[derive(Component, Debug, Clone, Copy, Default)]
-pub struct ObstacleContact(pub bool);
+pub struct ObstacleContact(pub bool, pub bool);
 
 /// A contact began.
 #[derive(Message, Debug, Clone, Copy)]
@@ -73,16 +80,19 @@ fn min_opt(a: Option<f32>, b: f32) -> Option<f32> {
 }
 
 /// Clearance, separation and contacts of this tick's poses.
+#[allow(clippy::type_complexity)]
 pub fn measure_safety(
+    clock: Res<SimClock>,
     swarm: Res<SwarmParams>,
     index: Res<ObstacleIndex>,
     mut ledger: ResMut<SafetyLedger>,
-    mut agents: Query<(&AgentId, &Pose, &mut ObstacleContact)>,
+    mut agents: Query<(&AgentId, &Pose, &Role, &Devices, &mut ObstacleContact)>,
+    sensors: Query<&SensorState>,
     mut collisions: MessageWriter<Collision>,
 ) {
     let touch = swarm.body_radius;
     let mut agents_xy: Vec<(u32, Vec2)> = Vec::new();
-    for (id, pose, mut contact) in &mut agents {
+    for (id, pose, role, devices, mut contact) in &mut agents {
         if let Some(c) = index.clearance(pose.position, METRIC_RADIUS_M) {
             ledger.min_clearance_m = min_opt(ledger.min_clearance_m, c);
             let now = c < touch;
@@ -90,9 +100,14 @@ pub fn measure_safety(
                 ledger.collisions += 1;
                 collisions.write(Collision { agent: *id, other: None });
             }
-            contact.0 = now;
+            let near = !now && c < 0.5 * swarm.safe_distance;
+            ledger.near_misses += u64::from(near && !contact.1);
+            if *role == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on) {
+                ledger.danger_sensor_off_s += clock.dt_s;
+            }
+            *contact = ObstacleContact(now, near);
         } else {
-            contact.0 = false;
+            *contact = ObstacleContact(false, false);
         }
         agents_xy.push((id.0, pose.position));
     }

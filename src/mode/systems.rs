@@ -10,7 +10,7 @@ use crate::faults::SensorFault;
 use crate::frames::{ObstacleMotion, TranslatedDetections};
 use crate::policy::Policy;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::sensing::{RangingSensor, SensorState, Tracks};
+use crate::sensing::{RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::time::SimClock;
 
 /// Policy and fail-safe parameters. Inserted by `spawn`.
@@ -115,12 +115,12 @@ pub fn apply_sensing_policy(
         &mut AdaptState,
         &mut Mode,
     )>,
-    mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, &Tracks)>,
+    mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, &Tracks, &WatchTracks)>,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
     for (id, pose, velocity, link, devices, translated, motion, mut dynamic, mut adapt, mut mode) in &mut followers {
-        let Ok((mut sensor, fault, ranging, tracks)) = sensors.get_mut(devices.sensor) else { continue };
+        let Ok((mut sensor, fault, ranging, tracks, watch)) = sensors.get_mut(devices.sensor) else { continue };
         let range = ranging.range_m;
         // A follower whose translation the cross-check found wrong (its own localisation, say)
         // cannot trust the leader's coordinates: it senses for itself while that lasts.
@@ -150,6 +150,7 @@ pub fn apply_sensing_policy(
                         if threatened
                             || mismatched
                             || own_sensor_busy(tracks, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
+                            || own_sensor_busy(&watch.0, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
                             || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
                         {
                             adapt.quiet_since_s = None;

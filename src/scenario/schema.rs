@@ -163,6 +163,10 @@ pub struct SensorSpec {
     pub resolution_deg: f32,
     /// Half-width of the field-of-view crop around the heading, deg (paper: ±30°).
     pub fov_half_deg: f32,
+    /// Half-width of the sector a sensing agent watches for moving obstacles, deg: its tracker
+    /// also follows what the sweep sees outside the crop, and reports only what moves. 180: the
+    /// whole sweep; `fov_half_deg`: no watch (the paper's crop alone).
+    pub watch_half_deg: f32,
     /// Overrides the profile's range, m.
     pub range_m: Option<f32>,
     /// Overrides the profile's range noise (1 σ), m.
@@ -173,7 +177,7 @@ pub struct SensorSpec {
 
 impl Default for SensorSpec {
     fn default() -> Self {
-        Self { resolution_deg: 0.2, fov_half_deg: 30.0, range_m: None, noise_sigma_m: None, cluster_gap_m: 2.0 }
+        Self { resolution_deg: 0.2, fov_half_deg: 30.0, watch_half_deg: 180.0, range_m: None, noise_sigma_m: None, cluster_gap_m: 2.0 }
     }
 }
 
@@ -274,7 +278,7 @@ pub struct AvoidanceSpec {
 
 impl Default for AvoidanceSpec {
     fn default() -> Self {
-        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 10.0 }
+        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 25.0 }
     }
 }
 

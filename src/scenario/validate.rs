@@ -116,6 +116,10 @@ fn validate_sensing(s: &Scenario) -> Check {
     if s.sensor.fov_half_deg > 180.0 {
         return Err(FieldProblem::new("sensor.fov_half_deg", "must be at most 180"));
     }
+    let watch = s.sensor.watch_half_deg;
+    if !(0.0..=180.0).contains(&watch) {
+        return Err(FieldProblem::new("sensor.watch_half_deg", format!("must be between 0 and 180 (got {watch})")));
+    }
     if let Some(r) = s.sensor.range_m {
         positive("sensor.range_m", r.into())?;
     }

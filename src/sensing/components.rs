@@ -11,6 +11,9 @@ pub struct RangingSensor {
     pub resolution_rad: f32,
     /// Half-width of the field-of-view crop about the heading, rad (paper: 30°).
     pub fov_half_rad: f32,
+    /// Half-width of the sector watched for moving obstacles, rad (π: the whole sweep; equal to
+    /// `fov_half_rad`: no watch, the paper).
+    pub watch_half_rad: f32,
     /// Range noise, 1 σ, m.
     pub noise_sigma_m: f32,
     /// Consecutive hit points farther apart than this start a new detection, m.

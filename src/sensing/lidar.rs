@@ -1,8 +1,9 @@
 //! The scan itself: rays of a 360° sweep that fall in the ±FoV crop, cast through the obstacle
 //! `Bvh`, with Gaussian range noise; then clustering of consecutive hits into detections.
 //!
-//! Rays outside the crop are never cast: the paper discards their points before any use
-//! (Section 4), so casting them would only cost time.
+//! The paper discards the points outside the crop before any use (Section 4). Here the rest of
+//! the sweep (up to `watch_half_rad`) is cast too, but only to watch for moving obstacles: the
+//! sensor is on and sweeping anyway, so it costs no energy.
 
 use glam::Vec2;
 use rand::Rng;
@@ -19,23 +20,51 @@ pub struct ScanPoint {
     pub range_m: Option<f32>,
 }
 
-/// Casts the rays of one scan from `origin` at `heading`, clockwise-most first.
+/// Casts the rays of one scan's field-of-view crop from `origin` at `heading`, clockwise-most first.
 pub fn scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingSensor, rng: &mut impl Rng) -> Vec<ScanPoint> {
     let half_rays = (sensor.fov_half_rad / sensor.resolution_rad + 1e-4).floor() as i32;
+    cast_rays(index, origin, heading, sensor, -half_rays..=half_rays, rng)
+}
+
+/// The arcs of the sweep outside the crop, up to `watch_half_rad` on each side, each clockwise-most
+/// first: one arc through the back when the watch covers the whole sweep, else left and right.
+/// Cast after the crop, from the same noise stream.
+pub fn watch_scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingSensor, rng: &mut impl Rng) -> Vec<Vec<ScanPoint>> {
+    let res = sensor.resolution_rad;
+    let crop = (sensor.fov_half_rad / res + 1e-4).floor() as i32;
+    let half_turn = (std::f32::consts::PI / res).round() as i32;
+    let watch = ((sensor.watch_half_rad / res + 1e-4).floor() as i32).min(half_turn);
+    if watch <= crop {
+        return Vec::new();
+    }
+    if watch >= half_turn {
+        return vec![cast_rays(index, origin, heading, sensor, crop + 1..=2 * half_turn - crop - 1, rng)];
+    }
+    vec![cast_rays(index, origin, heading, sensor, -watch..=-crop - 1, rng), cast_rays(index, origin, heading, sensor, crop + 1..=watch, rng)]
+}
+
+/// Casts rays `k·resolution` from the heading for each `k` in `rays`.
+fn cast_rays(
+    index: &ObstacleIndex,
+    origin: Vec2,
+    heading: f32,
+    sensor: &RangingSensor,
+    rays: std::ops::RangeInclusive<i32>,
+    rng: &mut impl Rng,
+) -> Vec<ScanPoint> {
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
-    (-half_rays..=half_rays)
-        .map(|k| {
-            let bearing = k as f32 * sensor.resolution_rad;
-            let range_m = index.cast_ray(origin, unit(heading + bearing), sensor.range_m).map(|(toi, _)| {
-                let n = match noise {
-                    Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
-                    _ => 0.0,
-                };
-                (toi + n).max(0.0)
-            });
-            ScanPoint { bearing_rad: bearing, range_m }
-        })
-        .collect()
+    rays.map(|k| {
+        let bearing = k as f32 * sensor.resolution_rad;
+        let range_m = index.cast_ray(origin, unit(heading + bearing), sensor.range_m).map(|(toi, _)| {
+            let n = match noise {
+                Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
+                _ => 0.0,
+            };
+            (toi + n).max(0.0)
+        });
+        ScanPoint { bearing_rad: bearing, range_m }
+    })
+    .collect()
 }
 
 /// An edge this close to the sensor's range may be where the surface leaves range, not its end, m.
@@ -112,6 +141,7 @@ mod tests {
 
     fn sensor() -> RangingSensor {
         RangingSensor {
+            watch_half_rad: 30f32.to_radians(),
             range_m: 100.0,
             resolution_rad: 0.2f32.to_radians(),
             fov_half_rad: 30f32.to_radians(),

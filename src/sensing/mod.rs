@@ -1,5 +1,6 @@
 //! Sensing: a 2D LiDAR cast through the obstacle `Bvh`, cropped to the field of view and
-//! clustered into obstacle detections with left and right edges (paper Fig. 2, Table 1).
+//! clustered into obstacle detections with left and right edges (paper Fig. 2, Table 1); the rest
+//! of the sweep watched for moving obstacles.
 
 mod components;
 mod lidar;
@@ -7,6 +8,6 @@ mod systems;
 mod track;
 
 pub use components::{Detection, Detections, Edge, RangingSensor, SensorState};
-pub use lidar::{Cluster, ScanPoint, cluster_points, scan};
+pub use lidar::{Cluster, ScanPoint, cluster_points, scan, watch_scan};
 pub use systems::{RunSeed, SensingPlugin, scan_obstacles};
-pub use track::{Track, TrackScan, TrackerParams, Tracks};
+pub use track::{Track, TrackScan, TrackerParams, Tracks, WATCH_TRACK_IDS, WatchTracks};

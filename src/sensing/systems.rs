@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{Detection, Detections, RangingSensor, SensorState, TrackerParams, Tracks, cluster_points, scan};
+use super::{Detection, Detections, RangingSensor, SensorState, TrackerParams, Tracks, WatchTracks, cluster_points, scan, watch_scan};
 use crate::agent::AgentId;
 use crate::agent::{MountedOn, Pose};
 use crate::geometry::unit;
@@ -21,13 +21,14 @@ pub fn scan_obstacles(
     tracker: Res<TrackerParams>,
     seed: Res<RunSeed>,
     poses: Query<(&Pose, &AgentId)>,
-    mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut Detections, &mut Tracks)>,
+    mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
 ) {
-    for (sensor, state, mount, mut detections, mut tracks) in &mut sensors {
+    for (sensor, state, mount, mut detections, mut tracks, mut watch) in &mut sensors {
         if !state.on {
-            if !detections.list.is_empty() || !tracks.list.is_empty() {
+            if !detections.list.is_empty() || !tracks.list.is_empty() || !watch.0.list.is_empty() {
                 detections.list.clear();
                 *tracks = Tracks::default();
+                *watch = WatchTracks::default();
             }
             continue;
         }
@@ -45,6 +46,24 @@ pub fn scan_obstacles(
             .collect();
         let ids = tracks.update(&world, clock.t_s, &tracker);
         detections.list = clusters.into_iter().zip(ids).map(|(c, (track, moving))| Detection { track, moving, ..c.detection }).collect();
+        // The motion watch: the rest of the sweep, tracked apart; only what moves is reported.
+        let mut watched: Vec<(Detection, Vec<Vec2>)> = Vec::new();
+        for arc in watch_scan(&index, pose.position, pose.heading, sensor, &mut rng) {
+            for c in cluster_points(&arc, sensor.cluster_gap_m, sensor.range_m) {
+                let pts: Vec<Vec2> =
+                    arc[c.rays.clone()].iter().filter_map(|p| p.range_m.map(|r| pose.position + unit(pose.heading + p.bearing_rad) * r)).collect();
+                watched.push((c.detection, pts));
+            }
+        }
+        if !watched.is_empty() || !watch.0.list.is_empty() {
+            let world: Vec<(Vec<Vec2>, bool)> = watched.iter().map(|(d, pts)| (pts.clone(), !d.right_clipped && !d.left_clipped)).collect();
+            let ids = watch.0.update(&world, clock.t_s, &tracker);
+            detections.list.extend(watched.into_iter().zip(ids).filter(|(_, (_, moving))| *moving).map(|((d, _), (track, _))| Detection {
+                track,
+                moving: true,
+                ..d
+            }));
+        }
         detections.tick = Some(clock.tick);
     }
 }

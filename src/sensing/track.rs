@@ -67,6 +67,28 @@ pub struct Tracks {
     pub list: Vec<Track>,
 }
 
+impl Tracks {
+    /// An empty tracker whose ids start after `first_id` (a second tracker on the same sensor
+    /// keeps its ids apart).
+    pub fn with_ids_after(first_id: u32) -> Self {
+        Self { next_id: first_id, list: Vec::new() }
+    }
+}
+
+/// Track ids of the motion watch start after this one.
+pub const WATCH_TRACK_IDS: u32 = 1 << 24;
+
+/// The tracker of a sensor's motion watch: the rays of the sweep outside the field-of-view
+/// crop, tracked only to find moving obstacles. Written by `scan_obstacles`.
+#[derive(bevy_ecs::component::Component, Debug, Clone)]
+pub struct WatchTracks(pub Tracks);
+
+impl Default for WatchTracks {
+    fn default() -> Self {
+        Self(Tracks::with_ids_after(WATCH_TRACK_IDS))
+    }
+}
+
 fn subsample(points: &[Vec2]) -> Vec<Vec2> {
     if points.len() <= MAX_TRACK_POINTS {
         return points.to_vec();

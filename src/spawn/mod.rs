@@ -21,7 +21,7 @@ use crate::policy::Policy;
 use crate::scenario::FaultSpec;
 use crate::scenario::LoadedScenario;
 use crate::script::Destination;
-use crate::sensing::{Detections, RangingSensor, SensorState, Tracks};
+use crate::sensing::{Detections, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
 
@@ -48,6 +48,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         range_m: s.sensor.range_m.unwrap_or(hw.lidar.range_m),
         resolution_rad: s.sensor.resolution_deg.to_radians(),
         fov_half_rad: s.sensor.fov_half_deg.to_radians(),
+        watch_half_rad: s.sensor.watch_half_deg.max(s.sensor.fov_half_deg).to_radians(),
         noise_sigma_m: s.sensor.noise_sigma_m.unwrap_or(hw.lidar.range_noise_sigma_m),
         cluster_gap_m: s.sensor.cluster_gap_m,
         power_w: hw.lidar.power_w,
@@ -119,7 +120,8 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
     let heading = s.swarm.start.heading_deg.to_radians();
     let spawn_devices = |world: &mut World, on: bool| {
-        let sensor_entity = world.spawn((sensor, SensorState { on }, SensorFault::default(), Detections::default(), Tracks::default())).id();
+        let sensor_entity =
+            world.spawn((sensor, SensorState { on }, SensorFault::default(), Detections::default(), Tracks::default(), WatchTracks::default())).id();
         let radio_entity = world.spawn((radio, Inbox::default(), RadioLedger::default())).id();
         Devices { sensor: sensor_entity, radio: radio_entity }
     };

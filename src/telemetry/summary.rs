@@ -69,6 +69,10 @@ pub struct Summary {
     pub dt_s: f64,
     pub duration_s: f64,
     pub collisions: u64,
+    /// Near misses begun: within safe_distance/2 of an obstacle surface, not touching.
+    pub near_misses: u64,
+    /// Follower-seconds within safe_distance of an obstacle surface with the sensor off, s.
+    pub danger_sensor_off_s: f64,
     /// Closest approach of any agent centre to an obstacle surface, m (null: never within 50 m).
     pub min_clearance_m: Option<f32>,
     /// Closest approach between two agent centres, m (null: never within 50 m).
@@ -137,6 +141,8 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         dt_s: clock.dt_s,
         duration_s: ticks_run as f64 / f64::from(clock.ticks_per_second),
         collisions: safety.collisions,
+        near_misses: safety.near_misses,
+        danger_sensor_off_s: safety.danger_sensor_off_s,
         min_clearance_m: safety.min_clearance_m,
         min_separation_m: safety.min_separation_m,
         final_leader: leader_id,

@@ -1,0 +1,173 @@
+//! `ecoswarm stress`: seeded random obstacle fields (static and moving) with random fault mixes,
+//! each flown under every policy, to find where adaptive sensing is less safe than always-on.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::run_to_end;
+use crate::policy::Policy;
+use crate::scenario::{BurstSpec, FaultSpec, LoadedScenario, ObstacleSpec, PoseSpec, ShapeSpec, Waypoint, validate};
+
+/// What one field holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct FieldInfo {
+    pub run: u32,
+    pub static_obstacles: usize,
+    pub moving_obstacles: usize,
+    pub loss_probability: f32,
+    pub burst: bool,
+    /// A follower's GPS drifts (m/s), if any.
+    pub gps_drift_m_s: f32,
+}
+
+/// One field under one policy (a `stress.csv` row: the field's columns, then the run's).
+#[derive(Debug, Clone, Serialize)]
+pub struct StressRow {
+    pub run: u32,
+    pub static_obstacles: usize,
+    pub moving_obstacles: usize,
+    pub loss_probability: f32,
+    pub burst: bool,
+    pub gps_drift_m_s: f32,
+    pub policy: &'static str,
+    pub collisions: u64,
+    pub near_misses: u64,
+    pub danger_sensor_off_s: f64,
+    pub sensor_mwh: f64,
+    pub total_mwh: f64,
+    pub reached_destination: bool,
+}
+
+/// Totals per policy.
+#[derive(Debug, Clone, Serialize)]
+pub struct PolicyTotals {
+    pub policy: &'static str,
+    pub runs: usize,
+    pub collisions: u64,
+    pub runs_with_collisions: usize,
+    pub near_misses: u64,
+    pub danger_sensor_off_s: f64,
+    pub mean_sensor_mwh: f64,
+}
+
+/// The whole table.
+#[derive(Debug, Clone, Serialize)]
+pub struct StressReport {
+    pub seed: u64,
+    pub totals: Vec<PolicyTotals>,
+    /// Fields where always-on had no collision and adaptive had some.
+    pub adaptive_worse_on: Vec<u32>,
+    pub rows: Vec<StressRow>,
+}
+
+pub const POLICIES: [Policy; 3] = [Policy::AlwaysOn, Policy::LeaderTriggered, Policy::Adaptive];
+
+/// A random field and fault mix on `base` (the paper's static scenario): 3 to 6 static
+/// obstacles in the corridor the swarm flies, 0 to 2 boxes crossing it at 0.5 to 2 m/s, and a
+/// loss rate, a burst channel or a GPS drift. Redrawn until the scenario is valid.
+pub fn random_field(base: &LoadedScenario, seed: u64, run: u32) -> (LoadedScenario, FieldInfo) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (u64::from(run) << 32) ^ 0x5EED_F1E1D);
+    loop {
+        let mut l = base.clone();
+        let s = &mut l.scenario;
+        s.name = format!("stress-{seed}-{run}");
+        s.seed = seed.wrapping_add(u64::from(run));
+        s.obstacles.clear();
+        let statics = rng.random_range(3..=6usize);
+        for k in 0..statics {
+            let shape = if rng.random_bool(0.5) {
+                ShapeSpec::Circle { radius_m: rng.random_range(4.0..10.0) }
+            } else {
+                ShapeSpec::Rectangle { width_m: rng.random_range(6.0..30.0), height_m: rng.random_range(6.0..30.0) }
+            };
+            let at = PoseSpec { x: rng.random_range(120.0..560.0), y: rng.random_range(180.0..320.0), heading_deg: rng.random_range(0.0..90.0) };
+            s.obstacles.push(ObstacleSpec { name: Some(format!("static-{k}")), shape, at, path: vec![], appears_s: None });
+        }
+        let movers = rng.random_range(0..=2usize);
+        for k in 0..movers {
+            let x = rng.random_range(150.0..550.0f32);
+            let speed = rng.random_range(0.5..2.0f32);
+            let start = rng.random_range(20.0..250.0f64);
+            let (y0, y1) = if rng.random_bool(0.5) { (120.0, 380.0) } else { (380.0, 120.0) };
+            let path = vec![
+                Waypoint { t_s: 0.0, x, y: y0 },
+                Waypoint { t_s: start, x, y: y0 },
+                Waypoint { t_s: start + f64::from(260.0 / speed), x, y: y1 },
+            ];
+            let at = PoseSpec { x, y: y0, heading_deg: 0.0 };
+            s.obstacles.push(ObstacleSpec {
+                name: Some(format!("moving-{k}")),
+                shape: ShapeSpec::Rectangle { width_m: 6.0, height_m: 6.0 },
+                at,
+                path,
+                appears_s: None,
+            });
+        }
+        s.radio.loss_probability = [0.0, 0.1, 0.3][rng.random_range(0..3usize)];
+        let burst = rng.random_bool(0.25);
+        s.radio.burst = burst.then_some(BurstSpec { good_to_bad: 0.02, bad_to_good: 0.2, loss_good: 0.0, loss_bad: 1.0 });
+        let drift = if rng.random_bool(0.25) { rng.random_range(0.05..0.2f32) } else { 0.0 };
+        s.faults.clear();
+        if drift > 0.0 {
+            let agent = rng.random_range(2..=s.swarm.agents.max(2));
+            s.faults.push(FaultSpec::GpsDrift { agent, from_s: rng.random_range(50.0..200.0), drift_x_m_s: 0.0, drift_y_m_s: drift });
+        }
+        if validate(s).is_ok() {
+            let info = FieldInfo {
+                run,
+                static_obstacles: statics,
+                moving_obstacles: movers,
+                loss_probability: s.radio.loss_probability,
+                burst,
+                gps_drift_m_s: drift,
+            };
+            return (l, info);
+        }
+    }
+}
+
+/// `runs` fields from `seed`, each under every policy.
+pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, mut progress: impl FnMut(u32)) -> StressReport {
+    let mut rows = Vec::new();
+    for run in 0..runs {
+        progress(run);
+        let (field, info) = random_field(base, seed, run);
+        for policy in POLICIES {
+            let s = run_to_end(&field, policy);
+            rows.push(StressRow {
+                run: info.run,
+                static_obstacles: info.static_obstacles,
+                moving_obstacles: info.moving_obstacles,
+                loss_probability: info.loss_probability,
+                burst: info.burst,
+                gps_drift_m_s: info.gps_drift_m_s,
+                policy: policy.name(),
+                collisions: s.collisions,
+                near_misses: s.near_misses,
+                danger_sensor_off_s: s.danger_sensor_off_s,
+                sensor_mwh: s.energy_mwh.sensor,
+                total_mwh: s.energy_mwh.total,
+                reached_destination: s.reached_destination,
+            });
+        }
+    }
+    let totals = POLICIES
+        .iter()
+        .map(|p| {
+            let mine: Vec<&StressRow> = rows.iter().filter(|r| r.policy == p.name()).collect();
+            PolicyTotals {
+                policy: p.name(),
+                runs: mine.len(),
+                collisions: mine.iter().map(|r| r.collisions).sum(),
+                runs_with_collisions: mine.iter().filter(|r| r.collisions > 0).count(),
+                near_misses: mine.iter().map(|r| r.near_misses).sum(),
+                danger_sensor_off_s: mine.iter().map(|r| r.danger_sensor_off_s).sum(),
+                mean_sensor_mwh: mine.iter().map(|r| r.sensor_mwh).sum::<f64>() / mine.len().max(1) as f64,
+            }
+        })
+        .collect();
+    let collided = |run: u32, policy: Policy| rows.iter().any(|r| r.run == run && r.policy == policy.name() && r.collisions > 0);
+    let adaptive_worse_on = (0..runs).filter(|&run| !collided(run, Policy::AlwaysOn) && collided(run, Policy::Adaptive)).collect();
+    StressReport { seed, totals, adaptive_worse_on, rows }
+}

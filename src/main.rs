@@ -51,6 +51,12 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+        /// Also draw trajectories, separation and energy (PNG and SVG).
+        #[arg(long)]
+        plots: bool,
+        /// Also write replay.html, a self-contained page that plays the run.
+        #[arg(long)]
+        replay: bool,
     },
     /// Check a scenario file: exit 0, or exit 2 with the error.
     Validate { scenario: PathBuf },
@@ -250,8 +256,12 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
         eprintln!("error: cannot write {}: {e}", out.display());
         return ExitCode::FAILURE;
     }
+    if let Err(e) = ecoswarm::plots::plot_figure8(out, &cases).and_then(|_| ecoswarm::plots::plot_figure9(out, &fig9)) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
     if !quiet {
-        say!("wrote {}/{{reproduce.json, reproduce.csv, fig9.csv}}", out.display());
+        say!("wrote {}/{{reproduce.json, reproduce.csv, fig9.csv, fig8.png/svg, fig9.png/svg}}", out.display());
     }
     ExitCode::SUCCESS
 }
@@ -437,7 +447,7 @@ fn main() -> ExitCode {
             let scenarios = scenarios.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper"));
             run_reproduce(&out, &scenarios, &assets, quiet)
         }
-        Command::Run { scenario, out, policy, seed, record_every, quiet } => {
+        Command::Run { scenario, out, policy, seed, record_every, quiet, plots, replay } => {
             let mut loaded = match load_or_report(&scenario, &assets) {
                 Ok(l) => l,
                 Err(code) => return code,
@@ -464,6 +474,21 @@ fn main() -> ExitCode {
             if let Err(e) = write_outputs(&out, &outputs) {
                 eprintln!("error: cannot write {}: {e}", out.display());
                 return ExitCode::FAILURE;
+            }
+            let recorder = sim.world.resource::<ecoswarm::telemetry::Recorder>();
+            if plots {
+                let data = ecoswarm::plots::RunPlotData { scenario: &loaded, rows: &recorder.rows, summary: &summary };
+                if let Err(e) = ecoswarm::plots::plot_run(&out, &data) {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
+            if replay {
+                let page = ecoswarm::replay::replay_html(&loaded, recorder, &summary);
+                if let Err(e) = ecoswarm::telemetry::write_files(&out, &[("replay.html", page.as_bytes())]) {
+                    eprintln!("error: cannot write {}: {e}", out.display());
+                    return ExitCode::FAILURE;
+                }
             }
             if !quiet {
                 print_table(&summary);

@@ -190,6 +190,17 @@ fn cli_reproduce_writes_the_figure_8_table_and_figure_9() {
         let (a, t, e): (f64, f64, f64) = (f[1].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap());
         assert!((e - (1000.0 + a * 8.0 * t / 3.6)).abs() < 1e-6, "{line}");
     }
+    // Figures 8 and 9 as PNG and SVG, with their series.
+    for (name, series) in
+        [("fig8", vec!["ecoswarm", "paper", "adaptive-static", "dynamic-s3"]), ("fig9", vec!["model A=1", "model A=5", "paper S1", "ecoswarm runs"])]
+    {
+        let png = std::fs::read(dir.path().join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
+        let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap();
+        for s in series {
+            assert!(svg.contains(s), "{name}.svg has no {s:?}");
+        }
+    }
 }
 
 #[test]

@@ -1,0 +1,103 @@
+//! Pictures and the replay page: valid PNG and SVG with the expected series, and the page played
+//! in a real headless browser (Debian's chromium; `.ci/run` installs it).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn run_with(args: &[&str], out: &Path) {
+    let status = Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+        .args(["run", common::scenario("scenarios/paper/dynamic_s2.ron").to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()])
+        .args(args)
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// Distinct colours in a PNG, and its size.
+fn png_colours(path: &Path) -> (usize, (u32, u32)) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8();
+    let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    (colours.len(), img.dimensions())
+}
+
+#[test]
+fn run_plots_are_valid_png_and_svg_with_their_series() {
+    let dir = tempfile::tempdir().unwrap();
+    run_with(&["--plots"], dir.path());
+    for (name, series) in [
+        ("trajectories", vec!["agent 1", "agent 2", "agent 3", "sensor on", "x (m)"]),
+        ("separation", vec!["agent 1", "agent 3", "time (s)", "distance (m)"]),
+        ("energy", vec!["sensor", "compute", "radio", "energy (mWh)"]),
+    ] {
+        let (colours, size) = png_colours(&dir.path().join(format!("{name}.png")));
+        assert!(colours > 8 && size.0 >= 800, "{name}.png: {colours} colours, {size:?}");
+        let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}.svg is not an SVG document");
+        for s in series {
+            assert!(svg.contains(s), "{name}.svg has no {s:?}");
+        }
+    }
+    // Three agents' paths, and the obstacles as polygons.
+    let svg = std::fs::read_to_string(dir.path().join("trajectories.svg")).unwrap();
+    assert!(svg.matches("<polyline").count() >= 3 + 2, "paths and moving-obstacle traces");
+    assert!(svg.contains("<polygon"), "obstacles");
+}
+
+fn chromium() -> Option<PathBuf> {
+    ["/usr/bin/chromium", "/usr/bin/chromium-browser"].iter().map(PathBuf::from).find(|p| p.exists())
+}
+
+fn headless(page: &Path, args: &[&str], fragment: &str) -> (String, String) {
+    let url = format!("file://{}{fragment}", page.display());
+    let out = Command::new(chromium().unwrap())
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=0", "--virtual-time-budget=3000"])
+        .args(args)
+        .arg(&url)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "chromium failed: {}", String::from_utf8_lossy(&out.stderr));
+    (String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// The replay's own state element after load: agents' canvas positions at the shown frame.
+fn page_state(dom: &str) -> serde_json::Value {
+    let start = dom.find("<pre id=\"state\">").expect("state element") + "<pre id=\"state\">".len();
+    let end = start + dom[start..].find("</pre>").unwrap();
+    serde_json::from_str(&dom[start..end].replace("&quot;", "\"")).unwrap()
+}
+
+#[test]
+fn the_replay_page_plays_in_a_headless_browser() {
+    if chromium().is_none() && std::env::var_os("ECOSWARM_SKIP_BROWSER").is_some() {
+        eprintln!("skipped: no chromium and ECOSWARM_SKIP_BROWSER is set");
+        return;
+    }
+    assert!(chromium().is_some(), "the replay test needs Debian's chromium (apt-get install chromium); .ci/run installs it");
+    let dir = tempfile::tempdir().unwrap();
+    run_with(&["--replay"], dir.path());
+    let page = dir.path().join("replay.html");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(!html.contains("http://") && !html.contains("https://"), "the page needs no network");
+    let (dom0, log0) = headless(&page, &["--dump-dom"], "#frame=0");
+    let (dom1, log1) = headless(&page, &["--dump-dom"], "#frame=300");
+    for (dom, log) in [(&dom0, &log0), (&dom1, &log1)] {
+        assert!(dom.contains("<pre id=\"errors\"></pre>"), "the page caught errors: {dom}");
+        assert!(!log.contains("Uncaught") && !log.lines().any(|l| l.contains("CONSOLE") && l.contains("rror")), "console errors: {log}");
+    }
+    let (s0, s1) = (page_state(&dom0), page_state(&dom1));
+    assert_eq!(s0["frame"], 0);
+    assert_eq!(s1["frame"], 300);
+    let x = |s: &serde_json::Value, k: usize| s["agents"][k][1].as_f64().unwrap();
+    for k in 0..3 {
+        assert!(x(&s1, k) > x(&s0, k) + 100.0, "agent {} moved on the canvas: {} → {}", k + 1, x(&s0, k), x(&s1, k));
+    }
+    let shot = dir.path().join("replay.png");
+    headless(&page, &["--window-size=1040,900", &format!("--screenshot={}", shot.display())], "#frame=300");
+    let (colours, size) = png_colours(&shot);
+    assert_eq!(size, (1040, 900));
+    assert!(colours > 20, "the screenshot is blank ({colours} colours)");
+}

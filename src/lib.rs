@@ -29,6 +29,7 @@ pub mod sensing;
 pub mod sim;
 pub mod spatial;
 pub mod spawn;
+pub mod sweep;
 pub mod telemetry;
 pub mod time;
 

@@ -107,6 +107,27 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a parameter sweep (grid or seeded random sample) on the local cores; one results.csv
+    /// row per run, resumable (finished runs are skipped on a rerun).
+    Sweep {
+        sweep: PathBuf,
+        #[arg(long, default_value = "runs/sweep")]
+        out: PathBuf,
+        /// Run only shard I of N (runs whose number is I modulo N), e.g. a Slurm array task.
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Simulations at once (default: the machine's cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Combine the results.csv of sweep shards into OUT/results.csv.
+    Merge {
+        out: PathBuf,
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
     /// Run the paper's six Figure 8 cases and Figure 9; write reproduce.json, reproduce.csv, fig9.csv.
     Reproduce {
         /// Output folder.
@@ -375,6 +396,58 @@ fn run_stress(loaded: &LoadedScenario, runs: u32, seed: u64, out: &Path, quiet: 
     ExitCode::SUCCESS
 }
 
+/// `I/N` with I < N.
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
+    let (i, n): (usize, usize) = (i.parse().map_err(|_| "I is not a number")?, n.parse().map_err(|_| "N is not a number")?);
+    if n == 0 || i >= n { Err(format!("shard {i}/{n}: need 0 ≤ I < N")) } else { Ok((i, n)) }
+}
+
+fn run_sweep_command(sweep: &Path, out: &Path, shard: Option<(usize, usize)>, jobs: Option<usize>, assets: &Path, quiet: bool) -> ExitCode {
+    let spec = match ecoswarm::sweep::load_sweep(sweep) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(BAD_INPUT);
+        }
+    };
+    let base_path = sweep.parent().unwrap_or(Path::new(".")).join(&spec.base);
+    let base = match load_or_report(&base_path, assets) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    let mut runs = ecoswarm::sweep::plan(&spec);
+    let total = runs.len();
+    if let Some((i, n)) = shard {
+        runs = ecoswarm::sweep::shard(runs, i, n);
+    }
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let bar = cli::progress::bar(runs.len() as u64, "sweep", quiet);
+    let result = ecoswarm::sweep::run_sweep(&base, &runs, out, jobs, |done, todo| {
+        bar.set_length(todo as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    match result {
+        Ok(flown) => {
+            if !quiet {
+                say!(
+                    "{}: {} runs in this shard of {total}; {flown} flown, {} already done; {}/results.csv",
+                    spec.name,
+                    runs.len(),
+                    runs.len() - flown,
+                    out.display()
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(BAD_INPUT)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -426,6 +499,20 @@ fn main() -> ExitCode {
                 Err(e) => {
                     eprintln!("error: {e}");
                     ExitCode::from(BAD_INPUT)
+                }
+            }
+        }
+        Command::Sweep { sweep, out, shard, jobs, quiet } => run_sweep_command(&sweep, &out, shard, jobs, &assets, quiet),
+        Command::Merge { out, shards } => {
+            let inputs: Vec<&Path> = shards.iter().map(PathBuf::as_path).collect();
+            match ecoswarm::sweep::merge(&out, &inputs) {
+                Ok(n) => {
+                    say!("merged {n} runs from {} shards into {}/results.csv", shards.len(), out.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
                 }
             }
         }

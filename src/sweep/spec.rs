@@ -1,0 +1,137 @@
+//! The sweep file (`SWEEP.ron`).
+
+use std::path::{Path, PathBuf};
+
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::ScenarioError;
+
+/// A sweep: a base scenario and the parameters to vary.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+#[serde(rename = "Sweep")]
+pub struct SweepSpec {
+    pub name: String,
+    /// The base scenario, relative to the sweep file.
+    pub base: PathBuf,
+    #[serde(default)]
+    pub mode: SampleMode,
+    pub parameters: Vec<Parameter>,
+}
+
+/// Every combination, or a seeded random sample.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
+pub enum SampleMode {
+    #[default]
+    Grid,
+    Random {
+        samples: u32,
+        seed: u64,
+    },
+}
+
+/// One varied field: listed `values` (grid and random), or a `range` sampled uniformly (random only;
+/// a grid takes `steps` evenly spaced values from it).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Parameter {
+    pub path: String,
+    #[serde(default)]
+    pub values: Vec<SweepValue>,
+    #[serde(default)]
+    pub range: Option<(f64, f64)>,
+    /// Values a grid takes from `range`.
+    #[serde(default = "default_steps")]
+    pub steps: u32,
+}
+
+fn default_steps() -> u32 {
+    3
+}
+
+/// A parameter value.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum SweepValue {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Text(String),
+}
+
+impl SweepValue {
+    pub fn to_json(&self) -> serde_json::Value {
+        match self {
+            SweepValue::Bool(b) => (*b).into(),
+            SweepValue::Int(i) => (*i).into(),
+            SweepValue::Float(x) => serde_json::Number::from_f64(*x).map_or(serde_json::Value::Null, serde_json::Value::Number),
+            SweepValue::Text(s) => s.clone().into(),
+        }
+    }
+}
+
+impl std::fmt::Display for SweepValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SweepValue::Bool(b) => write!(f, "{b}"),
+            SweepValue::Int(i) => write!(f, "{i}"),
+            SweepValue::Float(x) => write!(f, "{x}"),
+            SweepValue::Text(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+impl Parameter {
+    /// The values a grid takes.
+    pub fn grid_values(&self) -> Vec<SweepValue> {
+        match self.range {
+            Some((lo, hi)) if self.values.is_empty() => {
+                let n = self.steps.max(1);
+                (0..n).map(|k| SweepValue::Float(if n == 1 { lo } else { lo + (hi - lo) * f64::from(k) / f64::from(n - 1) })).collect()
+            }
+            _ => self.values.clone(),
+        }
+    }
+
+    /// One random value.
+    pub fn sample(&self, rng: &mut ChaCha8Rng) -> SweepValue {
+        use rand::RngExt;
+        match self.range {
+            Some((lo, hi)) if self.values.is_empty() => SweepValue::Float(super::uniform(rng, lo, hi)),
+            _ => self.values[rng.random_range(0..self.values.len().max(1)).min(self.values.len().saturating_sub(1))].clone(),
+        }
+    }
+}
+
+/// Reads and checks a sweep file; errors name the file, line and column or the field.
+pub fn load_sweep(path: &Path) -> Result<SweepSpec, ScenarioError> {
+    let src = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+    let spec: SweepSpec = ron::Options::default().from_str(&src).map_err(|e| ScenarioError::Syntax {
+        file: path.to_path_buf(),
+        line: e.span.start.line,
+        col: e.span.start.col,
+        message: e.code.to_string(),
+    })?;
+    let invalid = |field: String, message: String| {
+        let (line, col) = crate::scenario::locate(&src, &field).unwrap_or((1, 1));
+        ScenarioError::Invalid { file: path.to_path_buf(), line, col, field, message }
+    };
+    if spec.parameters.is_empty() {
+        return Err(invalid("parameters".into(), "must name at least one parameter".into()));
+    }
+    for (k, p) in spec.parameters.iter().enumerate() {
+        if p.values.is_empty() && p.range.is_none() {
+            return Err(invalid(format!("parameters[{k}]"), format!("{}: give values or a range", p.path)));
+        }
+        if let Some((lo, hi)) = p.range
+            && !(lo.is_finite() && hi.is_finite() && lo <= hi)
+        {
+            return Err(invalid(format!("parameters[{k}].range"), format!("({lo}, {hi}) is not a finite range")));
+        }
+    }
+    if let SampleMode::Random { samples: 0, .. } = spec.mode {
+        return Err(invalid("mode".into(), "a random sample needs at least one run".into()));
+    }
+    Ok(spec)
+}

@@ -1,0 +1,67 @@
+//! Sweeps: one row per run, resumable, and shards that merge into the unsharded table.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn ecoswarm(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_ecoswarm")).args(args).output().unwrap();
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn sweep(out: &Path, extra: &[&str]) -> String {
+    let file = common::scenario("scenarios/sweeps/loss_policy.ron");
+    let mut args = vec!["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    ecoswarm(&args)
+}
+
+#[test]
+fn eight_runs_give_eight_rows_and_a_rerun_flies_only_the_missing_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let said = sweep(dir.path(), &[]);
+    assert!(said.contains("8 flown, 0 already done"), "{said}");
+    let results = dir.path().join("results.csv");
+    let full = std::fs::read_to_string(&results).unwrap();
+    let lines: Vec<&str> = full.lines().collect();
+    assert_eq!(lines.len(), 1 + 8, "{full}");
+    assert!(lines[1..].iter().enumerate().all(|(k, l)| l.starts_with(&format!("{k},"))), "rows in run order");
+    // The two policies' sensor energy: always-on is every sensor for 450 s.
+    assert!(lines.iter().filter(|l| l.contains(",always-on,")).all(|l| l.contains(",3000,") || l.contains(",3000.0,")), "{full}");
+    // Drop run 5 and sweep again: only it is flown, and the table is as before.
+    let without: String = lines.iter().filter(|l| !l.starts_with("5,")).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&results, without).unwrap();
+    let said = sweep(dir.path(), &[]);
+    assert!(said.contains("1 flown, 7 already done"), "{said}");
+    assert_eq!(std::fs::read_to_string(&results).unwrap(), full);
+    // A third time, nothing is flown.
+    assert!(sweep(dir.path(), &[]).contains("0 flown, 8 already done"));
+}
+
+#[test]
+fn two_shards_merged_equal_the_unsharded_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let (all, a, b, merged) = (dir.path().join("all"), dir.path().join("a"), dir.path().join("b"), dir.path().join("merged"));
+    sweep(&all, &["--jobs", "1"]);
+    assert!(sweep(&a, &["--shard", "0/2", "--jobs", "2"]).contains("4 runs in this shard of 8"));
+    assert!(sweep(&b, &["--shard", "1/2"]).contains("4 runs in this shard of 8"));
+    ecoswarm(&["merge", merged.to_str().unwrap(), a.to_str().unwrap(), b.to_str().unwrap()]);
+    let unsharded = std::fs::read(all.join("results.csv")).unwrap();
+    assert_eq!(std::fs::read(merged.join("results.csv")).unwrap(), unsharded);
+}
+
+#[test]
+fn a_random_sample_is_seeded_and_a_bad_parameter_names_itself() {
+    let spec = ecoswarm::sweep::load_sweep(&common::scenario("scenarios/sweeps/random_speed_depth.ron")).unwrap();
+    let plan = ecoswarm::sweep::plan(&spec);
+    assert_eq!(plan.len(), 12);
+    assert_eq!(plan, ecoswarm::sweep::plan(&spec), "the same seed draws the same runs");
+    let speeds: Vec<String> = plan.iter().map(|r| r.values[0].1.to_string()).collect();
+    assert!(speeds.iter().collect::<std::collections::BTreeSet<_>>().len() > 6, "{speeds:?}");
+    let base = common::load_static();
+    let bad = ecoswarm::sweep::RunPlan { run: 0, values: vec![("radio.los_probability".into(), ecoswarm::sweep::SweepValue::Float(0.1))] };
+    let e = ecoswarm::sweep::apply(&base, &bad).unwrap_err();
+    assert!(e.contains("radio.los_probability"), "{e}");
+}

@@ -227,7 +227,10 @@ fn reproduce_csv(cases: &[CaseResult]) -> Result<Vec<u8>, csv::Error> {
 }
 
 fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> ExitCode {
+    let fig9_runs = 3 * ecoswarm::experiments::SPEED_FACTORS.len();
+    let bar = cli::progress::bar((ecoswarm::experiments::paper_cases().len() + fig9_runs) as u64, "reproduce", quiet);
     let report = |c: &CaseResult| {
+        bar.inc(1);
         if !quiet {
             let on: Vec<String> = c
                 .sensor_on_s
@@ -238,16 +241,18 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
                     format!("{id}:{t:.1}/{paper}")
                 })
                 .collect();
-            say!(
-                "{:<17} paper {:>6.0}  ours {:>7.1} mWh ({:+5.1}%)  total {:>7.1}  collisions {}  followers on s (ours/paper) {}",
-                c.case,
-                c.paper_mwh,
-                c.sensor_mwh,
-                c.difference_pct,
-                c.total_mwh,
-                c.collisions,
-                on.join(" ")
-            );
+            bar.suspend(|| {
+                say!(
+                    "{:<17} paper {:>6.0}  ours {:>7.1} mWh ({:+5.1}%)  total {:>7.1}  collisions {}  followers on s (ours/paper) {}",
+                    c.case,
+                    c.paper_mwh,
+                    c.sensor_mwh,
+                    c.difference_pct,
+                    c.total_mwh,
+                    c.collisions,
+                    on.join(" ")
+                )
+            });
         }
     };
     let cases = match ecoswarm::experiments::reproduce(scenarios, assets, report) {
@@ -257,7 +262,7 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
             return ExitCode::from(BAD_INPUT);
         }
     };
-    let fig9 = match ecoswarm::experiments::figure9(scenarios, assets, |_| {}) {
+    let fig9 = match ecoswarm::experiments::figure9(scenarios, assets, |_| bar.inc(1)) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -288,11 +293,9 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
 }
 
 fn run_depth(loaded: &LoadedScenario, branching: u32, max_depth: u32, out: &Path, quiet: bool) -> ExitCode {
-    let rows = ecoswarm::experiments::depth_sweep(loaded, branching, max_depth, |d| {
-        if !quiet {
-            say!("depth {d} …");
-        }
-    });
+    let bar = cli::progress::bar(u64::from(max_depth), "depth", quiet);
+    let rows = ecoswarm::experiments::depth_sweep(loaded, branching, max_depth, |d| bar.set_position(u64::from(d - 1)));
+    bar.finish_and_clear();
     let mut csv_out = csv::Writer::from_writer(Vec::new());
     for r in &rows {
         if let Err(e) = csv_out.serialize(r) {
@@ -339,7 +342,9 @@ fn run_depth(loaded: &LoadedScenario, branching: u32, max_depth: u32, out: &Path
 }
 
 fn run_stress(loaded: &LoadedScenario, runs: u32, seed: u64, out: &Path, quiet: bool) -> ExitCode {
-    let report = ecoswarm::experiments::stress(loaded, runs, seed, |_| {});
+    let bar = cli::progress::bar(u64::from(runs), "stress", quiet);
+    let report = ecoswarm::experiments::stress(loaded, runs, seed, |k| bar.set_position(u64::from(k)));
+    bar.finish_and_clear();
     let mut csv_out = csv::Writer::from_writer(Vec::new());
     for r in &report.rows {
         if let Err(e) = csv_out.serialize(r) {
@@ -549,7 +554,14 @@ fn main() -> ExitCode {
             let policy = policy.as_deref().and_then(Policy::from_name);
             let out = out.unwrap_or_else(|| Path::new("runs").join(&loaded.scenario.name));
             let mut sim = Simulation::new(&loaded, policy, seed);
-            let end = sim.run_until(|_| interrupted());
+            let bar = cli::progress::bar(sim.total_ticks(), "ticks", quiet);
+            let end = sim.run_until(|k| {
+                if k % 50 == 0 {
+                    bar.set_position(k);
+                }
+                interrupted()
+            });
+            bar.finish_and_clear();
             let summary = sim.summary();
             let outputs = match sim.outputs() {
                 Ok(o) => o,

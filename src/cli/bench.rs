@@ -93,7 +93,9 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
     let mut per_stage = vec![Duration::ZERO; SimSystems::ORDER.len()];
     let mut started = Instant::now();
     let t1 = Instant::now();
-    for _ in 0..args.ticks {
+    let bar = super::progress::bar(args.ticks, "bench", false);
+    for k in 0..args.ticks {
+        bar.set_position(k);
         sim.step_stages(|stage, done| {
             if done {
                 per_stage[SimSystems::ORDER.iter().position(|s| *s == stage).unwrap_or(0)] += started.elapsed();
@@ -102,6 +104,7 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
             }
         });
     }
+    bar.finish_and_clear();
     let wall_s = t1.elapsed().as_secs_f64();
     let steps = f64::from(args.followers.max(1)) * args.ticks as f64;
     let peak = peak_rss_bytes();

@@ -10,7 +10,7 @@ mod stress;
 
 pub use crowd::crowd_paper_world;
 pub use depth::{DepthRow, depth_sweep};
-pub use fig9::{Fig9Row, figure9};
+pub use fig9::{Fig9Row, SPEED_FACTORS, figure9};
 pub use reproduce::{CaseResult, PaperCase, paper_cases, reproduce, run_case};
 pub use stress::{FieldInfo, POLICIES, PolicyTotals, StressReport, StressRow, random_field, stress};
 

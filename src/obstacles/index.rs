@@ -106,7 +106,8 @@ mod tests {
                 .unwrap(),
             };
             shapes.push(shape);
-            poses.push(Pose::new(Vec2::new(rng.random_range(0.0..300.0), rng.random_range(0.0..300.0)), rng.random_range(0.0..6.28)));
+            poses
+                .push(Pose::new(Vec2::new(rng.random_range(0.0..300.0), rng.random_range(0.0..300.0)), rng.random_range(0.0..std::f32::consts::TAU)));
         }
         let index = ObstacleIndex::new(shapes, poses);
         let mut hits = 0;

@@ -119,11 +119,22 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let battery_mwh = hw.battery.capacity_mwh();
     let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
     let heading = s.swarm.start.heading_deg.to_radians();
+    // Devices are spawned before their agent, with a placeholder `MountedOn` set afterwards in
+    // place (no archetype move: spawning 10^6 followers is mostly this loop).
     let spawn_devices = |world: &mut World, on: bool| {
-        let sensor_entity =
-            world.spawn((sensor, SensorState { on }, SensorFault::default(), Detections::default(), Tracks::default(), WatchTracks::default())).id();
-        let radio_entity = world.spawn((radio, Inbox::default(), RadioLedger::default())).id();
+        let mount = MountedOn(Entity::PLACEHOLDER);
+        let sensor_entity = world
+            .spawn((sensor, SensorState { on }, SensorFault::default(), Detections::default(), Tracks::default(), WatchTracks::default(), mount))
+            .id();
+        let radio_entity = world.spawn((radio, Inbox::default(), RadioLedger::default(), mount)).id();
         Devices { sensor: sensor_entity, radio: radio_entity }
+    };
+    let mount = |world: &mut World, devices: Devices, agent: Entity| {
+        for entity in [devices.sensor, devices.radio] {
+            if let Some(mut m) = world.get_mut::<MountedOn>(entity) {
+                m.0 = agent;
+            }
+        }
     };
     let common = |id: u32, position: Vec2, power: PowerProfile| {
         (
@@ -146,22 +157,22 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     };
     let follower_power = PowerProfile { compute_active_w: hw.follower_compute.active_w, compute_idle_w: hw.follower_compute.idle_w, ..leader_power };
 
-    let devices = spawn_devices(world, true);
-    let leader = world.spawn((common(1, start, leader_power), Role::Leader, Mode::Leader, devices)).id();
-    for entity in [devices.sensor, devices.radio] {
-        world.entity_mut(entity).insert(MountedOn(leader));
-    }
     let always_on = policy == Policy::AlwaysOn;
     let followers = s.swarm.agents as usize - 1;
     let slots = slots(&s.swarm.formation, followers);
-    // Entity and start position of every agent by slot index (0 = the leader); parents come
-    // before their followers in slot order.
-    let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
-    placed.push((leader, start, 0));
+    // Who others follow, by slot index (0 = the leader): they broadcast.
     let mut broadcasts = vec![false; followers + 1];
     for slot in &slots {
         broadcasts[slot.parent] = true;
     }
+    let devices = spawn_devices(world, true);
+    let leader_bundle = (common(1, start, leader_power), Role::Leader, Mode::Leader, devices);
+    let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
+    mount(world, devices, leader);
+    // Entity and start position of every agent by slot index; parents come before their
+    // followers in slot order.
+    let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
+    placed.push((leader, start, 0));
     for (k, slot) in slots.iter().enumerate() {
         let id = k as u32 + 2;
         let (parent, parent_position, parent_depth) = placed[slot.parent];
@@ -169,39 +180,28 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         let offset = slot.offset;
         let position = parent_position + rotate(offset, heading);
         let devices = spawn_devices(world, always_on);
-        let follower = world
-            .spawn((
-                common(id, position, follower_power),
-                Role::Follower,
-                if always_on { Mode::HighConscious } else { Mode::LowConscious },
-                devices,
-                FormationSlot { leader: parent, offset, depth },
-                (
-                    LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
-                    Reference { position },
-                    TranslatedDetections::default(),
-                    ObstacleMotion::default(),
-                    Dynamic::default(),
-                    ReplyOutbox::default(),
-                    AdaptState::default(),
-                    LeaderLink { alive: true },
-                ),
-            ))
-            .id();
-        for entity in [devices.sensor, devices.radio] {
-            world.entity_mut(entity).insert(MountedOn(follower));
-        }
+        let bundle = (
+            common(id, position, follower_power),
+            Role::Follower,
+            if always_on { Mode::HighConscious } else { Mode::LowConscious },
+            devices,
+            FormationSlot { leader: parent, offset, depth },
+            (
+                LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
+                Reference { position },
+                TranslatedDetections::default(),
+                ObstacleMotion::default(),
+                Dynamic::default(),
+                ReplyOutbox::default(),
+                AdaptState::default(),
+                LeaderLink { alive: true },
+            ),
+        );
+        // A sub-leader is spawned with its relay components (no archetype move afterwards).
+        let follower = if broadcasts[k + 1] { world.spawn((bundle, Broadcaster, RelayedRecently::default())).id() } else { world.spawn(bundle).id() };
+        mount(world, devices, follower);
         placed.push((follower, position, depth));
     }
-    for (k, &(entity, ..)) in placed.iter().enumerate() {
-        if broadcasts[k] {
-            world.entity_mut(entity).insert(Broadcaster);
-            if k > 0 {
-                world.entity_mut(entity).insert(RelayedRecently::default());
-            }
-        }
-    }
-
     let mut shapes = Vec::new();
     let mut poses = Vec::new();
     for (i, o) in s.obstacles.iter().enumerate() {

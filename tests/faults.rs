@@ -154,3 +154,20 @@ fn the_stress_table_has_every_field_under_every_policy_and_is_reproducible() {
     let (b, _) = ecoswarm::experiments::random_field(&base, 6, 1);
     assert_ne!(format!("{:?}", a.scenario.obstacles), format!("{:?}", b.scenario.obstacles));
 }
+
+#[test]
+fn a_follower_senses_where_no_leader_has_seen_and_avoids_the_box_hidden_there() {
+    // Stress field 3 of seed 2: static boxes and discs only, no faults. A box the leader never
+    // sees whole (part of it hidden behind a nearer disc, then out of its cone) lies on agent 3's
+    // path. Trusting the translated map, agent 3 flies into it with its sensor off; sensing where
+    // the leader's sweeps never reached, it sees the box and goes round.
+    let base = common::load_static();
+    let (mut field, info) = ecoswarm::experiments::random_field(&base, 2, 3);
+    assert_eq!((info.moving_obstacles, info.burst, info.gps_drift_m_s), (0, false, 0.0), "{info:?}");
+    let careful = common::run(&field, Some(Policy::Adaptive)).summary();
+    assert_eq!(careful.collisions, 0, "{careful:?}");
+    assert!(careful.agents[2].sensor_on_s > 0.0 && careful.energy_mwh.sensor < 1500.0, "{:?}", careful.energy_mwh);
+    field.scenario.mode.sense_unseen_path = false;
+    let trusting = common::run(&field, Some(Policy::Adaptive)).summary();
+    assert!(trusting.collisions >= 1, "the paper's scheme meets the hidden box: {trusting:?}");
+}

@@ -4,13 +4,14 @@ use bevy_ecs::prelude::*;
 
 use super::{LeaderLink, Mode, ModeChanged, SensorSwitched, threat};
 use crate::agent::{AgentId, Devices, Pose, SwarmParams, Velocity};
+use crate::avoidance::AvoidSettings;
 use crate::comms::Inbox;
 use crate::cross_check::Dynamic;
 use crate::faults::SensorFault;
 use crate::frames::{ObstacleMotion, TranslatedDetections};
 use crate::policy::Policy;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::sensing::{RangingSensor, SensorState, Tracks, WatchTracks};
+use crate::sensing::{Coverage, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::time::SimClock;
 
 /// Policy and fail-safe parameters. Inserted by `spawn`.
@@ -21,6 +22,8 @@ pub struct ModeParams {
     pub timeout_s: f64,
     /// Quiet time before a high-conscious follower turns its sensor off, s.
     pub release_s: f64,
+    /// Sense while the path ahead crosses space no leader has seen free.
+    pub sense_unseen_path: bool,
 }
 
 /// Since when a high-conscious follower's own sensor has seen nothing moving in range.
@@ -103,6 +106,8 @@ pub fn apply_sensing_policy(
     clock: Res<SimClock>,
     params: Res<ModeParams>,
     swarm: Res<SwarmParams>,
+    settings: Res<AvoidSettings>,
+    coverage: Res<Coverage>,
     mut followers: Query<(
         &AgentId,
         &Pose,
@@ -125,6 +130,10 @@ pub fn apply_sensing_policy(
         // A follower whose translation the cross-check found wrong (its own localisation, say)
         // cannot trust the leader's coordinates: it senses for itself while that lasts.
         let mismatched = adapt.mismatch_s.is_some_and(|t| clock.t_s - t < params.release_s + 1e-9);
+        // Beyond the paper: a path ahead through space no leader has seen free (hidden behind a
+        // nearer obstacle, or never in range) may hold what no translated edge shows.
+        let course = if velocity.0.length() > 0.1 { velocity.0.to_angle() } else { pose.heading };
+        let unseen_ahead = params.sense_unseen_path && !coverage.path_seen(pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance);
         // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
         // approach is a threat at a distance to impact within the sensor's range.
         let threatened = dynamic.on
@@ -149,6 +158,7 @@ pub fn apply_sensing_policy(
                     Mode::HighConscious if sensor.on => {
                         if threatened
                             || mismatched
+                            || unseen_ahead
                             || own_sensor_busy(tracks, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
                             || own_sensor_busy(&watch.0, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
                             || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
@@ -164,6 +174,10 @@ pub fn apply_sensing_policy(
                                 Mode::HighConscious
                             }
                         }
+                    }
+                    _ if unseen_ahead => {
+                        adapt.quiet_since_s = None;
+                        Mode::HighConscious
                     }
                     _ if dynamic.on => {
                         if threatened || mismatched {

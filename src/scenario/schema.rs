@@ -292,11 +292,15 @@ pub struct ModeSpec {
     /// A high-conscious follower turns its sensor off after seeing no moving obstacle in range
     /// for this long (Alg. 6, lines 11–16), s.
     pub release_s: f32,
+    /// Beyond the paper: a low-conscious follower senses while its path ahead crosses space no
+    /// leader has seen free (hidden behind a nearer obstacle, or never in range). Safer; in wide
+    /// formations most followers then sense.
+    pub sense_unseen_path: bool,
 }
 
 impl Default for ModeSpec {
     fn default() -> Self {
-        Self { timeout_s: 2.0, release_s: 1.0 }
+        Self { timeout_s: 2.0, release_s: 1.0, sense_unseen_path: true }
     }
 }
 

@@ -3,11 +3,13 @@
 //! of the sweep watched for moving obstacles.
 
 mod components;
+mod coverage;
 mod lidar;
 mod systems;
 mod track;
 
 pub use components::{Detection, Detections, Edge, RangingSensor, SensorState};
+pub use coverage::{COVERAGE_CELL_M, Coverage};
 pub use lidar::{Cluster, ScanPoint, cluster_points, scan, watch_scan};
 pub use systems::{RunSeed, SensingPlugin, scan_obstacles};
 pub use track::{Track, TrackScan, TrackerParams, Tracks, WATCH_TRACK_IDS, WatchTracks};

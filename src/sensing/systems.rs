@@ -3,9 +3,9 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{Detection, Detections, RangingSensor, SensorState, TrackerParams, Tracks, WatchTracks, cluster_points, scan, watch_scan};
+use super::{Coverage, Detection, Detections, RangingSensor, SensorState, TrackerParams, Tracks, WatchTracks, cluster_points, scan, watch_scan};
 use crate::agent::AgentId;
-use crate::agent::{MountedOn, Pose};
+use crate::agent::{MountedOn, Pose, Role};
 use crate::geometry::unit;
 use crate::obstacles::ObstacleIndex;
 use crate::rng::{Purpose, stream_at};
@@ -20,7 +20,8 @@ pub fn scan_obstacles(
     index: Res<ObstacleIndex>,
     tracker: Res<TrackerParams>,
     seed: Res<RunSeed>,
-    poses: Query<(&Pose, &AgentId)>,
+    poses: Query<(&Pose, &AgentId, &Role)>,
+    mut coverage: ResMut<Coverage>,
     mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
 ) {
     for (sensor, state, mount, mut detections, mut tracks, mut watch) in &mut sensors {
@@ -32,9 +33,18 @@ pub fn scan_obstacles(
             }
             continue;
         }
-        let Ok((pose, id)) = poses.get(mount.0) else { continue };
+        let Ok((pose, id, role)) = poses.get(mount.0) else { continue };
         let mut rng = stream_at(seed.0, id.0, Purpose::RangeNoise, clock.tick);
         let points = scan(&index, pose.position, pose.heading, sensor, &mut rng);
+        let is_leader = *role == Role::Leader;
+        let mut mark = |arc: &[super::ScanPoint]| {
+            if is_leader {
+                for p in arc.iter().step_by(super::coverage::COVERAGE_RAY_STRIDE) {
+                    coverage.mark_ray(pose.position, pose.heading + p.bearing_rad, p.range_m.unwrap_or(sensor.range_m));
+                }
+            }
+        };
+        mark(&points);
         let clusters = cluster_points(&points, sensor.cluster_gap_m, sensor.range_m);
         let world: Vec<(Vec<Vec2>, bool)> = clusters
             .iter()
@@ -49,6 +59,7 @@ pub fn scan_obstacles(
         // The motion watch: the rest of the sweep, tracked apart; only what moves is reported.
         let mut watched: Vec<(Detection, Vec<Vec2>)> = Vec::new();
         for arc in watch_scan(&index, pose.position, pose.heading, sensor, &mut rng) {
+            mark(&arc);
             for c in cluster_points(&arc, sensor.cluster_gap_m, sensor.range_m) {
                 let pts: Vec<Vec2> =
                     arc[c.rays.clone()].iter().filter_map(|p| p.range_m.map(|r| pose.position + unit(pose.heading + p.bearing_rad) * r)).collect();
@@ -79,6 +90,7 @@ impl SimPlugin for SensingPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<TrackerParams>();
         world.init_resource::<RunSeed>();
+        world.init_resource::<Coverage>();
         stages.add(SimSystems::Sense, scan_obstacles);
     }
 }

@@ -67,6 +67,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     };
     world.insert_resource(SimClock::new(s.ticks_per_second, total_ticks(loaded)));
     world.insert_resource(swarm);
+    world.insert_resource(crate::sensing::Coverage::new(s.arena.width_m, s.arena.height_m));
     world.insert_resource(crate::sensing::RunSeed(seed));
     world.insert_resource(CrossCheckParams {
         enabled: policy == Policy::Adaptive,
@@ -112,7 +113,12 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m });
     world.insert_resource(MapMemory::from(&s.avoidance));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
-    world.insert_resource(ModeParams { policy, timeout_s: f64::from(s.mode.timeout_s), release_s: f64::from(s.mode.release_s) });
+    world.insert_resource(ModeParams {
+        policy,
+        timeout_s: f64::from(s.mode.timeout_s),
+        release_s: f64::from(s.mode.release_s),
+        sense_unseen_path: s.mode.sense_unseen_path,
+    });
     world.insert_resource(RunInfo { scenario: s.name.clone(), seed, policy, arrival_radius_m: s.swarm.arrival_radius_m });
     world.insert_resource(Recorder { every_ticks: s.output.record_every_ticks, ..Default::default() });
 

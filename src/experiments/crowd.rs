@@ -1,5 +1,6 @@
 //! The crowded paper world of `ecoswarm bench` and the criterion benches: the static paper
-//! scenario with very many followers, obstacle 1 in the leader's view from the first tick.
+//! scenario with very many followers, obstacle 1 in the leader's view from the first tick, under
+//! the paper's scheme (`mode.sense_unseen_path` off).
 
 use crate::scenario::{FormationSpec, LoadedScenario};
 
@@ -35,6 +36,10 @@ pub fn crowd_paper_world(loaded: &mut LoadedScenario, label: &str, formation: Fo
     // Every link in range: the bench measures the simulator, not the radio's reach.
     s.radio.range_m = Some(1.0e7);
     s.output.record_every_ticks = 100;
+    // The paper's scheme: followers trust the translated map. With the coverage rule on, a
+    // crowd far wider than the leader's view would mostly sense, and the bench would time
+    // sensing, not the low-conscious path.
+    s.mode.sense_unseen_path = false;
     s.duration_s = (ticks as f64 / f64::from(s.ticks_per_second)).max(1.0) + 1.0;
     Ok(())
 }

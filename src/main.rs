@@ -271,9 +271,8 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
     };
     let json = serde_json::to_vec_pretty(&serde_json::json!({ "cases": cases }));
     let csv = reproduce_csv(&cases);
-    let mut fig9_csv = csv::Writer::from_writer(Vec::new());
-    let fig9_ok = fig9.iter().try_for_each(|r| fig9_csv.serialize(r));
-    let (Ok(mut json), Ok(csv), Ok(()), Ok(fig9_csv)) = (json, csv, fig9_ok, fig9_csv.into_inner()) else {
+    let fig9_csv = ecoswarm::telemetry::csv_bytes(&fig9);
+    let (Ok(mut json), Ok(csv), Ok(fig9_csv)) = (json, csv, fig9_csv) else {
         eprintln!("error: cannot serialise the reproduction");
         return ExitCode::FAILURE;
     };
@@ -296,15 +295,10 @@ fn run_depth(loaded: &LoadedScenario, branching: u32, max_depth: u32, out: &Path
     let bar = cli::progress::bar(u64::from(max_depth), "depth", quiet);
     let rows = ecoswarm::experiments::depth_sweep(loaded, branching, max_depth, |d| bar.set_position(u64::from(d - 1)));
     bar.finish_and_clear();
-    let mut csv_out = csv::Writer::from_writer(Vec::new());
-    for r in &rows {
-        if let Err(e) = csv_out.serialize(r) {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    }
-    let csv_bytes = csv_out.into_inner().unwrap_or_default();
-    let json_bytes = serde_json::to_vec_pretty(&rows).unwrap_or_default();
+    let (Ok(csv_bytes), Ok(json_bytes)) = (ecoswarm::telemetry::csv_bytes(&rows), serde_json::to_vec_pretty(&rows)) else {
+        eprintln!("error: cannot serialise the depth table");
+        return ExitCode::FAILURE;
+    };
     if let Err(e) = ecoswarm::telemetry::write_files(out, &[("depth.csv", &csv_bytes), ("depth.json", &json_bytes)]) {
         eprintln!("error: {}: {e}", out.display());
         return ExitCode::FAILURE;
@@ -345,23 +339,17 @@ fn run_stress(loaded: &LoadedScenario, runs: u32, seed: u64, out: &Path, quiet: 
     let bar = cli::progress::bar(u64::from(runs), "stress", quiet);
     let report = ecoswarm::experiments::stress(loaded, runs, seed, |k| bar.set_position(u64::from(k)));
     bar.finish_and_clear();
-    let mut csv_out = csv::Writer::from_writer(Vec::new());
-    for r in &report.rows {
-        if let Err(e) = csv_out.serialize(r) {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    }
-    let csv_bytes = csv_out.into_inner().unwrap_or_default();
-    let json_bytes = serde_json::to_vec_pretty(&report).unwrap_or_default();
+    let (Ok(csv_bytes), Ok(json_bytes)) = (ecoswarm::telemetry::csv_bytes(&report.rows), serde_json::to_vec_pretty(&report)) else {
+        eprintln!("error: cannot serialise the stress table");
+        return ExitCode::FAILURE;
+    };
     if let Err(e) = ecoswarm::telemetry::write_files(out, &[("stress.csv", &csv_bytes), ("stress.json", &json_bytes)]) {
         eprintln!("error: {}: {e}", out.display());
         return ExitCode::FAILURE;
     }
     // Each field as a scenario file, to fly it again with `ecoswarm run`.
-    for run in 0..runs {
-        let (field, _) = ecoswarm::experiments::random_field(loaded, seed, run);
-        let text = ron::ser::to_string_pretty(&field.scenario, ron::ser::PrettyConfig::default()).unwrap_or_default();
+    for (run, field) in report.fields.iter().enumerate() {
+        let text = ron::ser::to_string_pretty(field, ron::ser::PrettyConfig::default()).unwrap_or_default();
         if let Err(e) = ecoswarm::telemetry::write_files(&out.join("fields"), &[(&format!("field-{run}.ron"), text.as_bytes())]) {
             eprintln!("error: {}: {e}", out.display());
             return ExitCode::FAILURE;

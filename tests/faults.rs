@@ -83,6 +83,9 @@ fn thirty_percent_loss_with_jitter_in_s1_has_no_collisions() {
     loaded.scenario.radio.hop_jitter_s = 0.3;
     let summary = common::run(&loaded, Some(Policy::Adaptive)).summary();
     assert_eq!(summary.collisions, 0, "{summary:?}");
+    // The jitter shows in the age of what followers hear: 0.1 s to 0.4 s, 0.25 s on average.
+    let heard = &summary.latency_by_depth[0];
+    assert!((heard.max_s - 0.4).abs() < 1e-6 && heard.mean_s > 0.2 && heard.mean_s < 0.3, "{heard:?}");
 }
 
 #[test]

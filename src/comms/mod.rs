@@ -255,9 +255,4 @@ impl Airwaves {
     pub fn heard(&self, inbox: &Inbox) -> Option<&LeaderBroadcast> {
         inbox.this_tick.map(|(age, i)| &self.sent_ago(age)[i])
     }
-
-    /// This tick's broadcasts, as sent.
-    pub fn sent_this_tick(&self) -> &[LeaderBroadcast] {
-        self.sent_ago(0)
-    }
 }

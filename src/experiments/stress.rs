@@ -59,6 +59,9 @@ pub struct StressReport {
     /// Fields where always-on had no collision and adaptive had some.
     pub adaptive_worse_on: Vec<u32>,
     pub rows: Vec<StressRow>,
+    /// Each field's scenario, by run.
+    #[serde(skip)]
+    pub fields: Vec<crate::scenario::Scenario>,
 }
 
 pub const POLICIES: [Policy; 3] = [Policy::AlwaysOn, Policy::LeaderTriggered, Policy::Adaptive];
@@ -130,6 +133,7 @@ pub fn random_field(base: &LoadedScenario, seed: u64, run: u32) -> (LoadedScenar
 /// `runs` fields from `seed`, each under every policy.
 pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, mut progress: impl FnMut(u32)) -> StressReport {
     let mut rows = Vec::new();
+    let mut fields = Vec::new();
     for run in 0..runs {
         progress(run);
         let (field, info) = random_field(base, seed, run);
@@ -151,6 +155,7 @@ pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, mut progress: impl Fn
                 reached_destination: s.reached_destination,
             });
         }
+        fields.push(field.scenario);
     }
     let totals = POLICIES
         .iter()
@@ -169,5 +174,5 @@ pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, mut progress: impl Fn
         .collect();
     let collided = |run: u32, policy: Policy| rows.iter().any(|r| r.run == run && r.policy == policy.name() && r.collisions > 0);
     let adaptive_worse_on = (0..runs).filter(|&run| !collided(run, Policy::AlwaysOn) && collided(run, Policy::Adaptive)).collect();
-    StressReport { seed, totals, adaptive_worse_on, rows }
+    StressReport { seed, totals, adaptive_worse_on, rows, fields }
 }

@@ -52,6 +52,12 @@ impl Coverage {
         }
     }
 
+    /// Whether cells are kept at all (an empty grid, `Coverage::default()`, marks nothing: the
+    /// coverage rule is off).
+    pub fn is_kept(&self) -> bool {
+        !self.seen.is_empty()
+    }
+
     /// Whether the cell holding `p` was seen free (outside the arena: no).
     pub fn is_seen(&self, p: Vec2) -> bool {
         self.cell(p).is_some_and(|i| self.seen[i / 64] & (1 << (i % 64)) != 0)

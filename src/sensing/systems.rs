@@ -36,7 +36,7 @@ pub fn scan_obstacles(
         let Ok((pose, id, role)) = poses.get(mount.0) else { continue };
         let mut rng = stream_at(seed.0, id.0, Purpose::RangeNoise, clock.tick);
         let points = scan(&index, pose.position, pose.heading, sensor, &mut rng);
-        let is_leader = *role == Role::Leader;
+        let is_leader = *role == Role::Leader && coverage.is_kept();
         let mut mark = |arc: &[super::ScanPoint]| {
             if is_leader {
                 for p in arc.iter().step_by(super::coverage::COVERAGE_RAY_STRIDE) {

@@ -67,7 +67,12 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     };
     world.insert_resource(SimClock::new(s.ticks_per_second, total_ticks(loaded)));
     world.insert_resource(swarm);
-    world.insert_resource(crate::sensing::Coverage::new(s.arena.width_m, s.arena.height_m));
+    // Seen-free cells are kept only for the rule that reads them.
+    world.insert_resource(if s.mode.sense_unseen_path {
+        crate::sensing::Coverage::new(s.arena.width_m, s.arena.height_m)
+    } else {
+        crate::sensing::Coverage::default()
+    });
     world.insert_resource(crate::sensing::RunSeed(seed));
     world.insert_resource(CrossCheckParams {
         enabled: policy == Policy::Adaptive,

@@ -131,11 +131,7 @@ pub fn read_results(path: &Path) -> Result<BTreeMap<usize, ResultRow>, String> {
 
 /// Writes `rows` (in run order) to `dir/results.csv` atomically.
 pub fn write_results(dir: &Path, rows: &BTreeMap<usize, ResultRow>) -> Result<(), String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for row in rows.values() {
-        w.serialize(row).map_err(|e| e.to_string())?;
-    }
-    let bytes = w.into_inner().map_err(|e| e.to_string())?;
+    let bytes = crate::telemetry::csv_bytes(rows.values()).map_err(|e| e.to_string())?;
     crate::telemetry::write_files(dir, &[("results.csv", &bytes)]).map_err(|e| format!("{}: {e}", dir.display()))
 }
 

@@ -18,11 +18,7 @@ impl RunOutputs {
     pub fn new(summary: &Summary, recorder: &Recorder) -> Result<Self, std::io::Error> {
         let mut summary_json = serde_json::to_vec_pretty(summary).map_err(std::io::Error::other)?;
         summary_json.push(b'\n');
-        let mut csv = csv::Writer::from_writer(Vec::new());
-        for row in &recorder.rows {
-            csv.serialize(row).map_err(std::io::Error::other)?;
-        }
-        let agents_csv = csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
+        let agents_csv = csv_bytes(&recorder.rows)?;
         let mut events_jsonl = Vec::new();
         for e in &recorder.events {
             serde_json::to_writer(&mut events_jsonl, e).map_err(std::io::Error::other)?;
@@ -30,6 +26,15 @@ impl RunOutputs {
         }
         Ok(Self { summary_json, agents_csv, events_jsonl })
     }
+}
+
+/// `rows` as CSV (a header from the first row's field names, then one line per row).
+pub fn csv_bytes<T: serde::Serialize>(rows: impl IntoIterator<Item = T>) -> std::io::Result<Vec<u8>> {
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    for row in rows {
+        csv.serialize(row).map_err(std::io::Error::other)?;
+    }
+    csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))
 }
 
 /// Writes `summary.json`, `agents.csv` and `events.jsonl` into `dir` (created if needed),

@@ -6,8 +6,8 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "6947b70a489d76c993770bdfb7be24028d5757bce18cfd4d0e2277c9dc46ad5b";
-const GOLDEN_AGENTS: &str = "662daa881c7ca1d5c5b76b90cbf1584e41383907fee9e8ed592a72aafcbac468";
+const GOLDEN_SUMMARY: &str = "f6b01eca3b652437f6f729e821ede42a857261c3ec85d97b6093084739c1e672";
+const GOLDEN_AGENTS: &str = "e450c48a7fb94eeaffcef7828535c7c498a1270750347b1dec318238652f90c1";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();

@@ -160,12 +160,12 @@ fn the_stress_table_has_every_field_under_every_policy_and_is_reproducible() {
 
 #[test]
 fn a_follower_senses_where_no_leader_has_seen_and_avoids_the_box_hidden_there() {
-    // Stress field 3 of seed 2: static boxes and discs only, no faults. A box the leader never
-    // sees whole (part of it hidden behind a nearer disc, then out of its cone) lies on agent 3's
-    // path. Trusting the translated map, agent 3 flies into it with its sensor off; sensing where
-    // the leader's sweeps never reached, it sees the box and goes round.
+    // Stress field 34 of seed 3: static boxes and discs only, 30% message loss, no other faults.
+    // Trusting the translated map, a follower meets an obstacle with its sensor off; sensing
+    // where the leader's sweeps never reached, none does. (Field 3 of seed 2 showed this until
+    // the unseen back of an obstacle was cast from the sensor that saw it, not from each follower.)
     let base = common::load_static();
-    let (mut field, info) = ecoswarm::experiments::random_field(&base, 2, 3);
+    let (mut field, info) = ecoswarm::experiments::random_field(&base, 3, 34);
     assert_eq!((info.moving_obstacles, info.burst, info.gps_drift_m_s), (0, false, 0.0), "{info:?}");
     let careful = common::run(&field, Some(Policy::Adaptive)).summary();
     assert_eq!(careful.collisions, 0, "{careful:?}");

@@ -151,11 +151,11 @@ fn group_obstacles(p: Vec2, obstacles: &[ObstacleView], params: &AvoidParams) ->
 /// The path is taken relative to the group's motion over `horizon_s`: for a static group it is
 /// the straight segment of length `speed · horizon_s`; for a moving one it is where the agent
 /// goes as seen from the obstacle, so a heading that would meet it on its way is blocked.
-fn blocks(p: Vec2, heading: f32, speed: f32, horizon_s: f32, group: &Group, params: &AvoidParams) -> Option<f32> {
+fn blocks(p: Vec2, heading: f32, speed: f32, horizon_s: f32, hull: &[Vec2], velocity: Vec2, params: &AvoidParams) -> Option<f32> {
     let half = params.safe_distance_m / 2.0;
-    let now = point_hull_distance(p, &group.hull);
-    let relative = unit(heading) * speed - group.velocity;
-    let along = segment_hull_distance(p, p + relative * horizon_s, &group.hull);
+    let now = point_hull_distance(p, hull);
+    let relative = unit(heading) * speed - velocity;
+    let along = segment_hull_distance(p, p + relative * horizon_s, hull);
     (along < half.min(now) - 1e-3).then_some(along)
 }
 
@@ -189,14 +189,13 @@ pub fn plan_heading(p: Vec2, desired: f32, speed: f32, obstacles: &[ObstacleView
     // Fast path: a heading no single obstacle blocks is clear (a gap narrower than `safe_dist`
     // cannot be flown through without coming within safe_dist / 2 of one side).
     let single_blocks = |o: &ObstacleView| {
-        let g = Group { hull: o.hull.to_vec(), velocity: o.velocity, members: 1 };
-        point_hull_distance(p, o.hull) <= params.detection_range_m && blocks(p, desired, speed, horizon_s, &g, params).is_some()
+        point_hull_distance(p, o.hull) <= params.detection_range_m && blocks(p, desired, speed, horizon_s, o.hull, o.velocity, params).is_some()
     };
     if !obstacles.iter().any(single_blocks) {
         return Plan { heading: desired, decision: Decision::Clear };
     }
     let groups = group_obstacles(p, obstacles, params);
-    let blocked_by = |heading: f32| groups.iter().position(|g| blocks(p, heading, speed, horizon_s, g, params).is_some());
+    let blocked_by = |heading: f32| groups.iter().position(|g| blocks(p, heading, speed, horizon_s, &g.hull, g.velocity, params).is_some());
     let Some(blocker) = blocked_by(desired) else {
         return Plan { heading: desired, decision: Decision::Clear };
     };
@@ -221,7 +220,9 @@ pub fn plan_heading(p: Vec2, desired: f32, speed: f32, obstacles: &[ObstacleView
     };
     let Some(offset) = chosen else {
         // Boxed in: take the candidate whose path stays farthest from what blocks it.
-        let clearance = |c: f32| groups.iter().filter_map(|g| blocks(p, desired + c, speed, horizon_s, g, params)).fold(f32::INFINITY, f32::min);
+        let clearance = |c: f32| {
+            groups.iter().filter_map(|g| blocks(p, desired + c, speed, horizon_s, &g.hull, g.velocity, params)).fold(f32::INFINITY, f32::min)
+        };
         let best = candidates.iter().copied().max_by(|&a, &b| clearance(a).total_cmp(&clearance(b))).unwrap_or(0.0);
         return Plan { heading: wrap_angle(desired + best), decision: Decision::Boxed };
     };

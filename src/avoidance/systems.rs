@@ -119,7 +119,13 @@ pub fn steer_agents(
         };
         let speed = velocity.length();
         let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
-        let plan = if speed > 1e-3 && !map.obstacles.is_empty() {
+        // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2
+        // cannot come within safe_dist / 2 of any path of that reach: Algorithm 7 would find
+        // the desired heading clear, so it is not run (most of a large swarm, most ticks).
+        let out_of_reach = |o: &crate::frames::MappedObstacle| {
+            o.velocity.is_none() && crate::geometry::point_bounds_distance(believed, &o.hull) > reach + 0.5 * swarm.safe_distance
+        };
+        let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
             // A moving obstacle is dead-reckoned from its last observation to now; static ones
             // are used where they are.
             let moved: Vec<Vec<glam::Vec2>> = map

@@ -160,15 +160,8 @@ pub struct LeaderBroadcast {
     pub formation_heading: f32,
     /// Leader's ground velocity, m/s.
     pub velocity: Vec2,
-    /// Leader-frame detections of this tick's scan.
-    pub detections: Vec<Detection>,
-    /// Each detection's (right, nearest, left) edge in the world, m: `p_E = p_L + D·(cos(ψ_L+θ),
-    /// sin(ψ_L+θ))`, the first half of every receiver's translation, worked out once per message
-    /// (it is the same for every receiver).
-    pub world: Vec<[Vec2; 3]>,
-    /// When the root leader's scan behind these detections was taken, s: a relay passes it on,
-    /// so `t − origin_s` is a message's end-to-end latency.
-    pub origin_s: f64,
+    /// The scan it reports: the leader's own, or the one a relay heard, passed on unchanged.
+    pub report: std::sync::Arc<ScanReport>,
     /// Payload size, bytes.
     pub bytes: u32,
 }
@@ -181,22 +174,49 @@ impl LeaderBroadcast {
     }
 }
 
+/// One scan of a root leader as the broadcasts report it. Shared (`Arc`) by the leader's message
+/// and every relay that passes it on unchanged, so a million receivers read one copy.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ScanReport {
+    /// The root leader's detections (edges in its frame at the scan; flags and track ids). A relay
+    /// re-expresses the edges in its own frame on the air, which changes none of `world`.
+    pub detections: Vec<Detection>,
+    /// Each detection's (right, nearest, left) edge in the world, m: `p_E = p_L + D·(cos(ψ_L+θ),
+    /// sin(ψ_L+θ))`, the first half of every receiver's translation, worked out once per scan.
+    pub world: Vec<[Vec2; 3]>,
+    /// Where the scanning sensor was, m: an obstacle's unseen back lies behind its edges from here.
+    pub seen_from: Vec2,
+    /// When the root leader took the scan, s: `t − origin_s` is a message's end-to-end latency.
+    pub origin_s: f64,
+}
+
+impl ScanReport {
+    /// Whether any reported obstacle was found moving.
+    pub fn any_moving(&self) -> bool {
+        self.detections.iter().any(|d| d.moving)
+    }
+
+    /// The same scan as relayed by an agent whose position estimate is off by `error`: it
+    /// translated into its believed frame and re-broadcasts from where it truly is, so every
+    /// world point moves by `−error`.
+    pub fn relayed_with_error(&self, error: Vec2) -> Self {
+        Self { world: self.world.iter().map(|w| w.map(|p| p - error)).collect(), ..self.clone() }
+    }
+}
+
 /// On a sub-leader: the world points of the detections it relayed lately, by the time of the
 /// root leader's scan behind them, so it can check its followers' replies against what they
 /// heard. Written by `broadcast_leader_state`; read by `cross_check_replies`.
 #[derive(Component, Debug, Clone, Default)]
 pub struct RelayedRecently {
-    /// (origin_s, what was relayed from that scan), oldest first.
-    pub entries: std::collections::VecDeque<(f64, Vec<RelayedPoints>)>,
+    /// What was relayed, oldest first.
+    pub entries: std::collections::VecDeque<std::sync::Arc<ScanReport>>,
 }
-
-/// A relayed detection's track and its right, nearest and left edges in the world, m.
-pub type RelayedPoints = (u32, [Vec2; 3]);
 
 impl RelayedRecently {
     /// What was relayed from the scan taken at `origin_s`.
-    pub fn from_scan_at(&self, origin_s: f64) -> Option<&[RelayedPoints]> {
-        self.entries.iter().rev().find(|(t, _)| *t == origin_s).map(|(_, list)| list.as_slice())
+    pub fn from_scan_at(&self, origin_s: f64) -> Option<&ScanReport> {
+        self.entries.iter().rev().find(|r| r.origin_s == origin_s).map(|r| &**r)
     }
 }
 

@@ -2,13 +2,14 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Radio, RadioLedger, RelayedRecently};
+use std::sync::Arc;
+
+use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Radio, RadioLedger, RelayedRecently, ScanReport};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
-use crate::frames::{LeaderEstimate, TranslatedDetection, TranslatedDetections, edge_to_world};
+use crate::frames::{LeaderEstimate, TranslatedDetections, edge_to_world};
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::sensing::Detection;
 use crate::sensing::Detections;
 use crate::time::SimClock;
 
@@ -22,23 +23,35 @@ pub fn broadcast_leader_state(
     channel: Res<Channel>,
     mut air: ResMut<Airwaves>,
     mut broadcasters: Query<
-        (Entity, &AgentId, &Role, &Pose, &Velocity, &Devices, Option<&TranslatedDetections>, Option<&LeaderEstimate>, Option<&mut RelayedRecently>),
+        (
+            Entity,
+            &AgentId,
+            &Role,
+            &Pose,
+            &Velocity,
+            &Devices,
+            &crate::faults::Health,
+            Option<&TranslatedDetections>,
+            Option<&LeaderEstimate>,
+            Option<&mut RelayedRecently>,
+        ),
         With<Broadcaster>,
     >,
     detections: Query<&Detections>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
     let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
-    for (entity, id, role, pose, vel, devices, translated, heard, recent) in &mut broadcasters {
+    for (entity, id, role, pose, vel, devices, health, translated, heard, recent) in &mut broadcasters {
         if channel.is_silent(*id, clock.t_s) {
             continue;
         }
-        let (list, origin_s): (Vec<Detection>, f64) = match (role, translated) {
-            (Role::Leader, _) => {
-                (detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)).map(|d| d.list.clone()).unwrap_or_default(), clock.t_s)
+        let report = match (role, translated) {
+            (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)), pose, clock.t_s)),
+            (Role::Follower, Some(t)) if t.tick.is_some_and(|k| k + 1 == clock.tick) && t.heard.is_some() => {
+                let heard = t.heard.clone().unwrap_or_default();
+                if health.position_error == glam::Vec2::ZERO { heard } else { Arc::new(heard.relayed_with_error(health.position_error)) }
             }
-            (Role::Follower, Some(t)) if t.tick.is_some_and(|k| k + 1 == clock.tick) => (t.list.iter().map(relayed).collect(), t.origin_s),
-            (Role::Follower, _) => (Vec::new(), clock.t_s),
+            (Role::Follower, _) => Arc::new(ScanReport { origin_s: clock.t_s, seen_from: pose.position, ..Default::default() }),
         };
         let b = LeaderBroadcast {
             from: *id,
@@ -50,15 +63,13 @@ pub fn broadcast_leader_state(
                 _ => pose.heading,
             },
             velocity: vel.0,
-            bytes: LeaderBroadcast::payload_bytes(list.len()),
-            world: list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(pose.position, pose.heading, e))).collect(),
-            detections: list,
-            origin_s,
+            bytes: LeaderBroadcast::payload_bytes(report.detections.len()),
+            report,
         };
         if let Some(mut recent) = recent
-            && !b.detections.is_empty()
+            && !b.report.detections.is_empty()
         {
-            recent.entries.push_back((origin_s, b.detections.iter().zip(&b.world).map(|(d, w)| (d.track, *w)).collect()));
+            recent.entries.push_back(b.report.clone());
             while recent.entries.len() > air.latency_ticks as usize + 3 {
                 recent.entries.pop_front();
             }
@@ -73,17 +84,14 @@ pub fn broadcast_leader_state(
     air.send(sent.into_iter().map(|(b, _)| b).collect());
 }
 
-/// A translated detection as a relay sends it on: the same edges, now in the relay's frame.
-fn relayed(t: &TranslatedDetection) -> Detection {
-    Detection {
-        right: t.right,
-        left: t.left,
-        nearest: t.nearest,
-        points: 0,
-        right_clipped: t.right_clipped,
-        left_clipped: t.left_clipped,
-        track: t.track,
-        moving: t.moving,
+/// A leader's report of its own scan this tick (empty when it did not scan).
+fn own_scan(scan: Option<&Detections>, pose: &Pose, t_s: f64) -> ScanReport {
+    let detections = scan.map(|d| d.list.clone()).unwrap_or_default();
+    ScanReport {
+        world: detections.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(pose.position, pose.heading, e))).collect(),
+        detections,
+        seen_from: pose.position,
+        origin_s: t_s,
     }
 }
 

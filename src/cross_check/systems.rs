@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 
 use super::{CrossCheckParams, Dynamic, DynamicDeclared, DynamicReason, ReplyOutbox, SetDynamic, TranslationReply};
 use crate::agent::{AgentId, Devices, Pose, Role};
-use crate::comms::{Channel, Radio, RadioLedger, RelayedPoints, RelayedRecently};
+use crate::comms::{Channel, Radio, RadioLedger, RelayedRecently, ScanReport};
 use crate::formation::FormationSlot;
 use crate::frames::{TranslatedDetections, edge_to_world};
 use crate::geometry::wrap_angle;
@@ -76,10 +76,10 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
 /// relay. Both describe the same scan, so `Δ ≈ 0` whatever the obstacle does and whatever the
 /// latency; a follower whose own position or heading is wrong gives `Δ` from its error. Motion
 /// reaches deeper links as the relayed `moving` flag (Set-Dynamic on every hearer).
-pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &[RelayedPoints]) -> Option<(f32, f32)> {
+pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanReport) -> Option<(f32, f32)> {
     let mut worst: Option<(f32, f32)> = None;
     for item in &reply.items {
-        let Some((_, world)) = sent.iter().find(|(track, _)| *track == item.track) else { continue };
+        let Some(world) = sent.detections.iter().position(|d| d.track == item.track).map(|i| &sent.world[i]) else { continue };
         for (theirs, ours) in [item.right, item.nearest, item.left].into_iter().zip(world) {
             let rebuilt = edge_to_world(reply.ranged_position, reply.heading, theirs);
             let dc = rebuilt.distance(*ours);
@@ -287,8 +287,11 @@ mod tests {
         // The relay at (-10, 0) sent the wall's points; its follower at (-20, -20) translated them.
         let (_, scan, _) = leader_view();
         let relay = Pose { position: Vec2::new(-10.0, 0.0), heading: 0.0 };
-        let sent: Vec<(u32, [Vec2; 3])> =
-            scan.list.iter().map(|d| (d.track, [d.right, d.nearest, d.left].map(|e| edge_to_world(Vec2::ZERO, 0.0, e)))).collect();
+        let sent = ScanReport {
+            world: scan.list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(Vec2::ZERO, 0.0, e))).collect(),
+            detections: scan.list.clone(),
+            ..Default::default()
+        };
         let truth = Vec2::new(-20.0, -20.0);
         let honest = reply_from(Pose { position: truth, heading: 0.2 }, truth, &scan);
         let (dc, da) = relay_reply_deltas(&honest, &relay, &sent).unwrap();

@@ -6,6 +6,9 @@
 //! is one entry per track, replaced by each observation and carrying its velocity, so it never
 //! smears along its path.
 
+use std::ops::{Deref, DerefMut};
+use std::sync::Arc;
+
 use glam::Vec2;
 
 use crate::geometry::{convex_hull, hulls_within, point_hull_distance};
@@ -40,12 +43,46 @@ pub struct MappedObstacle {
 }
 
 /// Everything an agent believes about obstacles. Written in the Translate stage only.
+///
+/// A copy-on-write handle: agents that believed the same and heard the same share one copy
+/// (a million followers of one leader hold a handful), and writing through it copies a shared
+/// map first, so no agent ever changes another's.
 #[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
-pub struct ObstacleMap {
+pub struct ObstacleMap(Arc<MapState>);
+
+/// The obstacles of one [`ObstacleMap`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MapState {
     pub obstacles: Vec<MappedObstacle>,
 }
 
+impl Deref for ObstacleMap {
+    type Target = MapState;
+    fn deref(&self) -> &MapState {
+        &self.0
+    }
+}
+
+impl DerefMut for ObstacleMap {
+    /// Copies the map first if another agent shares it.
+    fn deref_mut(&mut self) -> &mut MapState {
+        Arc::make_mut(&mut self.0)
+    }
+}
+
 impl ObstacleMap {
+    /// Whether `self` and `other` are one shared copy.
+    pub fn shares(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+
+    /// Whether forgetting before these times would drop anything.
+    pub fn has_stale(&self, static_before_s: f64, moving_before_s: f64) -> bool {
+        self.obstacles.iter().any(|o| o.last_seen_s < if o.velocity.is_some() { moving_before_s } else { static_before_s })
+    }
+}
+
+impl MapState {
     /// Adds the world points of one static detection: merged with every static mapped obstacle
     /// within `ASSOCIATION_M`, or added as a new one.
     pub fn observe(&mut self, points: &[Vec2], t_s: f64, track: Option<TrackKey>) {

@@ -2,6 +2,9 @@
 //! previous translational readings (Algorithm 6, line 3; paper Eq. 1–3 generalised to 2D as the
 //! difference of two translated positions one baseline apart).
 
+use std::ops::{Deref, DerefMut};
+use std::sync::Arc;
+
 use glam::Vec2;
 
 /// Translated readings this far apart are differenced, s.
@@ -26,9 +29,41 @@ pub struct MotionTrack {
 }
 
 /// All obstacles a follower follows. Written by `translate_detections` (Translate).
+///
+/// Copy-on-write like [`crate::frames::ObstacleMap`]: followers that heard the same share one copy.
 #[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
-pub struct ObstacleMotion {
+pub struct ObstacleMotion(Arc<MotionState>);
+
+/// The tracks of one [`ObstacleMotion`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MotionState {
     pub tracks: Vec<MotionTrack>,
+}
+
+impl Deref for ObstacleMotion {
+    type Target = MotionState;
+    fn deref(&self) -> &MotionState {
+        &self.0
+    }
+}
+
+impl DerefMut for ObstacleMotion {
+    /// Copies the tracks first if another follower shares them.
+    fn deref_mut(&mut self) -> &mut MotionState {
+        Arc::make_mut(&mut self.0)
+    }
+}
+
+impl ObstacleMotion {
+    /// Whether `self` and `other` are one shared copy.
+    pub fn shares(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+
+    /// Whether [`MotionState::forget_stale`] at `t_s` would drop anything.
+    pub fn has_stale(&self, t_s: f64) -> bool {
+        self.tracks.iter().any(|m| t_s - m.last_s > MOTION_FORGET_S)
+    }
 }
 
 impl MotionTrack {
@@ -38,7 +73,7 @@ impl MotionTrack {
     }
 }
 
-impl ObstacleMotion {
+impl MotionState {
     /// Records one translated reading of `track`.
     pub fn record(&mut self, track: u32, position: Vec2, radius: f32, moving: bool, t_s: f64) {
         match self.tracks.iter_mut().find(|m| m.track == track) {

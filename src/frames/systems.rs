@@ -1,11 +1,13 @@
 //! The Translate stage.
 
+use std::sync::Arc;
+
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use super::{AgentFrame, ObstacleMap, ObstacleMotion, TrackKey, TranslatedDetection, edge_to_world};
 use crate::agent::{Devices, Pose};
-use crate::comms::{Airwaves, Inbox};
+use crate::comms::{Airwaves, Inbox, ScanReport};
 use crate::formation::FormationSlot;
 use crate::geometry::rotate;
 use crate::scenario::AvoidanceSpec;
@@ -43,6 +45,8 @@ pub struct TranslatedDetections {
     pub any_moving: bool,
     /// When the root leader's scan behind them was taken, s.
     pub origin_s: f64,
+    /// The report heard, shared with the broadcast (a relay passes it on).
+    pub heard: Option<Arc<ScanReport>>,
 }
 
 /// Static obstacles farther than this (nearest edge) are mapped at a lower rate, m.
@@ -69,7 +73,7 @@ impl From<&AvoidanceSpec> for MapMemory {
 
 impl MapMemory {
     /// Maps one detection, given as the world points of its (right, nearest, left) edges as seen
-    /// from `viewer`, at time `t_s`: a moving one (with its velocity) replaces its track's entry,
+    /// from `viewer` (the sensor that saw them), at time `t_s`: a moving one (with its velocity) replaces its track's entry,
     /// a static one extends the map.
     ///
     /// A static obstacle already mapped and farther than `FAR_M` is refreshed at most once per
@@ -78,8 +82,7 @@ impl MapMemory {
     pub fn map_detection(&self, map: &mut ObstacleMap, viewer: Vec2, points: [Vec2; 3], t_s: f64, track: TrackKey, velocity: Option<Vec2>) {
         if velocity.is_none()
             && points[1].distance(viewer) > FAR_M
-            && let Some(o) = map.obstacles.iter_mut().find(|o| o.velocity.is_none() && o.track == Some(track))
-            && t_s - o.last_seen_s < FAR_REFRESH_S
+            && map.obstacles.iter().any(|o| o.velocity.is_none() && o.track == Some(track) && t_s - o.last_seen_s < FAR_REFRESH_S)
         {
             return;
         }
@@ -97,6 +100,79 @@ impl MapMemory {
 pub fn shadowed_points(viewer: Vec2, [right, nearest, left]: [Vec2; 3], shadow_depth_m: f32) -> [Vec2; 5] {
     let deeper = |p: Vec2| p + (p - viewer).normalize_or_zero() * shadow_depth_m;
     [right, nearest, left, deeper(right), deeper(left)]
+}
+
+/// What a follower believes about obstacles after this tick: a pure function of what it
+/// believed, the report it heard (if any), whether it maps it (its own sensor is off) and the
+/// time — so followers that believed the same and heard the same reach the same belief, and
+/// [`BeliefMemo`] lets them share it.
+fn advance_belief(
+    memory: &MapMemory,
+    belief: (&ObstacleMap, &ObstacleMotion),
+    report: Option<&ScanReport>,
+    mapping: bool,
+    t_s: f64,
+) -> (ObstacleMap, ObstacleMotion) {
+    let (mut map, mut motion) = (belief.0.clone(), belief.1.clone());
+    if motion.has_stale(t_s) {
+        motion.forget_stale(t_s);
+    }
+    for (d, &[right, nearest, left]) in report.iter().flat_map(|r| r.detections.iter().zip(&r.world)) {
+        motion.record(d.track, (right + left) * 0.5, right.distance(left) * 0.5, d.moving, t_s);
+        if mapping {
+            let velocity = d.moving.then(|| motion.moving_velocity(d.track).unwrap_or(Vec2::ZERO));
+            let seen_from = report.map_or(Vec2::ZERO, |r| r.seen_from);
+            memory.map_detection(&mut map, seen_from, [right, nearest, left], t_s, TrackKey::Leader(d.track), velocity);
+        }
+    }
+    (map, motion)
+}
+
+/// The beliefs worked out lately in one batch of followers, by what they came from: a follower
+/// whose belief and input match an entry takes its result (shared, not copied). Siblings sit
+/// next to each other in a batch, so a few entries serve a whole tree.
+#[derive(Default)]
+pub struct BeliefMemo {
+    entries: Vec<MemoEntry>,
+    next: usize,
+}
+
+struct MemoEntry {
+    from: (ObstacleMap, ObstacleMotion),
+    /// The report's address: reports live in `Airwaves` for the whole system run.
+    report: usize,
+    mapping: bool,
+    to: (ObstacleMap, ObstacleMotion),
+}
+
+/// Entries a memo keeps.
+const MEMO_ENTRIES: usize = 8;
+
+impl BeliefMemo {
+    /// [`advance_belief`], or the result of a follower that came from the same.
+    fn advance(
+        &mut self,
+        memory: &MapMemory,
+        belief: (&ObstacleMap, &ObstacleMotion),
+        report: Option<&ScanReport>,
+        mapping: bool,
+        t_s: f64,
+    ) -> (ObstacleMap, ObstacleMotion) {
+        let address = report.map_or(0, |r| std::ptr::from_ref(r) as usize);
+        let same = |e: &&MemoEntry| e.report == address && e.mapping == mapping && e.from.0.shares(&belief.0) && e.from.1.shares(&belief.1);
+        if let Some(e) = self.entries.iter().find(same) {
+            return e.to.clone();
+        }
+        let to = advance_belief(memory, belief, report, mapping, t_s);
+        let entry = MemoEntry { from: (belief.0.clone(), belief.1.clone()), report: address, mapping, to: to.clone() };
+        if self.entries.len() < MEMO_ENTRIES {
+            self.entries.push(entry);
+        } else {
+            self.entries[self.next] = entry;
+            self.next = (self.next + 1) % MEMO_ENTRIES;
+        }
+        to
+    }
 }
 
 /// Followers that heard their leader translate its detections into their own frame, move
@@ -121,37 +197,39 @@ pub fn translate_detections(
         &mut ObstacleMap,
     )>,
 ) {
-    // Each follower writes only its own components: the result is the same on any number of threads.
-    followers.par_iter_mut().for_each(|(pose, health, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map)| {
-        motion.forget_stale(clock.t_s);
-        let Some(b) = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i)) else {
-            return;
-        };
-        *leader = LeaderEstimate {
-            position: b.position,
-            heading: b.heading,
-            formation_heading: b.formation_heading,
-            velocity: b.velocity,
-            heard_s: Some(clock.t_s),
-        };
-        reference.position = b.position + rotate(slot.offset, b.formation_heading);
-        translated.tick = Some(clock.tick);
-        translated.any_moving = b.detections.iter().any(|d| d.moving);
-        translated.origin_s = b.origin_s;
-        translated.list.clear();
-        // Into the frame the follower believes it has (off by its own position error).
-        let believed = pose.position + health.position_error;
-        let frame = AgentFrame::new(believed, pose.heading);
-        translated.list.extend(b.detections.iter().zip(&b.world).map(|(d, w)| frame.translate(d, w)));
-        let sensing_itself = sensors.get(devices.sensor).is_ok_and(|s| s.on);
-        for (d, &[right, nearest, left]) in b.detections.iter().zip(&b.world) {
-            motion.record(d.track, (right + left) * 0.5, right.distance(left) * 0.5, d.moving, clock.t_s);
-            if !sensing_itself {
-                let velocity = d.moving.then(|| motion.moving_velocity(d.track).unwrap_or(Vec2::ZERO));
-                memory.map_detection(&mut map, believed, [right, nearest, left], clock.t_s, TrackKey::Leader(d.track), velocity);
-            }
-        }
-    });
+    // Each follower writes only its own components, and a belief is a pure function of what it
+    // came from: the result is the same on any number of threads and batches.
+    followers.par_iter_mut().for_each_init(
+        BeliefMemo::default,
+        |memo, (pose, health, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map)| {
+            let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
+            let Some(b) = heard else {
+                if motion.has_stale(clock.t_s) {
+                    motion.forget_stale(clock.t_s);
+                }
+                return;
+            };
+            *leader = LeaderEstimate {
+                position: b.position,
+                heading: b.heading,
+                formation_heading: b.formation_heading,
+                velocity: b.velocity,
+                heard_s: Some(clock.t_s),
+            };
+            reference.position = b.position + rotate(slot.offset, b.formation_heading);
+            let report = &*b.report;
+            translated.tick = Some(clock.tick);
+            translated.any_moving = report.any_moving();
+            translated.origin_s = report.origin_s;
+            translated.heard = Some(b.report.clone());
+            translated.list.clear();
+            // Into the frame the follower believes it has (off by its own position error).
+            let frame = AgentFrame::new(pose.position + health.position_error, pose.heading);
+            translated.list.extend(report.detections.iter().zip(&report.world).map(|(d, w)| frame.translate(d, w)));
+            let mapping = !sensors.get(devices.sensor).is_ok_and(|s| s.on);
+            (*map, *motion) = memo.advance(&memory, (&map, &motion), Some(report), mapping, clock.t_s);
+        },
+    );
 }
 
 /// Agents whose sensor is on map their own fresh detections, with their own tracker's motion.
@@ -177,9 +255,21 @@ pub fn map_own_detections(
 /// Forgets static obstacles not observed for `memory_s` and moving ones for `moving_memory_s`.
 pub fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut maps: Query<&mut ObstacleMap>) {
     let (static_cutoff, moving_cutoff) = (clock.t_s - memory.memory_s, clock.t_s - memory.moving_memory_s);
+    // Maps shared before are shared after: the last few results are kept by what they came from.
+    let mut done: Vec<(ObstacleMap, ObstacleMap)> = Vec::new();
     for mut map in &mut maps {
-        if map.obstacles.iter().any(|o| o.last_seen_s < if o.velocity.is_some() { moving_cutoff } else { static_cutoff }) {
-            map.forget_before(static_cutoff, moving_cutoff);
+        if !map.has_stale(static_cutoff, moving_cutoff) {
+            continue;
+        }
+        if let Some((_, to)) = done.iter().find(|(from, _)| from.shares(&map)) {
+            *map = to.clone();
+            continue;
+        }
+        let from = map.clone();
+        map.forget_before(static_cutoff, moving_cutoff);
+        done.push((from, map.clone()));
+        if done.len() > MEMO_ENTRIES {
+            done.remove(0);
         }
     }
 }

@@ -147,12 +147,14 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             }
         }
     };
+    // Every agent starts from one shared empty map (copy-on-write: see `ObstacleMap`).
+    let (empty_map, empty_motion) = (ObstacleMap::default(), ObstacleMotion::default());
     let common = |id: u32, position: Vec2, power: PowerProfile| {
         (
             AgentId(id),
             Pose { position, heading },
             Velocity::default(),
-            ObstacleMap::default(),
+            empty_map.clone(),
             Steering { heading, speed: 0.0 },
             AvoidanceState::default(),
             (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default(), Health::default()),
@@ -201,7 +203,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
                 LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
                 Reference { position },
                 TranslatedDetections::default(),
-                ObstacleMotion::default(),
+                empty_motion.clone(),
                 Dynamic::default(),
                 ReplyOutbox::default(),
                 AdaptState::default(),

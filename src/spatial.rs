@@ -10,7 +10,7 @@ pub const SEPARATION_CELL_M: f32 = 10.0;
 
 /// Calls `f(id_a, id_b, distance)` for every pair of agents closer than `SEPARATION_CELL_M`
 /// (every pair at all in swarms of up to `SMALL_SWARM`), each pair once, in an order fixed by
-/// positions and ids.
+/// positions and the order of `agents`.
 pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f32)) {
     if agents.len() <= SMALL_SWARM {
         for i in 0..agents.len() {
@@ -20,6 +20,62 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f3
         }
         return;
     }
+    let cell_of = |p: Vec2| ((p.x / SEPARATION_CELL_M).floor() as i32, (p.y / SEPARATION_CELL_M).floor() as i32);
+    let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| cell_of(p)).collect();
+    let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+    let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+    let (w, h) = (i64::from(hi.0) - i64::from(lo.0) + 1, i64::from(hi.1) - i64::from(lo.1) + 1);
+    if w * h > 8 * agents.len() as i64 + 4096 {
+        return sorted_cells(agents, &mut f);
+    }
+    // Dense grid: cell (x, y) is number x·h + y, so (x, y + 1) is the next number and
+    // (x + 1, y + dy) is h + dy further. A counting sort puts agents in cell order (input
+    // order within a cell) in linear time.
+    let (w, h) = (w as usize, h as usize);
+    let number = |c: (i32, i32)| (c.0 - lo.0) as usize * h + (c.1 - lo.1) as usize;
+    let mut start = vec![0u32; w * h + 1];
+    for &c in &cells {
+        start[number(c) + 1] += 1;
+    }
+    for k in 1..start.len() {
+        start[k] += start[k - 1];
+    }
+    let mut filled = start.clone();
+    let mut order = vec![0u32; agents.len()];
+    for (i, &c) in cells.iter().enumerate() {
+        let n = number(c);
+        order[filled[n] as usize] = i as u32;
+        filled[n] += 1;
+    }
+    let members = |n: usize| &order[start[n] as usize..start[n + 1] as usize];
+    for n in 0..w * h {
+        let here = members(n);
+        if here.is_empty() {
+            continue;
+        }
+        let (x, y) = (n / h, n % h);
+        let up = (y + 1 < h).then(|| members(n + 1));
+        let right = |dy: isize| {
+            let y2 = y as isize + dy;
+            (x + 1 < w && y2 >= 0 && (y2 as usize) < h).then(|| members((x + 1) * h + y2 as usize))
+        };
+        let neighbours = [up, right(-1), right(0), right(1)];
+        for (k, &i) in here.iter().enumerate() {
+            let (id, p) = agents[i as usize];
+            for &j in &here[k + 1..] {
+                let (other, q) = agents[j as usize];
+                f(id, other, p.distance(q));
+            }
+            for &j in neighbours.iter().flatten().flat_map(|m| m.iter()) {
+                let (other, q) = agents[j as usize];
+                f(id, other, p.distance(q));
+            }
+        }
+    }
+}
+
+/// The sweep over sorted cells, for agents spread too thinly for a dense grid.
+fn sorted_cells(agents: &[(u32, Vec2)], f: &mut impl FnMut(u32, u32, f32)) {
     let cell_of = |p: Vec2| ((p.x / SEPARATION_CELL_M).floor() as i32, (p.y / SEPARATION_CELL_M).floor() as i32);
     let mut cells: Vec<((i32, i32), u32, Vec2)> = agents.iter().map(|&(id, p)| (cell_of(p), id, p)).collect();
     cells.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -68,12 +124,9 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    #[test]
-    fn the_grid_finds_exactly_the_pairs_brute_force_finds() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let agents: Vec<(u32, Vec2)> = (0..800).map(|i| (i, Vec2::new(rng.random_range(-60.0..60.0), rng.random_range(-40.0..40.0)))).collect();
+    fn pairs_found(agents: &[(u32, Vec2)]) -> (Vec<(u32, u32)>, Vec<(u32, u32)>) {
         let mut fast = Vec::new();
-        for_each_near_pair(&agents, |a, b, d| {
+        for_each_near_pair(agents, |a, b, d| {
             if d < SEPARATION_CELL_M {
                 fast.push((a.min(b), a.max(b)));
             }
@@ -82,12 +135,32 @@ mod tests {
         for i in 0..agents.len() {
             for j in i + 1..agents.len() {
                 if agents[i].1.distance(agents[j].1) < SEPARATION_CELL_M {
-                    slow.push((agents[i].0, agents[j].0));
+                    slow.push((agents[i].0.min(agents[j].0), agents[i].0.max(agents[j].0)));
                 }
             }
         }
         fast.sort_unstable();
         slow.sort_unstable();
+        (fast, slow)
+    }
+
+    #[test]
+    fn the_grid_finds_exactly_the_pairs_brute_force_finds() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let agents: Vec<(u32, Vec2)> = (0..800).map(|i| (i, Vec2::new(rng.random_range(-60.0..60.0), rng.random_range(-40.0..40.0)))).collect();
+        let (fast, slow) = pairs_found(&agents);
+        assert!(slow.len() > 100, "the test needs close pairs");
+        assert_eq!(fast, slow);
+    }
+
+    #[test]
+    fn agents_spread_too_thinly_for_a_dense_grid_are_swept_in_sorted_cells() {
+        // Two crowds 1,000 km apart: the bounding box holds far more cells than 8 per agent.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let agents: Vec<(u32, Vec2)> = (0..400)
+            .map(|i| (399 - i, Vec2::new(rng.random_range(-30.0..30.0) + if i % 2 == 0 { 1.0e6 } else { 0.0 }, rng.random_range(-30.0..30.0))))
+            .collect();
+        let (fast, slow) = pairs_found(&agents);
         assert!(slow.len() > 100, "the test needs close pairs");
         assert_eq!(fast, slow);
     }

@@ -4,7 +4,7 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use ecoswarm::agent::{AgentId, Devices, Pose};
-use ecoswarm::frames::{TranslatedDetections, edge_to_world};
+use ecoswarm::frames::{AgentFrame, TranslatedDetections, edge_to_world};
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::{FormationSpec, Waypoint};
 use ecoswarm::sensing::Detections;
@@ -47,7 +47,7 @@ fn relayed_coordinates_at_depth_3_equal_the_leaders_own() {
         for (t, d) in translated.list.iter().zip(&leader_scan.list) {
             assert_eq!(t.track, d.track);
             for (theirs, ours) in [(t.right, d.right), (t.left, d.left), (t.nearest, d.nearest)] {
-                let relayed = edge_to_world(pose.position, pose.heading, theirs);
+                let relayed = AgentFrame::new(pose.position, pose.heading).world(theirs);
                 let direct = edge_to_world(leader_pose.position, leader_pose.heading, ours);
                 assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
             }
@@ -111,7 +111,7 @@ fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leader
         assert_eq!(translated.list.len(), scan.list.len(), "agent {id}");
         assert!((now - translated.origin_s - 0.7).abs() < 1e-6, "agent {id}: data from {} s", translated.origin_s);
         for (t, d) in translated.list.iter().zip(&scan.list) {
-            let relayed = edge_to_world(pose.position, pose.heading, t.left);
+            let relayed = AgentFrame::new(pose.position, pose.heading).world(t.left);
             let direct = edge_to_world(leader_pose.position, leader_pose.heading, d.left);
             assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
         }

@@ -6,7 +6,7 @@ use super::{CrossCheckParams, Dynamic, DynamicDeclared, DynamicReason, ReplyOutb
 use crate::agent::{AgentId, Devices, Pose, Role};
 use crate::comms::{Channel, Radio, RadioLedger, RelayedRecently, ScanReport};
 use crate::formation::FormationSlot;
-use crate::frames::{TranslatedDetections, edge_to_world};
+use crate::frames::{AgentFrame, TranslatedDetections};
 use crate::geometry::wrap_angle;
 use crate::rng::Purpose;
 use crate::schedule::{SimPlugin, SimSystems};
@@ -43,6 +43,7 @@ fn extended_polyline_distance(p: glam::Vec2, line: &[glam::Vec2]) -> f32 {
 /// out of the check: a static edge seen a tick ago still lies on the surface.
 pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, tracks: &Tracks) -> Option<(f32, f32)> {
     let mut worst: Option<(f32, f32)> = None;
+    let frame = AgentFrame::new(reply.ranged_position, reply.heading);
     for item in &reply.items {
         let Some(now) = scan.list.iter().find(|d| d.track == item.track) else { continue };
         let Some(track) = tracks.list.iter().find(|t| t.id == item.track) else { continue };
@@ -57,7 +58,7 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
             if clipped {
                 continue;
             }
-            let rebuilt = edge_to_world(reply.ranged_position, reply.heading, theirs);
+            let rebuilt = frame.world(theirs);
             let bearing = wrap_angle((rebuilt - leader.position).to_angle() - leader.heading);
             let da = (now.right.bearing_rad - bearing).max(bearing - now.left.bearing_rad).max(0.0);
             // Outside the current extent the surface is not sampled: only the bearing compares.
@@ -77,17 +78,27 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
 /// latency; a follower whose own position or heading is wrong gives `Δ` from its error. Motion
 /// reaches deeper links as the relayed `moving` flag (Set-Dynamic on every hearer).
 pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanReport) -> Option<(f32, f32)> {
-    let mut worst: Option<(f32, f32)> = None;
+    let frame = AgentFrame::new(reply.ranged_position, reply.heading);
+    let mut worst_c: Option<f32> = None;
+    // The angle between two directions `a`, `b` from the relay is atan2(|a × b|, a · b); while
+    // a · b > 0 it grows with |a × b| / (a · b), so the largest is found without an arctangent
+    // per edge and only the worst is turned into an angle.
+    let (mut worst_ratio, mut worst_obtuse) = (0.0f32, 0.0f32);
     for item in &reply.items {
         let Some(world) = sent.detections.iter().position(|d| d.track == item.track).map(|i| &sent.world[i]) else { continue };
         for (theirs, ours) in [item.right, item.nearest, item.left].into_iter().zip(world) {
-            let rebuilt = edge_to_world(reply.ranged_position, reply.heading, theirs);
-            let dc = rebuilt.distance(*ours);
-            let da = wrap_angle((rebuilt - relay.position).to_angle() - (*ours - relay.position).to_angle()).abs();
-            worst = Some(worst.map_or((dc, da), |(c, a)| (c.max(dc), a.max(da))));
+            let rebuilt = frame.world(theirs);
+            worst_c = Some(worst_c.unwrap_or(0.0).max(rebuilt.distance(*ours)));
+            let (a, b) = (rebuilt - relay.position, *ours - relay.position);
+            let (cross, dot) = (a.perp_dot(b).abs(), a.dot(b));
+            if dot > 0.0 {
+                worst_ratio = worst_ratio.max(cross / dot);
+            } else {
+                worst_obtuse = worst_obtuse.max(cross.atan2(dot));
+            }
         }
     }
-    worst
+    worst_c.map(|dc| (dc, worst_ratio.atan().max(worst_obtuse)))
 }
 
 /// Algorithm 1, lines 8–13, per link: each reply of last tick is checked by the agent it went
@@ -220,7 +231,7 @@ impl SimPlugin for CrossCheckPlugin {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frames::translate_detection;
+    use crate::frames::{edge_to_world, translate_detection};
     use crate::sensing::{Detection, Edge, TrackerParams};
     use glam::Vec2;
 

@@ -26,26 +26,40 @@ impl AgentFrame {
         Self { origin, sin, cos }
     }
 
+    /// `r = R(−ψ)(p − origin)`: a world point in this frame (x ahead, y to the left), m.
+    pub fn local(&self, p: Vec2) -> Vec2 {
+        let d = p - self.origin;
+        Vec2::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y)
+    }
+
+    /// `p = origin + R(ψ) r`: a point of this frame in the world, m.
+    pub fn world(&self, r: Vec2) -> Vec2 {
+        self.origin + Vec2::new(self.cos * r.x - self.sin * r.y, self.sin * r.x + self.cos * r.y)
+    }
+
     /// `r = R(−ψ)(p − origin)`, `D = |r|`, `φ = atan2(r_y, r_x)` (DESIGN.md §4).
     pub fn edge(&self, p: Vec2) -> Edge {
-        let d = p - self.origin;
-        let r = Vec2::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y);
-        Edge { range_m: r.length(), bearing_rad: r.y.atan2(r.x) }
+        polar(self.local(p))
     }
 
     /// The follower-frame detection (`d_ff`) of a detection whose (right, nearest, left) edges
     /// are at `world`.
     pub fn translate(&self, d: &Detection, world: &[Vec2; 3]) -> TranslatedDetection {
         TranslatedDetection {
-            right: self.edge(world[0]),
-            nearest: self.edge(world[1]),
-            left: self.edge(world[2]),
+            right: self.local(world[0]),
+            nearest: self.local(world[1]),
+            left: self.local(world[2]),
             track: d.track,
             moving: d.moving,
             right_clipped: d.right_clipped,
             left_clipped: d.left_clipped,
         }
     }
+}
+
+/// A point of an agent's frame as range `D = |r|` and bearing `φ = atan2(r_y, r_x)`.
+pub fn polar(r: Vec2) -> Edge {
+    Edge { range_m: r.length(), bearing_rad: r.y.atan2(r.x) }
 }
 
 /// A world point as an edge (range, bearing) from `origin` at `heading`.
@@ -58,12 +72,14 @@ pub fn translate_edge(leader: Vec2, leader_heading: f32, edge: Edge, follower: V
     world_to_edge(follower, follower_heading, edge_to_world(leader, leader_heading, edge))
 }
 
-/// A detection in a follower's frame: the paper's `d_ff` for one obstacle.
+/// A detection in a follower's frame: the paper's `d_ff` for one obstacle. Each edge is the
+/// vector `r` (x ahead, y to the left, m); its range `D_F = |r|` and bearing `φ_F` are
+/// [`polar`]`(r)`, worked out only where they are read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TranslatedDetection {
-    pub right: Edge,
-    pub left: Edge,
-    pub nearest: Edge,
+    pub right: Vec2,
+    pub left: Vec2,
+    pub nearest: Vec2,
     /// The leader's track id of the obstacle.
     pub track: u32,
     /// The leader found it moving.

@@ -129,14 +129,6 @@ pub fn bounds_distance(p: &[Vec2], q: &[Vec2]) -> f32 {
     gap.length()
 }
 
-/// Distance from `p` to the axis-aligned bounding box of `points`: a lower bound of the
-/// distance to their hull, m (infinite for no points).
-pub fn point_bounds_distance(p: Vec2, points: &[Vec2]) -> f32 {
-    let Some(&first) = points.first() else { return f32::INFINITY };
-    let (lo, hi) = points.iter().fold((first, first), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-    (lo - p).max(p - hi).max(Vec2::ZERO).length()
-}
-
 /// Whether two convex hulls are within `limit` of each other (bounding boxes first).
 pub fn hulls_within(p: &[Vec2], q: &[Vec2], limit: f32) -> bool {
     bounds_distance(p, q) <= limit && hull_hull_distance(p, q) <= limit

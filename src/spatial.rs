@@ -8,14 +8,14 @@ pub const SMALL_SWARM: usize = 64;
 /// In larger swarms pairs are found exactly below this distance (the grid's cell), m.
 pub const SEPARATION_CELL_M: f32 = 10.0;
 
-/// Calls `f(id_a, id_b, distance)` for every pair of agents closer than `SEPARATION_CELL_M`
+/// Calls `f(id_a, id_b, squared distance m²)` for every pair of agents closer than `SEPARATION_CELL_M`
 /// (every pair at all in swarms of up to `SMALL_SWARM`), each pair once, in an order fixed by
 /// positions and the order of `agents`.
 pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f32)) {
     if agents.len() <= SMALL_SWARM {
         for i in 0..agents.len() {
             for j in i + 1..agents.len() {
-                f(agents[i].0, agents[j].0, agents[i].1.distance(agents[j].1));
+                f(agents[i].0, agents[j].0, agents[i].1.distance_squared(agents[j].1));
             }
         }
         return;
@@ -64,11 +64,11 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f3
             let (id, p) = agents[i as usize];
             for &j in &here[k + 1..] {
                 let (other, q) = agents[j as usize];
-                f(id, other, p.distance(q));
+                f(id, other, p.distance_squared(q));
             }
             for &j in neighbours.iter().flatten().flat_map(|m| m.iter()) {
                 let (other, q) = agents[j as usize];
-                f(id, other, p.distance(q));
+                f(id, other, p.distance_squared(q));
             }
         }
     }
@@ -108,11 +108,11 @@ fn sorted_cells(agents: &[(u32, Vec2)], f: &mut impl FnMut(u32, u32, f32)) {
         for i in start..end {
             let (_, id, p) = cells[i];
             for &(_, other, q) in &cells[i + 1..end] {
-                f(id, other, p.distance(q));
+                f(id, other, p.distance_squared(q));
             }
             for &(s2, e2) in neighbours.iter().flatten() {
                 for &(_, other, q) in &cells[s2..e2] {
-                    f(id, other, p.distance(q));
+                    f(id, other, p.distance_squared(q));
                 }
             }
         }
@@ -126,8 +126,8 @@ mod tests {
 
     fn pairs_found(agents: &[(u32, Vec2)]) -> (Vec<(u32, u32)>, Vec<(u32, u32)>) {
         let mut fast = Vec::new();
-        for_each_near_pair(agents, |a, b, d| {
-            if d < SEPARATION_CELL_M {
+        for_each_near_pair(agents, |a, b, d2| {
+            if d2 < SEPARATION_CELL_M * SEPARATION_CELL_M {
                 fast.push((a.min(b), a.max(b)));
             }
         });

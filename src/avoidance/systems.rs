@@ -68,8 +68,9 @@ pub fn push_apart(swarm: Res<SwarmParams>, agents: Query<(&AgentId, &Pose)>, mut
         at[id as usize] = p;
     }
     let r = swarm.min_separation;
-    crate::spatial::for_each_near_pair(&positions, |a, b, d| {
-        if d < r && d > 1e-6 {
+    crate::spatial::for_each_near_pair(&positions, |a, b, d2| {
+        if d2 < r * r && d2 > 1e-12 {
+            let d = d2.sqrt();
             let away = (at[a as usize] - at[b as usize]) / d * swarm.max_speed * (1.0 - d / r);
             push.by_id[a as usize] += away;
             push.by_id[b as usize] -= away;
@@ -122,9 +123,8 @@ pub fn steer_agents(
         // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2
         // cannot come within safe_dist / 2 of any path of that reach: Algorithm 7 would find
         // the desired heading clear, so it is not run (most of a large swarm, most ticks).
-        let out_of_reach = |o: &crate::frames::MappedObstacle| {
-            o.velocity.is_none() && crate::geometry::point_bounds_distance(believed, &o.hull) > reach + 0.5 * swarm.safe_distance
-        };
+        let out_of_reach =
+            |o: &crate::frames::MappedObstacle| o.velocity.is_none() && o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance;
         let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
             // A moving obstacle is dead-reckoned from its last observation to now; static ones
             // are used where they are.

@@ -229,8 +229,10 @@ pub struct Airwaves {
     pub latency_ticks: u32,
     /// Largest jitter, ticks.
     pub jitter_ticks: u32,
-    /// The lists of the last `latency_ticks + jitter_ticks + 1` ticks, oldest first; the last is this tick's.
-    in_flight: std::collections::VecDeque<Vec<LeaderBroadcast>>,
+    /// The lists of the last `latency_ticks + jitter_ticks + 1` ticks, oldest first; the last is
+    /// this tick's. Each comes with the index of every sender's broadcast in it, by agent id
+    /// (`u32::MAX`: none), so a receiver finds its parent's in constant time.
+    in_flight: std::collections::VecDeque<(Vec<LeaderBroadcast>, Vec<u32>)>,
 }
 
 impl Airwaves {
@@ -241,21 +243,31 @@ impl Airwaves {
     /// Puts this tick's broadcasts (in sender-id order) on the air.
     pub fn send(&mut self, sent: Vec<LeaderBroadcast>) {
         debug_assert!(sent.windows(2).all(|w| w[0].from < w[1].from));
-        self.in_flight.push_back(sent);
-        while self.in_flight.len() > (self.latency_ticks + self.jitter_ticks) as usize + 1 {
-            self.in_flight.pop_front();
+        // The oldest list's index is reused for this tick's (no allocation in steady state).
+        let mut index = if self.in_flight.len() > (self.latency_ticks + self.jitter_ticks) as usize {
+            self.in_flight.pop_front().map(|(_, index)| index).unwrap_or_default()
+        } else {
+            Vec::new()
+        };
+        index.clear();
+        index.resize(sent.last().map_or(0, |b| b.from.0 as usize + 1), u32::MAX);
+        for (i, b) in sent.iter().enumerate() {
+            index[b.from.0 as usize] = i as u32;
         }
+        self.in_flight.push_back((sent, index));
     }
 
     /// The broadcasts sent `age` ticks ago, in sender-id order (empty before the run began).
     pub fn sent_ago(&self, age: u32) -> &[LeaderBroadcast] {
         let n = self.in_flight.len();
-        if (age as usize) < n { &self.in_flight[n - 1 - age as usize] } else { &[] }
+        if (age as usize) < n { &self.in_flight[n - 1 - age as usize].0 } else { &[] }
     }
 
     /// Index in [`Self::sent_ago`]`(age)` of `sender`'s broadcast, if it sent one then.
     pub fn sent_by(&self, age: u32, sender: AgentId) -> Option<usize> {
-        self.sent_ago(age).binary_search_by_key(&sender, |b| b.from).ok()
+        let n = self.in_flight.len();
+        let (_, index) = self.in_flight.get((n as u32).checked_sub(age + 1)? as usize)?;
+        index.get(sender.0 as usize).filter(|&&i| i != u32::MAX).map(|&i| i as usize)
     }
 
     /// The message `receiver` hears from `sender` at `tick`: the newest broadcast whose latency

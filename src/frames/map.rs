@@ -40,6 +40,21 @@ pub struct MappedObstacle {
     pub track: Option<TrackKey>,
     /// Velocity of a moving obstacle, m/s; `None` for a static one.
     pub velocity: Option<Vec2>,
+    /// Corners (min, max) of the hull's axis-aligned bounding box, m.
+    pub bounds: (Vec2, Vec2),
+}
+
+impl MappedObstacle {
+    fn new(hull: Vec<Vec2>, last_seen_s: f64, track: Option<TrackKey>, velocity: Option<Vec2>) -> Self {
+        let first = hull.first().copied().unwrap_or_default();
+        let bounds = hull.iter().fold((first, first), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        Self { hull, last_seen_s, track, velocity, bounds }
+    }
+
+    /// Distance from `p` to the hull's bounding box: a lower bound of the distance to the hull, m.
+    pub fn bounds_distance(&self, p: Vec2) -> f32 {
+        (self.bounds.0 - p).max(p - self.bounds.1).max(Vec2::ZERO).length()
+    }
 }
 
 /// Everything an agent believes about obstacles. Written in the Translate stage only.
@@ -109,7 +124,7 @@ impl MapState {
         }
         let mut hull = convex_hull(&merged_points);
         simplify(&mut hull);
-        keep.push(MappedObstacle { hull, last_seen_s: t_s, track, velocity: None });
+        keep.push(MappedObstacle::new(hull, t_s, track, None));
         self.obstacles = keep;
         self.cap();
     }
@@ -123,7 +138,7 @@ impl MapState {
         }
         simplify(&mut hull);
         self.obstacles.retain(|o| o.track != Some(track));
-        self.obstacles.push(MappedObstacle { hull, last_seen_s: t_s, track: Some(track), velocity: Some(velocity) });
+        self.obstacles.push(MappedObstacle::new(hull, t_s, Some(track), Some(velocity)));
         self.cap();
     }
 

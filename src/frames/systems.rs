@@ -45,7 +45,7 @@ pub struct TranslatedDetections {
     pub any_moving: bool,
     /// When the root leader's scan behind them was taken, s.
     pub origin_s: f64,
-    /// The report heard, shared with the broadcast (a relay passes it on).
+    /// The report heard, shared with the broadcast; kept by relays only, which pass it on.
     pub heard: Option<Arc<ScanReport>>,
 }
 
@@ -195,13 +195,14 @@ pub fn translate_detections(
         &mut TranslatedDetections,
         &mut ObstacleMotion,
         &mut ObstacleMap,
+        Has<crate::formation::Broadcaster>,
     )>,
 ) {
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
     followers.par_iter_mut().for_each_init(
         BeliefMemo::default,
-        |memo, (pose, health, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map)| {
+        |memo, (pose, health, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays)| {
             let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
             let Some(b) = heard else {
                 if motion.has_stale(clock.t_s) {
@@ -221,7 +222,8 @@ pub fn translate_detections(
             translated.tick = Some(clock.tick);
             translated.any_moving = report.any_moving();
             translated.origin_s = report.origin_s;
-            translated.heard = Some(b.report.clone());
+            // Only a relay passes the report on; the rest need not hold it.
+            translated.heard = relays.then(|| b.report.clone());
             translated.list.clear();
             // Into the frame the follower believes it has (off by its own position error).
             let frame = AgentFrame::new(pose.position + health.position_error, pose.heading);

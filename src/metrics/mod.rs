@@ -113,14 +113,18 @@ pub fn measure_safety(
     }
     let mut contacts = Vec::new();
     let radius = if agents_xy.len() <= SMALL_SWARM { METRIC_RADIUS_M } else { SEPARATION_CELL_M };
-    for_each_near_pair(&agents_xy, |a, b, d| {
-        if d <= radius {
-            ledger.min_separation_m = min_opt(ledger.min_separation_m, d);
+    let mut closest_m2 = f32::INFINITY;
+    for_each_near_pair(&agents_xy, |a, b, d2| {
+        if d2 <= radius * radius {
+            closest_m2 = closest_m2.min(d2);
         }
-        if d < 2.0 * touch {
+        if d2 < 4.0 * touch * touch {
             contacts.push((a.min(b), a.max(b)));
         }
     });
+    if closest_m2.is_finite() {
+        ledger.min_separation_m = min_opt(ledger.min_separation_m, closest_m2.sqrt());
+    }
     contacts.sort_unstable();
     for &(a, b) in &contacts {
         if ledger.agent_contacts.binary_search(&(a, b)).is_err() {

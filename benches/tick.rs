@@ -24,6 +24,9 @@ fn line_scenario(followers: u32) -> LoadedScenario {
     s.swarm.formation = FormationSpec::Line { spacing_m: 5.0 };
     s.radio.range_m = Some(1.0e7);
     s.output.record_every_ticks = 1_000_000;
+    // The paper's scheme, as in `ecoswarm bench`: with the coverage rule on, a formation far
+    // wider than the leader's view mostly senses, and these benches would time sensing.
+    s.mode.sense_unseen_path = false;
     l
 }
 

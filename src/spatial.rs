@@ -5,13 +5,13 @@ use glam::Vec2;
 
 /// Swarms up to this size check every pair of agents.
 pub const SMALL_SWARM: usize = 64;
-/// In larger swarms pairs are found exactly below this distance (the grid's cell), m.
+/// In larger swarms the separation metrics find pairs exactly below this distance (their grid's cell), m.
 pub const SEPARATION_CELL_M: f32 = 10.0;
 
-/// Calls `f(id_a, id_b, squared distance m²)` for every pair of agents closer than `SEPARATION_CELL_M`
+/// Calls `f(id_a, id_b, squared distance m²)` for every pair of agents closer than `cell_m`
 /// (every pair at all in swarms of up to `SMALL_SWARM`), each pair once, in an order fixed by
 /// positions and the order of `agents`.
-pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f32)) {
+pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut(u32, u32, f32)) {
     if agents.len() <= SMALL_SWARM {
         for i in 0..agents.len() {
             for j in i + 1..agents.len() {
@@ -20,13 +20,13 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f3
         }
         return;
     }
-    let cell_of = |p: Vec2| ((p.x / SEPARATION_CELL_M).floor() as i32, (p.y / SEPARATION_CELL_M).floor() as i32);
+    let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
     let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| cell_of(p)).collect();
     let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
     let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
     let (w, h) = (i64::from(hi.0) - i64::from(lo.0) + 1, i64::from(hi.1) - i64::from(lo.1) + 1);
     if w * h > 8 * agents.len() as i64 + 4096 {
-        return sorted_cells(agents, &mut f);
+        return sorted_cells(agents, cell_m, &mut f);
     }
     // Dense grid: cell (x, y) is number x·h + y, so (x, y + 1) is the next number and
     // (x + 1, y + dy) is h + dy further. A counting sort puts agents in cell order (input
@@ -75,8 +75,8 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], mut f: impl FnMut(u32, u32, f3
 }
 
 /// The sweep over sorted cells, for agents spread too thinly for a dense grid.
-fn sorted_cells(agents: &[(u32, Vec2)], f: &mut impl FnMut(u32, u32, f32)) {
-    let cell_of = |p: Vec2| ((p.x / SEPARATION_CELL_M).floor() as i32, (p.y / SEPARATION_CELL_M).floor() as i32);
+fn sorted_cells(agents: &[(u32, Vec2)], cell_m: f32, f: &mut impl FnMut(u32, u32, f32)) {
+    let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
     let mut cells: Vec<((i32, i32), u32, Vec2)> = agents.iter().map(|&(id, p)| (cell_of(p), id, p)).collect();
     cells.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
     // Runs of equal cells, in (x, y) order. Each run meets itself and its four "forward"
@@ -126,7 +126,7 @@ mod tests {
 
     fn pairs_found(agents: &[(u32, Vec2)]) -> (Vec<(u32, u32)>, Vec<(u32, u32)>) {
         let mut fast = Vec::new();
-        for_each_near_pair(agents, |a, b, d2| {
+        for_each_near_pair(agents, SEPARATION_CELL_M, |a, b, d2| {
             if d2 < SEPARATION_CELL_M * SEPARATION_CELL_M {
                 fast.push((a.min(b), a.max(b)));
             }

@@ -68,7 +68,9 @@ pub fn push_apart(swarm: Res<SwarmParams>, agents: Query<(&AgentId, &Pose)>, mut
         at[id as usize] = p;
     }
     let r = swarm.min_separation;
-    crate::spatial::for_each_near_pair(&positions, |a, b, d2| {
+    // Cells of the separation metrics' width (any width of at least `r` finds every push;
+    // narrower ones, tried, spread a large swarm over too many cells to be faster).
+    crate::spatial::for_each_near_pair(&positions, crate::spatial::SEPARATION_CELL_M.max(r), |a, b, d2| {
         if d2 < r * r && d2 > 1e-12 {
             let d = d2.sqrt();
             let away = (at[a as usize] - at[b as usize]) / d * swarm.max_speed * (1.0 - d / r);
@@ -99,10 +101,13 @@ pub fn steer_agents(
     mut agents: Query<(&AgentId, &Pose, &Health, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering, &mut AvoidanceState)>,
     mut changes: MessageWriter<AvoidanceChanged>,
 ) {
-    for (id, pose, health, mode, map, follow, mut steering, mut state) in &mut agents {
+    // Each agent writes only its own components; the (rare) changes are written afterwards in
+    // agent-id order, so the result is the same on any number of threads.
+    let changed = std::sync::Mutex::new(Vec::new());
+    agents.par_iter_mut().for_each(|(id, pose, health, mode, map, follow, mut steering, mut state)| {
         if health.is_lost() {
             *steering = Steering { heading: pose.heading, speed: 0.0 };
-            continue;
+            return;
         }
         // An agent steers by where it believes it is (wrong under GPS drift).
         let believed = pose.position + health.position_error;
@@ -148,7 +153,8 @@ pub fn steer_agents(
             super::Plan { heading: desired, decision: Decision::Clear }
         };
         if plan.decision.is_avoiding() != state.decision.is_avoiding() {
-            changes.write(AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader });
+            let change = AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader };
+            changed.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push(change);
         }
         state.clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
         state.side = match plan.decision {
@@ -165,7 +171,10 @@ pub fn steer_agents(
             speed
         };
         *steering = Steering { heading: plan.heading, speed };
-    }
+    });
+    let mut changed = changed.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    changed.sort_by_key(|c| c.agent);
+    changes.write_batch(changed);
 }
 
 /// Guidance and collision avoidance, in the Avoid stage.

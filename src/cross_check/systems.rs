@@ -176,24 +176,33 @@ pub fn send_translation_replies(
     mut followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<&crate::sensing::SensorState>,
-    mut radios: Query<(&Radio, &mut RadioLedger)>,
-    inboxes: Query<&crate::comms::Inbox>,
+    mut radios: Query<(&Radio, &mut RadioLedger, &crate::comms::Inbox)>,
 ) {
     if !params.enabled {
         return;
     }
+    // Siblings come one after another: the parent's (position, radio range) — `None` when no
+    // reply goes to it — is looked up once for all of them.
+    let mut parent: Option<(Entity, Option<(glam::Vec2, f32)>)> = None;
     for (entity, id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
         if translated.tick != Some(clock.tick) || translated.list.is_empty() || link.is_silent(*id, clock.t_s) {
             continue;
         }
-        let Ok((leader_pose, leader_role, leader_devices)) = leaders.get(slot.leader) else { continue };
-        // The leader checks a reply against its scan, so none goes to it while its sensor is off;
-        // a sub-leader checks against what it relayed.
-        if *leader_role == Role::Leader && !sensors.get(leader_devices.sensor).is_ok_and(|s| s.on) {
-            continue;
-        }
-        let leader_range = radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m);
-        let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) else { continue };
+        let checker = match parent {
+            Some((e, checker)) if e == slot.leader => checker,
+            _ => {
+                let checker = leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
+                    // The leader checks a reply against its scan, so none goes to it while its
+                    // sensor is off; a sub-leader checks against what it relayed.
+                    let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|s| s.on);
+                    listening.then(|| (leader_pose.position, radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m)))
+                });
+                parent = Some((slot.leader, checker));
+                checker
+            }
+        };
+        let Some((leader_position, leader_range)) = checker else { continue };
+        let Ok((radio, mut ledger, inbox)) = radios.get_mut(devices.radio) else { continue };
         let ReplyOutbox { delivered_tick, reply } = &mut *outbox;
         reply.from = *id;
         reply.from_entity = entity;
@@ -210,9 +219,8 @@ pub fn send_translation_replies(
             *delivered_tick = None;
             continue;
         }
-        let bad = inboxes.get(devices.radio).is_ok_and(|i| i.burst_bad);
-        let in_range = pose.position.distance(leader_pose.position) <= radio.range_m.min(leader_range);
-        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss, bad)).then_some(clock.tick);
+        let in_range = pose.position.distance(leader_position) <= radio.range_m.min(leader_range);
+        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad)).then_some(clock.tick);
     }
 }
 

@@ -68,13 +68,14 @@ impl EnergyLedger {
 /// Counts this tick into each agent's ledger: sensor on, compute active (sensor on or not
 /// following), high-conscious.
 pub fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, sensors: Query<&SensorState>) {
-    for (mode, devices, mut ledger) in &mut agents {
+    // Each agent writes only its own ledger (integer counts): the same on any number of threads.
+    agents.par_iter_mut().for_each(|(mode, devices, mut ledger)| {
         let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         ledger.ticks += 1;
         ledger.sensor_on_ticks += u64::from(sensor_on);
         ledger.compute_active_ticks += u64::from(sensor_on || *mode == Mode::Leader || mode.is_high_conscious());
         ledger.high_conscious_ticks += u64::from(mode.is_high_conscious());
-    }
+    });
 }
 
 /// An agent's energy so far from the world (used by telemetry and the summary).

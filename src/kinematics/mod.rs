@@ -18,7 +18,10 @@ pub fn integrate_poses(
 ) {
     let dt = clock.dt_s as f32;
     let max_turn = swarm.max_turn_rate * dt;
-    for (id, steering, mut pose, mut velocity) in &mut agents {
+    // Each agent writes only its own pose; of several non-finite poses the lowest id is named,
+    // whatever the number of threads.
+    let failed = std::sync::Mutex::new(None::<AgentId>);
+    agents.par_iter_mut().for_each(|(id, steering, mut pose, mut velocity)| {
         let error = wrap_angle(steering.heading - pose.heading);
         let heading = wrap_angle(pose.heading + error.clamp(-max_turn, max_turn));
         let remaining = wrap_angle(steering.heading - heading);
@@ -27,9 +30,15 @@ pub fn integrate_poses(
         pose.heading = heading;
         pose.position += v * dt;
         velocity.0 = v;
-        if fault.first.is_none() && !(pose.position.is_finite() && pose.heading.is_finite()) {
-            fault.first = Some((clock.tick, *id));
+        if !(pose.position.is_finite() && pose.heading.is_finite()) {
+            let mut first = failed.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            *first = Some(first.map_or(*id, |f: AgentId| f.min(*id)));
         }
+    });
+    if fault.first.is_none()
+        && let Some(id) = failed.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner)
+    {
+        fault.first = Some((clock.tick, id));
     }
 }
 

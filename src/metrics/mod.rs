@@ -114,7 +114,7 @@ pub fn measure_safety(
     let mut contacts = Vec::new();
     let radius = if agents_xy.len() <= SMALL_SWARM { METRIC_RADIUS_M } else { SEPARATION_CELL_M };
     let mut closest_m2 = f32::INFINITY;
-    for_each_near_pair(&agents_xy, |a, b, d2| {
+    for_each_near_pair(&agents_xy, SEPARATION_CELL_M, |a, b, d2| {
         if d2 <= radius * radius {
             closest_m2 = closest_m2.min(d2);
         }

@@ -8,14 +8,14 @@ pub const SMALL_SWARM: usize = 64;
 /// In larger swarms the separation metrics find pairs exactly below this distance (their grid's cell), m.
 pub const SEPARATION_CELL_M: f32 = 10.0;
 
-/// Calls `f(id_a, id_b, squared distance m²)` for every pair of agents closer than `cell_m`
+/// Calls `f(id_a, id_b, p_a − p_b)` (m) for every pair of agents closer than `cell_m`
 /// (every pair at all in swarms of up to `SMALL_SWARM`), each pair once, in an order fixed by
 /// positions and the order of `agents`.
-pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut(u32, u32, f32)) {
+pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut(u32, u32, Vec2)) {
     if agents.len() <= SMALL_SWARM {
         for i in 0..agents.len() {
             for j in i + 1..agents.len() {
-                f(agents[i].0, agents[j].0, agents[i].1.distance_squared(agents[j].1));
+                f(agents[i].0, agents[j].0, agents[i].1 - agents[j].1);
             }
         }
         return;
@@ -40,14 +40,15 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut
     for k in 1..start.len() {
         start[k] += start[k - 1];
     }
+    // The agents themselves in cell order, so each cell's are contiguous in memory.
     let mut filled = start.clone();
-    let mut order = vec![0u32; agents.len()];
-    for (i, &c) in cells.iter().enumerate() {
+    let mut sorted = vec![(0u32, Vec2::ZERO); agents.len()];
+    for (&agent, &c) in agents.iter().zip(&cells) {
         let n = number(c);
-        order[filled[n] as usize] = i as u32;
+        sorted[filled[n] as usize] = agent;
         filled[n] += 1;
     }
-    let members = |n: usize| &order[start[n] as usize..start[n + 1] as usize];
+    let members = |n: usize| &sorted[start[n] as usize..start[n + 1] as usize];
     for n in 0..w * h {
         let here = members(n);
         if here.is_empty() {
@@ -60,22 +61,19 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut
             (x + 1 < w && y2 >= 0 && (y2 as usize) < h).then(|| members((x + 1) * h + y2 as usize))
         };
         let neighbours = [up, right(-1), right(0), right(1)];
-        for (k, &i) in here.iter().enumerate() {
-            let (id, p) = agents[i as usize];
-            for &j in &here[k + 1..] {
-                let (other, q) = agents[j as usize];
-                f(id, other, p.distance_squared(q));
+        for (k, &(id, p)) in here.iter().enumerate() {
+            for &(other, q) in &here[k + 1..] {
+                f(id, other, p - q);
             }
-            for &j in neighbours.iter().flatten().flat_map(|m| m.iter()) {
-                let (other, q) = agents[j as usize];
-                f(id, other, p.distance_squared(q));
+            for &(other, q) in neighbours.iter().flatten().flat_map(|m| m.iter()) {
+                f(id, other, p - q);
             }
         }
     }
 }
 
 /// The sweep over sorted cells, for agents spread too thinly for a dense grid.
-fn sorted_cells(agents: &[(u32, Vec2)], cell_m: f32, f: &mut impl FnMut(u32, u32, f32)) {
+fn sorted_cells(agents: &[(u32, Vec2)], cell_m: f32, f: &mut impl FnMut(u32, u32, Vec2)) {
     let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
     let mut cells: Vec<((i32, i32), u32, Vec2)> = agents.iter().map(|&(id, p)| (cell_of(p), id, p)).collect();
     cells.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -108,11 +106,11 @@ fn sorted_cells(agents: &[(u32, Vec2)], cell_m: f32, f: &mut impl FnMut(u32, u32
         for i in start..end {
             let (_, id, p) = cells[i];
             for &(_, other, q) in &cells[i + 1..end] {
-                f(id, other, p.distance_squared(q));
+                f(id, other, p - q);
             }
             for &(s2, e2) in neighbours.iter().flatten() {
                 for &(_, other, q) in &cells[s2..e2] {
-                    f(id, other, p.distance_squared(q));
+                    f(id, other, p - q);
                 }
             }
         }
@@ -126,8 +124,8 @@ mod tests {
 
     fn pairs_found(agents: &[(u32, Vec2)]) -> (Vec<(u32, u32)>, Vec<(u32, u32)>) {
         let mut fast = Vec::new();
-        for_each_near_pair(agents, SEPARATION_CELL_M, |a, b, d2| {
-            if d2 < SEPARATION_CELL_M * SEPARATION_CELL_M {
+        for_each_near_pair(agents, SEPARATION_CELL_M, |a, b, delta| {
+            if delta.length_squared() < SEPARATION_CELL_M * SEPARATION_CELL_M {
                 fast.push((a.min(b), a.max(b)));
             }
         });

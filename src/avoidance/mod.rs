@@ -5,4 +5,4 @@ mod alg7;
 mod systems;
 
 pub use alg7::{AvoidParams, Decision, GapDecision, ObstacleView, Plan, Side, gap_decision, plan_heading};
-pub use systems::{AvoidSettings, AvoidanceChanged, AvoidancePlugin, AvoidanceState, Steering, steer_agents};
+pub use systems::{AvoidSettings, AvoidanceChanged, AvoidancePlugin, AvoidanceState, SeparationPush, Steering, push_apart, steer_agents};

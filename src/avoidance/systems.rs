@@ -47,36 +47,50 @@ pub struct AvoidanceChanged {
     pub sensing: bool,
 }
 
-/// This tick's separation push per agent, m/s, indexed by agent id (0 unused). Written by
-/// `push_apart`, read by `steer_agents`.
+/// The separation push per agent, m/s, indexed by agent id (0 unused), for the poses that
+/// Move produced at tick `for_tick`. Poses change only in Move, so `measure_safety` (Account)
+/// works it out in the same pass over neighbour pairs as the separation metrics, and the next
+/// tick's `push_apart` uses it as it is; `steer_agents` reads it.
 #[derive(Resource, Debug, Default)]
 pub struct SeparationPush {
     pub by_id: Vec<Vec2>,
+    pub for_tick: Option<u64>,
+}
+
+impl SeparationPush {
+    /// Zero push for agents with ids below `ids`.
+    pub fn reset(&mut self, ids: usize) {
+        self.by_id.clear();
+        self.by_id.resize(ids, Vec2::ZERO);
+        self.for_tick = None;
+    }
+
+    /// The push between agents `a` and `b`, `delta = p_a − p_b` apart: each moves away from the
+    /// other at `max_speed · (1 − d / min_separation)` while closer than `min_separation`.
+    pub fn add(&mut self, a: u32, b: u32, delta: Vec2, swarm: &SwarmParams) {
+        let (d2, r) = (delta.length_squared(), swarm.min_separation);
+        if d2 < r * r && d2 > 1e-12 {
+            let d = d2.sqrt();
+            let away = delta / d * swarm.max_speed * (1.0 - d / r);
+            self.by_id[a as usize] += away;
+            self.by_id[b as usize] -= away;
+        }
+    }
 }
 
 /// Separation keeping: every pair of agents closer than `min_separation` pushes apart, each by
 /// `max_speed · (1 − d / min_separation)` along the line between them (found through the
 /// uniform grid, never all pairs). Agents know their neighbours' positions from the radio:
-/// every message carries its sender's position.
-pub fn push_apart(swarm: Res<SwarmParams>, agents: Query<(&AgentId, &Pose)>, mut push: ResMut<SeparationPush>) {
-    let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
-    let n = positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
-    push.by_id.clear();
-    push.by_id.resize(n, Vec2::ZERO);
-    let mut at = vec![Vec2::ZERO; n];
-    for &(id, p) in &positions {
-        at[id as usize] = p;
+/// every message carries its sender's position. Worked out here only when the last tick's
+/// Account stage did not (the first tick, or a separation wider than the metrics' grid).
+pub fn push_apart(clock: Res<crate::time::SimClock>, swarm: Res<SwarmParams>, agents: Query<(&AgentId, &Pose)>, mut push: ResMut<SeparationPush>) {
+    if push.for_tick.is_some_and(|t| t + 1 == clock.tick) {
+        return;
     }
-    let r = swarm.min_separation;
-    // Cells of the separation metrics' width (any width of at least `r` finds every push;
-    // narrower ones, tried, spread a large swarm over too many cells to be faster).
-    crate::spatial::for_each_near_pair(&positions, crate::spatial::SEPARATION_CELL_M.max(r), |a, b, d2| {
-        if d2 < r * r && d2 > 1e-12 {
-            let d = d2.sqrt();
-            let away = (at[a as usize] - at[b as usize]) / d * swarm.max_speed * (1.0 - d / r);
-            push.by_id[a as usize] += away;
-            push.by_id[b as usize] -= away;
-        }
+    let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
+    push.reset(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1);
+    crate::spatial::for_each_near_pair(&positions, crate::spatial::SEPARATION_CELL_M.max(swarm.min_separation), |a, b, delta| {
+        push.add(a, b, delta, &swarm);
     });
 }
 
@@ -207,6 +221,7 @@ mod tests {
             arrival_radius: 3.0,
         });
         world.init_resource::<SeparationPush>();
+        world.insert_resource(crate::time::SimClock::new(10, 1));
         for (id, x) in [(1u32, 0.0f32), (2, 1.0), (3, 20.0)] {
             world.spawn((AgentId(id), Pose { position: Vec2::new(x, 0.0), heading: 0.0 }));
         }

@@ -86,6 +86,7 @@ pub fn measure_safety(
     swarm: Res<SwarmParams>,
     index: Res<ObstacleIndex>,
     mut ledger: ResMut<SafetyLedger>,
+    mut push: ResMut<crate::avoidance::SeparationPush>,
     mut agents: Query<(&AgentId, &Pose, &Role, &Devices, &mut ObstacleContact)>,
     sensors: Query<&SensorState>,
     mut collisions: MessageWriter<Collision>,
@@ -93,7 +94,10 @@ pub fn measure_safety(
     let touch = swarm.body_radius;
     let mut agents_xy: Vec<(u32, Vec2)> = Vec::new();
     for (id, pose, role, devices, mut contact) in &mut agents {
-        if let Some(c) = index.clearance(pose.position, METRIC_RADIUS_M) {
+        // Only a clearance under safe_dist counts an event, and one under the run's minimum so
+        // far changes that minimum: nothing farther needs to be searched for.
+        let probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
+        if let Some(c) = index.clearance(pose.position, probe_m) {
             ledger.min_clearance_m = min_opt(ledger.min_clearance_m, c);
             let now = c < touch;
             if now && !contact.0 {
@@ -113,8 +117,17 @@ pub fn measure_safety(
     }
     let mut contacts = Vec::new();
     let radius = if agents_xy.len() <= SMALL_SWARM { METRIC_RADIUS_M } else { SEPARATION_CELL_M };
+    // The same pass works out the separation push for the next tick's Avoid (these poses are
+    // the ones it will see), when the grid is wide enough to find every push.
+    let ids = agents_xy.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
+    push.reset(ids);
+    let pushes = swarm.min_separation <= SEPARATION_CELL_M || agents_xy.len() <= SMALL_SWARM;
     let mut closest_m2 = f32::INFINITY;
-    for_each_near_pair(&agents_xy, SEPARATION_CELL_M, |a, b, d2| {
+    for_each_near_pair(&agents_xy, SEPARATION_CELL_M, |a, b, delta| {
+        let d2 = delta.length_squared();
+        if pushes {
+            push.add(a, b, delta, &swarm);
+        }
         if d2 <= radius * radius {
             closest_m2 = closest_m2.min(d2);
         }
@@ -122,6 +135,7 @@ pub fn measure_safety(
             contacts.push((a.min(b), a.max(b)));
         }
     });
+    push.for_tick = pushes.then_some(clock.tick);
     if closest_m2.is_finite() {
         ledger.min_separation_m = min_opt(ledger.min_separation_m, closest_m2.sqrt());
     }
@@ -202,5 +216,59 @@ impl SimPlugin for MetricsPlugin {
         bevy_ecs::message::MessageRegistry::register_message::<Collision>(world);
         bevy_ecs::message::MessageRegistry::register_message::<DeviationEnded>(world);
         stages.add(SimSystems::Account, (measure_safety, track_deviation, measure_latency).chain());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bevy_ecs::system::RunSystemOnce;
+    use rand::{RngExt, SeedableRng};
+
+    use crate::avoidance::{SeparationPush, push_apart};
+
+    /// The push `measure_safety` works out for the next tick equals what `push_apart` finds on
+    /// the same poses, in a crowd too large for all pairs.
+    #[test]
+    fn the_metrics_pass_gives_the_push_push_apart_would() {
+        let mut world = World::new();
+        world.insert_resource(SwarmParams {
+            cruise_speed: 1.5,
+            max_speed: 2.0,
+            max_turn_rate: 1.0,
+            safe_distance: 10.0,
+            body_radius: 0.25,
+            min_separation: 2.0,
+            slot_gain: 0.3,
+            arrival_radius: 3.0,
+        });
+        world.insert_resource(SimClock::new(10, 10));
+        world.init_resource::<ObstacleIndex>();
+        world.init_resource::<SafetyLedger>();
+        world.init_resource::<SeparationPush>();
+        bevy_ecs::message::MessageRegistry::register_message::<Collision>(&mut world);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let sensor = world.spawn(SensorState { on: false }).id();
+        for id in 1..=300u32 {
+            let position = Vec2::new(rng.random_range(0.0..60.0), rng.random_range(0.0..40.0));
+            world.spawn((
+                AgentId(id),
+                Pose { position, heading: 0.0 },
+                if id == 1 { Role::Leader } else { Role::Follower },
+                Devices { sensor, radio: sensor },
+                ObstacleContact::default(),
+            ));
+        }
+        world.run_system_once(measure_safety).unwrap();
+        let from_metrics = world.resource::<SeparationPush>().by_id.clone();
+        assert_eq!(world.resource::<SeparationPush>().for_tick, Some(0));
+        assert!(from_metrics.iter().filter(|p| **p != Vec2::ZERO).count() > 20, "the test needs close pairs");
+        world.resource_mut::<SeparationPush>().for_tick = None;
+        world.run_system_once(push_apart).unwrap();
+        let own = &world.resource::<SeparationPush>().by_id;
+        assert_eq!(own.len(), from_metrics.len());
+        for (a, b) in own.iter().zip(&from_metrics) {
+            assert!((*a - *b).length() < 1e-5, "{a} vs {b}");
+        }
     }
 }

@@ -182,3 +182,32 @@ fn the_depth_sweep_reports_latency_growing_by_hop_and_energy_saved() {
         assert!(r.sensor_energy_saved_pct > 50.0, "{r:?}");
     }
 }
+
+/// Followers of one leader that believed the same and heard the same share one obstacle map:
+/// in the crowded bench world, a quadtree of 340 followers over an ideal channel holds a handful
+/// of map copies, each with the obstacles in it, not one per follower.
+#[test]
+fn followers_that_heard_the_same_share_one_map() {
+    let mut loaded = common::load_static();
+    let formation = FormationSpec::Tree { branching: 4, spacing_m: 5.0 };
+    ecoswarm::experiments::crowd_paper_world(&mut loaded, "tree:4", formation, 340, 60).unwrap();
+    let mut sim = Simulation::new(&loaded, Some(Policy::Adaptive), None);
+    for _ in 0..60 {
+        sim.step();
+    }
+    let world = &mut sim.world;
+    let mut q = world.query::<(&AgentId, &ecoswarm::frames::ObstacleMap, &Devices)>();
+    let followers: Vec<(u32, ecoswarm::frames::ObstacleMap, Devices)> =
+        q.iter(world).filter(|(id, ..)| id.0 > 1).map(|(id, m, d)| (id.0, m.clone(), *d)).collect();
+    let blind: Vec<&ecoswarm::frames::ObstacleMap> =
+        followers.iter().filter(|(_, _, d)| !world.get::<ecoswarm::sensing::SensorState>(d.sensor).unwrap().on).map(|(_, m, _)| m).collect();
+    assert!(blind.len() > 300, "most followers fly with their sensor off: {}", blind.len());
+    let mut copies: Vec<&ecoswarm::frames::ObstacleMap> = Vec::new();
+    for m in &blind {
+        if !copies.iter().any(|c| c.shares(m)) {
+            copies.push(m);
+        }
+    }
+    assert!(copies.len() <= 12, "{} map copies for {} followers", copies.len(), blind.len());
+    assert!(copies.iter().all(|c| !c.obstacles.is_empty()), "every copy holds the reported obstacles");
+}

@@ -47,9 +47,8 @@ pub fn broadcast_leader_state(
         }
         let report = match (role, translated) {
             (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)), pose, clock.t_s)),
-            (Role::Follower, Some(t)) if t.tick.is_some_and(|k| k + 1 == clock.tick) && t.heard.is_some() => {
-                let heard = t.heard.clone().unwrap_or_default();
-                if health.position_error == glam::Vec2::ZERO { heard } else { Arc::new(heard.relayed_with_error(health.position_error)) }
+            (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if k + 1 == clock.tick => {
+                if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
             }
             (Role::Follower, _) => Arc::new(ScanReport { origin_s: clock.t_s, seen_from: pose.position, ..Default::default() }),
         };

@@ -6,9 +6,6 @@
 //! is one entry per track, replaced by each observation and carrying its velocity, so it never
 //! smears along its path.
 
-use std::ops::{Deref, DerefMut};
-use std::sync::Arc;
-
 use glam::Vec2;
 
 use crate::geometry::{convex_hull, hulls_within, point_hull_distance};
@@ -51,6 +48,11 @@ impl MappedObstacle {
         Self { hull, last_seen_s, track, velocity, bounds }
     }
 
+    /// Last seen before `static_before_s` (a static obstacle) or `moving_before_s` (a moving one).
+    fn is_stale(&self, static_before_s: f64, moving_before_s: f64) -> bool {
+        self.last_seen_s < if self.velocity.is_some() { moving_before_s } else { static_before_s }
+    }
+
     /// Distance from `p` to the hull's bounding box: a lower bound of the distance to the hull, m.
     pub fn bounds_distance(&self, p: Vec2) -> f32 {
         (self.bounds.0 - p).max(p - self.bounds.1).max(Vec2::ZERO).length()
@@ -59,11 +61,9 @@ impl MappedObstacle {
 
 /// Everything an agent believes about obstacles. Written in the Translate stage only.
 ///
-/// A copy-on-write handle: agents that believed the same and heard the same share one copy
-/// (a million followers of one leader hold a handful), and writing through it copies a shared
-/// map first, so no agent ever changes another's.
-#[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
-pub struct ObstacleMap(Arc<MapState>);
+/// Copy-on-write ([`super::Shared`]): agents that believed the same and heard the same share
+/// one copy (a million followers of one leader hold a handful).
+pub type ObstacleMap = super::Shared<MapState>;
 
 /// The obstacles of one [`ObstacleMap`].
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -71,33 +71,12 @@ pub struct MapState {
     pub obstacles: Vec<MappedObstacle>,
 }
 
-impl Deref for ObstacleMap {
-    type Target = MapState;
-    fn deref(&self) -> &MapState {
-        &self.0
-    }
-}
-
-impl DerefMut for ObstacleMap {
-    /// Copies the map first if another agent shares it.
-    fn deref_mut(&mut self) -> &mut MapState {
-        Arc::make_mut(&mut self.0)
-    }
-}
-
-impl ObstacleMap {
-    /// Whether `self` and `other` are one shared copy.
-    pub fn shares(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.0, &other.0)
-    }
-
-    /// Whether forgetting before these times would drop anything.
-    pub fn has_stale(&self, static_before_s: f64, moving_before_s: f64) -> bool {
-        self.obstacles.iter().any(|o| o.last_seen_s < if o.velocity.is_some() { moving_before_s } else { static_before_s })
-    }
-}
-
 impl MapState {
+    /// Whether [`Self::forget_before`] these times would drop anything.
+    pub fn has_stale(&self, static_before_s: f64, moving_before_s: f64) -> bool {
+        self.obstacles.iter().any(|o| o.is_stale(static_before_s, moving_before_s))
+    }
+
     /// Adds the world points of one static detection: merged with every static mapped obstacle
     /// within `ASSOCIATION_M`, or added as a new one.
     pub fn observe(&mut self, points: &[Vec2], t_s: f64, track: Option<TrackKey>) {
@@ -153,7 +132,7 @@ impl MapState {
     /// Forgets static obstacles last seen before `static_before_s` and moving ones last seen
     /// before `moving_before_s`.
     pub fn forget_before(&mut self, static_before_s: f64, moving_before_s: f64) {
-        self.obstacles.retain(|o| o.last_seen_s >= if o.velocity.is_some() { moving_before_s } else { static_before_s });
+        self.obstacles.retain(|o| !o.is_stale(static_before_s, moving_before_s));
     }
 }
 

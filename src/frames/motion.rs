@@ -2,9 +2,6 @@
 //! previous translational readings (Algorithm 6, line 3; paper Eq. 1–3 generalised to 2D as the
 //! difference of two translated positions one baseline apart).
 
-use std::ops::{Deref, DerefMut};
-use std::sync::Arc;
-
 use glam::Vec2;
 
 /// Translated readings this far apart are differenced, s.
@@ -30,9 +27,8 @@ pub struct MotionTrack {
 
 /// All obstacles a follower follows. Written by `translate_detections` (Translate).
 ///
-/// Copy-on-write like [`crate::frames::ObstacleMap`]: followers that heard the same share one copy.
-#[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
-pub struct ObstacleMotion(Arc<MotionState>);
+/// Copy-on-write ([`super::Shared`]): followers that heard the same share one copy.
+pub type ObstacleMotion = super::Shared<MotionState>;
 
 /// The tracks of one [`ObstacleMotion`].
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -40,33 +36,12 @@ pub struct MotionState {
     pub tracks: Vec<MotionTrack>,
 }
 
-impl Deref for ObstacleMotion {
-    type Target = MotionState;
-    fn deref(&self) -> &MotionState {
-        &self.0
-    }
-}
-
-impl DerefMut for ObstacleMotion {
-    /// Copies the tracks first if another follower shares them.
-    fn deref_mut(&mut self) -> &mut MotionState {
-        Arc::make_mut(&mut self.0)
-    }
-}
-
-impl ObstacleMotion {
-    /// Whether `self` and `other` are one shared copy.
-    pub fn shares(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.0, &other.0)
-    }
-
-    /// Whether [`MotionState::forget_stale`] at `t_s` would drop anything.
-    pub fn has_stale(&self, t_s: f64) -> bool {
-        self.tracks.iter().any(|m| t_s - m.last_s > MOTION_FORGET_S)
-    }
-}
-
 impl MotionTrack {
+    /// Not reported for `MOTION_FORGET_S` at `t_s`.
+    fn is_stale(&self, t_s: f64) -> bool {
+        t_s - self.last_s > MOTION_FORGET_S
+    }
+
     /// Where the obstacle is at `t_s`, dead-reckoned from its last report, m.
     pub fn predicted(&self, t_s: f64) -> Vec2 {
         self.position + self.velocity.unwrap_or_default() * (t_s - self.last_s) as f32
@@ -94,7 +69,12 @@ impl MotionState {
 
     /// Drops tracks not reported for `MOTION_FORGET_S`.
     pub fn forget_stale(&mut self, t_s: f64) {
-        self.tracks.retain(|m| t_s - m.last_s <= MOTION_FORGET_S);
+        self.tracks.retain(|m| !m.is_stale(t_s));
+    }
+
+    /// Whether [`Self::forget_stale`] at `t_s` would drop anything.
+    pub fn has_stale(&self, t_s: f64) -> bool {
+        self.tracks.iter().any(|m| m.is_stale(t_s))
     }
 
     /// The estimated velocity of a moving track, if known.

@@ -103,13 +103,13 @@ pub fn shadowed_points(viewer: Vec2, [right, nearest, left]: [Vec2; 3], shadow_d
 }
 
 /// What a follower believes about obstacles after this tick: a pure function of what it
-/// believed, the report it heard (if any), whether it maps it (its own sensor is off) and the
+/// believed, the report it heard, whether it maps it (its own sensor is off) and the
 /// time — so followers that believed the same and heard the same reach the same belief, and
 /// [`BeliefMemo`] lets them share it.
 fn advance_belief(
     memory: &MapMemory,
     belief: (&ObstacleMap, &ObstacleMotion),
-    report: Option<&ScanReport>,
+    report: &ScanReport,
     mapping: bool,
     t_s: f64,
 ) -> (ObstacleMap, ObstacleMotion) {
@@ -117,12 +117,11 @@ fn advance_belief(
     if motion.has_stale(t_s) {
         motion.forget_stale(t_s);
     }
-    for (d, &[right, nearest, left]) in report.iter().flat_map(|r| r.detections.iter().zip(&r.world)) {
+    for (d, &[right, nearest, left]) in report.detections.iter().zip(&report.world) {
         motion.record(d.track, (right + left) * 0.5, right.distance(left) * 0.5, d.moving, t_s);
         if mapping {
             let velocity = d.moving.then(|| motion.moving_velocity(d.track).unwrap_or(Vec2::ZERO));
-            let seen_from = report.map_or(Vec2::ZERO, |r| r.seen_from);
-            memory.map_detection(&mut map, seen_from, [right, nearest, left], t_s, TrackKey::Leader(d.track), velocity);
+            memory.map_detection(&mut map, report.seen_from, [right, nearest, left], t_s, TrackKey::Leader(d.track), velocity);
         }
     }
     (map, motion)
@@ -154,11 +153,11 @@ impl BeliefMemo {
         &mut self,
         memory: &MapMemory,
         belief: (&ObstacleMap, &ObstacleMotion),
-        report: Option<&ScanReport>,
+        report: &ScanReport,
         mapping: bool,
         t_s: f64,
     ) -> (ObstacleMap, ObstacleMotion) {
-        let address = report.map_or(0, |r| std::ptr::from_ref(r) as usize);
+        let address = std::ptr::from_ref(report) as usize;
         let same = |e: &&MemoEntry| e.report == address && e.mapping == mapping && e.from.0.shares(&belief.0) && e.from.1.shares(&belief.1);
         if let Some(e) = self.entries.iter().find(same) {
             return e.to.clone();
@@ -229,7 +228,7 @@ pub fn translate_detections(
             let frame = AgentFrame::new(pose.position + health.position_error, pose.heading);
             translated.list.extend(report.detections.iter().zip(&report.world).map(|(d, w)| frame.translate(d, w)));
             let mapping = !sensors.get(devices.sensor).is_ok_and(|s| s.on);
-            (*map, *motion) = memo.advance(&memory, (&map, &motion), Some(report), mapping, clock.t_s);
+            (*map, *motion) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s);
         },
     );
 }

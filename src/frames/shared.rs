@@ -1,0 +1,30 @@
+//! A copy-on-write component: agents that believe the same hold one copy (`Arc`), and writing
+//! through the handle copies a shared state first, so no agent ever changes another's.
+
+use std::ops::{Deref, DerefMut};
+use std::sync::Arc;
+
+/// A state of type `T` shared by every agent that holds the same handle.
+#[derive(bevy_ecs::component::Component, Debug, Clone, Default)]
+pub struct Shared<T: Clone + Send + Sync + 'static>(Arc<T>);
+
+impl<T: Clone + Send + Sync + 'static> Shared<T> {
+    /// Whether `self` and `other` are one shared copy.
+    pub fn shares(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+impl<T: Clone + Send + Sync + 'static> Deref for Shared<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T: Clone + Send + Sync + 'static> DerefMut for Shared<T> {
+    /// Copies the state first if another agent shares it.
+    fn deref_mut(&mut self) -> &mut T {
+        Arc::make_mut(&mut self.0)
+    }
+}

@@ -48,24 +48,22 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut
         sorted[filled[n] as usize] = agent;
         filled[n] += 1;
     }
-    let members = |n: usize| &sorted[start[n] as usize..start[n + 1] as usize];
+    // Cell n's agents and those of the cell above it, (x, y + 1) = n + 1, are one run of
+    // `sorted`; so are the three cells to the right, (x + 1, y − 1 ..= y + 1).
+    let run = |from: usize, to: usize| &sorted[start[from] as usize..start[to] as usize];
     for n in 0..w * h {
-        let here = members(n);
-        if here.is_empty() {
+        let (first, last) = (start[n] as usize, start[n + 1] as usize);
+        if first == last {
             continue;
         }
         let (x, y) = (n / h, n % h);
-        let up = (y + 1 < h).then(|| members(n + 1));
-        let right = |dy: isize| {
-            let y2 = y as isize + dy;
-            (x + 1 < w && y2 >= 0 && (y2 as usize) < h).then(|| members((x + 1) * h + y2 as usize))
-        };
-        let neighbours = [up, right(-1), right(0), right(1)];
-        for (k, &(id, p)) in here.iter().enumerate() {
-            for &(other, q) in &here[k + 1..] {
+        let here_and_up = run(n, if y + 1 < h { n + 2 } else { n + 1 });
+        let right = if x + 1 < w { run((x + 1) * h + y.saturating_sub(1), (x + 1) * h + (y + 2).min(h)) } else { &[] };
+        for (k, &(id, p)) in sorted[first..last].iter().enumerate() {
+            for &(other, q) in &here_and_up[k + 1..] {
                 f(id, other, p - q);
             }
-            for &(other, q) in neighbours.iter().flatten().flat_map(|m| m.iter()) {
+            for &(other, q) in right {
                 f(id, other, p - q);
             }
         }

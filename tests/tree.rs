@@ -4,6 +4,7 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use ecoswarm::agent::{AgentId, Devices, Pose};
+use ecoswarm::cross_check::ReplyOutbox;
 use ecoswarm::frames::{AgentFrame, TranslatedDetections, edge_to_world};
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::{FormationSpec, Waypoint};
@@ -41,13 +42,14 @@ fn relayed_coordinates_at_depth_3_equal_the_leaders_own() {
             let mut q = world.query::<(Entity, &AgentId)>();
             q.iter(world).find(|(_, a)| a.0 == id).unwrap().0
         };
-        let pose = *world.get::<Pose>(entity).unwrap();
-        let translated = world.get::<TranslatedDetections>(entity).unwrap();
-        assert_eq!(translated.list.len(), leader_scan.list.len(), "agent {id} hears every detection");
-        for (t, d) in translated.list.iter().zip(&leader_scan.list) {
+        // What it translated in the last tick, as its reply carries it (d_ff).
+        let reply = &world.get::<ReplyOutbox>(entity).unwrap().reply;
+        let items: Vec<_> = reply.items().collect();
+        assert_eq!(items.len(), leader_scan.list.len(), "agent {id} hears every detection");
+        for (t, d) in items.iter().zip(&leader_scan.list) {
             assert_eq!(t.track, d.track);
             for (theirs, ours) in [(t.right, d.right), (t.left, d.left), (t.nearest, d.nearest)] {
-                let relayed = AgentFrame::new(pose.position, pose.heading).world(theirs);
+                let relayed = AgentFrame::new(reply.position, reply.heading).world(theirs);
                 let direct = edge_to_world(leader_pose.position, leader_pose.heading, ours);
                 assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
             }
@@ -106,12 +108,14 @@ fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leader
     let scan = world.get::<Detections>(leader_devices.sensor).unwrap().clone();
     let now = world.resource::<ecoswarm::time::SimClock>().t_s;
     // Agents 4..7 are depth 2: two hops of 3 ticks plus one relay tick behind the leader.
-    for (entity, id, pose, _) in all.iter().filter(|a| (4..=7).contains(&a.1)) {
+    for (entity, id, _, _) in all.iter().filter(|a| (4..=7).contains(&a.1)) {
         let translated = world.get::<TranslatedDetections>(*entity).unwrap();
-        assert_eq!(translated.list.len(), scan.list.len(), "agent {id}");
+        assert_eq!(translated.count as usize, scan.list.len(), "agent {id}");
         assert!((now - translated.origin_s - 0.7).abs() < 1e-6, "agent {id}: data from {} s", translated.origin_s);
-        for (t, d) in translated.list.iter().zip(&scan.list) {
-            let relayed = AgentFrame::new(pose.position, pose.heading).world(t.left);
+        let reply = &world.get::<ReplyOutbox>(*entity).unwrap().reply;
+        assert_eq!(reply.origin_s, translated.origin_s, "agent {id}: the reply carries this tick's translation");
+        for (t, d) in reply.items().zip(&scan.list) {
+            let relayed = AgentFrame::new(reply.position, reply.heading).world(t.left);
             let direct = edge_to_world(leader_pose.position, leader_pose.heading, d.left);
             assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
         }

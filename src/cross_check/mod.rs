@@ -21,7 +21,10 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use crate::agent::AgentId;
-use crate::frames::TranslatedDetection;
+use std::sync::Arc;
+
+use crate::comms::ScanReport;
+use crate::frames::{AgentFrame, TranslatedDetection};
 
 /// The paper's `Dynamic` flag of one follower. Set by `apply_set_dynamic` (CrossCheck),
 /// cleared by `apply_sensing_policy` (Adapt, Algorithm 6 line 12).
@@ -31,6 +34,11 @@ pub struct Dynamic {
 }
 
 /// The paper's `d_ff`: a follower's translated coordinates, sent back to its leader.
+///
+/// The follower-frame coordinates are a pure function of the report the follower heard and
+/// the frame it believes it has, so the reply holds those two (the report shared with the
+/// broadcast, not copied) and [`TranslationReply::items`] works the coordinates out where
+/// they are read, with the same arithmetic the follower would have used.
 #[derive(Debug, Clone)]
 pub struct TranslationReply {
     pub from: AgentId,
@@ -42,7 +50,8 @@ pub struct TranslationReply {
     /// Where the leader's ranging puts the follower when the reply is sent (its true
     /// position), m: the leader's independent check on the follower's own localisation.
     pub ranged_position: Vec2,
-    pub items: Vec<TranslatedDetection>,
+    /// The report translated, as the follower heard it.
+    pub report: Option<Arc<ScanReport>>,
     /// When the root leader took the scan these items come from, s.
     pub origin_s: f64,
     pub bytes: u32,
@@ -52,6 +61,12 @@ impl TranslationReply {
     /// Header (12 B), pose (12 B), count (1 B), and per item a track id, two edges and flags (19 B).
     pub fn payload_bytes(items: usize) -> u32 {
         25 + 19 * items as u32
+    }
+
+    /// The translated detections: each of the report's, in the follower's believed frame.
+    pub fn items(&self) -> impl Iterator<Item = TranslatedDetection> + '_ {
+        let frame = AgentFrame::new(self.position, self.heading);
+        self.report.iter().flat_map(move |r| r.detections.iter().zip(&r.world).map(move |(d, w)| frame.translate(d, w)))
     }
 }
 
@@ -64,7 +79,7 @@ impl Default for TranslationReply {
             position: Vec2::ZERO,
             heading: 0.0,
             ranged_position: Vec2::ZERO,
-            items: Vec::new(),
+            report: None,
             origin_s: 0.0,
             bytes: 0,
         }

@@ -44,7 +44,7 @@ fn extended_polyline_distance(p: glam::Vec2, line: &[glam::Vec2]) -> f32 {
 pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, tracks: &Tracks) -> Option<(f32, f32)> {
     let mut worst: Option<(f32, f32)> = None;
     let frame = AgentFrame::new(reply.ranged_position, reply.heading);
-    for item in &reply.items {
+    for item in reply.items() {
         let Some(now) = scan.list.iter().find(|d| d.track == item.track) else { continue };
         let Some(track) = tracks.list.iter().find(|t| t.id == item.track) else { continue };
         // (edge, clipped, is the nearest point): the nearest point slides along the surface from
@@ -84,7 +84,7 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
     // a · b > 0 it grows with |a × b| / (a · b), so the largest is found without an arctangent
     // per edge and only the worst is turned into an angle.
     let (mut worst_ratio, mut worst_obtuse) = (0.0f32, 0.0f32);
-    for item in &reply.items {
+    for item in reply.items() {
         let Some(world) = sent.detections.iter().position(|d| d.track == item.track).map(|i| &sent.world[i]) else { continue };
         for (theirs, ours) in [item.right, item.nearest, item.left].into_iter().zip(world) {
             let rebuilt = frame.world(theirs);
@@ -173,6 +173,7 @@ pub fn send_translation_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     link: Res<Channel>,
+    air: Res<crate::comms::Airwaves>,
     mut followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<&crate::sensing::SensorState>,
@@ -185,7 +186,7 @@ pub fn send_translation_replies(
     // reply goes to it — is looked up once for all of them.
     let mut parent: Option<(Entity, Option<(glam::Vec2, f32)>)> = None;
     for (entity, id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
-        if translated.tick != Some(clock.tick) || translated.list.is_empty() || link.is_silent(*id, clock.t_s) {
+        if translated.tick != Some(clock.tick) || translated.count == 0 || link.is_silent(*id, clock.t_s) {
             continue;
         }
         let checker = match parent {
@@ -211,10 +212,10 @@ pub fn send_translation_replies(
         reply.position = pose.position + health.position_error;
         reply.heading = pose.heading;
         reply.ranged_position = pose.position;
-        reply.items.clear();
-        reply.items.extend_from_slice(&translated.list);
+        // The report it translated is still on the air this tick.
+        reply.report = air.heard(inbox).map(|b| b.report.clone());
         reply.origin_s = translated.origin_s;
-        reply.bytes = TranslationReply::payload_bytes(translated.list.len());
+        reply.bytes = TranslationReply::payload_bytes(translated.count as usize);
         if !ledger.try_send(radio, reply.bytes, clock.tick, link.airtime_budget_s) {
             *delivered_tick = None;
             continue;
@@ -263,8 +264,16 @@ mod tests {
         (leader, Detections { tick: Some(0), list: vec![d] }, tracks)
     }
 
+    /// The leader's scan as a report: its world points seen from the origin.
+    fn report_of(scan: &Detections) -> ScanReport {
+        ScanReport {
+            world: scan.list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(Vec2::ZERO, 0.0, e))).collect(),
+            detections: scan.list.clone(),
+            ..Default::default()
+        }
+    }
+
     fn reply_from(follower: Pose, ranged: Vec2, scan: &Detections) -> TranslationReply {
-        let items = scan.list.iter().map(|d| translate_detection(Vec2::ZERO, 0.0, d, follower.position, follower.heading)).collect();
         TranslationReply {
             from: AgentId(2),
             from_entity: Entity::PLACEHOLDER,
@@ -272,10 +281,28 @@ mod tests {
             position: follower.position,
             heading: follower.heading,
             ranged_position: ranged,
-            items,
+            report: Some(std::sync::Arc::new(report_of(scan))),
             origin_s: 0.0,
             bytes: 0,
         }
+    }
+
+    #[test]
+    fn a_reply_carries_the_followers_own_translation_of_each_detection() {
+        let (_, scan, _) = leader_view();
+        let follower = Pose { position: Vec2::new(-20.0, -20.0), heading: 0.1 };
+        let items: Vec<_> = reply_from(follower, follower.position, &scan).items().collect();
+        let direct: Vec<_> = scan.list.iter().map(|d| translate_detection(Vec2::ZERO, 0.0, d, follower.position, follower.heading)).collect();
+        assert_eq!(items.len(), 1);
+        for (a, b) in items.iter().zip(&direct) {
+            assert_eq!((a.track, a.right_clipped, a.left_clipped), (b.track, b.right_clipped, b.left_clipped));
+            for (p, q) in [(a.right, b.right), (a.nearest, b.nearest), (a.left, b.left)] {
+                assert!(p.distance(q) < 1e-4, "{p} vs {q}");
+            }
+        }
+        // The wall's right edge (40, -5) from (-20, -20) heading 0.1 rad.
+        let r = AgentFrame::new(follower.position, 0.1).local(Vec2::new(40.0, -5.0));
+        assert!(items[0].right.distance(r) < 1e-4 && (r.x - 61.20).abs() < 0.01, "{r}");
     }
 
     #[test]
@@ -306,11 +333,7 @@ mod tests {
         // The relay at (-10, 0) sent the wall's points; its follower at (-20, -20) translated them.
         let (_, scan, _) = leader_view();
         let relay = Pose { position: Vec2::new(-10.0, 0.0), heading: 0.0 };
-        let sent = ScanReport {
-            world: scan.list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(Vec2::ZERO, 0.0, e))).collect(),
-            detections: scan.list.clone(),
-            ..Default::default()
-        };
+        let sent = report_of(&scan);
         let truth = Vec2::new(-20.0, -20.0);
         let honest = reply_from(Pose { position: truth, heading: 0.2 }, truth, &scan);
         let (dc, da) = relay_reply_deltas(&honest, &relay, &sent).unwrap();

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{AgentFrame, ObstacleMap, ObstacleMotion, TrackKey, TranslatedDetection, edge_to_world};
+use super::{ObstacleMap, ObstacleMotion, TrackKey, edge_to_world};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox, ScanReport};
 use crate::formation::FormationSlot;
@@ -35,12 +35,15 @@ pub struct Reference {
     pub position: Vec2,
 }
 
-/// The follower-frame detections of this tick (the paper's `d_ff`); fresh when `tick` is
-/// the clock's tick. Written by `translate_detections`.
+/// What a follower translated this tick (the paper's `d_ff`); fresh when `tick` is the
+/// clock's tick. The follower-frame coordinates themselves are those of the report heard in
+/// the frame the follower believes it has: its reply carries both and works them out
+/// ([`crate::cross_check::TranslationReply::items`]). Written by `translate_detections`.
 #[derive(Component, Debug, Clone, Default)]
 pub struct TranslatedDetections {
     pub tick: Option<u64>,
-    pub list: Vec<TranslatedDetection>,
+    /// Detections translated.
+    pub count: u32,
     /// Whether the leader's broadcast reported any moving obstacle.
     pub any_moving: bool,
     /// When the root leader's scan behind them was taken, s.
@@ -185,8 +188,6 @@ pub fn translate_detections(
     inboxes: Query<&Inbox>,
     sensors: Query<&SensorState>,
     mut followers: Query<(
-        &Pose,
-        &crate::faults::Health,
         &FormationSlot,
         &Devices,
         &mut LeaderEstimate,
@@ -201,7 +202,7 @@ pub fn translate_detections(
     // came from: the result is the same on any number of threads and batches.
     followers.par_iter_mut().for_each_init(
         BeliefMemo::default,
-        |memo, (pose, health, slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays)| {
+        |memo, (slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays)| {
             let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
             let Some(b) = heard else {
                 if motion.has_stale(clock.t_s) {
@@ -223,10 +224,7 @@ pub fn translate_detections(
             translated.origin_s = report.origin_s;
             // Only a relay passes the report on; the rest need not hold it.
             translated.heard = relays.then(|| b.report.clone());
-            translated.list.clear();
-            // Into the frame the follower believes it has (off by its own position error).
-            let frame = AgentFrame::new(pose.position + health.position_error, pose.heading);
-            translated.list.extend(report.detections.iter().zip(&report.world).map(|(d, w)| frame.translate(d, w)));
+            translated.count = report.detections.len() as u32;
             let mapping = !sensors.get(devices.sensor).is_ok_and(|s| s.on);
             (*map, *motion) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s);
         },

@@ -62,7 +62,7 @@ pub struct LatencyLedger {
 /// Adds this tick's fresh translations to the latency ledger.
 pub fn measure_latency(clock: Res<SimClock>, mut ledger: ResMut<LatencyLedger>, followers: Query<(&FormationSlot, &TranslatedDetections)>) {
     for (slot, translated) in &followers {
-        if translated.tick != Some(clock.tick) || translated.list.is_empty() {
+        if translated.tick != Some(clock.tick) || translated.count == 0 {
             continue;
         }
         let depth = slot.depth.max(1) as usize;
@@ -120,18 +120,28 @@ pub fn measure_safety(
     // The same pass works out the separation push for the next tick's Avoid (these poses are
     // the ones it will see), when the grid is wide enough to find every push.
     let ids = agents_xy.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
+    let push = &mut *push;
     push.reset(ids);
     let pushes = swarm.min_separation <= SEPARATION_CELL_M || agents_xy.len() <= SMALL_SWARM;
+    // Squared distances that count: a pair farther than the run's closest so far changes no
+    // metric, and farther than all three limits it is skipped before any other work.
+    let metric_m2 = ledger.min_separation_m.map_or(radius * radius, |m| (m * m).min(radius * radius));
+    let contact_m2 = 4.0 * touch * touch;
+    let push_m2 = if pushes { swarm.min_separation * swarm.min_separation } else { 0.0 };
+    let reach_m2 = metric_m2.max(contact_m2).max(push_m2);
     let mut closest_m2 = f32::INFINITY;
     for_each_near_pair(&agents_xy, SEPARATION_CELL_M, |a, b, delta| {
         let d2 = delta.length_squared();
-        if pushes {
+        if d2 > reach_m2 {
+            return;
+        }
+        if d2 < push_m2 {
             push.add(a, b, delta, &swarm);
         }
-        if d2 <= radius * radius {
+        if d2 <= metric_m2 {
             closest_m2 = closest_m2.min(d2);
         }
-        if d2 < 4.0 * touch * touch {
+        if d2 < contact_m2 {
             contacts.push((a.min(b), a.max(b)));
         }
     });

@@ -148,7 +148,7 @@ pub fn apply_sensing_policy(
             match params.policy {
                 Policy::AlwaysOn => Mode::HighConscious,
                 Policy::LeaderTriggered => {
-                    if translated.list.is_empty() {
+                    if translated.count == 0 {
                         Mode::LowConscious
                     } else {
                         Mode::HighConscious

@@ -26,6 +26,7 @@ pub mod scenario;
 pub mod schedule;
 pub mod script;
 pub mod sensing;
+pub mod shared;
 pub mod sim;
 pub mod spatial;
 pub mod spawn;

@@ -14,9 +14,13 @@ use glam::Vec2;
 use crate::agent::AgentId;
 use crate::sensing::Detection;
 
-/// A radio's fixed parameters. Written by `spawn`.
-#[derive(Component, Debug, Clone, Copy)]
-pub struct Radio {
+/// A radio: its fixed parameters, shared by every radio built the same (copy-on-write).
+/// Written by `spawn`.
+pub type Radio = crate::shared::Shared<RadioParams>;
+
+/// A radio's fixed parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RadioParams {
     pub range_m: f32,
     pub tx_w: f64,
     /// Draw while listening, W.
@@ -26,7 +30,7 @@ pub struct Radio {
     pub frame_overhead_bytes: u32,
 }
 
-impl Radio {
+impl RadioParams {
     /// Time on air of a `payload_bytes` message split into frames, s.
     pub fn airtime_s(&self, payload_bytes: u32) -> f64 {
         let frames = payload_bytes.div_ceil(self.frame_payload_bytes.max(1)).max(1);
@@ -54,7 +58,7 @@ pub struct RadioLedger {
 impl RadioLedger {
     /// Sends `bytes` on `radio` in `tick` if its airtime fits in what is left of `budget_s` for
     /// that tick, and counts it; otherwise counts a drop. Returns whether it was sent.
-    pub fn try_send(&mut self, radio: &Radio, bytes: u32, tick: u64, budget_s: f64) -> bool {
+    pub fn try_send(&mut self, radio: &RadioParams, bytes: u32, tick: u64, budget_s: f64) -> bool {
         let airtime = radio.airtime_s(bytes);
         let used = if self.tick_airtime.0 == tick { self.tick_airtime.1 } else { 0.0 };
         if used + airtime > budget_s + 1e-12 {

@@ -21,9 +21,13 @@ pub struct EnergyLedger {
     pub high_conscious_ticks: u64,
 }
 
-/// An agent's power draws. Written by `spawn` from the hardware profile.
-#[derive(Component, Debug, Clone, Copy)]
-pub struct PowerProfile {
+/// An agent's power draws, shared by every agent built the same (copy-on-write). Written by
+/// `spawn` from the hardware profile.
+pub type PowerProfile = crate::shared::Shared<PowerParams>;
+
+/// An agent's power draws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PowerParams {
     pub sensor_w: f64,
     pub compute_active_w: f64,
     pub compute_idle_w: f64,
@@ -54,7 +58,7 @@ const J_PER_MWH: f64 = 3.6;
 
 impl EnergyLedger {
     /// Energy so far, given the step `dt_s` and the radio's total TX airtime.
-    pub fn energy(&self, power: &PowerProfile, dt_s: f64, tx_airtime_s: f64) -> EnergyMwh {
+    pub fn energy(&self, power: &PowerParams, dt_s: f64, tx_airtime_s: f64) -> EnergyMwh {
         let t = self.ticks as f64 * dt_s;
         let sensor = power.sensor_w * self.sensor_on_ticks as f64 * dt_s / J_PER_MWH;
         let active = self.compute_active_ticks as f64 * dt_s;
@@ -79,7 +83,7 @@ pub fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, s
 }
 
 /// An agent's energy so far from the world (used by telemetry and the summary).
-pub fn agent_energy(clock: &SimClock, ledger: &EnergyLedger, power: &PowerProfile, radio: Option<&RadioLedger>) -> EnergyMwh {
+pub fn agent_energy(clock: &SimClock, ledger: &EnergyLedger, power: &PowerParams, radio: Option<&RadioLedger>) -> EnergyMwh {
     ledger.energy(power, clock.dt_s, radio.map_or(0.0, |r| r.tx_airtime_s))
 }
 
@@ -95,12 +99,11 @@ impl SimPlugin for EnergyPlugin {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::comms::Radio;
+    use crate::comms::RadioParams;
 
     #[test]
     fn paper_sensor_energy_for_450_s_at_8_w_is_1000_mwh() {
-        let p =
-            PowerProfile { sensor_w: 8.0, compute_active_w: 2.4, compute_idle_w: 1.4, radio_tx_w: 0.71, radio_rx_w: 0.182, battery_mwh: 45_000.0 };
+        let p = PowerParams { sensor_w: 8.0, compute_active_w: 2.4, compute_idle_w: 1.4, radio_tx_w: 0.71, radio_rx_w: 0.182, battery_mwh: 45_000.0 };
         let l = EnergyLedger { ticks: 4500, sensor_on_ticks: 4500, compute_active_ticks: 0, high_conscious_ticks: 0 };
         let e = l.energy(&p, 0.1, 0.0);
         assert!((e.sensor - 1000.0).abs() < 1e-9);
@@ -110,7 +113,7 @@ mod tests {
 
     #[test]
     fn xbee_airtime_counts_frame_overhead() {
-        let r = Radio { range_m: 100.0, tx_w: 0.71, rx_w: 0.182, data_rate_bps: 250_000.0, frame_payload_bytes: 100, frame_overhead_bytes: 19 };
+        let r = RadioParams { range_m: 100.0, tx_w: 0.71, rx_w: 0.182, data_rate_bps: 250_000.0, frame_payload_bytes: 100, frame_overhead_bytes: 19 };
         // 150 B payload → 2 frames → 188 B on air → 6.016 ms.
         assert!((r.airtime_s(150) - 188.0 * 8.0 / 250_000.0).abs() < 1e-12);
     }

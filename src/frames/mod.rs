@@ -5,13 +5,12 @@
 
 mod map;
 mod motion;
-mod shared;
 mod systems;
 mod translate;
 
+pub use crate::shared::Shared;
 pub use map::{MapState, MappedObstacle, ObstacleMap, TrackKey};
 pub use motion::{MotionState, MotionTrack, ObstacleMotion};
-pub use shared::Shared;
 pub use systems::{
     FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, forget_stale_obstacles, map_own_detections, shadowed_points,
     translate_detections,

@@ -2,9 +2,13 @@
 
 use bevy_ecs::prelude::*;
 
-/// A ranging sensor's fixed parameters. Written by `spawn`.
-#[derive(Component, Debug, Clone, Copy)]
-pub struct RangingSensor {
+/// A ranging sensor: its fixed parameters, shared by every sensor built the same
+/// (copy-on-write). Written by `spawn`.
+pub type RangingSensor = crate::shared::Shared<RangingParams>;
+
+/// A ranging sensor's fixed parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RangingParams {
     /// Maximum range, m.
     pub range_m: f32,
     /// Angular step of the 360° sweep, rad.

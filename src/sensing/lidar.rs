@@ -9,7 +9,7 @@ use glam::Vec2;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{Detection, Edge, RangingSensor};
+use super::{Detection, Edge, RangingParams};
 use crate::geometry::unit;
 use crate::obstacles::ObstacleIndex;
 
@@ -21,7 +21,7 @@ pub struct ScanPoint {
 }
 
 /// Casts the rays of one scan's field-of-view crop from `origin` at `heading`, clockwise-most first.
-pub fn scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingSensor, rng: &mut impl Rng) -> Vec<ScanPoint> {
+pub fn scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<ScanPoint> {
     let half_rays = (sensor.fov_half_rad / sensor.resolution_rad + 1e-4).floor() as i32;
     cast_rays(index, origin, heading, sensor, -half_rays..=half_rays, rng)
 }
@@ -29,7 +29,7 @@ pub fn scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingS
 /// The arcs of the sweep outside the crop, up to `watch_half_rad` on each side, each clockwise-most
 /// first: one arc through the back when the watch covers the whole sweep, else left and right.
 /// Cast after the crop, from the same noise stream.
-pub fn watch_scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingSensor, rng: &mut impl Rng) -> Vec<Vec<ScanPoint>> {
+pub fn watch_scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<Vec<ScanPoint>> {
     let res = sensor.resolution_rad;
     let crop = (sensor.fov_half_rad / res + 1e-4).floor() as i32;
     let half_turn = (std::f32::consts::PI / res).round() as i32;
@@ -48,7 +48,7 @@ fn cast_rays(
     index: &ObstacleIndex,
     origin: Vec2,
     heading: f32,
-    sensor: &RangingSensor,
+    sensor: &RangingParams,
     rays: std::ops::RangeInclusive<i32>,
     rng: &mut impl Rng,
 ) -> Vec<ScanPoint> {
@@ -139,8 +139,8 @@ mod tests {
     use parry2d::shape::SharedShape;
     use rand::SeedableRng;
 
-    fn sensor() -> RangingSensor {
-        RangingSensor {
+    fn sensor() -> RangingParams {
+        RangingParams {
             watch_half_rad: 30f32.to_radians(),
             range_m: 100.0,
             resolution_rad: 0.2f32.to_radians(),

@@ -7,9 +7,9 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Airwaves, Channel, GilbertElliott, Inbox, Radio, RadioLedger, RelayedRecently};
+use crate::comms::{Airwaves, Channel, GilbertElliott, Inbox, Radio, RadioLedger, RadioParams, RelayedRecently};
 use crate::cross_check::{CrossCheckParams, Dynamic, ReplyOutbox};
-use crate::energy::{EnergyLedger, PowerProfile};
+use crate::energy::{EnergyLedger, PowerParams, PowerProfile};
 use crate::faults::{FaultPlan, Health, SensorFault};
 use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
@@ -21,7 +21,7 @@ use crate::policy::Policy;
 use crate::scenario::FaultSpec;
 use crate::scenario::LoadedScenario;
 use crate::script::Destination;
-use crate::sensing::{Detections, RangingSensor, SensorState, Tracks, WatchTracks};
+use crate::sensing::{Detections, RangingParams, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
 
@@ -44,7 +44,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         slot_gain: s.swarm.slot_gain_per_s,
         arrival_radius: s.swarm.arrival_radius_m,
     };
-    let sensor = RangingSensor {
+    let sensor = RangingParams {
         range_m: s.sensor.range_m.unwrap_or(hw.lidar.range_m),
         resolution_rad: s.sensor.resolution_deg.to_radians(),
         fov_half_rad: s.sensor.fov_half_deg.to_radians(),
@@ -53,7 +53,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         cluster_gap_m: s.sensor.cluster_gap_m,
         power_w: hw.lidar.power_w,
     };
-    let radio = Radio {
+    let radio = RadioParams {
         range_m: s.radio.range_m.unwrap_or(hw.radio.range_m),
         tx_w: hw.radio.tx_w,
         rx_w: hw.radio.rx_w,
@@ -132,12 +132,21 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let heading = s.swarm.start.heading_deg.to_radians();
     // Devices are spawned before their agent, with a placeholder `MountedOn` set afterwards in
     // place (no archetype move: spawning 10^6 followers is mostly this loop).
+    let (sensor, radio) = (RangingSensor::new(sensor), Radio::new(radio));
     let spawn_devices = |world: &mut World, on: bool| {
         let mount = MountedOn(Entity::PLACEHOLDER);
         let sensor_entity = world
-            .spawn((sensor, SensorState { on }, SensorFault::default(), Detections::default(), Tracks::default(), WatchTracks::default(), mount))
+            .spawn((
+                sensor.clone(),
+                SensorState { on },
+                SensorFault::default(),
+                Detections::default(),
+                Tracks::default(),
+                WatchTracks::default(),
+                mount,
+            ))
             .id();
-        let radio_entity = world.spawn((radio, Inbox::default(), RadioLedger::default(), mount)).id();
+        let radio_entity = world.spawn((radio.clone(), Inbox::default(), RadioLedger::default(), mount)).id();
         Devices { sensor: sensor_entity, radio: radio_entity }
     };
     let mount = |world: &mut World, devices: Devices, agent: Entity| {
@@ -160,7 +169,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default(), Health::default()),
         )
     };
-    let leader_power = PowerProfile {
+    let leader_power = PowerParams {
         sensor_w: hw.lidar.power_w,
         compute_active_w: hw.leader_compute.active_w,
         compute_idle_w: hw.leader_compute.idle_w,
@@ -168,7 +177,9 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         radio_rx_w: hw.radio.rx_w,
         battery_mwh,
     };
-    let follower_power = PowerProfile { compute_active_w: hw.follower_compute.active_w, compute_idle_w: hw.follower_compute.idle_w, ..leader_power };
+    let follower_power = PowerParams { compute_active_w: hw.follower_compute.active_w, compute_idle_w: hw.follower_compute.idle_w, ..leader_power };
+    // One copy of each device's parameters, shared by every agent built the same.
+    let (leader_power, follower_power) = (PowerProfile::new(leader_power), PowerProfile::new(follower_power));
 
     let always_on = policy == Policy::AlwaysOn;
     let followers = s.swarm.agents as usize - 1;
@@ -179,7 +190,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         broadcasts[slot.parent] = true;
     }
     let devices = spawn_devices(world, true);
-    let leader_bundle = (common(1, start, leader_power), Role::Leader, Mode::Leader, devices);
+    let leader_bundle = (common(1, start, leader_power.clone()), Role::Leader, Mode::Leader, devices);
     let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
     mount(world, devices, leader);
     // Entity and start position of every agent by slot index; parents come before their
@@ -194,7 +205,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         let position = parent_position + rotate(offset, heading);
         let devices = spawn_devices(world, always_on);
         let bundle = (
-            common(id, position, follower_power),
+            common(id, position, follower_power.clone()),
             Role::Follower,
             if always_on { Mode::HighConscious } else { Mode::LowConscious },
             devices,

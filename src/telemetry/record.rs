@@ -123,22 +123,23 @@ pub fn record_rows(
         return;
     }
     let t_s = clock.time_after(clock.tick);
-    let mut rows: Vec<AgentRow> = agents
-        .iter()
-        .map(|(id, pose, mode, devices, ledger, power, reference)| AgentRow {
-            t_s,
-            agent: id.0,
-            x_m: pose.position.x,
-            y_m: pose.position.y,
-            heading_rad: pose.heading,
-            mode: mode.name(),
-            sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
-            energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total,
-            slot_error_m: reference.map(|r| pose.position.distance(r.position)),
-        })
-        .collect();
-    rows.sort_by_key(|r| r.agent);
-    recorder.rows.extend(rows);
+    // Straight into the recorder, sorted in place: a million rows are not held twice.
+    let recorder = &mut *recorder;
+    let first = recorder.rows.len();
+    recorder.rows.reserve_exact(agents.iter().len());
+    recorder.rows.extend(agents.iter().map(|(id, pose, mode, devices, ledger, power, reference)| AgentRow {
+        t_s,
+        agent: id.0,
+        x_m: pose.position.x,
+        y_m: pose.position.y,
+        heading_rad: pose.heading,
+        mode: mode.name(),
+        sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
+        energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total,
+        slot_error_m: reference.map(|r| pose.position.distance(r.position)),
+    }));
+    // Agent ids are unique, so an unstable sort gives the one order.
+    recorder.rows[first..].sort_unstable_by_key(|r| r.agent);
 }
 
 fn decision_name(d: Decision) -> (&'static str, Option<&'static str>) {

@@ -102,7 +102,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger, &Health)>();
     let rows: Vec<_> = q
         .iter(world)
-        .map(|(id, role, pose, devices, ledger, power, dev, health)| (*id, *role, *pose, *devices, ledger.clone(), *power, *dev, health.is_lost()))
+        .map(|(id, role, pose, devices, ledger, power, dev, health)| (*id, *role, *pose, *devices, ledger.clone(), **power, *dev, health.is_lost()))
         .collect();
     for (id, role, pose, devices, ledger, power, dev, lost) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();

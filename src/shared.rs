@@ -1,5 +1,6 @@
-//! A copy-on-write component: agents that believe the same hold one copy (`Arc`), and writing
-//! through the handle copies a shared state first, so no agent ever changes another's.
+//! A copy-on-write component: agents that hold the same state (a belief, a device's fixed
+//! parameters) hold one copy (`Arc`), and writing through the handle copies a shared state
+//! first, so no agent ever changes another's.
 
 use std::ops::{Deref, DerefMut};
 use std::sync::Arc;
@@ -9,6 +10,11 @@ use std::sync::Arc;
 pub struct Shared<T: Clone + Send + Sync + 'static>(Arc<T>);
 
 impl<T: Clone + Send + Sync + 'static> Shared<T> {
+    /// A new state, held by this handle alone until it is cloned.
+    pub fn new(state: T) -> Self {
+        Self(Arc::new(state))
+    }
+
     /// Whether `self` and `other` are one shared copy.
     pub fn shares(&self, other: &Self) -> bool {
         Arc::ptr_eq(&self.0, &other.0)

@@ -142,3 +142,31 @@ fn s1_with_30_percent_message_loss_has_no_collisions() {
     assert!((rate - 0.3).abs() < 0.02, "loss rate {rate}");
     assert!(s.agents[2].sensor_on_s > 0.0, "agent 3 still senses the moving obstacle");
 }
+
+#[test]
+fn a_sensor_holds_its_memory_from_the_first_time_it_is_on_and_only_then() {
+    // S3: followers 2–5 switch on at different times, the leader senses throughout.
+    let loaded = common::load_paper("dynamic_s3.ron");
+    let mut sim = Simulation::new(&loaded, Some(Policy::Adaptive), None);
+    let mut ever_on = std::collections::BTreeSet::new();
+    let mut with_memory_before_on = Vec::new();
+    while sim.ticks_run() < sim.total_ticks() {
+        sim.step();
+        let world = &mut sim.world;
+        let mut q = world.query::<(&ecoswarm::agent::AgentId, &ecoswarm::agent::Devices)>();
+        let agents: Vec<_> = q.iter(world).map(|(id, d)| (id.0, d.sensor)).collect();
+        for (id, sensor) in agents {
+            let on = world.get::<ecoswarm::sensing::SensorState>(sensor).unwrap().on;
+            let has_memory = world.get::<ecoswarm::sensing::Detections>(sensor).is_some();
+            // Switched on this tick in Adapt: the memory is there for the next Sense.
+            if on {
+                ever_on.insert(id);
+                assert!(has_memory, "agent {id}: on without its memory at tick {}", sim.ticks_run());
+            } else if has_memory && !ever_on.contains(&id) {
+                with_memory_before_on.push(id);
+            }
+        }
+    }
+    assert_eq!(ever_on.into_iter().collect::<Vec<_>>(), vec![1, 2, 3, 4, 5]);
+    assert!(with_memory_before_on.is_empty(), "{with_memory_before_on:?}");
+}

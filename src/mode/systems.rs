@@ -120,7 +120,7 @@ pub fn apply_sensing_policy(
         &mut AdaptState,
         &mut Mode,
     )>,
-    mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, &Tracks, &WatchTracks)>,
+    mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
@@ -159,8 +159,8 @@ pub fn apply_sensing_policy(
                         if threatened
                             || mismatched
                             || unseen_ahead
-                            || own_sensor_busy(tracks, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
-                            || own_sensor_busy(&watch.0, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
+                            || tracks.is_some_and(|t| own_sensor_busy(t, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
+                            || watch.is_some_and(|w| own_sensor_busy(&w.0, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
                             || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
                         {
                             adapt.quiet_since_s = None;

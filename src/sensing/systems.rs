@@ -12,6 +12,19 @@ use crate::rng::{Purpose, stream_at};
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::time::SimClock;
 
+/// A sensor holds its memory (`Detections`, `Tracks`, `WatchTracks`) from the first time it is
+/// switched on: the low-conscious million never carry it. Spawn gives it to sensors that start
+/// on; this gives it, at the end of Adapt, to those switched on since (the next Sense is the
+/// first that scans). It is kept when the sensor goes off again (`scan_obstacles` clears it as
+/// it always has), so a sensor's track ids run on exactly as if it had always held it.
+pub fn fit_sensor_memory(mut commands: Commands, sensors: Query<(Entity, &SensorState), (Changed<SensorState>, Without<Detections>)>) {
+    for (entity, state) in &sensors {
+        if state.on {
+            commands.entity(entity).insert((Detections::default(), Tracks::default(), WatchTracks::default()));
+        }
+    }
+}
+
 /// Every sensor that is on scans from its agent's pose, clusters the points into detections
 /// and tracks them; a sensor that is off keeps an empty, stale `Detections` and forgets its
 /// tracks. Reads `Pose` (end of last tick) and the obstacle index.
@@ -92,5 +105,7 @@ impl SimPlugin for SensingPlugin {
         world.init_resource::<RunSeed>();
         world.init_resource::<Coverage>();
         stages.add(SimSystems::Sense, scan_obstacles);
+        // Last in Adapt, after every system that switches sensors on.
+        stages.add(SimSystems::Adapt, fit_sensor_memory.after(crate::mode::apply_sensing_policy));
     }
 }

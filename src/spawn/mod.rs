@@ -135,17 +135,10 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let (sensor, radio) = (RangingSensor::new(sensor), Radio::new(radio));
     let spawn_devices = |world: &mut World, on: bool| {
         let mount = MountedOn(Entity::PLACEHOLDER);
-        let sensor_entity = world
-            .spawn((
-                sensor.clone(),
-                SensorState { on },
-                SensorFault::default(),
-                Detections::default(),
-                Tracks::default(),
-                WatchTracks::default(),
-                mount,
-            ))
-            .id();
+        // A sensor holds its memory from the first time it is on (`fit_sensor_memory`).
+        let device = (sensor.clone(), SensorState { on }, SensorFault::default(), mount);
+        let sensor_entity =
+            if on { world.spawn((device, Detections::default(), Tracks::default(), WatchTracks::default())).id() } else { world.spawn(device).id() };
         let radio_entity = world.spawn((radio.clone(), Inbox::default(), RadioLedger::default(), mount)).id();
         Devices { sensor: sensor_entity, radio: radio_entity }
     };

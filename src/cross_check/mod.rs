@@ -65,8 +65,12 @@ impl TranslationReply {
 
     /// The translated detections: each of the report's, in the follower's believed frame.
     pub fn items(&self) -> impl Iterator<Item = TranslatedDetection> + '_ {
-        let frame = AgentFrame::new(self.position, self.heading);
-        self.report.iter().flat_map(move |r| r.detections.iter().zip(&r.world).map(move |(d, w)| frame.translate(d, w)))
+        self.items_in(AgentFrame::new(self.position, self.heading))
+    }
+
+    /// [`Self::items`] given the believed frame, `AgentFrame::new(position, heading)`.
+    pub fn items_in(&self, believed: AgentFrame) -> impl Iterator<Item = TranslatedDetection> + '_ {
+        self.report.iter().flat_map(move |r| r.detections.iter().zip(&r.world).map(move |(d, w)| believed.translate(d, w)))
     }
 }
 

@@ -43,8 +43,9 @@ fn extended_polyline_distance(p: glam::Vec2, line: &[glam::Vec2]) -> f32 {
 /// out of the check: a static edge seen a tick ago still lies on the surface.
 pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, tracks: &Tracks) -> Option<(f32, f32)> {
     let mut worst: Option<(f32, f32)> = None;
-    let frame = AgentFrame::new(reply.ranged_position, reply.heading);
-    for item in reply.items() {
+    let believed = AgentFrame::new(reply.position, reply.heading);
+    let frame = believed.moved_to(reply.ranged_position);
+    for item in reply.items_in(believed) {
         let Some(now) = scan.list.iter().find(|d| d.track == item.track) else { continue };
         let Some(track) = tracks.list.iter().find(|t| t.id == item.track) else { continue };
         // (edge, clipped, is the nearest point): the nearest point slides along the surface from
@@ -78,14 +79,19 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
 /// latency; a follower whose own position or heading is wrong gives `Δ` from its error. Motion
 /// reaches deeper links as the relayed `moving` flag (Set-Dynamic on every hearer).
 pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanReport) -> Option<(f32, f32)> {
-    let frame = AgentFrame::new(reply.ranged_position, reply.heading);
+    let believed = AgentFrame::new(reply.position, reply.heading);
+    let frame = believed.moved_to(reply.ranged_position);
     let mut worst_c: Option<f32> = None;
     // The angle between two directions `a`, `b` from the relay is atan2(|a × b|, a · b); while
     // a · b > 0 it grows with |a × b| / (a · b), so the largest is found without an arctangent
     // per edge and only the worst is turned into an angle.
     let (mut worst_ratio, mut worst_obtuse) = (0.0f32, 0.0f32);
-    for item in reply.items() {
-        let Some(world) = sent.detections.iter().position(|d| d.track == item.track).map(|i| &sent.world[i]) else { continue };
+    for (i, item) in reply.items_in(believed).enumerate() {
+        // The follower translated what this relay sent, in the same order, unless it missed
+        // a message in between.
+        let same_place = sent.detections.get(i).is_some_and(|d| d.track == item.track);
+        let Some(k) = (if same_place { Some(i) } else { sent.detections.iter().position(|d| d.track == item.track) }) else { continue };
+        let world = &sent.world[k];
         for (theirs, ours) in [item.right, item.nearest, item.left].into_iter().zip(world) {
             let rebuilt = frame.world(theirs);
             worst_c = Some(worst_c.unwrap_or(0.0).max(rebuilt.distance(*ours)));
@@ -112,12 +118,22 @@ pub fn cross_check_replies(
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
 ) {
+    // Siblings come one after another: their checker is looked up once for all of them.
+    let mut checker = None;
     for outbox in &outboxes {
         if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
             continue;
         }
         let reply = &outbox.reply;
-        let Ok((pose, role, devices, relayed)) = checkers.get(reply.leader) else { continue };
+        let found = match checker {
+            Some((leader, found)) if leader == reply.leader => found,
+            _ => {
+                let found = checkers.get(reply.leader).ok();
+                checker = Some((reply.leader, found));
+                found
+            }
+        };
+        let Some((pose, role, devices, relayed)) = found else { continue };
         let deltas = match (role, relayed) {
             (Role::Leader, _) => {
                 let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { continue };

@@ -26,6 +26,11 @@ impl AgentFrame {
         Self { origin, sin, cos }
     }
 
+    /// The same heading from another origin (its rotation reused, not worked out again).
+    pub fn moved_to(&self, origin: Vec2) -> Self {
+        Self { origin, ..*self }
+    }
+
     /// `r = R(−ψ)(p − origin)`: a world point in this frame (x ahead, y to the left), m.
     pub fn local(&self, p: Vec2) -> Vec2 {
         let d = p - self.origin;

@@ -24,8 +24,28 @@ pub fn unit(angle: f32) -> Vec2 {
 
 /// Rotates `v` by `angle` radians counter-clockwise.
 pub fn rotate(v: Vec2, angle: f32) -> Vec2 {
-    let (s, c) = angle.sin_cos();
-    Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    Rotation::new(angle).apply(v)
+}
+
+/// A counter-clockwise rotation by one angle, its sine and cosine worked out once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotation {
+    /// The angle, rad.
+    pub angle: f32,
+    sin: f32,
+    cos: f32,
+}
+
+impl Rotation {
+    pub fn new(angle: f32) -> Self {
+        let (sin, cos) = angle.sin_cos();
+        Self { angle, sin, cos }
+    }
+
+    /// `v` rotated, exactly as [`rotate`] gives it.
+    pub fn apply(&self, v: Vec2) -> Vec2 {
+        Vec2::new(self.cos * v.x - self.sin * v.y, self.sin * v.x + self.cos * v.y)
+    }
 }
 
 /// Distance from point `p` to segment `[a, b]`.

@@ -105,14 +105,22 @@ pub fn deliver_broadcasts(
     senders: Query<(&AgentId, &Devices)>,
     mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger)>,
 ) {
+    // Siblings come one after another: their sender's id and radio range are looked up once.
+    let mut sender: Option<(Entity, Option<(AgentId, f32)>)> = None;
     for (id, pose, slot, devices) in &followers {
-        let in_range = senders.get(slot.leader).ok().and_then(|(sender_id, sender)| {
-            let (age, i) = air.arriving(&channel, *id, *sender_id, clock.tick)?;
-            let tx_range = radios.get(sender.radio).map_or(0.0, |(r, ..)| r.range_m);
-            let rx_range = radios.get(devices.radio).map_or(0.0, |(r, ..)| r.range_m);
-            (pose.position.distance(air.sent_ago(age)[i].position) <= tx_range.min(rx_range)).then_some((age, i))
-        });
-        if let Ok((_, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
+        let from = match sender {
+            Some((e, from)) if e == slot.leader => from,
+            _ => {
+                let from = senders.get(slot.leader).ok().map(|(sender_id, d)| (*sender_id, radios.get(d.radio).map_or(0.0, |(r, ..)| r.range_m)));
+                sender = Some((slot.leader, from));
+                from
+            }
+        };
+        if let Ok((radio, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
+            let in_range = from.and_then(|(sender_id, tx_range)| {
+                let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
+                (pose.position.distance(air.sent_ago(age)[i].position) <= tx_range.min(radio.range_m)).then_some((age, i))
+            });
             inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
             let bad = inbox.burst_bad;
             let heard = in_range.filter(|_| {

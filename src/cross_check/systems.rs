@@ -79,22 +79,24 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
 /// latency; a follower whose own position or heading is wrong gives `Δ` from its error. Motion
 /// reaches deeper links as the relayed `moving` flag (Set-Dynamic on every hearer).
 pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanReport) -> Option<(f32, f32)> {
+    let report = reply.report.as_deref()?;
     let believed = AgentFrame::new(reply.position, reply.heading);
     let frame = believed.moved_to(reply.ranged_position);
-    let mut worst_c: Option<f32> = None;
+    // Δ_c is the largest distance: the largest square, one root at the end.
+    let mut worst_c2: Option<f32> = None;
     // The angle between two directions `a`, `b` from the relay is atan2(|a × b|, a · b); while
     // a · b > 0 it grows with |a × b| / (a · b), so the largest is found without an arctangent
     // per edge and only the worst is turned into an angle.
     let (mut worst_ratio, mut worst_obtuse) = (0.0f32, 0.0f32);
-    for (i, item) in reply.items_in(believed).enumerate() {
+    for (i, (d, heard)) in report.detections.iter().zip(&report.world).enumerate() {
         // The follower translated what this relay sent, in the same order, unless it missed
         // a message in between.
-        let same_place = sent.detections.get(i).is_some_and(|d| d.track == item.track);
-        let Some(k) = (if same_place { Some(i) } else { sent.detections.iter().position(|d| d.track == item.track) }) else { continue };
-        let world = &sent.world[k];
-        for (theirs, ours) in [item.right, item.nearest, item.left].into_iter().zip(world) {
-            let rebuilt = frame.world(theirs);
-            worst_c = Some(worst_c.unwrap_or(0.0).max(rebuilt.distance(*ours)));
+        let same_place = sent.detections.get(i).is_some_and(|s| s.track == d.track);
+        let Some(k) = (if same_place { Some(i) } else { sent.detections.iter().position(|s| s.track == d.track) }) else { continue };
+        for (p, ours) in heard.iter().zip(&sent.world[k]) {
+            // The follower's edge (its d_ff, `TranslationReply::items`), rebuilt in the world.
+            let rebuilt = frame.world(believed.local(*p));
+            worst_c2 = Some(worst_c2.unwrap_or(0.0).max(rebuilt.distance_squared(*ours)));
             let (a, b) = (rebuilt - relay.position, *ours - relay.position);
             let (cross, dot) = (a.perp_dot(b).abs(), a.dot(b));
             if dot > 0.0 {
@@ -104,7 +106,7 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
             }
         }
     }
-    worst_c.map(|dc| (dc, worst_ratio.atan().max(worst_obtuse)))
+    worst_c2.map(|dc2| (dc2.sqrt(), worst_ratio.atan().max(worst_obtuse)))
 }
 
 /// Algorithm 1, lines 8–13, per link: each reply of last tick is checked by the agent it went

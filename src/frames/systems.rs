@@ -9,7 +9,7 @@ use super::{ObstacleMap, ObstacleMotion, TrackKey, edge_to_world};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox, ScanReport};
 use crate::formation::FormationSlot;
-use crate::geometry::rotate;
+use crate::geometry::Rotation;
 use crate::scenario::AvoidanceSpec;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::{Detections, SensorState, Tracks};
@@ -201,8 +201,8 @@ pub fn translate_detections(
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
     followers.par_iter_mut().for_each_init(
-        BeliefMemo::default,
-        |memo, (slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays)| {
+        || (BeliefMemo::default(), None::<Rotation>),
+        |(memo, turn), (slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays)| {
             let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
             let Some(b) = heard else {
                 if motion.has_stale(clock.t_s) {
@@ -217,7 +217,12 @@ pub fn translate_detections(
                 velocity: b.velocity,
                 heard_s: Some(clock.t_s),
             };
-            reference.position = b.position + rotate(slot.offset, b.formation_heading);
+            // Siblings hear one broadcast: its formation heading is turned into a rotation once.
+            let rotation = match *turn {
+                Some(r) if r.angle.to_bits() == b.formation_heading.to_bits() => r,
+                _ => *turn.insert(Rotation::new(b.formation_heading)),
+            };
+            reference.position = b.position + rotation.apply(slot.offset);
             let report = &*b.report;
             translated.tick = Some(clock.tick);
             translated.any_moving = report.any_moving();

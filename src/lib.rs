@@ -18,6 +18,7 @@ pub mod kinematics;
 pub mod metrics;
 pub mod mode;
 pub mod obstacles;
+pub mod parallel;
 pub mod plots;
 pub mod policy;
 pub mod replay;

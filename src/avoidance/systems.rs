@@ -118,7 +118,7 @@ pub fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = std::sync::Mutex::new(Vec::new());
-    agents.par_iter_mut().for_each(|(id, pose, health, mode, map, follow, mut steering, mut state)| {
+    crate::for_each!(mut agents, |(id, pose, health, mode, map, follow, mut steering, mut state)| {
         if health.is_lost() {
             *steering = Steering { heading: pose.heading, speed: 0.0 };
             return;

@@ -123,42 +123,39 @@ pub fn cross_check_replies(
     // Each reply is checked on its own (a parallel loop); the few mismatches are written in
     // follower-id order, whatever the threads.
     let mismatches = std::sync::Mutex::new(Vec::new());
-    outboxes.par_iter().for_each_init(
-        || None,
-        |checker, outbox| {
-            if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
-                return;
+    crate::for_each_init!(outboxes, || None, |checker, outbox| {
+        if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
+            return;
+        }
+        let reply = &outbox.reply;
+        // Siblings come one after another: their checker is looked up once for all of them.
+        let found = match *checker {
+            Some((leader, found)) if leader == reply.leader => found,
+            _ => {
+                let found = checkers.get(reply.leader).ok();
+                *checker = Some((reply.leader, found));
+                found
             }
-            let reply = &outbox.reply;
-            // Siblings come one after another: their checker is looked up once for all of them.
-            let found = match *checker {
-                Some((leader, found)) if leader == reply.leader => found,
-                _ => {
-                    let found = checkers.get(reply.leader).ok();
-                    *checker = Some((reply.leader, found));
-                    found
-                }
-            };
-            let Some((pose, role, devices, relayed)) = found else { return };
-            let deltas = match (role, relayed) {
-                (Role::Leader, _) => {
-                    let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { return };
-                    reply_deltas(reply, pose, scan, tracks)
-                }
-                (Role::Follower, Some(r)) => {
-                    let Some(sent) = r.from_scan_at(reply.origin_s) else { return };
-                    relay_reply_deltas(reply, pose, sent)
-                }
-                (Role::Follower, None) => return,
-            };
-            if let Some((dc, da)) = deltas
-                && (dc > params.threshold_c_m || da > params.threshold_a_rad)
-            {
-                let m = SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
-                mismatches.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push((reply.from, m));
+        };
+        let Some((pose, role, devices, relayed)) = found else { return };
+        let deltas = match (role, relayed) {
+            (Role::Leader, _) => {
+                let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { return };
+                reply_deltas(reply, pose, scan, tracks)
             }
-        },
-    );
+            (Role::Follower, Some(r)) => {
+                let Some(sent) = r.from_scan_at(reply.origin_s) else { return };
+                relay_reply_deltas(reply, pose, sent)
+            }
+            (Role::Follower, None) => return,
+        };
+        if let Some((dc, da)) = deltas
+            && (dc > params.threshold_c_m || da > params.threshold_a_rad)
+        {
+            let m = SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
+            mismatches.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push((reply.from, m));
+        }
+    },);
     let mut mismatches = mismatches.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
     mismatches.sort_by_key(|(from, _)| *from);
     set.write_batch(mismatches.into_iter().map(|(_, m)| m));

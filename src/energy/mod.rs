@@ -73,7 +73,7 @@ impl EnergyLedger {
 /// following), high-conscious.
 pub fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, sensors: Query<&SensorState>) {
     // Each agent writes only its own ledger (integer counts): the same on any number of threads.
-    agents.par_iter_mut().for_each(|(mode, devices, mut ledger)| {
+    crate::for_each!(mut agents, |(mode, devices, mut ledger)| {
         let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         ledger.ticks += 1;
         ledger.sensor_on_ticks += u64::from(sensor_on);

@@ -200,40 +200,47 @@ pub fn translate_detections(
 ) {
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
-    followers.par_iter_mut().for_each_init(
-        || (BeliefMemo::default(), None::<Rotation>),
-        |(memo, turn), (slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays)| {
-            let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
-            let Some(b) = heard else {
-                if motion.has_stale(clock.t_s) {
-                    motion.forget_stale(clock.t_s);
-                }
-                return;
-            };
-            *leader = LeaderEstimate {
-                position: b.position,
-                heading: b.heading,
-                formation_heading: b.formation_heading,
-                velocity: b.velocity,
-                heard_s: Some(clock.t_s),
-            };
-            // Siblings hear one broadcast: its formation heading is turned into a rotation once.
-            let rotation = match *turn {
-                Some(r) if r.angle.to_bits() == b.formation_heading.to_bits() => r,
-                _ => *turn.insert(Rotation::new(b.formation_heading)),
-            };
-            reference.position = b.position + rotation.apply(slot.offset);
-            let report = &*b.report;
-            translated.tick = Some(clock.tick);
-            translated.any_moving = report.any_moving();
-            translated.origin_s = report.origin_s;
-            // Only a relay passes the report on; the rest need not hold it.
-            translated.heard = relays.then(|| b.report.clone());
-            translated.count = report.detections.len() as u32;
-            let mapping = !sensors.get(devices.sensor).is_ok_and(|s| s.on);
-            (*map, *motion) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s);
-        },
-    );
+    crate::for_each_init!(mut followers, || (BeliefMemo::default(), None::<Rotation>), |(memo, turn),
+                                                                                        (
+        slot,
+        devices,
+        mut leader,
+        mut reference,
+        mut translated,
+        mut motion,
+        mut map,
+        relays,
+    )| {
+        let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
+        let Some(b) = heard else {
+            if motion.has_stale(clock.t_s) {
+                motion.forget_stale(clock.t_s);
+            }
+            return;
+        };
+        *leader = LeaderEstimate {
+            position: b.position,
+            heading: b.heading,
+            formation_heading: b.formation_heading,
+            velocity: b.velocity,
+            heard_s: Some(clock.t_s),
+        };
+        // Siblings hear one broadcast: its formation heading is turned into a rotation once.
+        let rotation = match *turn {
+            Some(r) if r.angle.to_bits() == b.formation_heading.to_bits() => r,
+            _ => *turn.insert(Rotation::new(b.formation_heading)),
+        };
+        reference.position = b.position + rotation.apply(slot.offset);
+        let report = &*b.report;
+        translated.tick = Some(clock.tick);
+        translated.any_moving = report.any_moving();
+        translated.origin_s = report.origin_s;
+        // Only a relay passes the report on; the rest need not hold it.
+        translated.heard = relays.then(|| b.report.clone());
+        translated.count = report.detections.len() as u32;
+        let mapping = !sensors.get(devices.sensor).is_ok_and(|s| s.on);
+        (*map, *motion) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s);
+    },);
 }
 
 /// Agents whose sensor is on map their own fresh detections, with their own tracker's motion.

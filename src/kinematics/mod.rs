@@ -21,7 +21,7 @@ pub fn integrate_poses(
     // Each agent writes only its own pose; of several non-finite poses the lowest id is named,
     // whatever the number of threads.
     let failed = std::sync::Mutex::new(None::<AgentId>);
-    agents.par_iter_mut().for_each(|(id, steering, mut pose, mut velocity)| {
+    crate::for_each!(mut agents, |(id, steering, mut pose, mut velocity)| {
         let error = wrap_angle(steering.heading - pose.heading);
         let heading = wrap_angle(pose.heading + error.clamp(-max_turn, max_turn));
         let remaining = wrap_angle(steering.heading - heading);

@@ -1,0 +1,51 @@
+//! The parallel loops: a system that works on each agent alone runs its loop on every thread of
+//! the compute pool (`--threads`), or as a plain loop when there is one. Results never depend
+//! on which way or in how many batches the loop ran (the systems that use it make sure of that:
+//! tested by the 1-vs-2-thread byte test); the plain loop only saves the batching's cost
+//! (~200 instructions per agent and loop, measured with callgrind).
+
+/// Whether the compute pool has more than one thread.
+pub fn is_parallel() -> bool {
+    bevy_tasks::ComputeTaskPool::try_get().is_some_and(|pool| pool.thread_num() > 1)
+}
+
+/// The plain loop of [`for_each_init!`]: `f(&mut state, item)` for every item, in order.
+pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl FnMut(&mut S, I)) {
+    for item in items {
+        f(&mut state, item);
+    }
+}
+
+/// `for_each_init(query, init, f)`: `f(&mut state, item)` for every item of a query, with one
+/// `state = init()` per batch (one in all on one thread). `mut` before the query iterates it
+/// mutably.
+#[macro_export]
+macro_rules! for_each_init {
+    (mut $query:expr, $init:expr, $f:expr $(,)?) => {{
+        // The closure is written out in each branch, so each infers its item type.
+        if $crate::parallel::is_parallel() {
+            $query.par_iter_mut().for_each_init($init, $f);
+        } else {
+            $crate::parallel::run_each($query.iter_mut(), ($init)(), $f);
+        }
+    }};
+    ($query:expr, $init:expr, $f:expr $(,)?) => {{
+        if $crate::parallel::is_parallel() {
+            $query.par_iter().for_each_init($init, $f);
+        } else {
+            $crate::parallel::run_each($query.iter(), ($init)(), $f);
+        }
+    }};
+}
+
+/// `for_each(query, f)`: `f(item)` for every item of a query, in parallel when there are threads.
+#[macro_export]
+macro_rules! for_each {
+    (mut $query:expr, $f:expr $(,)?) => {{
+        if $crate::parallel::is_parallel() {
+            $query.par_iter_mut().for_each($f);
+        } else {
+            $query.iter_mut().for_each($f);
+        }
+    }};
+}

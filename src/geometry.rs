@@ -8,7 +8,8 @@ use glam::Vec2;
 /// Wraps an angle to (−π, π], radians.
 pub fn wrap_angle(a: f32) -> f32 {
     let two_pi = std::f32::consts::TAU;
-    let mut w = a % two_pi;
+    // `a % τ` is `a` itself (fmod is exact) when |a| < τ, which is nearly always: skip it.
+    let mut w = if a.abs() < two_pi { a } else { a % two_pi };
     if w > std::f32::consts::PI {
         w -= two_pi;
     } else if w <= -std::f32::consts::PI {
@@ -177,6 +178,26 @@ mod tests {
         assert!((wrap_angle(3.0 * std::f32::consts::PI) - std::f32::consts::PI).abs() < 1e-5);
         assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-7);
         assert!((wrap_angle(7.0) - (7.0 - std::f32::consts::TAU)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn wrap_angle_gives_the_same_bits_as_the_plain_remainder() {
+        let reference = |a: f32| {
+            let mut w = a % std::f32::consts::TAU;
+            if w > std::f32::consts::PI {
+                w -= std::f32::consts::TAU;
+            } else if w <= -std::f32::consts::PI {
+                w += std::f32::consts::TAU;
+            }
+            w
+        };
+        let tau = std::f32::consts::TAU;
+        let edges = [0.0, -0.0, std::f32::consts::PI, -std::f32::consts::PI, tau, -tau, tau.next_down(), (-tau).next_up(), 1e-30, 1e6, -40.0];
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
+        let random = (0..100_000).map(|_| rand::RngExt::random_range(&mut rng, -30.0f32..30.0));
+        for a in edges.into_iter().chain(random) {
+            assert_eq!(wrap_angle(a).to_bits(), reference(a).to_bits(), "{a}");
+        }
     }
 
     #[test]

@@ -132,8 +132,10 @@ pub fn apply_sensing_policy(
         let mismatched = adapt.mismatch_s.is_some_and(|t| clock.t_s - t < params.release_s + 1e-9);
         // Beyond the paper: a path ahead through space no leader has seen free (hidden behind a
         // nearer obstacle, or never in range) may hold what no translated edge shows.
-        let course = if velocity.0.length() > 0.1 { velocity.0.to_angle() } else { pose.heading };
-        let unseen_ahead = params.sense_unseen_path && !coverage.path_seen(pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance);
+        let unseen_ahead = params.sense_unseen_path && {
+            let course = if velocity.0.length() > 0.1 { velocity.0.to_angle() } else { pose.heading };
+            !coverage.path_seen(pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance)
+        };
         // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
         // approach is a threat at a distance to impact within the sensor's range.
         let threatened = dynamic.on

@@ -68,7 +68,7 @@ pub fn replay_html(loaded: &LoadedScenario, recorder: &Recorder, summary: &Summa
         }
         let k = r.agent as usize - 1;
         if k < shown {
-            let mode = MODES.iter().position(|m| *m == r.mode).unwrap_or(0) as f64;
+            let mode = MODES.iter().position(|m| *m == r.mode.name()).unwrap_or(0) as f64;
             if let Some(f) = frames.last_mut() {
                 f[k] = Some([f64::from(r.x_m), f64::from(r.y_m), f64::from(r.heading_rad), mode, f64::from(u8::from(r.sensor_on)), r.energy_mwh])
             }

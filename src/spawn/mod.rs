@@ -190,13 +190,27 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     // followers in slot order.
     let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
     placed.push((leader, start, 0));
+    // The followers' devices are spawned in two batches, each into storage reserved once (no
+    // table grows by doubling and copying); their order in each table is slot order.
+    let follower_devices: Vec<Devices> = {
+        let mount = MountedOn(Entity::PLACEHOLDER);
+        let device = |on: bool| (sensor.clone(), SensorState { on }, SensorFault::default(), mount);
+        let sensors: Vec<Entity> = if always_on {
+            world.spawn_batch((0..followers).map(|_| (device(true), Detections::default(), Tracks::default(), WatchTracks::default()))).collect()
+        } else {
+            world.spawn_batch((0..followers).map(|_| device(false))).collect()
+        };
+        let radios: Vec<Entity> =
+            world.spawn_batch((0..followers).map(|_| (radio.clone(), Inbox::default(), RadioLedger::default(), mount))).collect();
+        sensors.into_iter().zip(radios).map(|(sensor, radio)| Devices { sensor, radio }).collect()
+    };
     for (k, slot) in slots.iter().enumerate() {
         let id = k as u32 + 2;
         let (parent, parent_position, parent_depth) = placed[slot.parent];
         let depth = parent_depth + 1;
         let offset = slot.offset;
         let position = parent_position + rotate(offset, heading);
-        let devices = spawn_devices(world, always_on);
+        let devices = follower_devices[k];
         let bundle = (
             common(id, position, follower_power.clone()),
             Role::Follower,

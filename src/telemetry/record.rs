@@ -24,12 +24,18 @@ pub struct AgentRow {
     pub x_m: f32,
     pub y_m: f32,
     pub heading_rad: f32,
-    pub mode: &'static str,
+    /// Written as its name (`Mode::name`); held as the enum, so a row is 48 bytes, not 64.
+    #[serde(serialize_with = "mode_name")]
+    pub mode: Mode,
     pub sensor_on: bool,
     /// Energy used so far, all components, mWh.
     pub energy_mwh: f64,
     /// Distance from the formation slot (followers; empty for the leader), m.
     pub slot_error_m: Option<f32>,
+}
+
+fn mode_name<S: serde::Serializer>(mode: &Mode, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(mode.name())
 }
 
 /// What happened, one `events.jsonl` line each.
@@ -133,7 +139,7 @@ pub fn record_rows(
         x_m: pose.position.x,
         y_m: pose.position.y,
         heading_rad: pose.heading,
-        mode: mode.name(),
+        mode: *mode,
         sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
         energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total,
         slot_error_m: reference.map(|r| pose.position.distance(r.position)),
@@ -197,5 +203,31 @@ impl SimPlugin for TelemetryPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<Recorder>();
         stages.add(SimSystems::Record, (record_rows, record_events).chain());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_is_48_bytes_and_writes_the_modes_name() {
+        // A million followers recorded every second keep one row each per record.
+        assert_eq!(std::mem::size_of::<AgentRow>(), 48);
+        let row = AgentRow {
+            t_s: 0.5,
+            agent: 2,
+            x_m: 1.0,
+            y_m: 2.0,
+            heading_rad: 0.0,
+            mode: Mode::HighConscious,
+            sensor_on: true,
+            energy_mwh: 3.0,
+            slot_error_m: None,
+        };
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(&row).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(text.lines().nth(1), Some(format!("0.5,2,1.0,2.0,0.0,{},true,3.0,", Mode::HighConscious.name()).as_str()), "{text}");
     }
 }

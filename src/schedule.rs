@@ -33,7 +33,7 @@ pub enum SimSystems {
     Translate,
     /// `cross_check_replies`, `flag_dynamic_environment`, `apply_set_dynamic`, `send_translation_replies` (Algorithm 1, lines 8–13).
     CrossCheck,
-    /// `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`.
+    /// `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`, `fit_sensor_memory`.
     Adapt,
     /// `steer_agents`.
     Avoid,

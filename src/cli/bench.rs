@@ -34,6 +34,9 @@ pub struct BenchReport {
     pub peak_rss_bytes: u64,
     pub bytes_per_follower: f64,
     pub spawn_s: f64,
+    /// What spawning added to the resident set (VmRSS after the world is built, less before),
+    /// per follower: the world itself, before any tick's working memory or telemetry.
+    pub spawn_bytes_per_follower: f64,
     /// ns per follower-step spent in each stage.
     pub stage_ns: std::collections::BTreeMap<String, f64>,
 }
@@ -52,11 +55,16 @@ pub fn formation(name: &str, followers: u32) -> Result<FormationSpec, String> {
     }
 }
 
-fn peak_rss_bytes() -> u64 {
+/// A `/proc/self/status` figure given in kB (`VmHWM`: peak resident set; `VmRSS`: now), bytes.
+fn status_bytes(key: &str) -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|kb| kb.parse::<u64>().ok()))
+        .and_then(|s| s.lines().find(|l| l.starts_with(key)).and_then(|l| l.split_whitespace().nth(1)).and_then(|kb| kb.parse::<u64>().ok()))
         .map_or(0, |kb| kb * 1024)
+}
+
+fn peak_rss_bytes() -> u64 {
+    status_bytes("VmHWM:")
 }
 
 fn stage_name(s: SimSystems) -> &'static str {
@@ -87,9 +95,11 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
         s.sensor.resolution_deg = 360.0 / rays as f32;
         s.sensor.fov_half_deg = 180.0 - 360.0 / rays as f32 / 2.0;
     }
+    let rss_before = status_bytes("VmRSS:");
     let t0 = Instant::now();
     let mut sim = Simulation::new_split(&loaded, Some(args.policy), None);
     let spawn_s = t0.elapsed().as_secs_f64();
+    let spawn_bytes = status_bytes("VmRSS:").saturating_sub(rss_before);
     let mut per_stage = vec![Duration::ZERO; SimSystems::ORDER.len()];
     let mut started = Instant::now();
     let t1 = Instant::now();
@@ -120,6 +130,7 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
         peak_rss_bytes: peak,
         bytes_per_follower: peak as f64 / f64::from(args.followers.max(1)),
         spawn_s,
+        spawn_bytes_per_follower: spawn_bytes as f64 / f64::from(args.followers.max(1)),
         stage_ns: SimSystems::ORDER.iter().zip(&per_stage).map(|(s, d)| (stage_name(*s).to_string(), d.as_secs_f64() * 1e9 / steps)).collect(),
     })
 }

@@ -131,16 +131,21 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
     let heading = s.swarm.start.heading_deg.to_radians();
     // Devices are spawned before their agent, with a placeholder `MountedOn` set afterwards in
-    // place (no archetype move: spawning 10^6 followers is mostly this loop).
+    // place (no archetype move: spawning 10^6 followers is mostly this), in batches: each goes
+    // into storage reserved once, no table grows by doubling and copying, and the order in each
+    // table is slot order.
     let (sensor, radio) = (RangingSensor::new(sensor), Radio::new(radio));
-    let spawn_devices = |world: &mut World, on: bool| {
+    let spawn_devices = |world: &mut World, count: usize, on: bool| -> Vec<Devices> {
         let mount = MountedOn(Entity::PLACEHOLDER);
         // A sensor holds its memory from the first time it is on (`fit_sensor_memory`).
-        let device = (sensor.clone(), SensorState { on }, SensorFault::default(), mount);
-        let sensor_entity =
-            if on { world.spawn((device, Detections::default(), Tracks::default(), WatchTracks::default())).id() } else { world.spawn(device).id() };
-        let radio_entity = world.spawn((radio.clone(), Inbox::default(), RadioLedger::default(), mount)).id();
-        Devices { sensor: sensor_entity, radio: radio_entity }
+        let device = || (sensor.clone(), SensorState { on }, SensorFault::default(), mount);
+        let sensors: Vec<Entity> = if on {
+            world.spawn_batch((0..count).map(|_| (device(), Detections::default(), Tracks::default(), WatchTracks::default()))).collect()
+        } else {
+            world.spawn_batch((0..count).map(|_| device())).collect()
+        };
+        let radios: Vec<Entity> = world.spawn_batch((0..count).map(|_| (radio.clone(), Inbox::default(), RadioLedger::default(), mount))).collect();
+        sensors.into_iter().zip(radios).map(|(sensor, radio)| Devices { sensor, radio }).collect()
     };
     let mount = |world: &mut World, devices: Devices, agent: Entity| {
         for entity in [devices.sensor, devices.radio] {
@@ -182,7 +187,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     for slot in &slots {
         broadcasts[slot.parent] = true;
     }
-    let devices = spawn_devices(world, true);
+    let devices = spawn_devices(world, 1, true)[0];
     let leader_bundle = (common(1, start, leader_power.clone()), Role::Leader, Mode::Leader, devices);
     let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
     mount(world, devices, leader);
@@ -190,20 +195,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     // followers in slot order.
     let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
     placed.push((leader, start, 0));
-    // The followers' devices are spawned in two batches, each into storage reserved once (no
-    // table grows by doubling and copying); their order in each table is slot order.
-    let follower_devices: Vec<Devices> = {
-        let mount = MountedOn(Entity::PLACEHOLDER);
-        let device = |on: bool| (sensor.clone(), SensorState { on }, SensorFault::default(), mount);
-        let sensors: Vec<Entity> = if always_on {
-            world.spawn_batch((0..followers).map(|_| (device(true), Detections::default(), Tracks::default(), WatchTracks::default()))).collect()
-        } else {
-            world.spawn_batch((0..followers).map(|_| device(false))).collect()
-        };
-        let radios: Vec<Entity> =
-            world.spawn_batch((0..followers).map(|_| (radio.clone(), Inbox::default(), RadioLedger::default(), mount))).collect();
-        sensors.into_iter().zip(radios).map(|(sensor, radio)| Devices { sensor, radio }).collect()
-    };
+    let follower_devices = spawn_devices(world, followers, always_on);
     for (k, slot) in slots.iter().enumerate() {
         let id = k as u32 + 2;
         let (parent, parent_position, parent_depth) = placed[slot.parent];

@@ -31,16 +31,15 @@ pub fn rotate(v: Vec2, angle: f32) -> Vec2 {
 /// A counter-clockwise rotation by one angle, its sine and cosine worked out once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rotation {
-    /// The angle, rad.
-    pub angle: f32,
     sin: f32,
     cos: f32,
 }
 
 impl Rotation {
+    /// A rotation by `angle`, rad.
     pub fn new(angle: f32) -> Self {
         let (sin, cos) = angle.sin_cos();
-        Self { angle, sin, cos }
+        Self { sin, cos }
     }
 
     /// `v` rotated, exactly as [`rotate`] gives it.

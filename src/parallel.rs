@@ -2,7 +2,30 @@
 //! the compute pool (`--threads`), or as a plain loop when there is one. Results never depend
 //! on which way or in how many batches the loop ran (the systems that use it make sure of that:
 //! tested by the 1-vs-2-thread byte test); the plain loop only saves the batching's cost
-//! (~200 instructions per agent and loop, measured with callgrind).
+//! (~150 instructions per follower in Translate, measured with callgrind).
+
+/// What the items of a parallel loop report (rarely: a message, a failure), pushed from any
+/// thread and taken afterwards in an order that does not depend on the threads.
+pub struct Reports<T>(std::sync::Mutex<Vec<T>>);
+
+impl<T> Default for Reports<T> {
+    fn default() -> Self {
+        Self(std::sync::Mutex::new(Vec::new()))
+    }
+}
+
+impl<T> Reports<T> {
+    pub fn push(&self, report: T) {
+        self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push(report);
+    }
+
+    /// Everything reported, ordered by `key` (which tells any two reports apart).
+    pub fn sorted_by_key<K: Ord>(self, key: impl FnMut(&T) -> K) -> Vec<T> {
+        let mut all = self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+        all.sort_by_key(key);
+        all
+    }
+}
 
 /// Whether the compute pool has more than one thread.
 pub fn is_parallel() -> bool {

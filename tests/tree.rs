@@ -113,7 +113,7 @@ fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leader
         assert_eq!(translated.count as usize, scan.list.len(), "agent {id}");
         assert!((now - translated.origin_s - 0.7).abs() < 1e-6, "agent {id}: data from {} s", translated.origin_s);
         let reply = &world.get::<ReplyOutbox>(*entity).unwrap().reply;
-        assert_eq!(reply.origin_s, translated.origin_s, "agent {id}: the reply carries this tick's translation");
+        assert_eq!(reply.origin_s(), Some(translated.origin_s), "agent {id}: the reply carries this tick's translation");
         for (t, d) in reply.items().zip(&scan.list) {
             let relayed = AgentFrame::new(reply.position, reply.heading).world(t.left);
             let direct = edge_to_world(leader_pose.position, leader_pose.heading, d.left);

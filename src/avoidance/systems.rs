@@ -117,7 +117,7 @@ pub fn steer_agents(
 ) {
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
-    let changed = std::sync::Mutex::new(Vec::new());
+    let changed = crate::parallel::Reports::default();
     crate::for_each!(mut agents, |(id, pose, health, mode, map, follow, mut steering, mut state)| {
         if health.is_lost() {
             *steering = Steering { heading: pose.heading, speed: 0.0 };
@@ -168,7 +168,7 @@ pub fn steer_agents(
         };
         if plan.decision.is_avoiding() != state.decision.is_avoiding() {
             let change = AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader };
-            changed.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push(change);
+            changed.push(change);
         }
         state.clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
         state.side = match plan.decision {
@@ -186,9 +186,7 @@ pub fn steer_agents(
         };
         *steering = Steering { heading: plan.heading, speed };
     });
-    let mut changed = changed.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
-    changed.sort_by_key(|c| c.agent);
-    changes.write_batch(changed);
+    changes.write_batch(changed.sorted_by_key(|c| c.agent));
 }
 
 /// Guidance and collision avoidance, in the Avoid stage.

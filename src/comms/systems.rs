@@ -105,17 +105,12 @@ pub fn deliver_broadcasts(
     senders: Query<(&AgentId, &Devices)>,
     mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger)>,
 ) {
-    // Siblings come one after another: their sender's id and radio range are looked up once.
-    let mut sender: Option<(Entity, Option<(AgentId, f32)>)> = None;
+    // The sender's id and radio range, looked up once per run of siblings.
+    let mut sender = crate::formation::SiblingRun::default();
     for (id, pose, slot, devices) in &followers {
-        let from = match sender {
-            Some((e, from)) if e == slot.leader => from,
-            _ => {
-                let from = senders.get(slot.leader).ok().map(|(sender_id, d)| (*sender_id, radios.get(d.radio).map_or(0.0, |(r, ..)| r.range_m)));
-                sender = Some((slot.leader, from));
-                from
-            }
-        };
+        let from = sender.get(slot.leader, || {
+            senders.get(slot.leader).ok().map(|(sender_id, d)| (*sender_id, radios.get(d.radio).map_or(0.0, |(r, ..)| r.range_m)))
+        });
         if let Ok((radio, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
             let in_range = from.and_then(|(sender_id, tx_range)| {
                 let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;

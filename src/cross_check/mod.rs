@@ -52,8 +52,6 @@ pub struct TranslationReply {
     pub ranged_position: Vec2,
     /// The report translated, as the follower heard it.
     pub report: Option<Arc<ScanReport>>,
-    /// When the root leader took the scan these items come from, s.
-    pub origin_s: f64,
     pub bytes: u32,
 }
 
@@ -61,6 +59,11 @@ impl TranslationReply {
     /// Header (12 B), pose (12 B), count (1 B), and per item a track id, two edges and flags (19 B).
     pub fn payload_bytes(items: usize) -> u32 {
         25 + 19 * items as u32
+    }
+
+    /// When the root leader took the scan the report is of, s.
+    pub fn origin_s(&self) -> Option<f64> {
+        self.report.as_ref().map(|r| r.origin_s)
     }
 
     /// The translated detections: each of the report's, in the follower's believed frame.
@@ -84,7 +87,6 @@ impl Default for TranslationReply {
             heading: 0.0,
             ranged_position: Vec2::ZERO,
             report: None,
-            origin_s: 0.0,
             bytes: 0,
         }
     }

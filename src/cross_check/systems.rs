@@ -122,29 +122,21 @@ pub fn cross_check_replies(
 ) {
     // Each reply is checked on its own (a parallel loop); the few mismatches are written in
     // follower-id order, whatever the threads.
-    let mismatches = std::sync::Mutex::new(Vec::new());
-    crate::for_each_init!(outboxes, || None, |checker, outbox| {
+    let mismatches = crate::parallel::Reports::default();
+    crate::for_each_init!(outboxes, crate::formation::SiblingRun::default, |checker, outbox| {
         if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
             return;
         }
         let reply = &outbox.reply;
-        // Siblings come one after another: their checker is looked up once for all of them.
-        let found = match *checker {
-            Some((leader, found)) if leader == reply.leader => found,
-            _ => {
-                let found = checkers.get(reply.leader).ok();
-                *checker = Some((reply.leader, found));
-                found
-            }
-        };
-        let Some((pose, role, devices, relayed)) = found else { return };
+        // The checker, looked up once per run of siblings.
+        let Some((pose, role, devices, relayed)) = checker.get(reply.leader, || checkers.get(reply.leader).ok()) else { return };
         let deltas = match (role, relayed) {
             (Role::Leader, _) => {
                 let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { return };
                 reply_deltas(reply, pose, scan, tracks)
             }
             (Role::Follower, Some(r)) => {
-                let Some(sent) = r.from_scan_at(reply.origin_s) else { return };
+                let Some(sent) = reply.origin_s().and_then(|t| r.from_scan_at(t)) else { return };
                 relay_reply_deltas(reply, pose, sent)
             }
             (Role::Follower, None) => return,
@@ -153,12 +145,10 @@ pub fn cross_check_replies(
             && (dc > params.threshold_c_m || da > params.threshold_a_rad)
         {
             let m = SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
-            mismatches.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push((reply.from, m));
+            mismatches.push((reply.from, m));
         }
-    },);
-    let mut mismatches = mismatches.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
-    mismatches.sort_by_key(|(from, _)| *from);
-    set.write_batch(mismatches.into_iter().map(|(_, m)| m));
+    });
+    set.write_batch(mismatches.sorted_by_key(|(from, _)| *from).into_iter().map(|(_, m)| m));
 }
 
 /// A broadcast that reports a moving obstacle declares the environment dynamic for every
@@ -206,26 +196,21 @@ pub fn send_translation_replies(
     if !params.enabled {
         return;
     }
-    // Siblings come one after another: the parent's (position, radio range) — `None` when no
-    // reply goes to it — is looked up once for all of them.
-    let mut parent: Option<(Entity, Option<(glam::Vec2, f32)>)> = None;
+    // The parent's (position, radio range) — `None` when no reply goes to it — looked up once
+    // per run of siblings.
+    let mut parent = crate::formation::SiblingRun::default();
     for (entity, id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
         if translated.tick != Some(clock.tick) || translated.count == 0 || link.is_silent(*id, clock.t_s) {
             continue;
         }
-        let checker = match parent {
-            Some((e, checker)) if e == slot.leader => checker,
-            _ => {
-                let checker = leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
-                    // The leader checks a reply against its scan, so none goes to it while its
-                    // sensor is off; a sub-leader checks against what it relayed.
-                    let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|s| s.on);
-                    listening.then(|| (leader_pose.position, radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m)))
-                });
-                parent = Some((slot.leader, checker));
-                checker
-            }
-        };
+        let checker = parent.get(slot.leader, || {
+            leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
+                // The leader checks a reply against its scan, so none goes to it while its sensor
+                // is off; a sub-leader checks against what it relayed.
+                let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|s| s.on);
+                listening.then(|| (leader_pose.position, radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m)))
+            })
+        });
         let Some((leader_position, leader_range)) = checker else { continue };
         let Ok((radio, mut ledger, inbox)) = radios.get_mut(devices.radio) else { continue };
         let ReplyOutbox { delivered_tick, reply } = &mut *outbox;
@@ -238,7 +223,6 @@ pub fn send_translation_replies(
         reply.ranged_position = pose.position;
         // The report it translated is still on the air this tick.
         reply.report = air.heard(inbox).map(|b| b.report.clone());
-        reply.origin_s = translated.origin_s;
         reply.bytes = TranslationReply::payload_bytes(translated.count as usize);
         if !ledger.try_send(radio, reply.bytes, clock.tick, link.airtime_budget_s) {
             *delivered_tick = None;
@@ -306,7 +290,6 @@ mod tests {
             heading: follower.heading,
             ranged_position: ranged,
             report: Some(std::sync::Arc::new(report_of(scan))),
-            origin_s: 0.0,
             bytes: 0,
         }
     }

@@ -24,6 +24,32 @@ pub struct FormationSlot {
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct Broadcaster;
 
+/// The last lookup and what it gave. Followers are spawned in slot order, so the followers of
+/// one agent come one after another in a query: a lookup keyed by their parent (or by the
+/// broadcast they heard from it) serves the whole run of siblings.
+#[derive(Debug, Clone, Copy)]
+pub struct SiblingRun<K, V>(Option<(K, V)>);
+
+impl<K, V> Default for SiblingRun<K, V> {
+    fn default() -> Self {
+        Self(None)
+    }
+}
+
+impl<K: PartialEq + Copy, V: Copy> SiblingRun<K, V> {
+    /// What `look_up` gives for `key`: worked out again only when the key changes.
+    pub fn get(&mut self, key: K, look_up: impl FnOnce() -> V) -> V {
+        match self.0 {
+            Some((k, v)) if k == key => v,
+            _ => {
+                let v = look_up();
+                self.0 = Some((key, v));
+                v
+            }
+        }
+    }
+}
+
 /// One follower's slot: whom it follows (0 = the leader, k = the k-th follower) and where.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slot {

@@ -8,7 +8,7 @@ use glam::Vec2;
 use super::{ObstacleMap, ObstacleMotion, TrackKey, edge_to_world};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox, ScanReport};
-use crate::formation::FormationSlot;
+use crate::formation::{FormationSlot, SiblingRun};
 use crate::geometry::Rotation;
 use crate::scenario::AvoidanceSpec;
 use crate::schedule::{SimPlugin, SimSystems};
@@ -200,17 +200,8 @@ pub fn translate_detections(
 ) {
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
-    crate::for_each_init!(mut followers, || (BeliefMemo::default(), None::<Rotation>), |(memo, turn),
-                                                                                        (
-        slot,
-        devices,
-        mut leader,
-        mut reference,
-        mut translated,
-        mut motion,
-        mut map,
-        relays,
-    )| {
+    crate::for_each_init!(mut followers, || (BeliefMemo::default(), SiblingRun::default()), |(memo, turn), follower| {
+        let (slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays) = follower;
         let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
         let Some(b) = heard else {
             if motion.has_stale(clock.t_s) {
@@ -226,10 +217,7 @@ pub fn translate_detections(
             heard_s: Some(clock.t_s),
         };
         // Siblings hear one broadcast: its formation heading is turned into a rotation once.
-        let rotation = match *turn {
-            Some(r) if r.angle.to_bits() == b.formation_heading.to_bits() => r,
-            _ => *turn.insert(Rotation::new(b.formation_heading)),
-        };
+        let rotation = turn.get(b.formation_heading.to_bits(), || Rotation::new(b.formation_heading));
         reference.position = b.position + rotation.apply(slot.offset);
         let report = &*b.report;
         translated.tick = Some(clock.tick);
@@ -240,7 +228,7 @@ pub fn translate_detections(
         translated.count = report.detections.len() as u32;
         let mapping = !sensors.get(devices.sensor).is_ok_and(|s| s.on);
         (*map, *motion) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s);
-    },);
+    });
 }
 
 /// Agents whose sensor is on map their own fresh detections, with their own tracker's motion.

@@ -20,7 +20,7 @@ pub fn integrate_poses(
     let max_turn = swarm.max_turn_rate * dt;
     // Each agent writes only its own pose; of several non-finite poses the lowest id is named,
     // whatever the number of threads.
-    let failed = std::sync::Mutex::new(None::<AgentId>);
+    let failed = crate::parallel::Reports::default();
     crate::for_each!(mut agents, |(id, steering, mut pose, mut velocity)| {
         let error = wrap_angle(steering.heading - pose.heading);
         let heading = wrap_angle(pose.heading + error.clamp(-max_turn, max_turn));
@@ -31,12 +31,11 @@ pub fn integrate_poses(
         pose.position += v * dt;
         velocity.0 = v;
         if !(pose.position.is_finite() && pose.heading.is_finite()) {
-            let mut first = failed.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-            *first = Some(first.map_or(*id, |f: AgentId| f.min(*id)));
+            failed.push(*id);
         }
     });
     if fault.first.is_none()
-        && let Some(id) = failed.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner)
+        && let Some(&id) = failed.sorted_by_key(|id: &AgentId| *id).first()
     {
         fault.first = Some((clock.tick, id));
     }

@@ -225,9 +225,7 @@ mod tests {
             energy_mwh: 3.0,
             slot_error_m: None,
         };
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.serialize(&row).unwrap();
-        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
-        assert_eq!(text.lines().nth(1), Some(format!("0.5,2,1.0,2.0,0.0,{},true,3.0,", Mode::HighConscious.name()).as_str()), "{text}");
+        let text = String::from_utf8(crate::telemetry::csv_bytes([&row]).unwrap()).unwrap();
+        assert_eq!(text.lines().nth(1), Some("0.5,2,1.0,2.0,0.0,high,true,3.0,"), "{text}");
     }
 }

@@ -192,6 +192,20 @@ fn print_table(s: &Summary) {
         fmt(s.min_separation_m),
         if s.reached_destination { "reached" } else { "NOT reached" }
     );
+    if s.swarms.len() > 1 {
+        for w in &s.swarms {
+            say!(
+                "swarm {}: agents {}–{} · leader {} · sensor {:.1} · total {:.1} mWh · destination {}",
+                w.swarm,
+                w.first_agent,
+                w.first_agent + w.agents.saturating_sub(1),
+                w.final_leader.map_or("none".to_string(), |l| l.to_string()),
+                w.energy_mwh.sensor,
+                w.energy_mwh.total,
+                if w.reached_destination { "reached" } else { "NOT reached" }
+            );
+        }
+    }
 }
 
 /// `reproduce.csv`: one row per case; sensor-on seconds for agents 1 to 5 (empty where the
@@ -458,9 +472,10 @@ fn main() -> ExitCode {
         Command::Validate { scenario } => match load_or_report(&scenario, &assets) {
             Ok(loaded) => {
                 say!(
-                    "{}: ok ({} agents, {} obstacles, {} s)",
+                    "{}: ok ({} agents in {} swarm(s), {} obstacles, {} s)",
                     scenario.display(),
-                    loaded.scenario.swarm.agents,
+                    loaded.scenario.agent_count(),
+                    loaded.scenario.swarms().len(),
                     loaded.scenario.obstacles.len(),
                     loaded.scenario.duration_s
                 );

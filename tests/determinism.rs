@@ -6,7 +6,9 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-const GOLDEN_SUMMARY: &str = "f6b01eca3b652437f6f729e821ede42a857261c3ec85d97b6093084739c1e672";
+/// Last re-pinned when summary.json gained `swarms` (and destination events their `swarm`):
+/// every other byte of both files was checked unchanged against the run before.
+const GOLDEN_SUMMARY: &str = "7a28b5cb98d8bd82f12409ca666f6759c36ca82415f00d57f5f0b837059fda0e";
 const GOLDEN_AGENTS: &str = "e450c48a7fb94eeaffcef7828535c7c498a1270750347b1dec318238652f90c1";
 
 fn outputs() -> RunOutputs {
@@ -36,7 +38,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "32f4ee84d3440f97bdd816817befc59516008268dfd27a01337259a427f199d6";
+const GOLDEN_S2: &str = "4193e478ecbe30b4c30608589f44d35e0dd26c88bfb55080232415dce6ff505f";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {
@@ -69,7 +71,7 @@ fn cli_run_with_threads(scenario: &std::path::Path, threads: u32, out: &std::pat
 #[test]
 fn one_and_two_threads_give_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
-    for scenario in ["scenarios/scale/tree_depth3.ron", "scenarios/paper/dynamic_s2.ron"] {
+    for scenario in ["scenarios/scale/tree_depth3.ron", "scenarios/paper/dynamic_s2.ron", "scenarios/scale/two_swarms.ron"] {
         let path = common::scenario(scenario);
         let one = cli_run_with_threads(&path, 1, &dir.path().join("one"));
         let two = cli_run_with_threads(&path, 2, &dir.path().join("two"));

@@ -10,7 +10,7 @@ use crate::formation::{homing_velocity, keeping_velocity};
 use crate::frames::{LeaderEstimate, ObstacleMap, Reference};
 use crate::mode::Mode;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::script::Destination;
+use crate::script::Destinations;
 
 /// The command for this tick: heading (rad, world) and speed (m/s). Written by `steer_agents`.
 #[derive(Component, Debug, Clone, Copy, Default)]
@@ -54,6 +54,11 @@ pub struct AvoidanceChanged {
 #[derive(Resource, Debug, Default)]
 pub struct SeparationPush {
     pub by_id: Vec<Vec2>,
+    /// The part of `by_id` that agents of other swarms cause, m/s (empty with one swarm): a
+    /// leader keeps clear of other swarms only, its own followers make way for it.
+    pub foreign_by_id: Vec<Vec2>,
+    /// Set by `spawn`.
+    pub swarms: crate::agent::SwarmRanges,
     pub for_tick: Option<u64>,
 }
 
@@ -62,7 +67,17 @@ impl SeparationPush {
     pub fn reset(&mut self, ids: usize) {
         self.by_id.clear();
         self.by_id.resize(ids, Vec2::ZERO);
+        if !self.swarms.is_single() {
+            self.foreign_by_id.clear();
+            self.foreign_by_id.resize(ids, Vec2::ZERO);
+        }
         self.for_tick = None;
+    }
+
+    /// The push agent `id` flies: all of it for a follower, other swarms' part for a leader.
+    pub fn on(&self, id: AgentId, follower: bool) -> Vec2 {
+        let by = if follower { &self.by_id } else { &self.foreign_by_id };
+        by.get(id.0 as usize).copied().unwrap_or(Vec2::ZERO)
     }
 
     /// The push between agents `a` and `b`, `delta = p_a − p_b` apart: each moves away from the
@@ -74,6 +89,10 @@ impl SeparationPush {
             let away = delta / d * swarm.max_speed * (1.0 - d / r);
             self.by_id[a as usize] += away;
             self.by_id[b as usize] -= away;
+            if !self.swarms.is_single() && self.swarms.of(a) != self.swarms.of(b) {
+                self.foreign_by_id[a as usize] += away;
+                self.foreign_by_id[b as usize] -= away;
+            }
         }
     }
 }
@@ -109,7 +128,7 @@ pub struct AvoidSettings {
 pub fn steer_agents(
     clock: Res<crate::time::SimClock>,
     push: Res<SeparationPush>,
-    destination: Res<Destination>,
+    destinations: Res<Destinations>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
     mut agents: Query<(&AgentId, &Pose, &Health, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering, &mut AvoidanceState)>,
@@ -125,6 +144,7 @@ pub fn steer_agents(
         }
         // An agent steers by where it believes it is (wrong under GPS drift).
         let believed = pose.position + health.position_error;
+        let destination = destinations.of(*id);
         let to_destination = (destination.current - believed).length();
         let (velocity, reach) = match (mode, follow) {
             (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
@@ -132,11 +152,10 @@ pub fn steer_agents(
             }
             _ => (homing_velocity(believed, destination.current, swarm.cruise_speed, swarm.arrival_radius), settings.horizon_m.min(to_destination)),
         };
-        // Followers also keep clear of their neighbours; the leader holds its course.
-        let velocity = match (follow, push.by_id.get(id.0 as usize)) {
-            (Some(_), Some(p)) if *p != Vec2::ZERO => (velocity + *p).clamp_length_max(swarm.max_speed),
-            _ => velocity,
-        };
+        // Followers also keep clear of their neighbours; a leader holds its course through its
+        // own swarm (its followers make way) but keeps clear of other swarms' agents.
+        let p = push.on(*id, follow.is_some());
+        let velocity = if p != Vec2::ZERO { (velocity + p).clamp_length_max(swarm.max_speed) } else { velocity };
         let speed = velocity.length();
         let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
         // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2

@@ -12,7 +12,7 @@ use crate::frames::{Reference, TranslatedDetections};
 use crate::geometry::point_segment_distance;
 use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::script::Destination;
+use crate::script::Destinations;
 use crate::sensing::SensorState;
 use crate::spatial::{SEPARATION_CELL_M, SMALL_SWARM, for_each_near_pair};
 use crate::time::SimClock;
@@ -184,7 +184,7 @@ pub struct DeviationEnded {
 /// Opens an episode when Algorithm 7 overrides guidance and closes it when the path is clear
 /// and the agent is within `rejoin_tolerance_m` of its slot (or course).
 pub fn track_deviation(
-    destination: Res<Destination>,
+    destinations: Res<Destinations>,
     tolerance: Res<RejoinTolerance>,
     mut agents: Query<(&AgentId, &Role, &Pose, &AvoidanceState, Option<&Reference>, &mut DeviationLedger)>,
     mut ended: MessageWriter<DeviationEnded>,
@@ -202,7 +202,7 @@ pub fn track_deviation(
         }
         let off = match (role, reference) {
             (Role::Follower, Some(r)) => pose.position.distance(r.position),
-            _ => point_segment_distance(pose.position, dev.start, destination.current),
+            _ => point_segment_distance(pose.position, dev.start, destinations.of(*id).current),
         };
         dev.max_deviation_m = dev.max_deviation_m.max(off);
         if !avoiding && off <= tolerance.0 {

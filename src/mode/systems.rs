@@ -134,7 +134,7 @@ pub fn apply_sensing_policy(
         // nearer obstacle, or never in range) may hold what no translated edge shows.
         let unseen_ahead = params.sense_unseen_path && {
             let course = if velocity.0.length() > 0.1 { velocity.0.to_angle() } else { pose.heading };
-            !coverage.path_seen(pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance)
+            !coverage.path_seen(id.0, pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance)
         };
         // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
         // approach is a threat at a distance to impact within the sensor's range.

@@ -53,10 +53,20 @@ struct ReplayData<'a> {
 /// The page for a finished run.
 pub fn replay_html(loaded: &LoadedScenario, recorder: &Recorder, summary: &Summary) -> String {
     let s = &loaded.scenario;
-    let shown = (s.swarm.agents as usize).min(MAX_AGENTS_REPLAYED);
-    let formation = slots(&s.swarm.formation, s.swarm.agents as usize - 1);
-    let agents: Vec<ReplayAgent> =
-        (0..shown).map(|k| ReplayAgent { id: k as u32 + 1, parent_index: (k > 0).then(|| formation[k - 1].parent).filter(|&p| p < shown) }).collect();
+    let shown = usize::try_from(s.agent_count()).unwrap_or(usize::MAX).min(MAX_AGENTS_REPLAYED);
+    // Agent k (0-based: id k + 1) and the index of the agent it follows, swarm by swarm.
+    let mut agents: Vec<ReplayAgent> = Vec::with_capacity(shown);
+    for swarm in s.swarms() {
+        let first = swarm.first_id as usize - 1;
+        if first >= shown {
+            break;
+        }
+        let formation = slots(swarm.formation, swarm.followers().min(shown - first - 1));
+        agents.push(ReplayAgent { id: swarm.first_id, parent_index: None });
+        agents.extend(
+            formation.iter().enumerate().map(|(k, slot)| ReplayAgent { id: swarm.first_id + k as u32 + 1, parent_index: Some(first + slot.parent) }),
+        );
+    }
     let mut times: Vec<f64> = Vec::new();
     let mut frames: Vec<Vec<Option<[f64; 6]>>> = Vec::new();
     let mut lo = Vec2::splat(f32::MAX);

@@ -28,6 +28,11 @@ pub struct Scenario {
     #[serde(default)]
     pub policy: Policy,
     pub swarm: SwarmSpec,
+    /// More swarms in the same world (beyond the paper), each with its own leader. They share the
+    /// first swarm's airframe (`swarm`'s speeds, sizes and gains), the obstacles and the sky:
+    /// separation and contacts count across swarms; radio links stay within a swarm.
+    #[serde(default)]
+    pub more_swarms: Vec<MoreSwarmSpec>,
     #[serde(default)]
     pub sensor: SensorSpec,
     #[serde(default)]
@@ -137,6 +142,65 @@ pub struct SwarmSpec {
     /// Leader is "there" within this distance of the destination, m.
     #[serde(default = "default_arrival")]
     pub arrival_radius_m: f32,
+}
+
+/// A further swarm: its leader is agent `first_id` (the agents of the swarms before it come
+/// first), its followers the next `agents - 1` ids.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MoreSwarmSpec {
+    pub formation: FormationSpec,
+    /// Number of agents including the leader.
+    pub agents: u32,
+    /// Leader's start pose; followers start in their slots.
+    pub start: PoseSpec,
+    /// This swarm's destination waypoints (as the scenario's `destination`); absent: the
+    /// scenario's.
+    #[serde(default)]
+    pub destination: Option<Vec<Waypoint>>,
+}
+
+/// One swarm as it is placed in the world: agents `first_id .. first_id + agents`, the leader
+/// first. `Scenario::swarms` lists them.
+#[derive(Debug, Clone, Copy)]
+pub struct SwarmLayout<'a> {
+    pub first_id: u32,
+    pub agents: u32,
+    pub formation: &'a FormationSpec,
+    pub start: PoseSpec,
+    pub destination: &'a [Waypoint],
+}
+
+impl SwarmLayout<'_> {
+    /// Followers of this swarm (agents but the leader).
+    pub fn followers(&self) -> usize {
+        self.agents as usize - 1
+    }
+}
+
+impl Scenario {
+    /// Every swarm in id order: `swarm`, then `more_swarms`.
+    pub fn swarms(&self) -> Vec<SwarmLayout<'_>> {
+        let first = SwarmLayout {
+            first_id: 1,
+            agents: self.swarm.agents,
+            formation: &self.swarm.formation,
+            start: self.swarm.start,
+            destination: &self.destination,
+        };
+        let mut all = vec![first];
+        for more in &self.more_swarms {
+            let first_id = all.last().map_or(1, |l| l.first_id.saturating_add(l.agents));
+            let destination = more.destination.as_deref().unwrap_or(&self.destination);
+            all.push(SwarmLayout { first_id, agents: more.agents, formation: &more.formation, start: more.start, destination });
+        }
+        all
+    }
+
+    /// Agents of every swarm together.
+    pub fn agent_count(&self) -> u64 {
+        u64::from(self.swarm.agents) + self.more_swarms.iter().map(|m| u64::from(m.agents)).sum::<u64>()
+    }
 }
 
 fn default_turn_rate() -> f32 {

@@ -70,28 +70,8 @@ fn validate_swarm(s: &Scenario) -> Check {
     if w.agents == 0 || w.agents > MAX_AGENTS {
         return Err(FieldProblem::new("swarm.agents", format!("must be 1 to {MAX_AGENTS} (got {})", w.agents)));
     }
-    match w.formation {
-        super::FormationSpec::V { back_m, lateral_m } => {
-            non_negative("swarm.formation.back_m", back_m.into())?;
-            positive("swarm.formation.lateral_m", lateral_m.into())?;
-        }
-        super::FormationSpec::Line { spacing_m } => positive("swarm.formation.spacing_m", spacing_m.into())?,
-        super::FormationSpec::Grid { spacing_m, columns } => {
-            positive("swarm.formation.spacing_m", spacing_m.into())?;
-            if columns == 0 {
-                return Err(FieldProblem::new("swarm.formation.columns", "must be at least 1"));
-            }
-        }
-        super::FormationSpec::Tree { branching, spacing_m } => {
-            positive("swarm.formation.spacing_m", spacing_m.into())?;
-            if !(2..=64).contains(&branching) {
-                return Err(FieldProblem::new("swarm.formation.branching", format!("must be 2 to 64 (got {branching})")));
-            }
-        }
-    }
-    finite("swarm.start.x", w.start.x.into())?;
-    finite("swarm.start.y", w.start.y.into())?;
-    finite("swarm.start.heading_deg", w.start.heading_deg.into())?;
+    validate_formation("swarm", &w.formation)?;
+    validate_pose("swarm.start", &w.start)?;
     positive("swarm.cruise_speed_m_s", w.cruise_speed_m_s.into())?;
     if let Some(m) = w.max_speed_m_s {
         positive("swarm.max_speed_m_s", m.into())?;
@@ -104,7 +84,52 @@ fn validate_swarm(s: &Scenario) -> Check {
     positive("swarm.body_radius_m", w.body_radius_m.into())?;
     positive("swarm.min_separation_m", w.min_separation_m.into())?;
     positive("swarm.slot_gain_per_s", w.slot_gain_per_s.into())?;
-    positive("swarm.arrival_radius_m", w.arrival_radius_m.into())
+    positive("swarm.arrival_radius_m", w.arrival_radius_m.into())?;
+    for (k, more) in s.more_swarms.iter().enumerate() {
+        let f = |name: &str| format!("more_swarms[{k}].{name}");
+        if more.agents == 0 {
+            return Err(FieldProblem::new(f("agents"), "must be at least 1"));
+        }
+        validate_formation(&format!("more_swarms[{k}]"), &more.formation)?;
+        validate_pose(&f("start"), &more.start)?;
+    }
+    if s.agent_count() > u64::from(MAX_AGENTS) {
+        let field = if s.more_swarms.is_empty() { "swarm.agents".to_string() } else { format!("more_swarms[{}].agents", s.more_swarms.len() - 1) };
+        return Err(FieldProblem::new(field, format!("all swarms together must hold at most {MAX_AGENTS} agents (got {})", s.agent_count())));
+    }
+    Ok(())
+}
+
+fn validate_pose(field: &str, p: &super::PoseSpec) -> Check {
+    finite(&format!("{field}.x"), p.x.into())?;
+    finite(&format!("{field}.y"), p.y.into())?;
+    finite(&format!("{field}.heading_deg"), p.heading_deg.into())
+}
+
+/// The formation of the swarm at `swarm` (a field path: `swarm`, `more_swarms[k]`).
+fn validate_formation(swarm: &str, formation: &super::FormationSpec) -> Check {
+    let f = |name: &str| format!("{swarm}.formation.{name}");
+    match *formation {
+        super::FormationSpec::V { back_m, lateral_m } => {
+            non_negative(&f("back_m"), back_m.into())?;
+            positive(&f("lateral_m"), lateral_m.into())
+        }
+        super::FormationSpec::Line { spacing_m } => positive(&f("spacing_m"), spacing_m.into()),
+        super::FormationSpec::Grid { spacing_m, columns } => {
+            positive(&f("spacing_m"), spacing_m.into())?;
+            if columns == 0 {
+                return Err(FieldProblem::new(f("columns"), "must be at least 1"));
+            }
+            Ok(())
+        }
+        super::FormationSpec::Tree { branching, spacing_m } => {
+            positive(&f("spacing_m"), spacing_m.into())?;
+            if !(2..=64).contains(&branching) {
+                return Err(FieldProblem::new(f("branching"), format!("must be 2 to 64 (got {branching})")));
+            }
+            Ok(())
+        }
+    }
 }
 
 fn validate_sensing(s: &Scenario) -> Check {
@@ -169,8 +194,9 @@ fn validate_sensing(s: &Scenario) -> Check {
             | FaultSpec::GpsDrift { agent, .. }
             | FaultSpec::SensorFailure { agent, .. } => agent,
         };
-        if agent == 0 || agent > s.swarm.agents {
-            return Err(FieldProblem::new(field("agent"), format!("no agent {agent} in a swarm of {}", s.swarm.agents)));
+        if agent == 0 || u64::from(agent) > s.agent_count() {
+            let swarms = if s.more_swarms.is_empty() { "a swarm".to_string() } else { format!("{} swarms", s.more_swarms.len() + 1) };
+            return Err(FieldProblem::new(field("agent"), format!("no agent {agent} in {swarms} of {} agents", s.agent_count())));
         }
         match *f {
             FaultSpec::RadioSilence { from_s, to_s, .. } | FaultSpec::SensorFailure { from_s, to_s, .. } => {
@@ -230,25 +256,36 @@ fn validate_obstacles(s: &Scenario) -> Check {
 }
 
 fn validate_destinations(s: &Scenario) -> Check {
-    if s.destination.is_empty() {
-        return Err(FieldProblem::new("destination", "needs at least one waypoint"));
+    validate_waypoints(s, "destination", &s.destination)?;
+    for (k, more) in s.more_swarms.iter().enumerate() {
+        if let Some(own) = &more.destination {
+            validate_waypoints(s, &format!("more_swarms[{k}].destination"), own)?;
+        }
     }
-    for (k, w) in s.destination.iter().enumerate() {
-        let f = |name: &str| format!("destination[{k}].{name}");
+    Ok(())
+}
+
+/// A destination schedule at `field` (`destination`, `more_swarms[k].destination`).
+fn validate_waypoints(s: &Scenario, field: &str, waypoints: &[super::Waypoint]) -> Check {
+    if waypoints.is_empty() {
+        return Err(FieldProblem::new(field, "needs at least one waypoint"));
+    }
+    for (k, w) in waypoints.iter().enumerate() {
+        let f = |name: &str| format!("{field}[{k}].{name}");
         non_negative(&f("t_s"), w.t_s)?;
         finite(&f("x"), w.x.into())?;
         finite(&f("y"), w.y.into())?;
         if k == 0 && w.t_s != 0.0 {
             return Err(FieldProblem::new(f("t_s"), "the first destination must start at t_s: 0"));
         }
-        if k > 0 && w.t_s <= s.destination[k - 1].t_s {
+        if k > 0 && w.t_s <= waypoints[k - 1].t_s {
             return Err(FieldProblem::new(f("t_s"), "destination times must increase"));
         }
         let p = Vec2::new(w.x, w.y);
-        inside_arena(&format!("destination[{k}]"), p, s)?;
+        inside_arena(&format!("{field}[{k}]"), p, s)?;
         for (i, o) in s.obstacles.iter().enumerate() {
             if o.path.is_empty() && obstacle_distance(o, p) <= s.swarm.arrival_radius_m {
-                return Err(FieldProblem::new(format!("destination[{k}]"), format!("lies inside obstacle {}", i + 1)));
+                return Err(FieldProblem::new(format!("{field}[{k}]"), format!("lies inside obstacle {}", i + 1)));
             }
         }
     }
@@ -262,43 +299,74 @@ fn obstacle_distance(o: &super::ObstacleSpec, p: Vec2) -> f32 {
 }
 
 fn validate_start(s: &Scenario) -> Check {
-    let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
-    let heading = s.swarm.start.heading_deg.to_radians();
-    let followers = s.swarm.agents as usize - 1;
+    let r = s.swarm.body_radius_m;
+    // (agent id, start position) of every agent of every swarm.
+    let mut everyone: Vec<(u32, Vec2)> = Vec::with_capacity(s.agent_count() as usize);
+    for (k, swarm) in s.swarms().iter().enumerate() {
+        let name = if k == 0 { "swarm".to_string() } else { format!("more_swarms[{}]", k - 1) };
+        let first = everyone.len();
+        validate_swarm_start(s, swarm, &name, &mut everyone)?;
+        if swarm.agents > 1 {
+            let spacing = match *swarm.formation {
+                super::FormationSpec::V { back_m, lateral_m } => back_m.hypot(lateral_m),
+                super::FormationSpec::Line { spacing_m } | super::FormationSpec::Grid { spacing_m, .. } => spacing_m,
+                // The closest tree slots are half a leaf cell apart on each axis.
+                super::FormationSpec::Tree { spacing_m, .. } => spacing_m / 2.0,
+            };
+            let field = format!("{name}.formation");
+            if spacing < 2.0 * r {
+                return Err(FieldProblem::new(field, format!("slots {spacing} m apart overlap agents of radius {r} m")));
+            }
+            if spacing < s.swarm.min_separation_m {
+                return Err(FieldProblem::new(
+                    field,
+                    format!("slots {spacing} m apart are closer than swarm.min_separation_m ({} m)", s.swarm.min_separation_m),
+                ));
+            }
+        }
+        debug_assert_eq!(everyone.len() - first, swarm.agents as usize);
+    }
+    // Swarms must start clear of each other (within a swarm the slot spacing sees to it).
+    if !s.more_swarms.is_empty() {
+        let swarms = s.swarms();
+        let swarm_of = |id: u32| swarms.partition_point(|l| l.first_id <= id) - 1;
+        let mut clash: Option<(u32, u32)> = None;
+        crate::spatial::for_each_near_pair(&everyone, 2.0 * r, |a, b, delta| {
+            if swarm_of(a) != swarm_of(b) && delta.length() <= 2.0 * r {
+                let pair = (a.min(b), a.max(b));
+                clash = Some(clash.map_or(pair, |c| c.min(pair)));
+            }
+        });
+        if let Some((a, b)) = clash {
+            let k = swarm_of(b) - 1;
+            return Err(FieldProblem::new(format!("more_swarms[{k}].start"), format!("agent {b} starts on agent {a} of another swarm")));
+        }
+    }
+    Ok(())
+}
+
+/// One swarm's start: inside the arena, clear of obstacles. Appends (id, position) of its agents.
+fn validate_swarm_start(s: &Scenario, swarm: &super::SwarmLayout, name: &str, everyone: &mut Vec<(u32, Vec2)>) -> Check {
+    let start = Vec2::new(swarm.start.x, swarm.start.y);
+    let heading = swarm.start.heading_deg.to_radians();
     let positions: Vec<Vec2> =
-        std::iter::once(start).chain(slot_positions(&s.swarm.formation, followers).into_iter().map(|o| start + rotate(o, heading))).collect();
+        std::iter::once(start).chain(slot_positions(swarm.formation, swarm.followers()).into_iter().map(|o| start + rotate(o, heading))).collect();
     let r = s.swarm.body_radius_m;
     for (i, o) in s.obstacles.iter().enumerate() {
         for (k, &p) in positions.iter().enumerate() {
             if obstacle_distance(o, p) <= r {
                 return Err(FieldProblem::new(
                     format!("obstacles[{i}]"),
-                    format!("overlaps agent {} at its start position ({}, {})", k + 1, p.x, p.y),
+                    format!("overlaps agent {} at its start position ({}, {})", swarm.first_id + k as u32, p.x, p.y),
                 ));
             }
         }
     }
     for (k, &p) in positions.iter().enumerate() {
-        inside_arena(if k == 0 { "swarm.start" } else { "swarm.formation" }, p, s)
-            .map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", k + 1, e.message)))?;
+        inside_arena(&if k == 0 { format!("{name}.start") } else { format!("{name}.formation") }, p, s)
+            .map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", swarm.first_id + k as u32, e.message)))?;
     }
-    if s.swarm.agents > 1 {
-        let spacing = match s.swarm.formation {
-            super::FormationSpec::V { back_m, lateral_m } => back_m.hypot(lateral_m),
-            super::FormationSpec::Line { spacing_m } | super::FormationSpec::Grid { spacing_m, .. } => spacing_m,
-            // The closest tree slots are half a leaf cell apart on each axis.
-            super::FormationSpec::Tree { spacing_m, .. } => spacing_m / 2.0,
-        };
-        if spacing < 2.0 * r {
-            return Err(FieldProblem::new("swarm.formation", format!("slots {spacing} m apart overlap agents of radius {r} m")));
-        }
-        if spacing < s.swarm.min_separation_m {
-            return Err(FieldProblem::new(
-                "swarm.formation",
-                format!("slots {spacing} m apart are closer than swarm.min_separation_m ({} m)", s.swarm.min_separation_m),
-            ));
-        }
-    }
+    everyone.extend(positions.into_iter().enumerate().map(|(k, p)| (swarm.first_id + k as u32, p)));
     Ok(())
 }
 

@@ -4,11 +4,12 @@ use bevy_ecs::message::{MessageRegistry, message_update_system};
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
+use crate::agent::{AgentId, SwarmRanges};
 use crate::schedule::{ScriptSystems, SimPlugin};
 use crate::time::{SimClock, advance_clock};
 
-/// Where the leader is going. `current` is written by `update_destination` (Script).
-#[derive(Resource, Debug, Clone)]
+/// Where one swarm's leader is going. `current` is written by `update_destination` (Script).
+#[derive(Debug, Clone)]
 pub struct Destination {
     pub current: Vec2,
     /// (t_s, position m) in time order; the first at t = 0.
@@ -27,18 +28,38 @@ impl Destination {
     }
 }
 
-/// The destination moved (scripted at run time).
+/// Every swarm's destination, in swarm order (the scenario's `swarm`, then `more_swarms`).
+/// Inserted by `spawn`; `current` written by `update_destination`.
+#[derive(Resource, Debug, Clone)]
+pub struct Destinations {
+    pub swarms: SwarmRanges,
+    /// By swarm.
+    pub by_swarm: Vec<Destination>,
+}
+
+impl Destinations {
+    /// Where agent `id`'s swarm is going.
+    pub fn of(&self, id: AgentId) -> &Destination {
+        &self.by_swarm[self.swarms.of(id.0)]
+    }
+}
+
+/// A swarm's destination moved (scripted at run time).
 #[derive(Message, Debug, Clone, Copy)]
 pub struct DestinationMoved {
+    /// Swarm number, from 1 (the scenario's `swarm`).
+    pub swarm: u32,
     pub to: Vec2,
 }
 
-/// Applies the destination timeline.
-pub fn update_destination(clock: Res<SimClock>, mut destination: ResMut<Destination>, mut moved: MessageWriter<DestinationMoved>) {
-    let next = destination.at(clock.t_s);
-    if next != destination.current {
-        destination.current = next;
-        moved.write(DestinationMoved { to: next });
+/// Applies each swarm's destination timeline.
+pub fn update_destination(clock: Res<SimClock>, mut destinations: ResMut<Destinations>, mut moved: MessageWriter<DestinationMoved>) {
+    for (k, destination) in destinations.by_swarm.iter_mut().enumerate() {
+        let next = destination.at(clock.t_s);
+        if next != destination.current {
+            destination.current = next;
+            moved.write(DestinationMoved { swarm: k as u32 + 1, to: next });
+        }
     }
 }
 

@@ -4,11 +4,13 @@
 //! obstacle, or never in range — cannot trust the translated map there and senses for itself.
 //!
 //! The cells reach the followers with the leaders' broadcasts; their bytes are not counted in
-//! the message size.
+//! the message size. Each swarm has its own grid: a follower knows what its own swarm's leaders
+//! have seen, not another swarm's.
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
+use crate::agent::SwarmRanges;
 use crate::geometry::unit;
 
 /// Cell size, m.
@@ -16,20 +18,31 @@ pub const COVERAGE_CELL_M: f32 = 2.0;
 /// One ray in this many is marked (1° at the default 0.2°: rays at most 1.75 m apart at 100 m).
 pub const COVERAGE_RAY_STRIDE: usize = 5;
 
-/// Cells seen free by any leader. Written by `scan_obstacles` (Sense); read by the Adapt stage.
+/// Cells seen free by a swarm's leaders, per swarm. Written by `scan_obstacles` (Sense); read
+/// by the Adapt stage. Every method takes the agent id whose swarm's grid it is about.
 #[derive(Resource, Debug, Clone, Default)]
 pub struct Coverage {
     cols: usize,
     rows: usize,
+    swarms: SwarmRanges,
+    /// Bits of one swarm's grid, in 64-bit words.
+    words: usize,
+    /// The swarms' grids one after the other.
     seen: Vec<u64>,
 }
 
 impl Coverage {
-    /// An unseen grid over a `width` × `height` m arena with its corner at the origin.
-    pub fn new(width_m: f32, height_m: f32) -> Self {
+    /// Unseen grids, one per swarm, over a `width` × `height` m arena with its corner at the origin.
+    pub fn new(width_m: f32, height_m: f32, swarms: SwarmRanges) -> Self {
         let cols = (width_m / COVERAGE_CELL_M).ceil().max(1.0) as usize;
         let rows = (height_m / COVERAGE_CELL_M).ceil().max(1.0) as usize;
-        Self { cols, rows, seen: vec![0; (cols * rows).div_ceil(64)] }
+        let words = (cols * rows).div_ceil(64);
+        Self { cols, rows, seen: vec![0; words * swarms.count()], swarms, words }
+    }
+
+    /// Bit index of `p`'s cell in the grid of agent `id`'s swarm.
+    fn bit(&self, id: u32, p: Vec2) -> Option<usize> {
+        self.cell(p).map(|i| self.swarms.of(id) * self.words * 64 + i)
     }
 
     fn cell(&self, p: Vec2) -> Option<usize> {
@@ -40,12 +53,13 @@ impl Coverage {
         (c < self.cols && r < self.rows).then_some(r * self.cols + c)
     }
 
-    /// Marks the cells along a ray from `origin` at world angle `angle`, free for `free_m`.
-    pub fn mark_ray(&mut self, origin: Vec2, angle: f32, free_m: f32) {
+    /// Marks the cells along a ray of agent `id`'s sensor from `origin` at world angle `angle`,
+    /// free for `free_m`.
+    pub fn mark_ray(&mut self, id: u32, origin: Vec2, angle: f32, free_m: f32) {
         let dir = unit(angle);
         let mut d = 0.0;
         while d < free_m - 0.5 * COVERAGE_CELL_M {
-            if let Some(i) = self.cell(origin + dir * d) {
+            if let Some(i) = self.bit(id, origin + dir * d) {
                 self.seen[i / 64] |= 1 << (i % 64);
             }
             d += COVERAGE_CELL_M;
@@ -58,19 +72,19 @@ impl Coverage {
         !self.seen.is_empty()
     }
 
-    /// Whether the cell holding `p` was seen free (outside the arena: no).
-    pub fn is_seen(&self, p: Vec2) -> bool {
-        self.cell(p).is_some_and(|i| self.seen[i / 64] & (1 << (i % 64)) != 0)
+    /// Whether agent `id`'s swarm has seen the cell holding `p` free (outside the arena: no).
+    pub fn is_seen(&self, id: u32, p: Vec2) -> bool {
+        self.bit(id, p).is_some_and(|i| self.seen[i / 64] & (1 << (i % 64)) != 0)
     }
 
-    /// Whether every cell along `length_m` ahead of `from` along `heading`, and `half_width_m`
-    /// to either side, was seen free (sampled one cell apart).
-    pub fn path_seen(&self, from: Vec2, heading: f32, length_m: f32, half_width_m: f32) -> bool {
+    /// Whether agent `id`'s swarm has seen free every cell along `length_m` ahead of `from`
+    /// along `heading`, and `half_width_m` to either side (sampled one cell apart).
+    pub fn path_seen(&self, id: u32, from: Vec2, heading: f32, length_m: f32, half_width_m: f32) -> bool {
         let (ahead, side) = (unit(heading), unit(heading + std::f32::consts::FRAC_PI_2));
         let steps = (length_m / COVERAGE_CELL_M).ceil() as usize;
         (1..=steps).all(|k| {
             let p = from + ahead * (k as f32 * COVERAGE_CELL_M);
-            [0.0, -half_width_m, half_width_m].iter().all(|&w| self.is_seen(p + side * w))
+            [0.0, -half_width_m, half_width_m].iter().all(|&w| self.is_seen(id, p + side * w))
         })
     }
 }
@@ -81,12 +95,23 @@ mod tests {
 
     #[test]
     fn a_ray_marks_up_to_its_hit_and_a_path_through_unmarked_cells_is_unseen() {
-        let mut c = Coverage::new(100.0, 100.0);
-        c.mark_ray(Vec2::new(10.0, 50.0), 0.0, 40.0);
-        assert!(c.is_seen(Vec2::new(11.0, 50.5)) && c.is_seen(Vec2::new(47.0, 50.5)));
-        assert!(!c.is_seen(Vec2::new(51.0, 50.5)), "behind the hit");
-        assert!(c.path_seen(Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0));
-        assert!(!c.path_seen(Vec2::new(10.0, 50.5), 0.0, 50.0, 0.0));
-        assert!(!c.path_seen(Vec2::new(10.0, 50.5), 0.0, 10.0, 4.0), "the sides were never swept");
+        let mut c = Coverage::new(100.0, 100.0, SwarmRanges::default());
+        c.mark_ray(1, Vec2::new(10.0, 50.0), 0.0, 40.0);
+        assert!(c.is_seen(7, Vec2::new(11.0, 50.5)) && c.is_seen(7, Vec2::new(47.0, 50.5)));
+        assert!(!c.is_seen(7, Vec2::new(51.0, 50.5)), "behind the hit");
+        assert!(c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0));
+        assert!(!c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 50.0, 0.0));
+        assert!(!c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 10.0, 4.0), "the sides were never swept");
+    }
+
+    #[test]
+    fn a_swarm_sees_only_what_its_own_leaders_swept() {
+        // Swarm 0 is agents 1–4, swarm 1 agents 5 and up.
+        let mut c = Coverage::new(100.0, 100.0, SwarmRanges::new(&[1, 5]));
+        c.mark_ray(5, Vec2::new(10.0, 50.0), 0.0, 40.0);
+        assert!(c.path_seen(9, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0));
+        assert!(!c.is_seen(4, Vec2::new(11.0, 50.5)) && !c.path_seen(2, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0));
+        c.mark_ray(1, Vec2::new(10.0, 60.0), 0.0, 40.0);
+        assert!(c.is_seen(3, Vec2::new(11.0, 60.5)) && !c.is_seen(6, Vec2::new(11.0, 60.5)));
     }
 }

@@ -53,7 +53,7 @@ pub fn scan_obstacles(
         let mut mark = |arc: &[super::ScanPoint]| {
             if is_leader {
                 for p in arc.iter().step_by(super::coverage::COVERAGE_RAY_STRIDE) {
-                    coverage.mark_ray(pose.position, pose.heading + p.bearing_rad, p.range_m.unwrap_or(sensor.range_m));
+                    coverage.mark_ray(id.0, pose.position, pose.heading + p.bearing_rad, p.range_m.unwrap_or(sensor.range_m));
                 }
             }
         };

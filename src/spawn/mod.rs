@@ -5,7 +5,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 use parry2d::math::Pose as ShapePose;
 
-use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
+use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, SwarmRanges, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
 use crate::comms::{Airwaves, Channel, GilbertElliott, Inbox, Radio, RadioLedger, RadioParams, RelayedRecently};
 use crate::cross_check::{CrossCheckParams, Dynamic, ReplyOutbox};
@@ -20,7 +20,7 @@ use crate::obstacles::{Appears, ObstacleId, ObstacleIndex, ObstaclePath, Obstacl
 use crate::policy::Policy;
 use crate::scenario::FaultSpec;
 use crate::scenario::LoadedScenario;
-use crate::script::Destination;
+use crate::script::{Destination, Destinations};
 use crate::sensing::{Detections, RangingParams, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
@@ -61,15 +61,23 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         frame_payload_bytes: hw.radio.frame_payload_bytes,
         frame_overhead_bytes: hw.radio.frame_overhead_bytes,
     };
-    let destination = Destination {
-        current: Vec2::new(s.destination[0].x, s.destination[0].y),
-        schedule: s.destination.iter().map(|w| (w.t_s, Vec2::new(w.x, w.y))).collect(),
+    let swarms = s.swarms();
+    let ranges = SwarmRanges::new(&swarms.iter().map(|l| l.first_id).collect::<Vec<_>>());
+    let destinations = Destinations {
+        swarms: ranges.clone(),
+        by_swarm: swarms
+            .iter()
+            .map(|l| Destination {
+                current: Vec2::new(l.destination[0].x, l.destination[0].y),
+                schedule: l.destination.iter().map(|w| (w.t_s, Vec2::new(w.x, w.y))).collect(),
+            })
+            .collect(),
     };
     world.insert_resource(SimClock::new(s.ticks_per_second, total_ticks(loaded)));
     world.insert_resource(swarm);
     // Seen-free cells are kept only for the rule that reads them.
     world.insert_resource(if s.mode.sense_unseen_path {
-        crate::sensing::Coverage::new(s.arena.width_m, s.arena.height_m)
+        crate::sensing::Coverage::new(s.arena.width_m, s.arena.height_m, ranges.clone())
     } else {
         crate::sensing::Coverage::default()
     });
@@ -113,7 +121,8 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         }
     }
     world.insert_resource(plan);
-    world.insert_resource(destination);
+    world.insert_resource(crate::avoidance::SeparationPush { swarms: ranges.clone(), ..Default::default() });
+    world.insert_resource(destinations);
     world.insert_resource(Airwaves::new((s.radio.hop_latency_s * tps).round() as u32, (s.radio.hop_jitter_s * tps).round() as u32));
     world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m });
     world.insert_resource(MapMemory::from(&s.avoidance));
@@ -128,12 +137,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     world.insert_resource(Recorder { every_ticks: s.output.record_every_ticks, ..Default::default() });
 
     let battery_mwh = hw.battery.capacity_mwh();
-    let start = Vec2::new(s.swarm.start.x, s.swarm.start.y);
-    let heading = s.swarm.start.heading_deg.to_radians();
-    // Devices are spawned before their agent, with a placeholder `MountedOn` set afterwards in
-    // place (no archetype move: spawning 10^6 followers is mostly this), in batches: each goes
-    // into storage reserved once, no table grows by doubling and copying, and the order in each
-    // table is slot order.
     let (sensor, radio) = (RangingSensor::new(sensor), Radio::new(radio));
     let spawn_devices = |world: &mut World, count: usize, on: bool| -> Vec<Devices> {
         let mount = MountedOn(Entity::PLACEHOLDER);
@@ -156,7 +159,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     };
     // Every agent starts from one shared empty map (copy-on-write: see `ObstacleMap`).
     let (empty_map, empty_motion) = (ObstacleMap::default(), ObstacleMotion::default());
-    let common = |id: u32, position: Vec2, power: PowerProfile| {
+    let common = |id: u32, position: Vec2, heading: f32, power: PowerProfile| {
         (
             AgentId(id),
             Pose { position, heading },
@@ -180,50 +183,55 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let (leader_power, follower_power) = (PowerProfile::new(leader_power), PowerProfile::new(follower_power));
 
     let always_on = policy == Policy::AlwaysOn;
-    let followers = s.swarm.agents as usize - 1;
-    let slots = slots(&s.swarm.formation, followers);
-    // Who others follow, by slot index (0 = the leader): they broadcast.
-    let mut broadcasts = vec![false; followers + 1];
-    for slot in &slots {
-        broadcasts[slot.parent] = true;
-    }
-    let devices = spawn_devices(world, 1, true)[0];
-    let leader_bundle = (common(1, start, leader_power.clone()), Role::Leader, Mode::Leader, devices);
-    let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
-    mount(world, devices, leader);
-    // Entity and start position of every agent by slot index; parents come before their
-    // followers in slot order.
-    let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
-    placed.push((leader, start, 0));
-    let follower_devices = spawn_devices(world, followers, always_on);
-    for (k, slot) in slots.iter().enumerate() {
-        let id = k as u32 + 2;
-        let (parent, parent_position, parent_depth) = placed[slot.parent];
-        let depth = parent_depth + 1;
-        let offset = slot.offset;
-        let position = parent_position + rotate(offset, heading);
-        let devices = follower_devices[k];
-        let bundle = (
-            common(id, position, follower_power.clone()),
-            Role::Follower,
-            if always_on { Mode::HighConscious } else { Mode::LowConscious },
-            devices,
-            FormationSlot { leader: parent, offset, depth },
-            (
-                LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
-                Reference { position },
-                TranslatedDetections::default(),
-                empty_motion.clone(),
-                Dynamic::default(),
-                ReplyOutbox::default(),
-                AdaptState::default(),
-                LeaderLink { alive: true },
-            ),
-        );
-        // A sub-leader is spawned with its relay components (no archetype move afterwards).
-        let follower = if broadcasts[k + 1] { world.spawn((bundle, Broadcaster, RelayedRecently::default())).id() } else { world.spawn(bundle).id() };
-        mount(world, devices, follower);
-        placed.push((follower, position, depth));
+    for layout in &swarms {
+        let start = Vec2::new(layout.start.x, layout.start.y);
+        let heading = layout.start.heading_deg.to_radians();
+        let followers = layout.followers();
+        let slots = slots(layout.formation, followers);
+        // Who others follow, by slot index (0 = the leader): they broadcast.
+        let mut broadcasts = vec![false; followers + 1];
+        for slot in &slots {
+            broadcasts[slot.parent] = true;
+        }
+        let devices = spawn_devices(world, 1, true)[0];
+        let leader_bundle = (common(layout.first_id, start, heading, leader_power.clone()), Role::Leader, Mode::Leader, devices);
+        let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
+        mount(world, devices, leader);
+        // Entity and start position of every agent by slot index; parents come before their
+        // followers in slot order.
+        let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
+        placed.push((leader, start, 0));
+        let follower_devices = spawn_devices(world, followers, always_on);
+        for (k, slot) in slots.iter().enumerate() {
+            let id = layout.first_id + k as u32 + 1;
+            let (parent, parent_position, parent_depth) = placed[slot.parent];
+            let depth = parent_depth + 1;
+            let offset = slot.offset;
+            let position = parent_position + rotate(offset, heading);
+            let devices = follower_devices[k];
+            let bundle = (
+                common(id, position, heading, follower_power.clone()),
+                Role::Follower,
+                if always_on { Mode::HighConscious } else { Mode::LowConscious },
+                devices,
+                FormationSlot { leader: parent, offset, depth },
+                (
+                    LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
+                    Reference { position },
+                    TranslatedDetections::default(),
+                    empty_motion.clone(),
+                    Dynamic::default(),
+                    ReplyOutbox::default(),
+                    AdaptState::default(),
+                    LeaderLink { alive: true },
+                ),
+            );
+            // A sub-leader is spawned with its relay components (no archetype move afterwards).
+            let follower =
+                if broadcasts[k + 1] { world.spawn((bundle, Broadcaster, RelayedRecently::default())).id() } else { world.spawn(bundle).id() };
+            mount(world, devices, follower);
+            placed.push((follower, position, depth));
+        }
     }
     let mut shapes = Vec::new();
     let mut poses = Vec::new();

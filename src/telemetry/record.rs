@@ -70,6 +70,8 @@ pub enum EventKind {
         other_agent: Option<u32>,
     },
     DestinationMoved {
+        /// Swarm number, from 1 (the scenario's `swarm`).
+        swarm: u32,
         x_m: f32,
         y_m: f32,
     },
@@ -173,7 +175,7 @@ pub fn record_events(
     mut dynamics: MessageReader<DynamicDeclared>,
 ) {
     let mut events: Vec<EventKind> = Vec::new();
-    events.extend(destinations.read().map(|m| EventKind::DestinationMoved { x_m: m.to.x, y_m: m.to.y }));
+    events.extend(destinations.read().map(|m| EventKind::DestinationMoved { swarm: m.swarm, x_m: m.to.x, y_m: m.to.y }));
     events.extend(modes.read().map(|m| EventKind::ModeChanged { agent: m.agent.0, from: m.from.name(), to: m.to.name() }));
     events.extend(sensors.read().map(|m| EventKind::SensorSwitched { agent: m.agent.0, on: m.on }));
     events.extend(avoidance.read().map(|m| {

@@ -9,7 +9,7 @@ use crate::energy::{EnergyLedger, EnergyMwh, PowerProfile, agent_energy};
 use crate::faults::Health;
 use crate::metrics::{DeviationLedger, LatencyLedger, SafetyLedger};
 use crate::policy::Policy;
-use crate::script::Destination;
+use crate::script::Destinations;
 use crate::time::SimClock;
 
 /// Which run this is. Inserted by `spawn`.
@@ -77,16 +77,39 @@ pub struct Summary {
     pub min_clearance_m: Option<f32>,
     /// Closest approach between two agent centres, m (null: never within 50 m).
     pub min_separation_m: Option<f32>,
-    /// The swarm's leader at the end (agent 1, or the one elected after it was lost).
+    /// The first swarm's leader at the end (agent 1, or the one elected after it was lost).
     pub final_leader: u32,
-    /// That leader ended within its arrival radius of the final destination.
+    /// Every swarm's leader ended within its arrival radius of its final destination.
     pub reached_destination: bool,
+    /// The first swarm's leader's distance from its final destination, m.
     pub leader_distance_to_destination_m: f32,
     /// All agents together.
     pub energy_mwh: EnergyMwh,
     /// By depth, from 1 (the root leader's own followers).
     pub latency_by_depth: Vec<DepthLatency>,
+    /// Each swarm, in swarm order (one unless the scenario has `more_swarms`).
+    pub swarms: Vec<SwarmSummary>,
     pub agents: Vec<AgentSummary>,
+}
+
+/// One swarm's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct SwarmSummary {
+    /// From 1 (the scenario's `swarm`, then `more_swarms` in order).
+    pub swarm: u32,
+    /// Its agents are ids `first_agent .. first_agent + agents`; the first is its leader at start.
+    pub first_agent: u32,
+    pub agents: u32,
+    /// Its leader at the end: the lowest-id leader not lost (null: none left).
+    pub final_leader: Option<u32>,
+    /// That leader ended within its arrival radius of the swarm's final destination.
+    pub reached_destination: bool,
+    /// That leader's distance from the swarm's final destination, m (null: no leader left).
+    pub leader_distance_to_destination_m: Option<f32>,
+    /// Its agents together.
+    pub energy_mwh: EnergyMwh,
+    /// Seconds its sensors were on, all its agents together, s.
+    pub sensor_on_s: f64,
 }
 
 /// Builds the summary from the world after `ticks_run` ticks.
@@ -95,9 +118,22 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let info = world.resource::<RunInfo>().clone();
     let safety = world.resource::<SafetyLedger>().clone();
     let latency = world.resource::<LatencyLedger>().clone();
-    let final_destination = world.resource::<Destination>().last();
-    let mut leader_distance = f32::INFINITY;
-    let mut leader_id = u32::MAX;
+    let destinations = world.resource::<Destinations>().clone();
+    let mut swarms: Vec<SwarmSummary> = destinations
+        .by_swarm
+        .iter()
+        .enumerate()
+        .map(|(k, _)| SwarmSummary {
+            swarm: k as u32 + 1,
+            first_agent: destinations.swarms.first_id(k),
+            agents: 0,
+            final_leader: None,
+            reached_destination: false,
+            leader_distance_to_destination_m: None,
+            energy_mwh: EnergyMwh::default(),
+            sensor_on_s: 0.0,
+        })
+        .collect();
     let mut agents: Vec<AgentSummary> = Vec::new();
     let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger, &Health)>();
     let rows: Vec<_> = q
@@ -107,15 +143,18 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     for (id, role, pose, devices, ledger, power, dev, lost) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();
         let energy = agent_energy(&clock, &ledger, &power, radio.as_ref());
-        // The swarm's leader at the end: the lowest-id leader not lost (agent 1 unless elected).
-        if role == Role::Leader && !lost && id.0 < leader_id {
-            leader_id = id.0;
-            leader_distance = pose.position.distance(final_destination);
+        let sensor_on_s = ledger.sensor_on_ticks as f64 / f64::from(clock.ticks_per_second);
+        let k = destinations.swarms.of(id.0);
+        let swarm = &mut swarms[k];
+        // A swarm's leader at the end: the lowest-id leader not lost (its first agent unless elected).
+        if role == Role::Leader && !lost && swarm.final_leader.is_none_or(|l| id.0 < l) {
+            swarm.final_leader = Some(id.0);
+            swarm.leader_distance_to_destination_m = Some(pose.position.distance(destinations.by_swarm[k].last()));
         }
         agents.push(AgentSummary {
             id: id.0,
             role: role.name(),
-            sensor_on_s: ledger.sensor_on_ticks as f64 / f64::from(clock.ticks_per_second),
+            sensor_on_s,
             high_conscious_s: ledger.high_conscious_ticks as f64 / f64::from(clock.ticks_per_second),
             deviated: dev.deviated,
             max_deviation_m: dev.max_deviation_m,
@@ -131,6 +170,17 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     }
     agents.sort_by_key(|a| a.id);
     let energy = agents.iter().fold(EnergyMwh::default(), |acc, a| acc + a.energy_mwh);
+    // Sums in id order, as the total.
+    for a in &agents {
+        let swarm = &mut swarms[destinations.swarms.of(a.id)];
+        swarm.agents += 1;
+        swarm.energy_mwh = swarm.energy_mwh + a.energy_mwh;
+        swarm.sensor_on_s += a.sensor_on_s;
+    }
+    for swarm in &mut swarms {
+        swarm.reached_destination = swarm.leader_distance_to_destination_m.is_some_and(|d| d <= info.arrival_radius_m);
+    }
+    let first = &swarms[0];
     Summary {
         scenario: info.scenario,
         seed: info.seed,
@@ -145,9 +195,9 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         danger_sensor_off_s: safety.danger_sensor_off_s,
         min_clearance_m: safety.min_clearance_m,
         min_separation_m: safety.min_separation_m,
-        final_leader: leader_id,
-        reached_destination: leader_distance <= info.arrival_radius_m,
-        leader_distance_to_destination_m: leader_distance,
+        final_leader: first.final_leader.unwrap_or(u32::MAX),
+        reached_destination: swarms.iter().all(|w| w.reached_destination),
+        leader_distance_to_destination_m: first.leader_distance_to_destination_m.unwrap_or(f32::INFINITY),
         energy_mwh: energy,
         latency_by_depth: latency
             .by_depth
@@ -155,6 +205,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
             .enumerate()
             .map(|(k, &(sum, n, max))| DepthLatency { depth: k as u32 + 1, mean_s: if n > 0 { sum / n as f64 } else { 0.0 }, max_s: max })
             .collect(),
+        swarms,
         agents,
     }
 }

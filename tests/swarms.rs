@@ -1,0 +1,182 @@
+//! Several independent swarms in one world: ids, links, destinations, summaries, isolation,
+//! separation across swarms, and start checks.
+
+mod common;
+
+use std::path::Path;
+
+use bevy_ecs::prelude::{Entity, World};
+use ecoswarm::agent::{AgentId, Role};
+use ecoswarm::formation::FormationSlot;
+use ecoswarm::prelude::*;
+use ecoswarm::scenario::{FormationSpec, MoreSwarmSpec, PoseSpec, Waypoint, parse_scenario};
+
+fn two_swarms() -> LoadedScenario {
+    common::load_path("scenarios/scale/two_swarms.ron")
+}
+
+/// Agent id of every entity, for following links.
+fn ids(world: &mut World) -> std::collections::BTreeMap<Entity, u32> {
+    world.query::<(Entity, &AgentId)>().iter(world).map(|(e, id)| (e, id.0)).collect()
+}
+
+#[test]
+fn each_swarm_has_its_own_leader_and_links_stay_inside_it() {
+    let loaded = two_swarms();
+    let swarms = loaded.scenario.swarms();
+    assert_eq!(swarms.iter().map(|l| (l.first_id, l.agents)).collect::<Vec<_>>(), vec![(1, 21), (22, 9)]);
+    let mut sim = Simulation::new(&loaded, None, None);
+    let by_entity = ids(&mut sim.world);
+    let mut leaders: Vec<u32> =
+        sim.world.query::<(&AgentId, &Role)>().iter(&sim.world).filter(|(_, r)| **r == Role::Leader).map(|(id, _)| id.0).collect();
+    leaders.sort();
+    assert_eq!(leaders, vec![1, 22]);
+    let links: Vec<(u32, u32)> =
+        sim.world.query::<(&AgentId, &FormationSlot)>().iter(&sim.world).map(|(id, s)| (id.0, by_entity[&s.leader])).collect();
+    assert_eq!(links.len(), 28, "every follower follows someone");
+    for (follower, leader) in links {
+        assert_eq!(follower >= 22, leader >= 22, "agent {follower} follows agent {leader} of another swarm");
+        assert!(leader < follower);
+    }
+}
+
+#[test]
+fn both_swarms_reach_their_own_destinations_and_the_summary_splits_them() {
+    let loaded = two_swarms();
+    let mut sim = common::run(&loaded, None);
+    let summary = sim.summary();
+    assert_eq!(summary.swarms.len(), 2);
+    let (a, b) = (&summary.swarms[0], &summary.swarms[1]);
+    assert_eq!((a.swarm, a.first_agent, a.agents, a.final_leader), (1, 1, 21, Some(1)));
+    assert_eq!((b.swarm, b.first_agent, b.agents, b.final_leader), (2, 22, 9, Some(22)));
+    // Swarm 2 flies north to (300, 480), swarm 1 east to (640, 250): each is judged on its own.
+    assert!(a.reached_destination && b.reached_destination, "{a:?} {b:?}");
+    assert!(summary.reached_destination);
+    let rows = &sim.world.resource::<ecoswarm::telemetry::Recorder>().rows;
+    let last_t = rows.last().unwrap().t_s;
+    let end = |id: u32| rows.iter().rev().find(|r| r.agent == id && r.t_s == last_t).map(|r| glam::Vec2::new(r.x_m, r.y_m)).unwrap();
+    assert!(end(22).distance(glam::Vec2::new(300.0, 480.0)) <= 3.0, "{}", end(22));
+    assert!(end(1).distance(glam::Vec2::new(640.0, 250.0)) <= 3.0, "{}", end(1));
+    // The swarms' sums are the totals.
+    let total = summary.energy_mwh.total;
+    assert!((a.energy_mwh.total + b.energy_mwh.total - total).abs() < 1e-6 * total);
+    let agents_energy: f64 = summary.agents.iter().filter(|x| x.id >= 22).map(|x| x.energy_mwh.total).sum();
+    assert!((agents_energy - b.energy_mwh.total).abs() < 1e-9 * total);
+    // Each swarm's leader senses all the way: low-conscious followers keep most sensors off.
+    assert!(a.sensor_on_s < 3.0 * 420.0 && b.sensor_on_s < 3.0 * 420.0, "{a:?} {b:?}");
+}
+
+/// The static scenario with a second V far away in the arena's top strip, flying west.
+fn static_with_a_distant_swarm() -> (LoadedScenario, LoadedScenario) {
+    let alone = common::load_static();
+    let mut both = alone.clone();
+    both.scenario.more_swarms.push(MoreSwarmSpec {
+        formation: FormationSpec::V { back_m: 10.0, lateral_m: 10.0 },
+        agents: 3,
+        start: PoseSpec { x: 640.0, y: 470.0, heading_deg: 180.0 },
+        destination: Some(vec![Waypoint { t_s: 0.0, x: 60.0, y: 470.0 }]),
+    });
+    ecoswarm::scenario::validate(&both.scenario).unwrap();
+    (alone, both)
+}
+
+#[test]
+fn a_swarm_that_never_comes_near_changes_nothing_in_the_first() {
+    let (alone, both) = static_with_a_distant_swarm();
+    let mut a = common::run(&alone, None);
+    let mut b = common::run(&both, None);
+    let rows = |sim: &Simulation| -> Vec<String> {
+        sim.world.resource::<ecoswarm::telemetry::Recorder>().rows.iter().filter(|r| r.agent <= 3).map(|r| format!("{r:?}")).collect()
+    };
+    assert_eq!(rows(&a), rows(&b), "swarm 1's rows differ when a distant swarm shares the world");
+    let (sa, sb) = (a.summary(), b.summary());
+    assert_eq!(format!("{:?}", sa.swarms[0].energy_mwh), format!("{:?}", sb.swarms[0].energy_mwh));
+    assert_eq!(sb.swarms[1].agents, 3);
+    assert_eq!(sb.swarms[1].final_leader, Some(4));
+    // The destination events name their swarm.
+    let events = String::from_utf8(b.outputs().unwrap().events_jsonl).unwrap();
+    assert!(events.contains(r#""event":"destination_moved","swarm":1"#), "{events}");
+}
+
+#[test]
+fn a_leader_keeps_clear_of_another_swarm_but_not_of_its_own_followers() {
+    let swarm = ecoswarm::agent::SwarmParams {
+        cruise_speed: 1.5,
+        max_speed: 2.0,
+        max_turn_rate: 1.0,
+        safe_distance: 10.0,
+        body_radius: 0.5,
+        min_separation: 3.0,
+        slot_gain: 0.3,
+        arrival_radius: 3.0,
+    };
+    let mut push = ecoswarm::avoidance::SeparationPush { swarms: ecoswarm::agent::SwarmRanges::new(&[1, 3]), ..Default::default() };
+    push.reset(5);
+    // Agents 1 (leader) and 2 are swarm 1; 3 (leader) and 4 are swarm 2.
+    push.add(1, 2, glam::Vec2::new(1.0, 0.0), &swarm);
+    push.add(1, 4, glam::Vec2::new(0.0, 1.5), &swarm);
+    push.add(3, 4, glam::Vec2::new(-1.0, 0.0), &swarm);
+    let leader_1 = push.on(AgentId(1), false);
+    assert_eq!(leader_1.x, 0.0, "its own follower does not push the leader");
+    assert!((leader_1.y - 1.0).abs() < 1e-6, "agent 4 of the other swarm pushes it away at 2 · (1 − 1.5/3): {leader_1}");
+    assert_eq!(push.on(AgentId(3), false), glam::Vec2::ZERO);
+    let follower_4 = push.on(AgentId(4), true);
+    assert!((follower_4 - glam::Vec2::new(2.0 * (1.0 - 1.0 / 3.0), -1.0)).length() < 1e-6, "{follower_4}");
+    // With one swarm nothing is kept apart for leaders.
+    let mut one = ecoswarm::avoidance::SeparationPush::default();
+    one.reset(5);
+    one.add(1, 4, glam::Vec2::new(0.0, 1.5), &swarm);
+    assert_eq!(one.on(AgentId(1), false), glam::Vec2::ZERO);
+    assert!(one.foreign_by_id.is_empty());
+}
+
+fn two_swarms_src() -> String {
+    std::fs::read_to_string(common::scenario("scenarios/scale/two_swarms.ron")).unwrap()
+}
+
+#[test]
+fn swarms_starting_on_each_other_are_rejected_with_the_field_and_line() {
+    let src = two_swarms_src().replace("start: (x: 300.0, y: 50.0, heading_deg: 90.0)", "start: (x: 80.0, y: 250.0, heading_deg: 90.0)");
+    let e = parse_scenario(Path::new("bad.ron"), &src).expect_err("overlapping swarms must be rejected");
+    assert_eq!(e.field(), Some("more_swarms[0].start"), "{e}");
+    assert!(e.to_string().contains("agent 22 starts on agent 1 of another swarm"), "{e}");
+    let line = src.lines().position(|l| l.contains("start: (x: 80.0, y: 250.0, heading_deg: 90.0)")).unwrap() + 1;
+    assert_eq!(e.line(), Some(line), "{e}");
+}
+
+#[test]
+fn a_further_swarm_is_checked_like_the_first() {
+    let src = two_swarms_src().replace("agents: 9,", "agents: 0,");
+    let e = parse_scenario(Path::new("bad.ron"), &src).unwrap_err();
+    assert_eq!(e.field(), Some("more_swarms[0].agents"), "{e}");
+    let src = two_swarms_src().replace("(t_s: 0.0, x: 300.0, y: 480.0)", "(t_s: 0.0, x: 300.0, y: 520.0)");
+    let e = parse_scenario(Path::new("bad.ron"), &src).unwrap_err();
+    assert_eq!(e.field(), Some("more_swarms[0].destination[0]"), "{e}");
+    assert!(e.to_string().contains("outside"), "{e}");
+    let src = two_swarms_src().replace("V(back_m: 10.0, lateral_m: 10.0)", "V(back_m: 1.0, lateral_m: 1.0)");
+    let e = parse_scenario(Path::new("bad.ron"), &src).unwrap_err();
+    assert_eq!(e.field(), Some("more_swarms[0].formation"), "{e}");
+    // Faults may name any agent of any swarm, and no other.
+    let faulted = |agent: u32| {
+        two_swarms_src().replace(
+            "    radio: (hop_latency_s: 0.1),",
+            &format!("    radio: (hop_latency_s: 0.1),\n    faults: [AgentLoss(agent: {agent}, at_s: 100.0)],"),
+        )
+    };
+    assert!(parse_scenario(Path::new("ok.ron"), &faulted(30)).is_ok());
+    let e = parse_scenario(Path::new("bad.ron"), &faulted(31)).unwrap_err();
+    assert_eq!(e.field(), Some("faults[0].agent"), "{e}");
+    assert!(e.to_string().contains("no agent 31 in 2 swarms of 30 agents"), "{e}");
+}
+
+#[test]
+fn a_lost_leader_is_replaced_from_its_own_swarm() {
+    let mut loaded = two_swarms();
+    loaded.scenario.faults.push(ecoswarm::scenario::FaultSpec::AgentLoss { agent: 22, at_s: 60.0 });
+    let mut sim = common::run(&loaded, None);
+    let summary = sim.summary();
+    let successor = summary.swarms[1].final_leader.expect("swarm 2 elects a leader");
+    assert!((23..=30).contains(&successor), "{successor}");
+    assert_eq!(summary.swarms[0].final_leader, Some(1));
+    assert!(summary.swarms[1].reached_destination, "{:?}", summary.swarms[1]);
+}

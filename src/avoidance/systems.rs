@@ -82,6 +82,7 @@ impl SeparationPush {
 
     /// The push between agents `a` and `b`, `delta = p_a − p_b` apart: each moves away from the
     /// other at `max_speed · (1 − d / min_separation)` while closer than `min_separation`.
+    #[inline]
     pub fn add(&mut self, a: u32, b: u32, delta: Vec2, swarm: &SwarmParams) {
         let (d2, r) = (delta.length_squared(), swarm.min_separation);
         if d2 < r * r && d2 > 1e-12 {
@@ -89,10 +90,18 @@ impl SeparationPush {
             let away = delta / d * swarm.max_speed * (1.0 - d / r);
             self.by_id[a as usize] += away;
             self.by_id[b as usize] -= away;
-            if !self.swarms.is_single() && self.swarms.of(a) != self.swarms.of(b) {
-                self.foreign_by_id[a as usize] += away;
-                self.foreign_by_id[b as usize] -= away;
+            if !self.swarms.is_single() {
+                self.add_foreign(a, b, away);
             }
+        }
+    }
+
+    /// The other-swarms part of a push (several swarms only).
+    #[cold]
+    fn add_foreign(&mut self, a: u32, b: u32, away: Vec2) {
+        if self.swarms.of(a) != self.swarms.of(b) {
+            self.foreign_by_id[a as usize] += away;
+            self.foreign_by_id[b as usize] -= away;
         }
     }
 }

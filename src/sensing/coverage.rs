@@ -40,9 +40,16 @@ impl Coverage {
         Self { cols, rows, seen: vec![0; words * swarms.count()], swarms, words }
     }
 
-    /// Bit index of `p`'s cell in the grid of agent `id`'s swarm.
-    fn bit(&self, id: u32, p: Vec2) -> Option<usize> {
-        self.cell(p).map(|i| self.swarms.of(id) * self.words * 64 + i)
+    /// First bit of the grid of agent `id`'s swarm.
+    fn grid_start(&self, id: u32) -> usize {
+        self.swarms.of(id) * self.words * 64
+    }
+
+    fn seen_bit(&self, start: usize, p: Vec2) -> bool {
+        self.cell(p).is_some_and(|i| {
+            let b = start + i;
+            self.seen[b / 64] & (1 << (b % 64)) != 0
+        })
     }
 
     fn cell(&self, p: Vec2) -> Option<usize> {
@@ -56,10 +63,10 @@ impl Coverage {
     /// Marks the cells along a ray of agent `id`'s sensor from `origin` at world angle `angle`,
     /// free for `free_m`.
     pub fn mark_ray(&mut self, id: u32, origin: Vec2, angle: f32, free_m: f32) {
-        let dir = unit(angle);
+        let (dir, start) = (unit(angle), self.grid_start(id));
         let mut d = 0.0;
         while d < free_m - 0.5 * COVERAGE_CELL_M {
-            if let Some(i) = self.bit(id, origin + dir * d) {
+            if let Some(i) = self.cell(origin + dir * d).map(|i| start + i) {
                 self.seen[i / 64] |= 1 << (i % 64);
             }
             d += COVERAGE_CELL_M;
@@ -74,17 +81,17 @@ impl Coverage {
 
     /// Whether agent `id`'s swarm has seen the cell holding `p` free (outside the arena: no).
     pub fn is_seen(&self, id: u32, p: Vec2) -> bool {
-        self.bit(id, p).is_some_and(|i| self.seen[i / 64] & (1 << (i % 64)) != 0)
+        self.seen_bit(self.grid_start(id), p)
     }
 
     /// Whether agent `id`'s swarm has seen free every cell along `length_m` ahead of `from`
     /// along `heading`, and `half_width_m` to either side (sampled one cell apart).
     pub fn path_seen(&self, id: u32, from: Vec2, heading: f32, length_m: f32, half_width_m: f32) -> bool {
-        let (ahead, side) = (unit(heading), unit(heading + std::f32::consts::FRAC_PI_2));
+        let (ahead, side, start) = (unit(heading), unit(heading + std::f32::consts::FRAC_PI_2), self.grid_start(id));
         let steps = (length_m / COVERAGE_CELL_M).ceil() as usize;
         (1..=steps).all(|k| {
             let p = from + ahead * (k as f32 * COVERAGE_CELL_M);
-            [0.0, -half_width_m, half_width_m].iter().all(|&w| self.is_seen(id, p + side * w))
+            [0.0, -half_width_m, half_width_m].iter().all(|&w| self.seen_bit(start, p + side * w))
         })
     }
 }

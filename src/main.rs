@@ -558,22 +558,50 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| Path::new("runs").join(&loaded.scenario.name));
             let mut sim = Simulation::new(&loaded, policy, seed);
             let bar = cli::progress::bar(sim.total_ticks(), "ticks", quiet);
-            let end = sim.run_until(|k| {
-                if k % 50 == 0 {
-                    bar.set_position(k);
-                }
-                interrupted()
-            });
-            bar.finish_and_clear();
-            let summary = sim.summary();
-            let outputs = match sim.outputs() {
-                Ok(o) => o,
+            // agents.csv goes to disk as the run goes; rows stay in memory only for the
+            // pictures and the replay, which draw from them.
+            let mut spool = match ecoswarm::telemetry::RowSpool::create(&out) {
+                Ok(s) => s,
                 Err(e) => {
+                    eprintln!("error: cannot write {}: {e}", out.display());
+                    return ExitCode::FAILURE;
+                }
+            };
+            let mut kept: Vec<ecoswarm::telemetry::AgentRow> = Vec::new();
+            let end = sim.run_streaming(
+                |k| {
+                    if k % 50 == 0 {
+                        bar.set_position(k);
+                    }
+                    interrupted()
+                },
+                |rows| {
+                    if plots || replay {
+                        kept.extend_from_slice(rows);
+                    }
+                    spool.write(rows)
+                },
+            );
+            bar.finish_and_clear();
+            let end = match end.and_then(|end| spool.finish().map(|_| end)) {
+                Ok(end) => end,
+                Err(e) => {
+                    eprintln!("error: cannot write {}/agents.csv: {e}", out.display());
+                    return ExitCode::FAILURE;
+                }
+            };
+            let summary = sim.summary();
+            let recorder = &mut *sim.world.resource_mut::<ecoswarm::telemetry::Recorder>();
+            recorder.rows = kept;
+            let (events, summary_bytes) = match (ecoswarm::telemetry::events_jsonl(&recorder.events), ecoswarm::telemetry::summary_json(&summary)) {
+                (Ok(e), Ok(s)) => (e, s),
+                (Err(e), _) | (_, Err(e)) => {
                     eprintln!("error: cannot serialise outputs: {e}");
                     return ExitCode::FAILURE;
                 }
             };
-            if let Err(e) = write_outputs(&out, &outputs) {
+            // The summary last, as `write_outputs` does.
+            if let Err(e) = ecoswarm::telemetry::write_files(&out, &[("events.jsonl", &events), ("summary.json", &summary_bytes)]) {
                 eprintln!("error: cannot write {}: {e}", out.display());
                 return ExitCode::FAILURE;
             }

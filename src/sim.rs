@@ -143,18 +143,47 @@ impl Simulation {
 
     /// Runs until the end of the mission, a numerical failure, or `stop(ticks run)` says so
     /// (checked before each tick).
-    pub fn run_until(&mut self, mut stop: impl FnMut(u64) -> bool) -> RunEnd {
+    pub fn run_until(&mut self, stop: impl FnMut(u64) -> bool) -> RunEnd {
+        self.run_with(stop, |_| Ok(())).unwrap_or(RunEnd::Completed)
+    }
+
+    /// As `run_until`, but each tick's `agents.csv` rows are handed to `rows` and not kept
+    /// (`telemetry::RowSpool` writes them to disk), so memory does not grow with the run. The
+    /// first error from `rows` stops the run and is returned.
+    pub fn run_streaming(
+        &mut self,
+        stop: impl FnMut(u64) -> bool,
+        mut rows: impl FnMut(&[crate::telemetry::AgentRow]) -> std::io::Result<()>,
+    ) -> std::io::Result<RunEnd> {
+        self.run_with(stop, |world| {
+            let mut recorder = world.resource_mut::<Recorder>();
+            if recorder.rows.is_empty() {
+                return Ok(());
+            }
+            let result = rows(&recorder.rows);
+            // Cleared, not freed: the next record fills the same buffer.
+            recorder.rows.clear();
+            result
+        })
+    }
+
+    fn run_with(
+        &mut self,
+        mut stop: impl FnMut(u64) -> bool,
+        mut after_tick: impl FnMut(&mut World) -> std::io::Result<()>,
+    ) -> std::io::Result<RunEnd> {
         while self.ticks_run < self.total_ticks() {
             if stop(self.ticks_run) {
                 self.world.resource_mut::<RunStatus>().interrupted = true;
-                return RunEnd::Interrupted;
+                return Ok(RunEnd::Interrupted);
             }
             self.step();
+            after_tick(&mut self.world)?;
             if let Some((tick, agent)) = self.world.resource::<PoseFault>().first {
-                return RunEnd::NumericalFailure { tick, agent: agent.0 };
+                return Ok(RunEnd::NumericalFailure { tick, agent: agent.0 });
             }
         }
-        RunEnd::Completed
+        Ok(RunEnd::Completed)
     }
 
     /// The summary of what has run so far.

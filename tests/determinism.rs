@@ -79,3 +79,20 @@ fn one_and_two_threads_give_the_same_bytes() {
         assert!(one == two, "{scenario}: outputs differ between 1 and 2 threads");
     }
 }
+
+#[test]
+fn the_cli_streams_agents_csv_to_the_same_bytes_and_leaves_no_hidden_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("static");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+        .args(["run", common::scenario("scenarios/paper/static.ron").to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let streamed = std::fs::read(out.join("agents.csv")).unwrap();
+    assert_eq!(common::sha256_hex(&streamed), GOLDEN_AGENTS, "the streamed agents.csv differs from the in-memory one");
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), outputs().summary_json);
+    let mut names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    names.sort();
+    assert_eq!(names, ["agents.csv", "events.jsonl", "summary.json"]);
+}

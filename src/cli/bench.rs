@@ -113,6 +113,9 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
                 started = Instant::now();
             }
         });
+        // Handed off as `ecoswarm run` hands them to agents.csv (kept nowhere here), so the
+        // memory measured is what a run holds.
+        sim.world.resource_mut::<ecoswarm::telemetry::Recorder>().rows.clear();
     }
     bar.finish_and_clear();
     let wall_s = t1.elapsed().as_secs_f64();

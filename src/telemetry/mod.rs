@@ -7,4 +7,4 @@ mod write;
 
 pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin, record_events, record_rows};
 pub use summary::{AgentSummary, RunInfo, Summary, summarize};
-pub use write::{RunOutputs, csv_bytes, write_files, write_outputs};
+pub use write::{RowSpool, RunOutputs, csv_bytes, events_jsonl, summary_json, write_files, write_outputs};

@@ -16,16 +16,25 @@ pub struct RunOutputs {
 impl RunOutputs {
     /// Serialises the summary and everything recorded.
     pub fn new(summary: &Summary, recorder: &Recorder) -> Result<Self, std::io::Error> {
-        let mut summary_json = serde_json::to_vec_pretty(summary).map_err(std::io::Error::other)?;
-        summary_json.push(b'\n');
-        let agents_csv = csv_bytes(&recorder.rows)?;
-        let mut events_jsonl = Vec::new();
-        for e in &recorder.events {
-            serde_json::to_writer(&mut events_jsonl, e).map_err(std::io::Error::other)?;
-            events_jsonl.push(b'\n');
-        }
-        Ok(Self { summary_json, agents_csv, events_jsonl })
+        Ok(Self { summary_json: summary_json(summary)?, agents_csv: csv_bytes(&recorder.rows)?, events_jsonl: events_jsonl(&recorder.events)? })
     }
+}
+
+/// `summary.json`'s bytes.
+pub fn summary_json(summary: &Summary) -> std::io::Result<Vec<u8>> {
+    let mut bytes = serde_json::to_vec_pretty(summary).map_err(std::io::Error::other)?;
+    bytes.push(b'\n');
+    Ok(bytes)
+}
+
+/// `events.jsonl`'s bytes.
+pub fn events_jsonl(events: &[super::EventRow]) -> std::io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    for e in events {
+        serde_json::to_writer(&mut bytes, e).map_err(std::io::Error::other)?;
+        bytes.push(b'\n');
+    }
+    Ok(bytes)
 }
 
 /// `rows` as CSV (a header from the first row's field names, then one line per row).
@@ -57,4 +66,89 @@ pub fn write_files(dir: &Path, files: &[(&str, &[u8])]) -> std::io::Result<()> {
         std::fs::rename(&tmp, dir.join(name))?;
     }
     Ok(())
+}
+
+/// `agents.csv` written while the run goes, so a long run of a large swarm never holds its
+/// rows in memory: rows are appended to a hidden file beside `agents.csv` and renamed into place
+/// by `finish`. The bytes are those `csv_bytes` gives for the same rows. Dropped unfinished (an
+/// error), the hidden file is removed: no partial output.
+pub struct RowSpool {
+    tmp: std::path::PathBuf,
+    dest: std::path::PathBuf,
+    csv: Option<csv::Writer<std::io::BufWriter<std::fs::File>>>,
+}
+
+impl RowSpool {
+    /// Starts `dir/agents.csv` (the folder is created if needed).
+    pub fn create(dir: &Path) -> std::io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let tmp = dir.join(".agents.csv.tmp");
+        let file = std::fs::File::create(&tmp)?;
+        Ok(Self { csv: Some(csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 20, file))), tmp, dest: dir.join("agents.csv") })
+    }
+
+    /// Appends rows.
+    pub fn write(&mut self, rows: &[super::AgentRow]) -> std::io::Result<()> {
+        let Some(csv) = self.csv.as_mut() else { return Err(std::io::Error::other("agents.csv is already finished")) };
+        for row in rows {
+            csv.serialize(row).map_err(std::io::Error::other)?;
+        }
+        Ok(())
+    }
+
+    /// Flushes, syncs and renames the file into place.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        let Some(csv) = self.csv.take() else { return Ok(()) };
+        let file = csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        std::fs::rename(&self.tmp, &self.dest)
+    }
+}
+
+impl Drop for RowSpool {
+    fn drop(&mut self) {
+        if self.csv.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mode::Mode;
+    use crate::telemetry::AgentRow;
+
+    fn rows() -> Vec<AgentRow> {
+        (0..5u32)
+            .map(|k| AgentRow {
+                t_s: f64::from(k) * 0.1,
+                agent: k + 1,
+                x_m: k as f32,
+                y_m: 2.0,
+                heading_rad: 0.5,
+                mode: if k == 0 { Mode::Leader } else { Mode::LowConscious },
+                sensor_on: k == 0,
+                energy_mwh: 1.25 * f64::from(k),
+                slot_error_m: (k > 0).then_some(0.5),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_spool_writes_what_csv_bytes_gives_and_an_unfinished_one_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = rows();
+        let mut spool = RowSpool::create(dir.path()).unwrap();
+        spool.write(&rows[..2]).unwrap();
+        spool.write(&rows[2..]).unwrap();
+        assert!(!dir.path().join("agents.csv").exists(), "nothing is in place before finish");
+        spool.finish().unwrap();
+        assert_eq!(std::fs::read(dir.path().join("agents.csv")).unwrap(), csv_bytes(&rows).unwrap());
+        let other = dir.path().join("failed");
+        let mut spool = RowSpool::create(&other).unwrap();
+        spool.write(&rows).unwrap();
+        drop(spool);
+        assert_eq!(std::fs::read_dir(&other).unwrap().count(), 0, "an unfinished spool leaves no file");
+    }
 }

@@ -65,3 +65,22 @@ fn a_random_sample_is_seeded_and_a_bad_parameter_names_itself() {
     let e = ecoswarm::sweep::apply(&base, &bad).unwrap_err();
     assert!(e.contains("radio.los_probability"), "{e}");
 }
+
+#[test]
+fn a_parameter_path_reaches_into_lists_as_errors_name_them() {
+    let base = common::load_path("scenarios/scale/two_swarms.ron");
+    let run = |path: &str, v: ecoswarm::sweep::SweepValue| {
+        ecoswarm::sweep::apply(&base, &ecoswarm::sweep::RunPlan { run: 0, values: vec![(path.into(), v)] })
+    };
+    let (loaded, _) = run("more_swarms[0].agents", ecoswarm::sweep::SweepValue::Int(5)).unwrap();
+    assert_eq!(loaded.scenario.more_swarms[0].agents, 5);
+    let (loaded, _) = run("obstacles[1].at.x", ecoswarm::sweep::SweepValue::Float(500.0)).unwrap();
+    assert_eq!(loaded.scenario.obstacles[1].at.x, 500.0);
+    let e = run("more_swarms[3].agents", ecoswarm::sweep::SweepValue::Int(5)).unwrap_err();
+    assert!(e.contains("more_swarms has 1 entries, not 4"), "{e}");
+    let e = run("swarm[0].agents", ecoswarm::sweep::SweepValue::Int(5)).unwrap_err();
+    assert!(e.contains("swarm is not a list"), "{e}");
+    // Validated like a file.
+    let e = run("more_swarms[0].agents", ecoswarm::sweep::SweepValue::Int(0)).map(|_| ()).unwrap_err();
+    assert!(e.contains("more_swarms[0].agents: must be at least 1"), "{e}");
+}

@@ -68,17 +68,34 @@ pub fn apply(base: &LoadedScenario, run: &RunPlan) -> Result<(LoadedScenario, Po
             };
             continue;
         }
-        let mut slot = &mut value;
-        for key in path.split('.') {
-            slot = slot.get_mut(key).ok_or_else(|| format!("{path}: the scenario has no field {key:?}"))?;
-        }
-        *slot = v.to_json();
+        *field_at(&mut value, path)? = v.to_json();
     }
     let scenario: Scenario = serde_json::from_value(value).map_err(|e| format!("run {}: {e}", run.run))?;
     validate(&scenario).map_err(|p| format!("run {}: {}: {}", run.run, p.field, p.message))?;
     let mut loaded = base.clone();
     loaded.scenario = scenario;
     Ok((loaded, policy))
+}
+
+/// The field a parameter path names in the scenario's JSON form: keys joined by `.`, list
+/// entries by `[k]` (`more_swarms[0].agents`, `obstacles[1].at.x`), as validation errors name them.
+fn field_at<'a>(value: &'a mut serde_json::Value, path: &str) -> Result<&'a mut serde_json::Value, String> {
+    let mut slot = value;
+    for part in path.split('.') {
+        let (key, mut indices) = part.split_once('[').map_or((part, ""), |(k, rest)| (k, rest));
+        slot = slot.get_mut(key).ok_or_else(|| format!("{path}: the scenario has no field {key:?}"))?;
+        while !indices.is_empty() {
+            let (k, rest) = indices.split_once(']').ok_or_else(|| format!("{path}: unclosed [ in {part:?}"))?;
+            let k: usize = k.parse().map_err(|_| format!("{path}: {k:?} is not a list index"))?;
+            let len = slot.as_array().map(Vec::len);
+            slot = slot.get_mut(k).ok_or_else(|| match len {
+                Some(n) => format!("{path}: {key} has {n} entries, not {}", k + 1),
+                None => format!("{path}: {key} is not a list"),
+            })?;
+            indices = rest.strip_prefix('[').unwrap_or(rest);
+        }
+    }
+    Ok(slot)
 }
 
 /// One `results.csv` row.

@@ -76,6 +76,9 @@ enum Command {
         /// Give every sensor a 360° sweep of this many rays.
         #[arg(long)]
         rays: Option<u32>,
+        /// Split the followers into this many swarms side by side, each with its own leader.
+        #[arg(long, default_value_t = 1)]
+        swarms: u32,
     },
     /// The swarm-depth experiment: trees of depth 1 to --max-depth through a scenario, adaptive and
     /// always-on; writes depth.csv and depth.json (energy saved, collisions, end-to-end latency).
@@ -483,7 +486,7 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Command::Bench { followers, formation, ticks, policy, rays } => {
+        Command::Bench { followers, formation, ticks, policy, rays, swarms } => {
             let args = cli::bench::BenchArgs {
                 followers,
                 formation,
@@ -491,6 +494,7 @@ fn main() -> ExitCode {
                 threads: cli.threads,
                 policy: Policy::from_name(&policy).unwrap_or_default(),
                 rays,
+                swarms,
             };
             let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper");
             match cli::bench::run(&args, &scenarios, &assets) {

@@ -180,3 +180,31 @@ fn a_lost_leader_is_replaced_from_its_own_swarm() {
     assert_eq!(summary.swarms[0].final_leader, Some(1));
     assert!(summary.swarms[1].reached_destination, "{:?}", summary.swarms[1]);
 }
+
+#[test]
+fn the_bench_world_splits_into_side_by_side_swarms_that_each_see_their_obstacles() {
+    let mut loaded = common::load_static();
+    let formation = FormationSpec::Tree { branching: 4, spacing_m: 5.0 };
+    ecoswarm::experiments::crowd_paper_world(&mut loaded, "tree:4", formation, 301, 5).unwrap();
+    ecoswarm::experiments::split_into_swarms(&mut loaded, 3).unwrap();
+    let layout: Vec<(u32, u32)> = loaded.scenario.swarms().iter().map(|l| (l.first_id, l.agents)).collect();
+    assert_eq!(layout, vec![(1, 102), (103, 101), (204, 101)], "301 followers: the first swarm keeps the remainder");
+    assert_eq!(loaded.scenario.obstacles.len(), 9, "each swarm flies past its own copy of the paper's three");
+    let mut sim = Simulation::new(&loaded, None, None);
+    for _ in 0..3 {
+        sim.step();
+    }
+    let leaders: Vec<(u32, ecoswarm::agent::Devices)> = sim
+        .world
+        .query::<(&AgentId, &Role, &ecoswarm::agent::Devices)>()
+        .iter(&sim.world)
+        .filter(|(_, r, _)| **r == Role::Leader)
+        .map(|(id, _, d)| (id.0, *d))
+        .collect();
+    assert_eq!(leaders.len(), 3);
+    for (id, devices) in leaders {
+        let seen = sim.world.get::<ecoswarm::sensing::Detections>(devices.sensor).map_or(0, |d| d.list.len());
+        assert!(seen > 0, "leader {id} sees its obstacle 1 from the first ticks");
+    }
+    assert!(ecoswarm::experiments::split_into_swarms(&mut common::load_static(), 3).is_err(), "two followers cannot make three swarms");
+}

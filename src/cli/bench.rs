@@ -17,12 +17,16 @@ pub struct BenchArgs {
     pub threads: u32,
     pub policy: Policy,
     pub rays: Option<u32>,
+    /// Swarms the followers are split into (1: one leader).
+    pub swarms: u32,
 }
 
 /// The JSON line printed.
 #[derive(Serialize)]
 pub struct BenchReport {
     pub followers: u32,
+    /// Swarms (leaders) the followers are split into.
+    pub swarms: u32,
     pub formation: String,
     pub policy: &'static str,
     pub ticks: u64,
@@ -87,6 +91,10 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
     let mut loaded = load(&scenarios.join("static.ron"), assets).map_err(|e| e.to_string())?;
     let formation = formation(&args.formation, args.followers)?;
     ecoswarm::experiments::crowd_paper_world(&mut loaded, &args.formation, formation, args.followers, args.ticks)?;
+    if args.swarms == 0 {
+        return Err("--swarms must be at least 1".into());
+    }
+    ecoswarm::experiments::split_into_swarms(&mut loaded, args.swarms)?;
     let s = &mut loaded.scenario;
     if let Some(rays) = args.rays {
         if rays == 0 {
@@ -123,6 +131,7 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
     let peak = peak_rss_bytes();
     Ok(BenchReport {
         followers: args.followers,
+        swarms: args.swarms,
         formation: args.formation.clone(),
         policy: args.policy.name(),
         ticks: args.ticks,

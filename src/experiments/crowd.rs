@@ -43,3 +43,42 @@ pub fn crowd_paper_world(loaded: &mut LoadedScenario, label: &str, formation: Fo
     s.duration_s = (ticks as f64 / f64::from(s.ticks_per_second)).max(1.0) + 1.0;
     Ok(())
 }
+
+/// Splits the crowded world's followers into `swarms` swarms side by side (north of the first),
+/// each with its own leader, a copy of the paper's obstacles and its own destination, all on
+/// the same mission: the first swarm keeps the remainder of an uneven split.
+pub fn split_into_swarms(loaded: &mut LoadedScenario, swarms: u32) -> Result<(), String> {
+    if swarms <= 1 {
+        return Ok(());
+    }
+    let s = &mut loaded.scenario;
+    let followers = s.swarm.agents - 1;
+    if followers < swarms {
+        return Err(format!("{followers} followers cannot make {swarms} swarms of at least one"));
+    }
+    let each = followers / swarms;
+    s.swarm.agents = followers - each * (swarms - 1) + 1;
+    // One swarm's width plus room for a bypass between neighbours, m.
+    let slots = crate::formation::slot_positions(&s.swarm.formation, s.swarm.agents as usize - 1);
+    let across = slots.iter().map(|p| p.y.abs()).fold(0.0f32, f32::max);
+    let pitch = 2.0 * across + 4.0 * s.swarm.safe_distance_m + 60.0;
+    let obstacles = s.obstacles.clone();
+    for k in 1..swarms {
+        let dy = k as f32 * pitch;
+        s.more_swarms.push(crate::scenario::MoreSwarmSpec {
+            formation: s.swarm.formation.clone(),
+            agents: each + 1,
+            start: crate::scenario::PoseSpec { y: s.swarm.start.y + dy, ..s.swarm.start },
+            destination: Some(s.destination.iter().map(|w| crate::scenario::Waypoint { y: w.y + dy, ..*w }).collect()),
+        });
+        s.obstacles.extend(obstacles.iter().map(|o| {
+            let mut o = o.clone();
+            o.at.y += dy;
+            o.path.iter_mut().for_each(|w| w.y += dy);
+            o
+        }));
+    }
+    s.name = format!("{}-{swarms}-swarms", s.name);
+    s.arena.height_m += (swarms - 1) as f32 * pitch;
+    crate::scenario::validate(s).map_err(|p| format!("bench scenario: {}: {}", p.field, p.message))
+}

@@ -8,7 +8,7 @@ mod fig9;
 mod reproduce;
 mod stress;
 
-pub use crowd::crowd_paper_world;
+pub use crowd::{crowd_paper_world, split_into_swarms};
 pub use depth::{DepthRow, depth_sweep};
 pub use fig9::{Fig9Row, SPEED_FACTORS, figure9};
 pub use reproduce::{CaseResult, PaperCase, paper_cases, reproduce, run_case};

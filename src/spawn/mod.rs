@@ -183,7 +183,11 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let (leader_power, follower_power) = (PowerProfile::new(leader_power), PowerProfile::new(follower_power));
 
     let always_on = policy == Policy::AlwaysOn;
-    for layout in &swarms {
+    // Every swarm's devices in two batches (leaders', followers'), so each table is reserved once.
+    let leader_devices = spawn_devices(world, swarms.len(), true);
+    let all_follower_devices = spawn_devices(world, swarms.iter().map(|l| l.followers()).sum(), always_on);
+    let mut follower_devices_left = &all_follower_devices[..];
+    for (layout, &devices) in swarms.iter().zip(&leader_devices) {
         let start = Vec2::new(layout.start.x, layout.start.y);
         let heading = layout.start.heading_deg.to_radians();
         let followers = layout.followers();
@@ -193,7 +197,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         for slot in &slots {
             broadcasts[slot.parent] = true;
         }
-        let devices = spawn_devices(world, 1, true)[0];
         let leader_bundle = (common(layout.first_id, start, heading, leader_power.clone()), Role::Leader, Mode::Leader, devices);
         let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
         mount(world, devices, leader);
@@ -201,7 +204,8 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         // followers in slot order.
         let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
         placed.push((leader, start, 0));
-        let follower_devices = spawn_devices(world, followers, always_on);
+        let (follower_devices, rest) = follower_devices_left.split_at(followers);
+        follower_devices_left = rest;
         for (k, slot) in slots.iter().enumerate() {
             let id = layout.first_id + k as u32 + 1;
             let (parent, parent_position, parent_depth) = placed[slot.parent];

@@ -144,7 +144,7 @@ impl Channel {
 #[derive(Component, Debug, Clone, Default)]
 pub struct Inbox {
     /// (age in ticks, index) in `Airwaves::sent_ago(age)` of the message heard this tick.
-    pub this_tick: Option<(u32, usize)>,
+    pub this_tick: Option<(u32, u32)>,
     /// Its link is in the bad burst state (Gilbert–Elliott).
     pub burst_bad: bool,
     /// When the leader was last heard, s.
@@ -276,19 +276,19 @@ impl Airwaves {
 
     /// The message `receiver` hears from `sender` at `tick`: the newest broadcast whose latency
     /// plus `receiver`'s jitter for it ends now, as (age, index).
-    pub fn arriving(&self, channel: &Channel, receiver: AgentId, sender: AgentId, tick: u64) -> Option<(u32, usize)> {
+    pub fn arriving(&self, channel: &Channel, receiver: AgentId, sender: AgentId, tick: u64) -> Option<(u32, u32)> {
         (0..=self.jitter_ticks).find_map(|extra| {
             let age = self.latency_ticks + extra;
             let sent_tick = tick.checked_sub(u64::from(age))?;
             if channel.jitter(receiver, sent_tick) != extra {
                 return None;
             }
-            self.sent_by(age, sender).map(|i| (age, i))
+            self.sent_by(age, sender).map(|i| (age, i as u32))
         })
     }
 
     /// The broadcast an inbox holds this tick.
     pub fn heard(&self, inbox: &Inbox) -> Option<&LeaderBroadcast> {
-        inbox.this_tick.map(|(age, i)| &self.sent_ago(age)[i])
+        inbox.this_tick.map(|(age, i)| &self.sent_ago(age)[i as usize])
     }
 }

@@ -114,7 +114,7 @@ pub fn deliver_broadcasts(
         if let Ok((radio, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
             let in_range = from.and_then(|(sender_id, tx_range)| {
                 let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
-                (pose.position.distance(air.sent_ago(age)[i].position) <= tx_range.min(radio.range_m)).then_some((age, i))
+                (pose.position.distance(air.sent_ago(age)[i as usize].position) <= tx_range.min(radio.range_m)).then_some((age, i))
             });
             inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
             let bad = inbox.burst_bad;

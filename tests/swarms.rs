@@ -98,38 +98,6 @@ fn a_swarm_that_never_comes_near_changes_nothing_in_the_first() {
     assert!(events.contains(r#""event":"destination_moved","swarm":1"#), "{events}");
 }
 
-#[test]
-fn a_leader_keeps_clear_of_another_swarm_but_not_of_its_own_followers() {
-    let swarm = ecoswarm::agent::SwarmParams {
-        cruise_speed: 1.5,
-        max_speed: 2.0,
-        max_turn_rate: 1.0,
-        safe_distance: 10.0,
-        body_radius: 0.5,
-        min_separation: 3.0,
-        slot_gain: 0.3,
-        arrival_radius: 3.0,
-    };
-    let mut push = ecoswarm::avoidance::SeparationPush { swarms: ecoswarm::agent::SwarmRanges::new(&[1, 3]), ..Default::default() };
-    push.reset(5);
-    // Agents 1 (leader) and 2 are swarm 1; 3 (leader) and 4 are swarm 2.
-    push.add(1, 2, glam::Vec2::new(1.0, 0.0), &swarm);
-    push.add(1, 4, glam::Vec2::new(0.0, 1.5), &swarm);
-    push.add(3, 4, glam::Vec2::new(-1.0, 0.0), &swarm);
-    let leader_1 = push.on(AgentId(1), false);
-    assert_eq!(leader_1.x, 0.0, "its own follower does not push the leader");
-    assert!((leader_1.y - 1.0).abs() < 1e-6, "agent 4 of the other swarm pushes it away at 2 · (1 − 1.5/3): {leader_1}");
-    assert_eq!(push.on(AgentId(3), false), glam::Vec2::ZERO);
-    let follower_4 = push.on(AgentId(4), true);
-    assert!((follower_4 - glam::Vec2::new(2.0 * (1.0 - 1.0 / 3.0), -1.0)).length() < 1e-6, "{follower_4}");
-    // With one swarm nothing is kept apart for leaders.
-    let mut one = ecoswarm::avoidance::SeparationPush::default();
-    one.reset(5);
-    one.add(1, 4, glam::Vec2::new(0.0, 1.5), &swarm);
-    assert_eq!(one.on(AgentId(1), false), glam::Vec2::ZERO);
-    assert!(one.foreign_by_id.is_empty());
-}
-
 fn two_swarms_src() -> String {
     std::fs::read_to_string(common::scenario("scenarios/scale/two_swarms.ron")).unwrap()
 }

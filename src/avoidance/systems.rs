@@ -233,10 +233,8 @@ mod tests {
     use super::*;
     use bevy_ecs::system::RunSystemOnce;
 
-    #[test]
-    fn agents_closer_than_min_separation_are_pushed_apart_equally() {
-        let mut world = World::new();
-        world.insert_resource(SwarmParams {
+    fn params() -> SwarmParams {
+        SwarmParams {
             cruise_speed: 1.5,
             max_speed: 2.0,
             max_turn_rate: 1.0,
@@ -245,7 +243,36 @@ mod tests {
             min_separation: 3.0,
             slot_gain: 0.3,
             arrival_radius: 3.0,
-        });
+        }
+    }
+
+    #[test]
+    fn a_leader_keeps_clear_of_another_swarm_but_not_of_its_own_followers() {
+        let swarm = params();
+        let mut push = SeparationPush { swarms: crate::agent::SwarmRanges::new(&[1, 3]), ..Default::default() };
+        push.reset(5);
+        // Agents 1 (leader) and 2 are swarm 1; 3 (leader) and 4 are swarm 2.
+        push.add(1, 2, Vec2::new(1.0, 0.0), &swarm);
+        push.add(1, 4, Vec2::new(0.0, 1.5), &swarm);
+        push.add(3, 4, Vec2::new(-1.0, 0.0), &swarm);
+        let leader_1 = push.on(AgentId(1), false);
+        assert_eq!(leader_1.x, 0.0, "its own follower does not push the leader");
+        assert!((leader_1.y - 1.0).abs() < 1e-6, "agent 4 of the other swarm pushes it away at 2 · (1 − 1.5/3): {leader_1}");
+        assert_eq!(push.on(AgentId(3), false), Vec2::ZERO);
+        let follower_4 = push.on(AgentId(4), true);
+        assert!((follower_4 - Vec2::new(2.0 * (1.0 - 1.0 / 3.0), -1.0)).length() < 1e-6, "{follower_4}");
+        // With one swarm nothing is kept apart for leaders.
+        let mut one = SeparationPush::default();
+        one.reset(5);
+        one.add(1, 4, Vec2::new(0.0, 1.5), &swarm);
+        assert_eq!(one.on(AgentId(1), false), Vec2::ZERO);
+        assert!(one.foreign_by_id.is_empty());
+    }
+
+    #[test]
+    fn agents_closer_than_min_separation_are_pushed_apart_equally() {
+        let mut world = World::new();
+        world.insert_resource(params());
         world.init_resource::<SeparationPush>();
         world.insert_resource(crate::time::SimClock::new(10, 1));
         for (id, x) in [(1u32, 0.0f32), (2, 1.0), (3, 20.0)] {

@@ -1,5 +1,5 @@
 //! Several independent swarms in one world: ids, links, destinations, summaries, isolation,
-//! separation across swarms, and start checks.
+//! start checks, elections, and the bench world split into swarms.
 
 mod common;
 

@@ -82,8 +82,10 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
     let report = reply.report.as_deref()?;
     let believed = AgentFrame::new(reply.position, reply.heading);
     let frame = believed.moved_to(reply.ranged_position);
-    // Δ_c is the largest distance: the largest square, one root at the end.
-    let mut worst_c2: Option<f32> = None;
+    // Δ_c is the largest distance: the largest square, one root at the end. Maxima are kept
+    // with plain comparisons from 0 (the same values `f32::max` gives, without its NaN
+    // handling per point).
+    let (mut compared, mut worst_c2) = (false, 0.0f32);
     // The angle between two directions `a`, `b` from the relay is atan2(|a × b|, a · b); while
     // a · b > 0 it grows with |a × b| / (a · b), so the largest is found without an arctangent
     // per edge and only the worst is turned into an angle.
@@ -93,20 +95,29 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
         // a message in between.
         let same_place = sent.detections.get(i).is_some_and(|s| s.track == d.track);
         let Some(k) = (if same_place { Some(i) } else { sent.detections.iter().position(|s| s.track == d.track) }) else { continue };
-        for (p, ours) in heard.iter().zip(&sent.world[k]) {
+        let ours_all: &[glam::Vec2; 3] = &sent.world[k];
+        compared = true;
+        for j in 0..3 {
+            let (p, ours) = (heard[j], ours_all[j]);
             // The follower's edge (its d_ff, `TranslationReply::items`), rebuilt in the world.
-            let rebuilt = frame.world(believed.local(*p));
-            worst_c2 = Some(worst_c2.unwrap_or(0.0).max(rebuilt.distance_squared(*ours)));
-            let (a, b) = (rebuilt - relay.position, *ours - relay.position);
+            let rebuilt = frame.world(believed.local(p));
+            let c2 = rebuilt.distance_squared(ours);
+            if c2 > worst_c2 {
+                worst_c2 = c2;
+            }
+            let (a, b) = (rebuilt - relay.position, ours - relay.position);
             let (cross, dot) = (a.perp_dot(b).abs(), a.dot(b));
             if dot > 0.0 {
-                worst_ratio = worst_ratio.max(cross / dot);
+                let ratio = cross / dot;
+                if ratio > worst_ratio {
+                    worst_ratio = ratio;
+                }
             } else {
                 worst_obtuse = worst_obtuse.max(cross.atan2(dot));
             }
         }
     }
-    worst_c2.map(|dc2| (dc2.sqrt(), worst_ratio.atan().max(worst_obtuse)))
+    compared.then(|| (worst_c2.sqrt(), worst_ratio.atan().max(worst_obtuse)))
 }
 
 /// Algorithm 1, lines 8–13, per link: each reply of last tick is checked by the agent it went

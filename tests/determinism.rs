@@ -6,9 +6,10 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-/// Last re-pinned when summary.json gained `swarms` (and destination events their `swarm`):
+/// Last re-pinned when summary.json gained `swarms` (with per-swarm contacts and latency) and
+/// destination events their `swarm`:
 /// every other byte of both files was checked unchanged against the run before.
-const GOLDEN_SUMMARY: &str = "7a28b5cb98d8bd82f12409ca666f6759c36ca82415f00d57f5f0b837059fda0e";
+const GOLDEN_SUMMARY: &str = "112cb3d6d8580be0b20f2d4a438e2616d874c9c0919962d23f95a8e824376d8d";
 const GOLDEN_AGENTS: &str = "e450c48a7fb94eeaffcef7828535c7c498a1270750347b1dec318238652f90c1";
 
 fn outputs() -> RunOutputs {
@@ -38,7 +39,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "4193e478ecbe30b4c30608589f44d35e0dd26c88bfb55080232415dce6ff505f";
+const GOLDEN_S2: &str = "2fdbdc01bf0225c52b72394434a5708d0ff78792c1a8ffe1ad5613f97bc39d92";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

@@ -55,22 +55,51 @@ pub struct Collision {
 /// the root leader's scan behind each fresh translation of obstacle coordinates. Written by `measure_latency`.
 #[derive(Resource, Debug, Clone, Default)]
 pub struct LatencyLedger {
-    /// Index `depth − 1`: (sum of latencies s, translations counted, largest latency s).
-    pub by_depth: Vec<(f64, u64, f64)>,
+    /// Set by `spawn`.
+    pub swarms: crate::agent::SwarmRanges,
+    /// By swarm, then at index `depth − 1`: (sum of latencies s, translations counted, largest
+    /// latency s).
+    pub by_swarm: Vec<Vec<(f64, u64, f64)>>,
+}
+
+impl LatencyLedger {
+    /// Every swarm together, by depth.
+    pub fn merged(&self) -> Vec<(f64, u64, f64)> {
+        let mut all: Vec<(f64, u64, f64)> = Vec::new();
+        for by_depth in &self.by_swarm {
+            if all.len() < by_depth.len() {
+                all.resize(by_depth.len(), (0.0, 0, 0.0));
+            }
+            for (a, d) in all.iter_mut().zip(by_depth) {
+                *a = (a.0 + d.0, a.1 + d.1, a.2.max(d.2));
+            }
+        }
+        all
+    }
 }
 
 /// Adds this tick's fresh translations to the latency ledger.
-pub fn measure_latency(clock: Res<SimClock>, mut ledger: ResMut<LatencyLedger>, followers: Query<(&FormationSlot, &TranslatedDetections)>) {
-    for (slot, translated) in &followers {
+pub fn measure_latency(
+    clock: Res<SimClock>,
+    mut ledger: ResMut<LatencyLedger>,
+    followers: Query<(&crate::agent::AgentId, &FormationSlot, &TranslatedDetections)>,
+) {
+    let ledger = &mut *ledger;
+    for (id, slot, translated) in &followers {
         if translated.tick != Some(clock.tick) || translated.count == 0 {
             continue;
         }
+        let swarm = ledger.swarms.of(id.0);
+        if ledger.by_swarm.len() <= swarm {
+            ledger.by_swarm.resize(swarm + 1, Vec::new());
+        }
+        let by_depth = &mut ledger.by_swarm[swarm];
         let depth = slot.depth.max(1) as usize;
-        if ledger.by_depth.len() < depth {
-            ledger.by_depth.resize(depth, (0.0, 0, 0.0));
+        if by_depth.len() < depth {
+            by_depth.resize(depth, (0.0, 0, 0.0));
         }
         let latency = clock.t_s - translated.origin_s;
-        let entry = &mut ledger.by_depth[depth - 1];
+        let entry = &mut by_depth[depth - 1];
         *entry = (entry.0 + latency, entry.1 + 1, entry.2.max(latency));
     }
 }

@@ -6,5 +6,5 @@ mod summary;
 mod write;
 
 pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin, record_events, record_rows};
-pub use summary::{AgentSummary, RunInfo, Summary, summarize};
+pub use summary::{AgentSummary, DepthLatency, RunInfo, Summary, SwarmSummary, summarize};
 pub use write::{RowSpool, RunOutputs, csv_bytes, events_jsonl, summary_json, write_files, write_outputs};

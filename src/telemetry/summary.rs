@@ -110,6 +110,22 @@ pub struct SwarmSummary {
     pub energy_mwh: EnergyMwh,
     /// Seconds its sensors were on, all its agents together, s.
     pub sensor_on_s: f64,
+    /// Contacts begun by its agents, with obstacles or agents (one with another swarm counts
+    /// in both).
+    pub collisions: u64,
+    /// Of those, with agents of other swarms.
+    pub collisions_with_other_swarms: u64,
+    /// Its followers' end-to-end latency by depth.
+    pub latency_by_depth: Vec<DepthLatency>,
+}
+
+/// (sum s, count, max s) by depth as the summary gives them.
+fn depth_latencies(by_depth: &[(f64, u64, f64)]) -> Vec<DepthLatency> {
+    by_depth
+        .iter()
+        .enumerate()
+        .map(|(k, &(sum, n, max))| DepthLatency { depth: k as u32 + 1, mean_s: if n > 0 { sum / n as f64 } else { 0.0 }, max_s: max })
+        .collect()
 }
 
 /// Builds the summary from the world after `ticks_run` ticks.
@@ -132,8 +148,22 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
             leader_distance_to_destination_m: None,
             energy_mwh: EnergyMwh::default(),
             sensor_on_s: 0.0,
+            collisions: 0,
+            collisions_with_other_swarms: 0,
+            latency_by_depth: latency.by_swarm.get(k).map_or_else(Vec::new, |d| depth_latencies(d)),
         })
         .collect();
+    for e in &world.resource::<super::Recorder>().events {
+        if let super::EventKind::Collision { agent, other_agent } = e.kind {
+            let (a, b) = (destinations.swarms.of(agent), other_agent.map(|o| destinations.swarms.of(o)));
+            swarms[a].collisions += 1;
+            if let Some(b) = b.filter(|&b| b != a) {
+                swarms[b].collisions += 1;
+                swarms[a].collisions_with_other_swarms += 1;
+                swarms[b].collisions_with_other_swarms += 1;
+            }
+        }
+    }
     let mut agents: Vec<AgentSummary> = Vec::new();
     let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger, &Health)>();
     let rows: Vec<_> = q
@@ -199,12 +229,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         reached_destination: swarms.iter().all(|w| w.reached_destination),
         leader_distance_to_destination_m: first.leader_distance_to_destination_m.unwrap_or(f32::INFINITY),
         energy_mwh: energy,
-        latency_by_depth: latency
-            .by_depth
-            .iter()
-            .enumerate()
-            .map(|(k, &(sum, n, max))| DepthLatency { depth: k as u32 + 1, mean_s: if n > 0 { sum / n as f64 } else { 0.0 }, max_s: max })
-            .collect(),
+        latency_by_depth: depth_latencies(&latency.merged()),
         swarms,
         agents,
     }

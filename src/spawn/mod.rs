@@ -138,6 +138,10 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     world.insert_resource(Recorder { every_ticks: s.output.record_every_ticks, ..Default::default() });
 
     let battery_mwh = hw.battery.capacity_mwh();
+    // Devices are spawned before their agent, with a placeholder `MountedOn` set afterwards in
+    // place (no archetype move: spawning 10^6 followers is mostly this), in batches: each goes
+    // into storage reserved once, no table grows by doubling and copying, and the order in each
+    // table is slot order (swarm after swarm).
     let (sensor, radio) = (RangingSensor::new(sensor), Radio::new(radio));
     let spawn_devices = |world: &mut World, count: usize, on: bool| -> Vec<Devices> {
         let mount = MountedOn(Entity::PLACEHOLDER);

@@ -328,8 +328,8 @@ fn validate_start(s: &Scenario) -> Check {
     }
     // Swarms must start clear of each other (within a swarm the slot spacing sees to it).
     if !s.more_swarms.is_empty() {
-        let swarms = s.swarms();
-        let swarm_of = |id: u32| swarms.partition_point(|l| l.first_id <= id) - 1;
+        let swarms = crate::agent::SwarmRanges::new(&s.swarms().iter().map(|l| l.first_id).collect::<Vec<_>>());
+        let swarm_of = |id: u32| swarms.of(id);
         let mut clash: Option<(u32, u32)> = None;
         crate::spatial::for_each_near_pair(&everyone, 2.0 * r, |a, b, delta| {
             if swarm_of(a) != swarm_of(b) && delta.length() <= 2.0 * r {

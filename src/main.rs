@@ -309,6 +309,15 @@ fn run_reproduce(out: &Path, scenarios: &Path, assets: &Path, quiet: bool) -> Ex
 }
 
 fn run_depth(loaded: &LoadedScenario, branching: u32, max_depth: u32, out: &Path, quiet: bool) -> ExitCode {
+    // The experiment reshapes one swarm; beside others it would measure their interference too.
+    if !loaded.scenario.more_swarms.is_empty() {
+        eprintln!(
+            "error: {}: more_swarms: depth flies one swarm, and this scenario has {}; remove more_swarms to sweep the first",
+            loaded.path.display(),
+            loaded.scenario.swarms().len()
+        );
+        return ExitCode::from(BAD_INPUT);
+    }
     let bar = cli::progress::bar(u64::from(max_depth), "depth", quiet);
     let rows = ecoswarm::experiments::depth_sweep(loaded, branching, max_depth, |d| bar.set_position(u64::from(d - 1)));
     bar.finish_and_clear();

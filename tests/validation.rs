@@ -125,6 +125,18 @@ fn cli_run_on_bad_input_exits_2_and_writes_nothing() {
 }
 
 #[test]
+fn cli_depth_refuses_a_scenario_of_several_swarms_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let scenario = common::scenario("scenarios/scale/two_swarms.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_ecoswarm")).arg("depth").arg(&scenario).arg("--out").arg(&out_dir).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("two_swarms.ron") && err.contains("more_swarms") && err.contains("has 2"), "{err}");
+    assert!(!out_dir.exists(), "no output");
+}
+
+#[test]
 fn cli_run_writes_the_three_outputs() {
     let bin = env!("CARGO_BIN_EXE_ecoswarm");
     let dir = tempfile::tempdir().unwrap();

@@ -184,4 +184,5 @@ fn the_bench_world_splits_into_side_by_side_swarms_that_each_see_their_obstacles
         assert!(seen > 0, "leader {id} sees its obstacle 1 from the first ticks");
     }
     assert!(ecoswarm::experiments::split_into_swarms(&mut common::load_static(), 3).is_err(), "two followers cannot make three swarms");
+    assert!(ecoswarm::experiments::split_into_swarms(&mut loaded, 0).is_err(), "zero swarms is refused");
 }

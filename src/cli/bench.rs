@@ -91,9 +91,6 @@ pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchRep
     let mut loaded = load(&scenarios.join("static.ron"), assets).map_err(|e| e.to_string())?;
     let formation = formation(&args.formation, args.followers)?;
     ecoswarm::experiments::crowd_paper_world(&mut loaded, &args.formation, formation, args.followers, args.ticks)?;
-    if args.swarms == 0 {
-        return Err("--swarms must be at least 1".into());
-    }
     ecoswarm::experiments::split_into_swarms(&mut loaded, args.swarms)?;
     let s = &mut loaded.scenario;
     if let Some(rays) = args.rays {

@@ -48,8 +48,10 @@ pub fn crowd_paper_world(loaded: &mut LoadedScenario, label: &str, formation: Fo
 /// each with its own leader, a copy of the paper's obstacles and its own destination, all on
 /// the same mission: the first swarm keeps the remainder of an uneven split.
 pub fn split_into_swarms(loaded: &mut LoadedScenario, swarms: u32) -> Result<(), String> {
-    if swarms <= 1 {
-        return Ok(());
+    match swarms {
+        0 => return Err("the followers need at least one swarm (got 0)".into()),
+        1 => return Ok(()),
+        _ => {}
     }
     let s = &mut loaded.scenario;
     let followers = s.swarm.agents - 1;

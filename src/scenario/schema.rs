@@ -197,6 +197,11 @@ impl Scenario {
         all
     }
 
+    /// Which swarm each agent id belongs to.
+    pub fn swarm_ranges(&self) -> crate::agent::SwarmRanges {
+        crate::agent::SwarmRanges::new(&self.swarms().iter().map(|l| l.first_id).collect::<Vec<_>>())
+    }
+
     /// Agents of every swarm together.
     pub fn agent_count(&self) -> u64 {
         u64::from(self.swarm.agents) + self.more_swarms.iter().map(|m| u64::from(m.agents)).sum::<u64>()

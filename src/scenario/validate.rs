@@ -300,12 +300,15 @@ fn obstacle_distance(o: &super::ObstacleSpec, p: Vec2) -> f32 {
 
 fn validate_start(s: &Scenario) -> Check {
     let r = s.swarm.body_radius_m;
-    // (agent id, start position) of every agent of every swarm.
-    let mut everyone: Vec<(u32, Vec2)> = Vec::with_capacity(s.agent_count() as usize);
+    let several = !s.more_swarms.is_empty();
+    // (agent id, start position) of every agent of every swarm, when there are several.
+    let mut everyone: Vec<(u32, Vec2)> = Vec::new();
     for (k, swarm) in s.swarms().iter().enumerate() {
         let name = if k == 0 { "swarm".to_string() } else { format!("more_swarms[{}]", k - 1) };
-        let first = everyone.len();
-        validate_swarm_start(s, swarm, &name, &mut everyone)?;
+        let positions = validate_swarm_start(s, swarm, &name)?;
+        if several {
+            everyone.extend(positions.into_iter().enumerate().map(|(k, p)| (swarm.first_id + k as u32, p)));
+        }
         if swarm.agents > 1 {
             let spacing = match *swarm.formation {
                 super::FormationSpec::V { back_m, lateral_m } => back_m.hypot(lateral_m),
@@ -324,11 +327,10 @@ fn validate_start(s: &Scenario) -> Check {
                 ));
             }
         }
-        debug_assert_eq!(everyone.len() - first, swarm.agents as usize);
     }
     // Swarms must start clear of each other (within a swarm the slot spacing sees to it).
-    if !s.more_swarms.is_empty() {
-        let swarms = crate::agent::SwarmRanges::new(&s.swarms().iter().map(|l| l.first_id).collect::<Vec<_>>());
+    if several {
+        let swarms = s.swarm_ranges();
         let swarm_of = |id: u32| swarms.of(id);
         let mut clash: Option<(u32, u32)> = None;
         crate::spatial::for_each_near_pair(&everyone, 2.0 * r, |a, b, delta| {
@@ -345,8 +347,8 @@ fn validate_start(s: &Scenario) -> Check {
     Ok(())
 }
 
-/// One swarm's start: inside the arena, clear of obstacles. Appends (id, position) of its agents.
-fn validate_swarm_start(s: &Scenario, swarm: &super::SwarmLayout, name: &str, everyone: &mut Vec<(u32, Vec2)>) -> Check {
+/// One swarm's start: inside the arena, clear of obstacles. Gives its agents' start positions.
+fn validate_swarm_start(s: &Scenario, swarm: &super::SwarmLayout, name: &str) -> Result<Vec<Vec2>, FieldProblem> {
     let start = Vec2::new(swarm.start.x, swarm.start.y);
     let heading = swarm.start.heading_deg.to_radians();
     let positions: Vec<Vec2> =
@@ -366,8 +368,7 @@ fn validate_swarm_start(s: &Scenario, swarm: &super::SwarmLayout, name: &str, ev
         inside_arena(&if k == 0 { format!("{name}.start") } else { format!("{name}.formation") }, p, s)
             .map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", swarm.first_id + k as u32, e.message)))?;
     }
-    everyone.extend(positions.into_iter().enumerate().map(|(k, p)| (swarm.first_id + k as u32, p)));
-    Ok(())
+    Ok(positions)
 }
 
 /// Checks a hardware profile's numbers.

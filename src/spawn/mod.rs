@@ -5,7 +5,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 use parry2d::math::Pose as ShapePose;
 
-use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, SwarmRanges, Velocity};
+use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
 use crate::comms::{Airwaves, Channel, GilbertElliott, Inbox, Radio, RadioLedger, RadioParams, RelayedRecently};
 use crate::cross_check::{CrossCheckParams, Dynamic, ReplyOutbox};
@@ -62,7 +62,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         frame_overhead_bytes: hw.radio.frame_overhead_bytes,
     };
     let swarms = s.swarms();
-    let ranges = SwarmRanges::new(&swarms.iter().map(|l| l.first_id).collect::<Vec<_>>());
+    let ranges = s.swarm_ranges();
     let destinations = Destinations {
         swarms: ranges.clone(),
         by_swarm: swarms

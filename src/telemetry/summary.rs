@@ -135,11 +135,8 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let safety = world.resource::<SafetyLedger>().clone();
     let latency = world.resource::<LatencyLedger>().clone();
     let destinations = world.resource::<Destinations>().clone();
-    let mut swarms: Vec<SwarmSummary> = destinations
-        .by_swarm
-        .iter()
-        .enumerate()
-        .map(|(k, _)| SwarmSummary {
+    let mut swarms: Vec<SwarmSummary> = (0..destinations.by_swarm.len())
+        .map(|k| SwarmSummary {
             swarm: k as u32 + 1,
             first_agent: destinations.swarms.first_id(k),
             agents: 0,

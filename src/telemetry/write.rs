@@ -73,9 +73,20 @@ pub fn write_files(dir: &Path, files: &[(&str, &[u8])]) -> std::io::Result<()> {
 /// by `finish`. The bytes are those `csv_bytes` gives for the same rows. Dropped unfinished (an
 /// error), the hidden file is removed: no partial output.
 pub struct RowSpool {
-    tmp: std::path::PathBuf,
+    csv: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    tmp: HiddenFile,
     dest: std::path::PathBuf,
-    csv: Option<csv::Writer<std::io::BufWriter<std::fs::File>>>,
+}
+
+/// A file removed when dropped, unless it was renamed into place.
+struct HiddenFile(Option<std::path::PathBuf>);
+
+impl Drop for HiddenFile {
+    fn drop(&mut self) {
+        if let Some(path) = self.0.take() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
 }
 
 impl RowSpool {
@@ -84,32 +95,31 @@ impl RowSpool {
         std::fs::create_dir_all(dir)?;
         let tmp = dir.join(".agents.csv.tmp");
         let file = std::fs::File::create(&tmp)?;
-        Ok(Self { csv: Some(csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 20, file))), tmp, dest: dir.join("agents.csv") })
+        Ok(Self {
+            csv: csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 20, file)),
+            tmp: HiddenFile(Some(tmp)),
+            dest: dir.join("agents.csv"),
+        })
     }
 
     /// Appends rows.
     pub fn write(&mut self, rows: &[super::AgentRow]) -> std::io::Result<()> {
-        let Some(csv) = self.csv.as_mut() else { return Err(std::io::Error::other("agents.csv is already finished")) };
         for row in rows {
-            csv.serialize(row).map_err(std::io::Error::other)?;
+            self.csv.serialize(row).map_err(std::io::Error::other)?;
         }
         Ok(())
     }
 
     /// Flushes, syncs and renames the file into place.
-    pub fn finish(mut self) -> std::io::Result<()> {
-        let Some(csv) = self.csv.take() else { return Ok(()) };
+    pub fn finish(self) -> std::io::Result<()> {
+        let Self { csv, mut tmp, dest } = self;
         let file = csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
-        std::fs::rename(&self.tmp, &self.dest)
-    }
-}
-
-impl Drop for RowSpool {
-    fn drop(&mut self) {
-        if self.csv.take().is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
+        if let Some(path) = &tmp.0 {
+            std::fs::rename(path, &dest)?;
         }
+        tmp.0 = None;
+        Ok(())
     }
 }
 

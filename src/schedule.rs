@@ -91,7 +91,8 @@ pub struct StageTick(pub SimSystems);
 /// one schedule per stage run in `SimSystems::ORDER` (to time each stage). Both hold the same
 /// systems in the same order.
 pub enum Stages {
-    Combined(Schedule),
+    // One run builds one `Stages`, so the size difference of the variants costs nothing.
+    Combined(Box<Schedule>),
     Split(Vec<(SimSystems, Schedule)>),
 }
 
@@ -110,7 +111,7 @@ impl Stages {
         let mut schedule = configured(Schedule::new(Tick));
         let [a, b, c, d, e, f, g, h, i, j] = SimSystems::ORDER;
         schedule.configure_sets((a, b, c, d, e, f, g, h, i, j).chain());
-        Stages::Combined(schedule)
+        Stages::Combined(Box::new(schedule))
     }
 
     /// One schedule per stage, each single-threaded with ambiguities as errors.

@@ -57,7 +57,7 @@ pub fn build_stages(world: &mut World, mut stages: Stages) -> Stages {
 /// The one tick schedule with every stage's plugin, for `world`.
 pub fn build_schedule(world: &mut World) -> Schedule {
     match build_stages(world, Stages::combined()) {
-        Stages::Combined(s) => s,
+        Stages::Combined(s) => *s,
         Stages::Split(_) => unreachable!("combined() builds one schedule"),
     }
 }

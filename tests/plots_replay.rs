@@ -1,5 +1,6 @@
 //! Pictures and the replay page: valid PNG and SVG with the expected series, and the page played
-//! in a real headless browser (Debian's chromium; `.ci/run` installs it).
+//! in a real headless browser (Debian's chromium: ignored by default, `.ci/run` installs chromium
+//! and runs it with `cargo test --release --test plots_replay -- --ignored`).
 
 mod common;
 
@@ -53,8 +54,12 @@ fn chromium() -> Option<PathBuf> {
 
 fn headless(page: &Path, args: &[&str], fragment: &str) -> (String, String) {
     let url = format!("file://{}{fragment}", page.display());
+    let profile = tempfile::tempdir().unwrap();
     let out = Command::new(chromium().unwrap())
         .args(["--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=0", "--virtual-time-budget=3000"])
+        // No network here: without these chromium keeps trying to reach its services.
+        .args(["--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
         .args(args)
         .arg(&url)
         .output()
@@ -71,11 +76,8 @@ fn page_state(dom: &str) -> serde_json::Value {
 }
 
 #[test]
+#[ignore = "needs chromium"]
 fn the_replay_page_plays_in_a_headless_browser() {
-    if chromium().is_none() && std::env::var_os("ECOSWARM_SKIP_BROWSER").is_some() {
-        eprintln!("skipped: no chromium and ECOSWARM_SKIP_BROWSER is set");
-        return;
-    }
     assert!(chromium().is_some(), "the replay test needs Debian's chromium (apt-get install chromium); .ci/run installs it");
     let dir = tempfile::tempdir().unwrap();
     run_with(&["--replay"], dir.path());

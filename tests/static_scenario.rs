@@ -43,7 +43,7 @@ fn agent_2_stays_within_a_metre_of_its_slot_past_the_obstacles_and_agent_3_avoid
         let rec = rec.unwrap();
         let time: f64 = rec[t].parse().unwrap();
         // Obstacles are passed before the destination moves at 230 s.
-        if time < 1.0 || time >= 230.0 {
+        if !(1.0..230.0).contains(&time) {
             continue;
         }
         match &rec[agent] {

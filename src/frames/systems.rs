@@ -161,7 +161,7 @@ impl BeliefMemo {
         t_s: f64,
     ) -> (ObstacleMap, ObstacleMotion) {
         let address = std::ptr::from_ref(report) as usize;
-        let same = |e: &&MemoEntry| e.report == address && e.mapping == mapping && e.from.0.shares(&belief.0) && e.from.1.shares(&belief.1);
+        let same = |e: &&MemoEntry| e.report == address && e.mapping == mapping && e.from.0.shares(belief.0) && e.from.1.shares(belief.1);
         if let Some(e) = self.entries.iter().find(same) {
             return e.to.clone();
         }

@@ -13,7 +13,7 @@ use ecoswarm::schedule::SimSystems;
 
 fn static_scenario() -> LoadedScenario {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    load(&root.join("scenarios/paper/static.ron"), &root.join("assets")).expect("static scenario")
+    load(&root.join("scenarios/paper/static.ron"), &Assets::Dir(root.join("assets"))).expect("static scenario")
 }
 
 /// The static world with `followers` followers abreast, 5 m apart, every one in radio range.

@@ -59,7 +59,8 @@ impl Role {
 }
 
 /// True pose: position (m, world) and heading (rad, counter-clockwise from +x).
-/// Written only by `integrate_poses` (Move); agents localise perfectly in this version.
+/// Written only by `integrate_poses` (Move). An agent's own estimate of it is off by
+/// `faults::Health`'s position error under a `GpsDrift` fault; the leader ranges the truth.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
     pub position: Vec2,

@@ -60,7 +60,7 @@ pub fn plugins() -> Vec<Box<dyn SimPlugin>> {
 /// What most users need.
 pub mod prelude {
     pub use crate::policy::Policy;
-    pub use crate::scenario::{LoadedScenario, ScenarioError, default_assets_dir, load};
+    pub use crate::scenario::{Assets, LoadedScenario, ScenarioError, load};
     pub use crate::sim::Simulation;
     pub use crate::telemetry::{RunOutputs, Summary, write_outputs};
 }

@@ -42,7 +42,6 @@ pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl 
 /// `for_each_init(query, init, f)`: `f(&mut state, item)` for every item of a query, with one
 /// `state = init()` per batch (one in all on one thread). `mut` before the query iterates it
 /// mutably.
-#[macro_export]
 macro_rules! for_each_init {
     (mut $query:expr, $init:expr, $f:expr $(,)?) => {{
         // The closure is written out in each branch, so each infers its item type.
@@ -62,7 +61,6 @@ macro_rules! for_each_init {
 }
 
 /// `for_each(query, f)`: `f(item)` for every item of a query, in parallel when there are threads.
-#[macro_export]
 macro_rules! for_each {
     (mut $query:expr, $f:expr $(,)?) => {{
         if $crate::parallel::is_parallel() {
@@ -72,3 +70,5 @@ macro_rules! for_each {
         }
     }};
 }
+
+pub(crate) use {for_each, for_each_init};

@@ -10,7 +10,8 @@
 //! 3. `Broadcast`  leaders publish pose + detections; the medium delivers to inboxes
 //! 4. `Translate`  followers turn leader-frame detections into their own frame; maps updated
 //! 5. `CrossCheck` leaders check last tick's follower replies; Set-Dynamic; followers reply
-//! 6. `Adapt`      leader timeout → self-leader; a lost leader's followers elect one; mode and sensor per policy
+//! 6. `Adapt`      leader timeout → self-leader; a lost leader's followers elect one; mode and
+//!    sensor per policy; memory for sensors switched on (`AdaptSystems`, chained here)
 //! 7. `Avoid`      guidance to slot or destination, then Algorithm 7 on each agent's map
 //! 8. `Move`       turn-rate and speed limits, integrate poses
 //! 9. `Account`    energy per component, battery, clearance, separation, collisions, deviation
@@ -23,7 +24,8 @@ use bevy_ecs::system::ScheduleSystem;
 /// The stages of one tick, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SimSystems {
-    /// `advance_clock`, `message_update_system`, `update_destination`, `move_obstacles`, `rebuild_obstacle_index`.
+    /// [`ScriptSystems`]: `advance_clock`, `message_update_system`, `update_destination`, `apply_faults`,
+    /// `reveal_obstacles`, `move_obstacles`, `rebuild_obstacle_index`.
     Script,
     /// `scan_obstacles`.
     Sense,
@@ -33,13 +35,13 @@ pub enum SimSystems {
     Translate,
     /// `cross_check_replies`, `flag_dynamic_environment`, `apply_set_dynamic`, `send_translation_replies` (Algorithm 1, lines 8–13).
     CrossCheck,
-    /// `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`, `fit_sensor_memory`.
+    /// [`AdaptSystems`]: `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`, `fit_sensor_memory`.
     Adapt,
-    /// `steer_agents`.
+    /// `push_apart`, `steer_agents`.
     Avoid,
     /// `integrate_poses`.
     Move,
-    /// `account_energy`, `measure_safety`, `track_deviation`.
+    /// `account_energy`; `measure_safety`, `track_deviation`, `measure_latency`.
     Account,
     /// `record_rows`, `record_events`.
     Record,
@@ -70,8 +72,21 @@ pub enum ScriptSystems {
     Timeline,
     /// `apply_faults`.
     Faults,
-    /// `move_obstacles`, `rebuild_obstacle_index`.
+    /// `reveal_obstacles`, `move_obstacles`, `rebuild_obstacle_index`.
     Obstacles,
+}
+
+/// Sub-stages of `Adapt`, in order.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum AdaptSystems {
+    /// `update_leader_links`: timeouts, self-leaders (Algorithm 5).
+    Links,
+    /// `elect_new_leaders`: a lost leader's followers elect a successor once all have timed out.
+    Election,
+    /// `apply_sensing_policy`: mode and sensor state per policy (Algorithms 2 and 6).
+    Policy,
+    /// `fit_sensor_memory`: a sensor switched on gets its memory, after every switch.
+    Memory,
 }
 
 /// Label of the one schedule that runs a tick.
@@ -102,6 +117,8 @@ fn configured(mut schedule: Schedule) -> Schedule {
     schedule.configure_sets(
         (ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Faults, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script),
     );
+    schedule
+        .configure_sets((AdaptSystems::Links, AdaptSystems::Election, AdaptSystems::Policy, AdaptSystems::Memory).chain().in_set(SimSystems::Adapt));
     schedule
 }
 
@@ -134,5 +151,10 @@ impl Stages {
     /// Puts `systems` in a sub-stage of `Script`.
     pub fn add_script<M>(&mut self, sub: ScriptSystems, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
         self.schedule_of(SimSystems::Script).add_systems(systems.in_set(sub));
+    }
+
+    /// Puts `systems` in a sub-stage of `Adapt`.
+    pub fn add_adapt<M>(&mut self, sub: AdaptSystems, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
+        self.schedule_of(SimSystems::Adapt).add_systems(systems.in_set(sub));
     }
 }

@@ -6,10 +6,11 @@ use ecoswarm::prelude::*;
 
 /// sha256 of summary.json and agents.csv of the static scenario, adaptive, seed 2021.
 /// Update (with a note saying why) only when a change is meant to alter the simulation.
-/// Last re-pinned when summary.json gained `swarms` (with per-swarm contacts and latency) and
-/// destination events their `swarm`:
-/// every other byte of both files was checked unchanged against the run before.
-const GOLDEN_SUMMARY: &str = "112cb3d6d8580be0b20f2d4a438e2616d874c9c0919962d23f95a8e824376d8d";
+/// Last re-pinned when summary.json began printing its figures to what they mean (times to the
+/// µs, energies to the µWh, lengths to the mm, per cents to a thousandth: `telemetry::round`):
+/// every value of summary.json was checked equal to the run before within that rounding, and
+/// agents.csv and events.jsonl byte for byte.
+const GOLDEN_SUMMARY: &str = "fa4dbee941eeea1b9b46bd786ffd6852381e06a95d77947415439d9e21eca5ad";
 const GOLDEN_AGENTS: &str = "e450c48a7fb94eeaffcef7828535c7c498a1270750347b1dec318238652f90c1";
 
 fn outputs() -> RunOutputs {
@@ -39,7 +40,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "2fdbdc01bf0225c52b72394434a5708d0ff78792c1a8ffe1ad5613f97bc39d92";
+const GOLDEN_S2: &str = "29e7282aa265966a8353d6ff4653f715b4016db804a1b4c597441dcace75481f";
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {
@@ -95,5 +96,5 @@ fn the_cli_streams_agents_csv_to_the_same_bytes_and_leaves_no_hidden_file() {
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), outputs().summary_json);
     let mut names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
     names.sort();
-    assert_eq!(names, ["agents.csv", "events.jsonl", "summary.json"]);
+    assert_eq!(names, ["agents.csv", "agents_summary.csv", "events.jsonl", "summary.json"]);
 }

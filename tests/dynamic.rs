@@ -10,9 +10,9 @@ use ecoswarm::scenario::{FaultSpec, Waypoint};
 #[test]
 fn figure_8_cases_meet_their_targets_with_the_right_agents_high_conscious() {
     let dir = common::repo().join("scenarios/paper");
-    let assets = common::repo().join("assets");
+    let assets = common::assets();
     for case in paper_cases() {
-        let r = run_case(&case, &dir, &assets).unwrap();
+        let r = run_case(&case, Some(&dir), &assets, ecoswarm::experiments::Stop::never()).unwrap().expect("not stopped");
         assert_eq!(r.collisions, 0, "{}: collisions", r.case);
         assert!(r.reached_destination, "{}: destination", r.case);
         let tolerance = match r.case {

@@ -139,7 +139,7 @@ fn an_obstacle_that_appears_on_agent_3s_path_is_avoided() {
 #[test]
 fn the_stress_table_has_every_field_under_every_policy_and_is_reproducible() {
     let base = common::load_static();
-    let report = ecoswarm::experiments::stress(&base, 3, 5, |_| {});
+    let report = ecoswarm::experiments::stress(&base, 3, 5, ecoswarm::experiments::Stop::never(), |_| {});
     assert_eq!(report.rows.len(), 9);
     for t in &report.totals {
         assert_eq!(t.runs, 3);
@@ -151,7 +151,7 @@ fn the_stress_table_has_every_field_under_every_policy_and_is_reproducible() {
     assert_eq!(always.danger_sensor_off_s, 0.0);
     assert!(adaptive.mean_sensor_mwh < 0.6 * always.mean_sensor_mwh, "{adaptive:?}");
     // The same seed draws the same fields and gives the same figures.
-    let again = ecoswarm::experiments::stress(&base, 3, 5, |_| {});
+    let again = ecoswarm::experiments::stress(&base, 3, 5, ecoswarm::experiments::Stop::never(), |_| {});
     assert_eq!(serde_json::to_string(&report).unwrap(), serde_json::to_string(&again).unwrap());
     let (a, _) = ecoswarm::experiments::random_field(&base, 5, 1);
     let (b, _) = ecoswarm::experiments::random_field(&base, 6, 1);

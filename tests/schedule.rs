@@ -13,7 +13,54 @@ fn tick_schedule_builds_without_ambiguities() {
         panic!("{}", e.to_string(schedule.graph(), &world));
     }
     assert_eq!(SimSystems::ORDER.len(), 10);
-    assert!(schedule.systems_len() >= 15, "{} systems", schedule.systems_len());
+}
+
+/// Every system of the tick, by stage, in the order each stage declares (the stage docs in
+/// `schedule.rs` list the same names).
+const STAGES: [&[&str]; 10] = [
+    &["advance_clock", "message_update_system", "update_destination", "apply_faults", "reveal_obstacles", "move_obstacles", "rebuild_obstacle_index"],
+    &["scan_obstacles"],
+    &["broadcast_leader_state", "deliver_broadcasts"],
+    &["translate_detections", "map_own_detections", "forget_stale_obstacles"],
+    &["cross_check_replies", "flag_dynamic_environment", "apply_set_dynamic", "send_translation_replies"],
+    &["update_leader_links", "elect_new_leaders", "apply_sensing_policy", "fit_sensor_memory"],
+    &["push_apart", "steer_agents"],
+    &["integrate_poses"],
+    &["account_energy", "measure_safety", "track_deviation", "measure_latency"],
+    &["record_rows", "record_events"],
+];
+
+#[test]
+fn the_tick_runs_every_system_once_stage_after_stage_in_the_declared_order() {
+    let mut world = World::new();
+    let mut schedule = build_schedule(&mut world);
+    schedule.initialize(&mut world).unwrap();
+    let ran: Vec<String> = schedule
+        .systems()
+        .unwrap()
+        .map(|(_, s)| {
+            let name = s.name().to_string();
+            let name = name.split('<').next().unwrap_or(&name).to_string();
+            name.rsplit("::").next().unwrap_or(&name).to_string()
+        })
+        // bevy's own sync points, where commands are applied.
+        .filter(|n| n != "apply_deferred")
+        .collect();
+    let expected: Vec<&str> = STAGES.iter().flat_map(|s| s.iter().copied()).collect();
+    let mut sorted_ran: Vec<&str> = ran.iter().map(String::as_str).collect();
+    let mut sorted_expected = expected.clone();
+    sorted_ran.sort_unstable();
+    sorted_expected.sort_unstable();
+    assert_eq!(sorted_ran, sorted_expected, "the tick's systems: {ran:?}");
+    // Stage by stage; inside a stage, the declared order (Account's energy ledger and its
+    // metrics chain are independent, so only the chain's order is checked there).
+    let stage_of = |name: &str| STAGES.iter().position(|s| s.contains(&name)).unwrap();
+    assert!(ran.windows(2).all(|w| stage_of(&w[0]) <= stage_of(&w[1])), "stages out of order: {ran:?}");
+    for (k, stage) in STAGES.iter().enumerate() {
+        let mine: Vec<&str> = ran.iter().map(String::as_str).filter(|n| stage.contains(n) && !(k == 8 && *n == "account_energy")).collect();
+        let declared: Vec<&str> = stage.iter().copied().filter(|n| !(k == 8 && *n == "account_energy")).collect();
+        assert_eq!(mine, declared, "stage {:?}", SimSystems::ORDER[k]);
+    }
 }
 
 #[derive(Resource, Default)]

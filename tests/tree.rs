@@ -175,7 +175,9 @@ fn with_hop_latency_the_cross_check_flags_every_link_that_sees_a_moving_obstacle
 fn the_depth_sweep_reports_latency_growing_by_hop_and_energy_saved() {
     let mut base = common::load_path("scenarios/scale/tree_depth3.ron");
     base.scenario.duration_s = 60.0;
-    let rows = ecoswarm::experiments::depth_sweep(&base, 4, 2, |_| {});
+    let report = ecoswarm::experiments::depth_sweep(&base, 4, 2, ecoswarm::experiments::Stop::never(), |_| {});
+    assert!(report.complete && report.not_done.is_empty());
+    let rows = report.rows;
     assert_eq!(rows.iter().map(|r| (r.depth, r.followers)).collect::<Vec<_>>(), vec![(1, 4), (2, 20)]);
     // 0.1 s per hop plus one relay tick (0.1 s) per sub-leader.
     assert!((rows[0].deepest_latency_max_s - 0.1).abs() < 1e-6 && (rows[1].deepest_latency_max_s - 0.3).abs() < 1e-6, "{rows:?}");

@@ -89,7 +89,7 @@ fn unknown_hardware_profile_names_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.ron");
     std::fs::write(&path, mutated("hardware: \"paper\",", "hardware: \"paperr\",")).unwrap();
-    let e = load(&path, &common::repo().join("assets")).expect_err("unknown profile");
+    let e = load(&path, &common::assets()).expect_err("unknown profile");
     assert_eq!(e.field(), Some("hardware"), "{e}");
     assert!(e.to_string().contains("paperr") && e.to_string().contains("known: paper"), "{e}");
 }
@@ -236,4 +236,47 @@ fn a_fault_naming_a_missing_agent_or_a_bad_rate_names_the_field() {
     assert_eq!(e.field(), Some("faults[0].agent"), "{e}");
     let e = invalid(&mutated("    policy: Adaptive,", "    policy: Adaptive,\n    radio: (burst: Some((good_to_bad: 1.5, bad_to_good: 0.1))),"));
     assert_eq!(e.field(), Some("radio.burst.good_to_bad"), "{e}");
+}
+
+#[test]
+fn a_value_of_the_wrong_kind_names_its_field_and_line_and_says_what_was_expected() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = mutated("agents: 3,", "agents: 3,");
+    let line_of = |needle: &str| src.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    for (from, to, field, needle, message) in [
+        ("agents: 3,", "agents: \"three\",", "swarm.agents", "agents:", "expected a whole number, found `\"three\"`"),
+        ("seed: 2021,", "seed: -5,", "seed", "seed:", "`-5` is out of range"),
+        ("ticks_per_second: 10,", "ticks_per_second: 10.5,", "ticks_per_second", "ticks_per_second:", "expected a whole number, found a fraction"),
+    ] {
+        assert!(src.contains(from), "the static scenario has {from:?}");
+        let path = dir.path().join("s.ron");
+        std::fs::write(&path, src.replace(from, to)).unwrap();
+        let e = load(&path, &common::assets()).expect_err(to);
+        assert_eq!(e.field(), Some(field), "{to}: {e}");
+        assert_eq!(e.line(), Some(line_of(needle)), "{to}: {e}");
+        assert!(e.to_string().contains(message), "{to}: {e}");
+    }
+}
+
+#[test]
+fn validate_recognises_a_sweep_file_and_a_bad_sweep_parameter_points_into_the_sweep_file() {
+    let bin = env!("CARGO_BIN_EXE_ecoswarm");
+    let sweep = common::scenario("scenarios/sweeps/loss_policy.ron");
+    let out = Command::new(bin).arg("validate").arg(&sweep).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("8 runs"));
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(common::scenario("scenarios/paper/dynamic_s1.ron"), dir.path().join("dynamic_s1.ron")).unwrap();
+    let text = std::fs::read_to_string(&sweep).unwrap().replace("../paper/dynamic_s1.ron", "dynamic_s1.ron").replace("[0.0, 0.3]", "[0.0, 1.5]");
+    let bad = dir.path().join("bad_sweep.ron");
+    std::fs::write(&bad, &text).unwrap();
+    let line = text.lines().position(|l| l.contains("1.5")).unwrap() + 1;
+    let out = Command::new(bin).arg("validate").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&format!("bad_sweep.ron:{line}:")) && err.contains("parameters[1]") && err.contains("radio.loss_probability"), "{err}");
+    // A sweep file given to run says what it is.
+    let out = Command::new(bin).arg("run").arg(&sweep).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("this is a sweep file"), "{}", String::from_utf8_lossy(&out.stderr));
 }

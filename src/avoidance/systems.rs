@@ -146,7 +146,7 @@ pub fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
-    crate::for_each!(mut agents, |(id, pose, health, mode, map, follow, mut steering, mut state)| {
+    crate::parallel::for_each!(mut agents, |(id, pose, health, mode, map, follow, mut steering, mut state)| {
         if health.is_lost() {
             *steering = Steering { heading: pose.heading, speed: 0.0 };
             return;

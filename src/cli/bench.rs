@@ -1,7 +1,6 @@
 //! `ecoswarm bench`: the static paper world with many followers, timed stage by stage.
 //! Timing lives here, in the binary, never in the simulation.
 
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use ecoswarm::prelude::*;
@@ -87,8 +86,8 @@ fn stage_name(s: SimSystems) -> &'static str {
 }
 
 /// Builds the world, runs `ticks` ticks stage by stage and reports.
-pub fn run(args: &BenchArgs, scenarios: &Path, assets: &Path) -> Result<BenchReport, String> {
-    let mut loaded = load(&scenarios.join("static.ron"), assets).map_err(|e| e.to_string())?;
+pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
+    let mut loaded = ecoswarm::scenario::load_bundled("paper/static", assets).map_err(|e| e.to_string())?;
     let formation = formation(&args.formation, args.followers)?;
     ecoswarm::experiments::crowd_paper_world(&mut loaded, &args.formation, formation, args.followers, args.ticks)?;
     ecoswarm::experiments::split_into_swarms(&mut loaded, args.swarms)?;

@@ -1,6 +1,8 @@
 //! The radio medium: leaders broadcast pose, velocity and detections (`d_tf`); the medium
 //! delivers each broadcast to the followers of that leader within radio range.
-//! This version is the paper's ideal link: no loss, no latency, range-limited.
+//! Range-limited, with independent loss (Algorithm 4) or Gilbert–Elliott bursts, radio silences,
+//! hop latency and jitter, and an airtime budget per radio (`Channel`, `Airwaves`); all default to
+//! the paper's ideal link.
 
 mod systems;
 

@@ -121,7 +121,8 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
 }
 
 /// Algorithm 1, lines 8–13, per link: each reply of last tick is checked by the agent it went
-/// to — the leader against its fresh scan, a sub-leader against its fresh translation.
+/// to — the leader against its fresh scan, a sub-leader against the world points it relayed for
+/// the same scan (`RelayedRecently`).
 #[allow(clippy::type_complexity)]
 pub fn cross_check_replies(
     clock: Res<SimClock>,
@@ -134,7 +135,7 @@ pub fn cross_check_replies(
     // Each reply is checked on its own (a parallel loop); the few mismatches are written in
     // follower-id order, whatever the threads.
     let mismatches = crate::parallel::Reports::default();
-    crate::for_each_init!(outboxes, crate::formation::SiblingRun::default, |checker, outbox| {
+    crate::parallel::for_each_init!(outboxes, crate::formation::SiblingRun::default, |checker, outbox| {
         if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
             return;
         }

@@ -40,9 +40,13 @@ pub struct PowerParams {
 /// Energy used so far, mWh, by component.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct EnergyMwh {
+    #[serde(serialize_with = "crate::telemetry::round::mwh")]
     pub sensor: f64,
+    #[serde(serialize_with = "crate::telemetry::round::mwh")]
     pub compute: f64,
+    #[serde(serialize_with = "crate::telemetry::round::mwh")]
     pub radio: f64,
+    #[serde(serialize_with = "crate::telemetry::round::mwh")]
     pub total: f64,
 }
 
@@ -73,7 +77,7 @@ impl EnergyLedger {
 /// following), high-conscious.
 pub fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, sensors: Query<&SensorState>) {
     // Each agent writes only its own ledger (integer counts): the same on any number of threads.
-    crate::for_each!(mut agents, |(mode, devices, mut ledger)| {
+    crate::parallel::for_each!(mut agents, |(mode, devices, mut ledger)| {
         let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         ledger.ticks += 1;
         ledger.sensor_on_ticks += u64::from(sensor_on);

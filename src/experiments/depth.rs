@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::run_to_end;
+use super::{Stop, run_unless_stopped};
 use crate::policy::Policy;
 use crate::scenario::{FormationSpec, LoadedScenario};
 
@@ -26,16 +26,27 @@ pub struct DepthRow {
     pub deepest_latency_max_s: f64,
 }
 
+/// The experiment's rows, and whether every depth asked for was flown.
+#[derive(Debug, Clone, Serialize)]
+pub struct DepthReport {
+    /// False if it was stopped: `rows` holds the depths that finished, `not_done` the rest.
+    pub complete: bool,
+    pub not_done: Vec<u32>,
+    pub rows: Vec<DepthRow>,
+}
+
 /// `base` flown as a tree of `branching` and each depth 1 to `max_depth` (the base's heading must
 /// be 0°, east). The leader is moved east when needed so that the tree's last row starts at least
-/// 10 m inside the arena; the mission is otherwise the base's.
-pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, mut progress: impl FnMut(u32)) -> Vec<DepthRow> {
+/// 10 m inside the arena; the mission is otherwise the base's. A `stop` ends it between ticks;
+/// the depth under way is dropped.
+pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, stop: Stop, mut progress: impl FnMut(u32)) -> DepthReport {
     let spacing = match base.scenario.swarm.formation {
         FormationSpec::Tree { spacing_m, .. } => spacing_m,
         _ => 6.0,
     };
-    (1..=max_depth)
-        .map(|depth| {
+    let mut rows = Vec::new();
+    for depth in 1..=max_depth {
+        let row = {
             progress(depth);
             let followers: u32 = (1..=depth).map(|d| branching.pow(d)).sum();
             let mut loaded = base.clone();
@@ -45,8 +56,8 @@ pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, mut pr
             let rearmost = crate::formation::slot_positions(&swarm.formation, followers as usize).iter().map(|p| p.x).fold(0.0, f32::min);
             swarm.start.x = swarm.start.x.max(10.0 - rearmost);
             loaded.scenario.name = format!("{}-depth{depth}", base.scenario.name);
-            let adaptive = run_to_end(&loaded, Policy::Adaptive);
-            let always_on = run_to_end(&loaded, Policy::AlwaysOn);
+            let Some(adaptive) = run_unless_stopped(&loaded, Policy::Adaptive, stop) else { break };
+            let Some(always_on) = run_unless_stopped(&loaded, Policy::AlwaysOn, stop) else { break };
             let deepest = adaptive.latency_by_depth.last();
             DepthRow {
                 depth,
@@ -60,6 +71,9 @@ pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, mut pr
                 deepest_latency_mean_s: deepest.map_or(0.0, |l| l.mean_s),
                 deepest_latency_max_s: deepest.map_or(0.0, |l| l.max_s),
             }
-        })
-        .collect()
+        };
+        rows.push(row);
+    }
+    let not_done: Vec<u32> = (rows.len() as u32 + 1..=max_depth).collect();
+    DepthReport { complete: not_done.is_empty(), not_done, rows }
 }

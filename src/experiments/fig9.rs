@@ -7,9 +7,9 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::{load_paper, run_to_end};
+use super::{Stop, load_paper, run_unless_stopped};
 use crate::policy::Policy;
-use crate::scenario::ScenarioError;
+use crate::scenario::{Assets, ScenarioError};
 
 /// One row of `fig9.csv`.
 #[derive(Debug, Clone, Serialize)]
@@ -29,8 +29,14 @@ pub struct Fig9Row {
 /// Obstacle speed factors the runs sweep.
 pub const SPEED_FACTORS: [f64; 5] = [0.75, 0.9, 1.0, 1.2, 1.5];
 
-/// Model lines for A = 1, 2, 3, 5, the paper's points, and one run per scenario and factor.
-pub fn figure9(scenarios_dir: &Path, assets: &Path, mut progress: impl FnMut(&Fig9Row)) -> Result<Vec<Fig9Row>, ScenarioError> {
+/// Model lines for A = 1, 2, 3, 5, the paper's points, and one run per scenario and factor, from
+/// `scenarios_dir` (bundled when `None`); `Ok(None)` if `stop` ended it.
+pub fn figure9(
+    scenarios_dir: Option<&Path>,
+    assets: &Assets,
+    stop: Stop,
+    mut progress: impl FnMut(&Fig9Row),
+) -> Result<Option<Vec<Fig9Row>>, ScenarioError> {
     let mut rows = Vec::new();
     let sensor_w = 8.0;
     for a in [1u32, 2, 3, 5] {
@@ -57,7 +63,7 @@ pub fn figure9(scenarios_dir: &Path, assets: &Path, mut progress: impl FnMut(&Fi
                     w.t_s /= factor;
                 }
             }
-            let s = run_to_end(&loaded, Policy::Adaptive);
+            let Some(s) = run_unless_stopped(&loaded, Policy::Adaptive, stop) else { return Ok(None) };
             let high: Vec<f64> = s.agents.iter().filter(|a| a.role == "follower" && a.high_conscious_s > 0.0).map(|a| a.high_conscious_s).collect();
             let avg = if high.is_empty() { 0.0 } else { high.iter().sum::<f64>() / high.len() as f64 };
             let row = Fig9Row {
@@ -71,5 +77,5 @@ pub fn figure9(scenarios_dir: &Path, assets: &Path, mut progress: impl FnMut(&Fi
             rows.push(row);
         }
     }
-    Ok(rows)
+    Ok(Some(rows))
 }

@@ -9,21 +9,48 @@ mod reproduce;
 mod stress;
 
 pub use crowd::{crowd_paper_world, split_into_swarms};
-pub use depth::{DepthRow, depth_sweep};
+pub use depth::{DepthReport, DepthRow, depth_sweep};
 pub use fig9::{Fig9Row, SPEED_FACTORS, figure9};
-pub use reproduce::{CaseResult, PaperCase, paper_cases, reproduce, run_case};
+pub use reproduce::{CaseResult, PaperCase, Reproduction, paper_cases, reproduce, reproduce_csv, run_case};
 pub use stress::{FieldInfo, POLICIES, PolicyTotals, StressReport, StressRow, random_field, stress};
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::policy::Policy;
-use crate::scenario::{LoadedScenario, ScenarioError, load};
-use crate::sim::Simulation;
+use crate::scenario::{Assets, LoadedScenario, ScenarioError, load, load_bundled};
+use crate::sim::{RunEnd, Simulation};
 use crate::telemetry::Summary;
 
-/// Loads `scenarios/paper/<file>` from `scenarios_dir`.
-pub fn load_paper(scenarios_dir: &Path, file: &str, assets: &Path) -> Result<LoadedScenario, ScenarioError> {
-    load(&scenarios_dir.join(file), assets)
+/// Loads the paper's `<file>` (`static.ron`, …) from `scenarios_dir`, or the bundled
+/// `scenarios/paper/<file>` when `None`.
+pub fn load_paper(scenarios_dir: Option<&Path>, file: &str, assets: &Assets) -> Result<LoadedScenario, ScenarioError> {
+    match scenarios_dir {
+        Some(dir) => load(&dir.join(file), assets),
+        None => load_bundled(&format!("scenarios/paper/{file}"), assets),
+    }
+}
+
+/// A request to stop an experiment, asked between runs and between ticks (the CLI raises it on
+/// Ctrl-C). What finished is kept; the run under way is dropped.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Stop(Option<&'static AtomicBool>);
+
+impl Stop {
+    /// Nobody stops it.
+    pub fn never() -> Self {
+        Stop(None)
+    }
+
+    /// Stops once `flag` is set.
+    pub fn on(flag: &'static AtomicBool) -> Self {
+        Stop(Some(flag))
+    }
+
+    /// Whether a stop was asked for.
+    pub fn requested(&self) -> bool {
+        self.0.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
 }
 
 /// Runs a loaded scenario to the end under `policy` and summarises it.
@@ -31,4 +58,16 @@ pub fn run_to_end(loaded: &LoadedScenario, policy: Policy) -> Summary {
     let mut sim = Simulation::new(loaded, Some(policy), None);
     sim.run();
     sim.summary()
+}
+
+/// As `run_to_end`, or `None` if `stop` was asked for before the run ended.
+pub fn run_unless_stopped(loaded: &LoadedScenario, policy: Policy, stop: Stop) -> Option<Summary> {
+    if stop.requested() {
+        return None;
+    }
+    let mut sim = Simulation::new(loaded, Some(policy), None);
+    match sim.run_until(|_| stop.requested()) {
+        RunEnd::Interrupted => None,
+        _ => Some(sim.summary()),
+    }
 }

@@ -6,9 +6,9 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::{load_paper, run_to_end};
+use super::{Stop, load_paper, run_unless_stopped};
 use crate::policy::Policy;
-use crate::scenario::ScenarioError;
+use crate::scenario::{Assets, ScenarioError};
 
 /// One case as the paper reports it.
 #[derive(Debug, Clone, Copy)]
@@ -88,11 +88,11 @@ pub struct CaseResult {
     pub paper_sensor_on_s: BTreeMap<String, f64>,
 }
 
-/// Runs one case.
-pub fn run_case(case: &PaperCase, scenarios_dir: &Path, assets: &Path) -> Result<CaseResult, ScenarioError> {
+/// Runs one case from `scenarios_dir` (bundled when `None`); `Ok(None)` if stopped.
+pub fn run_case(case: &PaperCase, scenarios_dir: Option<&Path>, assets: &Assets, stop: Stop) -> Result<Option<CaseResult>, ScenarioError> {
     let loaded = load_paper(scenarios_dir, case.file, assets)?;
-    let s = run_to_end(&loaded, case.policy);
-    Ok(CaseResult {
+    let Some(s) = run_unless_stopped(&loaded, case.policy, stop) else { return Ok(None) };
+    Ok(Some(CaseResult {
         case: case.case,
         scenario: s.scenario.clone(),
         policy: s.policy,
@@ -106,17 +106,66 @@ pub fn run_case(case: &PaperCase, scenarios_dir: &Path, assets: &Path) -> Result
         reached_destination: s.reached_destination,
         sensor_on_s: s.agents.iter().map(|a| (a.id.to_string(), a.sensor_on_s)).collect(),
         paper_sensor_on_s: case.paper_on_s.iter().map(|(id, t)| (id.to_string(), *t)).collect(),
-    })
+    }))
 }
 
-/// Runs all six cases; `progress` is called after each.
-pub fn reproduce(scenarios_dir: &Path, assets: &Path, mut progress: impl FnMut(&CaseResult)) -> Result<Vec<CaseResult>, ScenarioError> {
-    paper_cases()
-        .iter()
-        .map(|c| {
-            let r = run_case(c, scenarios_dir, assets)?;
-            progress(&r);
-            Ok(r)
-        })
-        .collect()
+/// The cases run, and those a stop left undone.
+#[derive(Debug, Clone, Serialize)]
+pub struct Reproduction {
+    pub complete: bool,
+    pub cases: Vec<CaseResult>,
+    pub not_done: Vec<&'static str>,
+}
+
+/// Runs all six cases; `progress` is called after each. A `stop` ends it between ticks.
+pub fn reproduce(
+    scenarios_dir: Option<&Path>,
+    assets: &Assets,
+    stop: Stop,
+    mut progress: impl FnMut(&CaseResult),
+) -> Result<Reproduction, ScenarioError> {
+    let mut cases = Vec::new();
+    let mut not_done = Vec::new();
+    for c in paper_cases() {
+        match run_case(&c, scenarios_dir, assets, stop)? {
+            Some(r) if not_done.is_empty() => {
+                progress(&r);
+                cases.push(r);
+            }
+            _ => not_done.push(c.case),
+        }
+    }
+    Ok(Reproduction { complete: not_done.is_empty(), cases, not_done })
+}
+
+/// `reproduce.csv`: one row per case; sensor-on seconds for agents 1 to 5 (empty where the
+/// case has no such agent or the paper states none).
+pub fn reproduce_csv(cases: &[CaseResult]) -> std::io::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> =
+        ["case", "paper_mwh", "sensor_mwh", "difference_pct", "compute_mwh", "radio_mwh", "total_mwh", "collisions"].map(String::from).to_vec();
+    for a in 1..=5 {
+        header.push(format!("on_s_{a}"));
+        header.push(format!("paper_on_s_{a}"));
+    }
+    w.write_record(&header)?;
+    for c in cases {
+        let mut row = vec![
+            c.case.to_string(),
+            c.paper_mwh.to_string(),
+            format!("{:.3}", c.sensor_mwh),
+            format!("{:.2}", c.difference_pct),
+            format!("{:.3}", c.compute_mwh),
+            format!("{:.3}", c.radio_mwh),
+            format!("{:.3}", c.total_mwh),
+            c.collisions.to_string(),
+        ];
+        for a in 1..=5 {
+            let key = a.to_string();
+            row.push(c.sensor_on_s.get(&key).map_or(String::new(), |v| format!("{v:.1}")));
+            row.push(c.paper_sensor_on_s.get(&key).map_or(String::new(), |v| format!("{v:.1}")));
+        }
+        w.write_record(&row)?;
+    }
+    w.into_inner().map_err(|e| std::io::Error::other(e.to_string()))
 }

@@ -5,7 +5,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use super::run_to_end;
+use super::{Stop, run_unless_stopped};
 use crate::policy::Policy;
 use crate::scenario::{BurstSpec, FaultSpec, LoadedScenario, ObstacleSpec, PoseSpec, ShapeSpec, Waypoint, validate};
 
@@ -55,6 +55,10 @@ pub struct PolicyTotals {
 #[derive(Debug, Clone, Serialize)]
 pub struct StressReport {
     pub seed: u64,
+    /// False if it was stopped: only the fields flown under every policy are in the tables.
+    pub complete: bool,
+    pub fields_planned: u32,
+    pub fields_done: u32,
     pub totals: Vec<PolicyTotals>,
     /// Fields where always-on had no collision and adaptive had some.
     pub adaptive_worse_on: Vec<u32>,
@@ -130,16 +134,18 @@ pub fn random_field(base: &LoadedScenario, seed: u64, run: u32) -> (LoadedScenar
     }
 }
 
-/// `runs` fields from `seed`, each under every policy.
-pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, mut progress: impl FnMut(u32)) -> StressReport {
+/// `runs` fields from `seed`, each under every policy. A `stop` ends it between ticks; a field
+/// not flown under every policy is left out of every table.
+pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, stop: Stop, mut progress: impl FnMut(u32)) -> StressReport {
     let mut rows = Vec::new();
     let mut fields = Vec::new();
-    for run in 0..runs {
+    'fields: for run in 0..runs {
         progress(run);
         let (field, info) = random_field(base, seed, run);
+        let mut flown = Vec::with_capacity(POLICIES.len());
         for policy in POLICIES {
-            let s = run_to_end(&field, policy);
-            rows.push(StressRow {
+            let Some(s) = run_unless_stopped(&field, policy, stop) else { break 'fields };
+            flown.push(StressRow {
                 run: info.run,
                 static_obstacles: info.static_obstacles,
                 moving_obstacles: info.moving_obstacles,
@@ -155,8 +161,10 @@ pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, mut progress: impl Fn
                 reached_destination: s.reached_destination,
             });
         }
+        rows.extend(flown);
         fields.push(field.scenario);
     }
+    let done = fields.len() as u32;
     let totals = POLICIES
         .iter()
         .map(|p| {
@@ -173,6 +181,6 @@ pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, mut progress: impl Fn
         })
         .collect();
     let collided = |run: u32, policy: Policy| rows.iter().any(|r| r.run == run && r.policy == policy.name() && r.collisions > 0);
-    let adaptive_worse_on = (0..runs).filter(|&run| !collided(run, Policy::AlwaysOn) && collided(run, Policy::Adaptive)).collect();
-    StressReport { seed, totals, adaptive_worse_on, rows, fields }
+    let adaptive_worse_on = (0..done).filter(|&run| !collided(run, Policy::AlwaysOn) && collided(run, Policy::Adaptive)).collect();
+    StressReport { seed, complete: done == runs, fields_planned: runs, fields_done: done, totals, adaptive_worse_on, rows, fields }
 }

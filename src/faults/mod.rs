@@ -1,27 +1,19 @@
-//! Faults a scenario injects (`faults: [...]`), applied at the start of each tick (Script stage),
-//! and the swarm's answer to losing its leader: an election.
+//! Faults a scenario injects (`faults: [...]`), applied at the start of each tick (Script stage).
+//! The swarm's answer to losing its leader, the election, is `mode::elect`.
 //!
-//! - `LeaderLoss`: the agent stops where it is, its radio goes silent and its sensor off.
+//! - `AgentLoss`: the agent stops where it is, its radio goes silent and its sensor off.
 //! - `GpsDrift`: a follower's own position estimate drifts from the truth at a constant rate;
 //!   it translates, replies and keeps its slot with the wrong position (the leader ranges the
 //!   true one, which is how the cross-check finds it).
 //! - `SensorFailure`: the sensor cannot be turned on for a while.
 //! - `RadioSilence` lives in [`crate::comms::Channel`].
-//!
-//! Election (beyond the paper): once the followers of a lost leader have timed out (Algorithm 5),
-//! the one with the most battery left becomes the leader, ties to the lowest id. Its former
-//! siblings follow it, their slots moved so that the formation keeps its shape around it.
-
-mod elect;
-
-pub use elect::elect_new_leaders;
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use crate::agent::{AgentId, Devices};
 use crate::mode::SensorSwitched;
-use crate::schedule::{ScriptSystems, SimPlugin, SimSystems};
+use crate::schedule::{ScriptSystems, SimPlugin};
 use crate::sensing::SensorState;
 use crate::time::SimClock;
 
@@ -29,7 +21,7 @@ use crate::time::SimClock;
 #[derive(Resource, Debug, Clone, Default)]
 pub struct FaultPlan {
     /// (agent, at s).
-    pub leader_losses: Vec<(AgentId, f64)>,
+    pub agent_losses: Vec<(AgentId, f64)>,
     /// (agent, from s, drift m/s).
     pub gps_drifts: Vec<(AgentId, f64, Vec2)>,
     /// (agent, from s, to s).
@@ -68,12 +60,12 @@ pub fn apply_faults(
     mut sensors: Query<(&mut SensorState, &mut SensorFault)>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
-    if plan.leader_losses.is_empty() && plan.gps_drifts.is_empty() && plan.sensor_failures.is_empty() {
+    if plan.agent_losses.is_empty() && plan.gps_drifts.is_empty() && plan.sensor_failures.is_empty() {
         return;
     }
     let t = clock.t_s;
     for (id, devices, mut health) in &mut agents {
-        let lost = plan.leader_losses.iter().filter(|(a, _)| a == id).map(|&(_, at)| at).find(|&at| t >= at - 1e-9);
+        let lost = plan.agent_losses.iter().filter(|(a, _)| a == id).map(|&(_, at)| at).find(|&at| t >= at - 1e-9);
         if health.lost_since_s.is_none() && lost.is_some() {
             health.lost_since_s = lost;
         }
@@ -91,13 +83,12 @@ pub fn apply_faults(
     }
 }
 
-/// Faults in Script, the election in Adapt.
+/// Faults, in Script.
 pub struct FaultsPlugin;
 
 impl SimPlugin for FaultsPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<FaultPlan>();
         stages.add_script(ScriptSystems::Faults, apply_faults);
-        stages.add(SimSystems::Adapt, elect_new_leaders.after(crate::mode::update_leader_links).before(crate::mode::apply_sensing_policy));
     }
 }

@@ -70,7 +70,7 @@ pub struct MapMemory {
 
 impl From<&AvoidanceSpec> for MapMemory {
     fn from(a: &AvoidanceSpec) -> Self {
-        Self { memory_s: f64::from(a.memory_s), moving_memory_s: 10.0, shadow_depth_m: a.shadow_depth_m }
+        Self { memory_s: f64::from(a.memory_s), moving_memory_s: f64::from(a.moving_memory_s), shadow_depth_m: a.shadow_depth_m }
     }
 }
 
@@ -200,7 +200,7 @@ pub fn translate_detections(
 ) {
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
-    crate::for_each_init!(mut followers, || (BeliefMemo::default(), SiblingRun::default()), |(memo, turn), follower| {
+    crate::parallel::for_each_init!(mut followers, || (BeliefMemo::default(), SiblingRun::default()), |(memo, turn), follower| {
         let (slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays) = follower;
         let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
         let Some(b) = heard else {

@@ -21,7 +21,7 @@ pub fn integrate_poses(
     // Each agent writes only its own pose; of several non-finite poses the lowest id is named,
     // whatever the number of threads.
     let failed = crate::parallel::Reports::default();
-    crate::for_each!(mut agents, |(id, steering, mut pose, mut velocity)| {
+    crate::parallel::for_each!(mut agents, |(id, steering, mut pose, mut velocity)| {
         let error = wrap_angle(steering.heading - pose.heading);
         let heading = wrap_angle(pose.heading + error.clamp(-max_turn, max_turn));
         let remaining = wrap_angle(steering.heading - heading);

@@ -1,9 +1,11 @@
 //! Adaptive consciousness (Algorithms 2 and 5): each follower's mode and sensor state under
 //! the run's policy, and the leader-timeout fail-safe.
 
+mod elect;
 mod systems;
 pub mod threat;
 
+pub use elect::elect_new_leaders;
 pub use systems::{AdaptState, ModeParams, ModePlugin, apply_sensing_policy, update_leader_links};
 
 use bevy_ecs::prelude::*;

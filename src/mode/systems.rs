@@ -10,7 +10,7 @@ use crate::cross_check::Dynamic;
 use crate::faults::SensorFault;
 use crate::frames::{ObstacleMotion, TranslatedDetections};
 use crate::policy::Policy;
-use crate::schedule::{SimPlugin, SimSystems};
+use crate::schedule::{AdaptSystems, SimPlugin};
 use crate::sensing::{Coverage, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::time::SimClock;
 
@@ -218,6 +218,8 @@ impl SimPlugin for ModePlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         bevy_ecs::message::MessageRegistry::register_message::<ModeChanged>(world);
         bevy_ecs::message::MessageRegistry::register_message::<SensorSwitched>(world);
-        stages.add(SimSystems::Adapt, (update_leader_links, apply_sensing_policy).chain());
+        stages.add_adapt(AdaptSystems::Links, update_leader_links);
+        stages.add_adapt(AdaptSystems::Election, super::elect::elect_new_leaders);
+        stages.add_adapt(AdaptSystems::Policy, apply_sensing_policy);
     }
 }

@@ -1,16 +1,22 @@
 //! Scenario files: the RON schema, loading (with ron's line and column on syntax errors),
 //! semantic validation (with the field path and its line), and hardware profiles.
 
+mod bundled;
 mod error;
 mod hardware;
 mod locate;
 mod schema;
+mod syntax;
 mod validate;
 
+pub use bundled::{
+    Assets, HARDWARE as BUNDLED_HARDWARE, SCENARIOS as BUNDLED_SCENARIOS, scenario as bundled_scenario, scenario_names as bundled_scenario_names,
+};
 pub use error::{FieldProblem, ScenarioError};
 pub use hardware::{BatteryProfile, ComputeProfile, HardwareProfile, LidarProfile, RadioProfile};
 pub use locate::locate;
 pub use schema::*;
+pub use syntax::first_identifier;
 pub use validate::validate;
 
 use std::path::{Path, PathBuf};
@@ -27,17 +33,39 @@ fn ron_options() -> ron::Options {
     ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
 }
 
-fn parse<T: serde::de::DeserializeOwned>(file: &Path, src: &str) -> Result<T, ScenarioError> {
-    ron_options().from_str::<T>(src).map_err(|e| ScenarioError::Syntax {
-        file: file.to_path_buf(),
-        line: e.span.start.line,
-        col: e.span.start.col,
-        message: e.code.to_string(),
-    })
-}
-
-fn read(file: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(file).map_err(|source| ScenarioError::Io { file: file.to_path_buf(), source })
+/// Deserialises RON text; an error names the field it was in (`swarm.agents`) and its line and
+/// column, as validation errors do.
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(file: &Path, src: &str, options: &ron::Options) -> Result<T, ScenarioError> {
+    let syntax = |e: ron::error::SpannedError, path: String| {
+        let (line, col) = (e.span.start.line, e.span.start.col);
+        let path = if path == "." || path == "?" { String::new() } else { path };
+        // Between two fields serde's path is the enclosing struct's: add the field just written,
+        // when what stands there continues its value (`10.5` where a whole number was read);
+        // stray punctuation stays a plain syntax error.
+        let field = if syntax::between_fields(&e.code) && syntax::continues_value(src, line, col) {
+            match syntax::field_before(src, line, col) {
+                Some(last) if path.is_empty() => last,
+                Some(last) if path != last && !path.ends_with(&format!(".{last}")) => format!("{path}.{last}"),
+                _ => path,
+            }
+        } else {
+            path
+        };
+        let message = syntax::explain(&e.code, src, line, col);
+        if field.is_empty() {
+            ScenarioError::Syntax { file: file.to_path_buf(), line, col, message }
+        } else {
+            ScenarioError::Invalid { file: file.to_path_buf(), line, col, field, message }
+        }
+    };
+    let mut de = ron::Deserializer::from_str_with_options(src, options).map_err(|e| syntax(e, String::new()))?;
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let field = e.path().to_string();
+        let spanned = de.span_error(e.into_inner());
+        syntax(spanned, field)
+    })?;
+    de.end().map_err(|e| syntax(de.span_error(e), String::new()))?;
+    Ok(value)
 }
 
 fn invalid(file: &Path, src: &str, p: FieldProblem) -> ScenarioError {
@@ -45,45 +73,75 @@ fn invalid(file: &Path, src: &str, p: FieldProblem) -> ScenarioError {
     ScenarioError::Invalid { file: file.to_path_buf(), line, col, field: p.field, message: p.message }
 }
 
-/// Parses and validates scenario text; `file` names it in errors.
+/// Parses and validates scenario text; `file` names it in errors. A sweep file is refused with
+/// a message that says so (`ecoswarm validate` checks sweep files itself).
 pub fn parse_scenario(file: &Path, src: &str) -> Result<Scenario, ScenarioError> {
-    let scenario: Scenario = parse(file, src)?;
+    if syntax::first_identifier(src) == Some("Sweep") {
+        return Err(ScenarioError::Syntax {
+            file: file.to_path_buf(),
+            line: 1,
+            col: 1,
+            message: "this is a sweep file, not a scenario (run it with `ecoswarm sweep`)".into(),
+        });
+    }
+    let scenario: Scenario = parse(file, src, &ron_options())?;
     validate(&scenario).map_err(|p| invalid(file, src, p))?;
     Ok(scenario)
 }
 
-/// Where hardware profiles live by default: the crate's own `assets/hardware`.
-pub fn default_assets_dir() -> PathBuf {
-    std::env::var_os("ECOSWARM_ASSETS").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"))
-}
-
-/// Reads a scenario file and the hardware profile it names from `assets/hardware/`.
-pub fn load(path: &Path, assets: &Path) -> Result<LoadedScenario, ScenarioError> {
-    let src = read(path)?;
-    let scenario = parse_scenario(path, &src)?;
-    let profile_path = assets.join("hardware").join(format!("{}.ron", scenario.hardware));
-    let valid_name = scenario.hardware.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') && !scenario.hardware.is_empty();
-    if !valid_name || !profile_path.is_file() {
-        let known = known_profiles(assets);
-        return Err(invalid(
-            path,
-            &src,
-            FieldProblem::new("hardware", format!("unknown hardware profile {:?} (known: {})", scenario.hardware, known.join(", "))),
-        ));
+/// A scenario file's text and the path its errors name: the file on disk, or, when there is no
+/// such file, the bundled scenario the path names (`scenarios/paper/static.ron`, `paper/static`).
+pub fn read_scenario_text(path: &Path) -> Result<(PathBuf, String), ScenarioError> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((path.to_path_buf(), text)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => match bundled::scenario(path) {
+            Some((name, text)) => Ok((PathBuf::from(name), text.to_string())),
+            None => Err(ScenarioError::Io {
+                file: path.to_path_buf(),
+                source: std::io::Error::new(e.kind(), format!("{e} (nor is it a bundled scenario: {})", bundled::scenario_names().join(", "))),
+            }),
+        },
+        Err(source) => Err(ScenarioError::Io { file: path.to_path_buf(), source }),
     }
-    let profile_src = read(&profile_path)?;
-    let hardware: HardwareProfile = parse(&profile_path, &profile_src)?;
-    validate::validate_hardware(&hardware).map_err(|p| invalid(&profile_path, &profile_src, p))?;
-    Ok(LoadedScenario { path: path.to_path_buf(), scenario, hardware })
 }
 
-fn known_profiles(assets: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(assets.join("hardware"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| e.file_name().to_str().and_then(|n| n.strip_suffix(".ron")).map(str::to_string))
-        .collect();
-    names.sort();
-    names
+/// Reads a scenario file (from disk, or bundled: `read_scenario_text`) and the hardware profile
+/// it names from `assets`.
+pub fn load(path: &Path, assets: &Assets) -> Result<LoadedScenario, ScenarioError> {
+    let (path, src) = read_scenario_text(path)?;
+    load_text(path, &src, assets)
+}
+
+/// Loads a bundled scenario by name (`paper/static`, `scenarios/paper/static.ron`), never a
+/// file on disk.
+pub fn load_bundled(name: &str, assets: &Assets) -> Result<LoadedScenario, ScenarioError> {
+    let (path, src) = bundled::scenario(Path::new(name)).ok_or_else(|| ScenarioError::Io {
+        file: PathBuf::from(name),
+        source: std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("no such bundled scenario (bundled: {})", bundled::scenario_names().join(", ")),
+        ),
+    })?;
+    load_text(PathBuf::from(path), src, assets)
+}
+
+fn load_text(path: PathBuf, src: &str, assets: &Assets) -> Result<LoadedScenario, ScenarioError> {
+    let src = src.to_string();
+    let scenario = parse_scenario(&path, &src)?;
+    let Some(profile) = assets.hardware(&scenario.hardware) else {
+        let known = assets.known_profiles();
+        let known = if known.is_empty() { "none".to_string() } else { known.join(", ") };
+        return Err(invalid(
+            &path,
+            &src,
+            FieldProblem::new(
+                "hardware",
+                format!("unknown hardware profile {:?} (known: {known}; looked in {})", scenario.hardware, assets.describe()),
+            ),
+        ));
+    };
+    let (profile_path, profile_src) = profile.map_err(|source| ScenarioError::Io { file: path.clone(), source })?;
+    let hardware: HardwareProfile = parse(&profile_path, &profile_src, &ron::Options::default())?;
+    validate::validate_hardware(&hardware).map_err(|p| invalid(&profile_path, &profile_src, p))?;
+    Ok(LoadedScenario { path, scenario, hardware })
 }

@@ -336,8 +336,10 @@ pub enum FaultSpec {
 pub struct AvoidanceSpec {
     /// A path is blocked if it comes within safe_dist/2 of an obstacle within this distance, m.
     pub horizon_m: f32,
-    /// Mapped obstacles not seen again for this long are forgotten, s.
+    /// Mapped static obstacles not seen again for this long are forgotten, s.
     pub memory_s: f32,
+    /// Mapped moving obstacles (tracks) not seen again for this long are forgotten, s.
+    pub moving_memory_s: f32,
     /// An agent is back in its slot (deviation over) within this distance, m.
     pub rejoin_tolerance_m: f32,
     /// An obstacle is assumed to reach this far behind the edges seen of it, m: the unseen
@@ -347,7 +349,7 @@ pub struct AvoidanceSpec {
 
 impl Default for AvoidanceSpec {
     fn default() -> Self {
-        Self { horizon_m: 30.0, memory_s: 60.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 25.0 }
+        Self { horizon_m: 30.0, memory_s: 60.0, moving_memory_s: 10.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 25.0 }
     }
 }
 

@@ -157,6 +157,7 @@ fn validate_sensing(s: &Scenario) -> Check {
     }
     positive("avoidance.horizon_m", s.avoidance.horizon_m.into())?;
     positive("avoidance.memory_s", s.avoidance.memory_s.into())?;
+    positive("avoidance.moving_memory_s", s.avoidance.moving_memory_s.into())?;
     positive("avoidance.rejoin_tolerance_m", s.avoidance.rejoin_tolerance_m.into())?;
     non_negative("avoidance.shadow_depth_m", s.avoidance.shadow_depth_m.into())?;
     positive("mode.timeout_s", s.mode.timeout_s.into())?;

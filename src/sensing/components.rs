@@ -64,7 +64,7 @@ pub struct Detection {
     pub moving: bool,
 }
 
-/// Detections of the latest scan. Written by `scan_obstacles` and `track_detections` (Sense); fresh when
+/// Detections of the latest scan. Written by `scan_obstacles` (Sense, which tracks them); fresh when
 /// `tick` equals the clock's tick, empty and stale while the sensor is off.
 #[derive(Component, Debug, Clone, Default)]
 pub struct Detections {

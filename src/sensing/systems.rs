@@ -9,7 +9,7 @@ use crate::agent::{MountedOn, Pose, Role};
 use crate::geometry::unit;
 use crate::obstacles::ObstacleIndex;
 use crate::rng::{Purpose, stream_at};
-use crate::schedule::{SimPlugin, SimSystems};
+use crate::schedule::{AdaptSystems, SimPlugin, SimSystems};
 use crate::time::SimClock;
 
 /// A sensor holds its memory (`Detections`, `Tracks`, `WatchTracks`) from the first time it is
@@ -106,6 +106,6 @@ impl SimPlugin for SensingPlugin {
         world.init_resource::<Coverage>();
         stages.add(SimSystems::Sense, scan_obstacles);
         // Last in Adapt, after every system that switches sensors on.
-        stages.add(SimSystems::Adapt, fit_sensor_memory.after(crate::mode::apply_sensing_policy));
+        stages.add_adapt(AdaptSystems::Memory, fit_sensor_memory);
     }
 }

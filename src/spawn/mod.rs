@@ -112,7 +112,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     let mut plan = FaultPlan::default();
     for f in &s.faults {
         match *f {
-            FaultSpec::AgentLoss { agent, at_s } => plan.leader_losses.push((AgentId(agent), at_s)),
+            FaultSpec::AgentLoss { agent, at_s } => plan.agent_losses.push((AgentId(agent), at_s)),
             FaultSpec::GpsDrift { agent, from_s, drift_x_m_s, drift_y_m_s } => {
                 plan.gps_drifts.push((AgentId(agent), from_s, Vec2::new(drift_x_m_s, drift_y_m_s)))
             }

@@ -8,9 +8,11 @@
 //! grid (the last parameter varying fastest) or of the sample; a run's number, its values and
 //! its results do not depend on how many runs, shards or threads there are.
 
+mod folder;
 mod spec;
 
-pub use spec::{Parameter, SampleMode, SweepSpec, SweepValue, load_sweep};
+pub use folder::{MergeReport, SweepManifest, merge};
+pub use spec::{LoadedSweep, Parameter, SampleMode, SweepSpec, SweepValue, load_sweep, load_sweep_with_base};
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -19,7 +21,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::experiments::run_to_end;
+use crate::experiments::{Stop, run_unless_stopped};
 use crate::policy::Policy;
 use crate::scenario::{LoadedScenario, Scenario, validate};
 
@@ -114,11 +116,11 @@ pub struct ResultRow {
     pub min_clearance_m: Option<f32>,
 }
 
-/// Flies one planned run.
-pub fn run_one(base: &LoadedScenario, run: &RunPlan) -> Result<ResultRow, String> {
+/// Flies one planned run; `Ok(None)` if `stop` ended it first.
+pub fn run_one(base: &LoadedScenario, run: &RunPlan, stop: Stop) -> Result<Option<ResultRow>, String> {
     let (loaded, policy) = apply(base, run)?;
-    let s = run_to_end(&loaded, policy);
-    Ok(ResultRow {
+    let Some(s) = run_unless_stopped(&loaded, policy, stop) else { return Ok(None) };
+    Ok(Some(ResultRow {
         run: run.run,
         parameters: run.values.iter().map(|(p, v)| format!("{p}={v}")).collect::<Vec<_>>().join(";"),
         policy: policy.name().into(),
@@ -129,7 +131,7 @@ pub fn run_one(base: &LoadedScenario, run: &RunPlan) -> Result<ResultRow, String
         total_mwh: s.energy_mwh.total,
         reached_destination: s.reached_destination,
         min_clearance_m: s.min_clearance_m,
-    })
+    }))
 }
 
 /// The rows of a `results.csv`, by run (empty if there is none yet).
@@ -152,18 +154,41 @@ pub fn write_results(dir: &Path, rows: &BTreeMap<usize, ResultRow>) -> Result<()
     crate::telemetry::write_files(dir, &[("results.csv", &bytes)]).map_err(|e| format!("{}: {e}", dir.display()))
 }
 
+/// How far a sweep got.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepProgress {
+    /// Runs flown this time.
+    pub flown: usize,
+    /// Runs found done in `results.csv` and skipped.
+    pub already_done: usize,
+    /// Runs not done because a stop was asked for (0 when the sweep finished).
+    pub not_done: usize,
+}
+
 /// Runs every planned run not yet in `dir/results.csv` on `jobs` threads, adding each row as
-/// it finishes (the file is rewritten atomically, in run order, after every run). Calls
-/// `progress(done, todo)`; returns how many runs it flew.
-pub fn run_sweep(base: &LoadedScenario, runs: &[RunPlan], dir: &Path, jobs: usize, mut progress: impl FnMut(usize, usize)) -> Result<usize, String> {
+/// it finishes (the file is rewritten atomically, in run order, after every run). The folder's
+/// `sweep.json` (`manifest`) is written first, or checked on a resume. Calls
+/// `progress(done, todo)`. A `stop` ends it between ticks: the runs under way are dropped and
+/// the folder stays resumable.
+pub fn run_sweep(
+    base: &LoadedScenario,
+    manifest: &SweepManifest,
+    runs: &[RunPlan],
+    dir: &Path,
+    jobs: usize,
+    stop: Stop,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<SweepProgress, String> {
+    manifest.claim(dir)?;
     let mut rows = read_results(&dir.join("results.csv"))?;
     let todo: Vec<&RunPlan> = runs.iter().filter(|r| !rows.contains_key(&r.run)).collect();
     for r in &todo {
         apply(base, r)?;
     }
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let (tx, rx) = std::sync::mpsc::channel::<Result<ResultRow, String>>();
+    let (tx, rx) = std::sync::mpsc::channel::<Result<Option<ResultRow>, String>>();
     let mut first_error = None;
+    let mut flown = 0;
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1).min(todo.len().max(1)) {
             let tx = tx.clone();
@@ -172,49 +197,34 @@ pub fn run_sweep(base: &LoadedScenario, runs: &[RunPlan], dir: &Path, jobs: usiz
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(run) = todo.get(k) else { break };
-                    if tx.send(run_one(base, run)).is_err() {
+                    if stop.requested() || tx.send(run_one(base, run, stop)).is_err() {
                         break;
                     }
                 }
             });
         }
         drop(tx);
-        for (done, result) in rx.into_iter().enumerate() {
+        for result in rx {
             match result {
-                Ok(row) => {
+                Ok(Some(row)) => {
                     rows.insert(row.run, row);
+                    flown += 1;
                     if let Err(e) = write_results(dir, &rows) {
                         first_error.get_or_insert(e);
                     }
                 }
+                Ok(None) => {}
                 Err(e) => {
                     first_error.get_or_insert(e);
                 }
             }
-            progress(done + 1, todo.len());
+            progress(flown, todo.len());
         }
     });
     if rows.is_empty() {
         write_results(dir, &rows)?;
     }
-    first_error.map_or(Ok(todo.len()), Err)
-}
-
-/// Combines the `results.csv` of several folders (shards) into `out/results.csv`.
-pub fn merge(out: &Path, inputs: &[&Path]) -> Result<usize, String> {
-    let mut all = BTreeMap::new();
-    for dir in inputs {
-        for (run, row) in read_results(&dir.join("results.csv"))? {
-            if let Some(existing) = all.get(&run)
-                && existing != &row
-            {
-                return Err(format!("run {run} differs between shards ({})", dir.display()));
-            }
-            all.insert(run, row);
-        }
-    }
-    write_results(out, &all)?;
-    Ok(all.len())
+    first_error.map_or(Ok(SweepProgress { flown, already_done: runs.len() - todo.len(), not_done: todo.len() - flown }), Err)
 }
 
 /// A random draw in `[lo, hi)`.

@@ -104,17 +104,52 @@ impl Parameter {
     }
 }
 
+/// A sweep file read and checked, with its base scenario loaded.
+#[derive(Debug, Clone)]
+pub struct LoadedSweep {
+    /// The path errors name (a bundled sweep's repository path).
+    pub path: PathBuf,
+    pub text: String,
+    pub spec: SweepSpec,
+    pub base: crate::scenario::LoadedScenario,
+}
+
+impl LoadedSweep {
+    /// A problem with parameter `k` of a planned run, pointed at where the sweep file names it.
+    pub fn parameter_error(&self, k: Option<usize>, message: String) -> ScenarioError {
+        let field = k.map_or("parameters".to_string(), |k| format!("parameters[{k}]"));
+        let (line, col) = crate::scenario::locate(&self.text, &field).unwrap_or((1, 1));
+        ScenarioError::Invalid { file: self.path.clone(), line, col, field, message }
+    }
+}
+
+/// Reads and checks a sweep file (from disk, or bundled), then its base scenario (relative to
+/// the sweep file) and every planned run's scenario: errors name the file, line and column.
+pub fn load_sweep_with_base(path: &Path, assets: &crate::scenario::Assets) -> Result<LoadedSweep, ScenarioError> {
+    let (path, text) = crate::scenario::read_scenario_text(path)?;
+    let spec = parse_sweep(&path, &text)?;
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
+    let base = crate::scenario::load(&base_path, assets)?;
+    let loaded = LoadedSweep { path, text, spec, base };
+    for run in super::plan(&loaded.spec) {
+        if let Err(e) = super::apply(&loaded.base, &run) {
+            let k = loaded.spec.parameters.iter().position(|p| e.contains(&p.path));
+            return Err(loaded.parameter_error(k, e));
+        }
+    }
+    Ok(loaded)
+}
+
 /// Reads and checks a sweep file; errors name the file, line and column or the field.
 pub fn load_sweep(path: &Path) -> Result<SweepSpec, ScenarioError> {
-    let src = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
-    let spec: SweepSpec = ron::Options::default().from_str(&src).map_err(|e| ScenarioError::Syntax {
-        file: path.to_path_buf(),
-        line: e.span.start.line,
-        col: e.span.start.col,
-        message: e.code.to_string(),
-    })?;
+    let (path, text) = crate::scenario::read_scenario_text(path)?;
+    parse_sweep(&path, &text)
+}
+
+fn parse_sweep(path: &Path, src: &str) -> Result<SweepSpec, ScenarioError> {
+    let spec: SweepSpec = crate::scenario::parse(path, src, &ron::Options::default())?;
     let invalid = |field: String, message: String| {
-        let (line, col) = crate::scenario::locate(&src, &field).unwrap_or((1, 1));
+        let (line, col) = crate::scenario::locate(src, &field).unwrap_or((1, 1));
         ScenarioError::Invalid { file: path.to_path_buf(), line, col, field, message }
     };
     if spec.parameters.is_empty() {

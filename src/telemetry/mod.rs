@@ -2,9 +2,10 @@
 //! them atomically. Telemetry only reads the simulation.
 
 mod record;
+pub mod round;
 mod summary;
 mod write;
 
 pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin, record_events, record_rows};
-pub use summary::{AgentSummary, DepthLatency, RunInfo, Summary, SwarmSummary, summarize};
-pub use write::{RowSpool, RunOutputs, csv_bytes, events_jsonl, summary_json, write_files, write_outputs};
+pub use summary::{AGENTS_LISTED_MAX, AgentSummary, AgentSummaryRow, DepthLatency, RunInfo, Summary, SwarmSummary, summarize};
+pub use write::{RowSpool, RunOutputs, csv_bytes, end_of_run_files, events_jsonl, summary_json, write_files, write_outputs};

@@ -26,14 +26,18 @@ pub struct RunInfo {
 pub struct AgentSummary {
     pub id: u32,
     pub role: &'static str,
+    #[serde(serialize_with = "super::round::seconds")]
     pub sensor_on_s: f64,
+    #[serde(serialize_with = "super::round::seconds")]
     pub high_conscious_s: f64,
     /// Made at least one avoidance manoeuvre.
     pub deviated: bool,
     /// Largest distance from its slot (or course, for the leader) during avoidance, m.
+    #[serde(serialize_with = "super::round::metres")]
     pub max_deviation_m: f32,
     pub avoidance_episodes: u32,
     pub energy_mwh: EnergyMwh,
+    #[serde(serialize_with = "super::round::pct")]
     pub battery_left_pct: f64,
     pub messages_sent: u64,
     pub messages_heard: u64,
@@ -42,6 +46,7 @@ pub struct AgentSummary {
     /// Messages not sent for want of airtime (`radio.max_airtime_fraction`).
     pub messages_dropped: u64,
     /// Time the radio spent transmitting, s.
+    #[serde(serialize_with = "super::round::seconds")]
     pub radio_tx_s: f64,
 }
 
@@ -51,7 +56,9 @@ pub struct DepthLatency {
     /// Hops from the root leader.
     pub depth: u32,
     /// Age of the root leader's scan when translated, averaged over every fresh translation, s.
+    #[serde(serialize_with = "super::round::seconds")]
     pub mean_s: f64,
+    #[serde(serialize_with = "super::round::seconds")]
     pub max_s: f64,
 }
 
@@ -66,22 +73,28 @@ pub struct Summary {
     /// Why it stopped early ("interrupted", or the numerical failure), null when complete.
     pub stopped: Option<String>,
     pub ticks: u64,
+    #[serde(serialize_with = "super::round::seconds")]
     pub dt_s: f64,
+    #[serde(serialize_with = "super::round::seconds")]
     pub duration_s: f64,
     pub collisions: u64,
     /// Near misses begun: within safe_distance/2 of an obstacle surface, not touching.
     pub near_misses: u64,
     /// Follower-seconds within safe_distance of an obstacle surface with the sensor off, s.
+    #[serde(serialize_with = "super::round::seconds")]
     pub danger_sensor_off_s: f64,
     /// Closest approach of any agent centre to an obstacle surface, m (null: never within 50 m).
+    #[serde(serialize_with = "super::round::metres_or_null")]
     pub min_clearance_m: Option<f32>,
     /// Closest approach between two agent centres, m (null: never within 50 m).
+    #[serde(serialize_with = "super::round::metres_or_null")]
     pub min_separation_m: Option<f32>,
     /// The first swarm's leader at the end (agent 1, or the one elected after it was lost).
     pub final_leader: u32,
     /// Every swarm's leader ended within its arrival radius of its final destination.
     pub reached_destination: bool,
     /// The first swarm's leader's distance from its final destination, m.
+    #[serde(serialize_with = "super::round::metres")]
     pub leader_distance_to_destination_m: f32,
     /// All agents together.
     pub energy_mwh: EnergyMwh,
@@ -89,7 +102,85 @@ pub struct Summary {
     pub latency_by_depth: Vec<DepthLatency>,
     /// Each swarm, in swarm order (one unless the scenario has `more_swarms`).
     pub swarms: Vec<SwarmSummary>,
+    /// Set when there are more agents than `AGENTS_LISTED_MAX`: the per-agent figures are then
+    /// only in this file (`agents_summary.csv`), so `summary.json` stays small.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agents_file: Option<&'static str>,
+    /// Every agent's figures, in id order (left out of `summary.json` beyond
+    /// `AGENTS_LISTED_MAX` agents; always in `agents_summary.csv`).
+    #[serde(skip_serializing_if = "too_many_to_list")]
     pub agents: Vec<AgentSummary>,
+}
+
+/// Most agents `summary.json` lists one by one (about 0.6 MB of JSON); beyond, they are in
+/// `agents_summary.csv` only.
+pub const AGENTS_LISTED_MAX: usize = 1000;
+
+fn too_many_to_list(agents: &[AgentSummary]) -> bool {
+    agents.len() > AGENTS_LISTED_MAX
+}
+
+/// One `agents_summary.csv` row: an `AgentSummary` with its energy spread into columns.
+#[derive(Debug, Clone, Serialize)]
+pub struct AgentSummaryRow {
+    pub id: u32,
+    pub swarm: u32,
+    pub role: &'static str,
+    #[serde(serialize_with = "super::round::seconds")]
+    pub sensor_on_s: f64,
+    #[serde(serialize_with = "super::round::seconds")]
+    pub high_conscious_s: f64,
+    pub deviated: bool,
+    #[serde(serialize_with = "super::round::metres")]
+    pub max_deviation_m: f32,
+    pub avoidance_episodes: u32,
+    #[serde(serialize_with = "super::round::mwh")]
+    pub sensor_mwh: f64,
+    #[serde(serialize_with = "super::round::mwh")]
+    pub compute_mwh: f64,
+    #[serde(serialize_with = "super::round::mwh")]
+    pub radio_mwh: f64,
+    #[serde(serialize_with = "super::round::mwh")]
+    pub total_mwh: f64,
+    #[serde(serialize_with = "super::round::pct")]
+    pub battery_left_pct: f64,
+    pub messages_sent: u64,
+    pub messages_heard: u64,
+    pub messages_lost: u64,
+    pub messages_dropped: u64,
+    #[serde(serialize_with = "super::round::seconds")]
+    pub radio_tx_s: f64,
+}
+
+impl Summary {
+    /// The swarm (from 1) agent `id` belongs to.
+    pub fn swarm_of(&self, id: u32) -> u32 {
+        self.swarms.iter().rev().find(|w| id >= w.first_agent).map_or(1, |w| w.swarm)
+    }
+
+    /// `agents_summary.csv`'s rows, in id order.
+    pub fn agent_rows(&self) -> impl Iterator<Item = AgentSummaryRow> + '_ {
+        self.agents.iter().map(|a| AgentSummaryRow {
+            id: a.id,
+            swarm: self.swarm_of(a.id),
+            role: a.role,
+            sensor_on_s: a.sensor_on_s,
+            high_conscious_s: a.high_conscious_s,
+            deviated: a.deviated,
+            max_deviation_m: a.max_deviation_m,
+            avoidance_episodes: a.avoidance_episodes,
+            sensor_mwh: a.energy_mwh.sensor,
+            compute_mwh: a.energy_mwh.compute,
+            radio_mwh: a.energy_mwh.radio,
+            total_mwh: a.energy_mwh.total,
+            battery_left_pct: a.battery_left_pct,
+            messages_sent: a.messages_sent,
+            messages_heard: a.messages_heard,
+            messages_lost: a.messages_lost,
+            messages_dropped: a.messages_dropped,
+            radio_tx_s: a.radio_tx_s,
+        })
+    }
 }
 
 /// One swarm's figures.
@@ -105,10 +196,12 @@ pub struct SwarmSummary {
     /// That leader ended within its arrival radius of the swarm's final destination.
     pub reached_destination: bool,
     /// That leader's distance from the swarm's final destination, m (null: no leader left).
+    #[serde(serialize_with = "super::round::metres_or_null")]
     pub leader_distance_to_destination_m: Option<f32>,
     /// Its agents together.
     pub energy_mwh: EnergyMwh,
     /// Seconds its sensors were on, all its agents together, s.
+    #[serde(serialize_with = "super::round::seconds")]
     pub sensor_on_s: f64,
     /// Contacts begun by its agents, with obstacles or agents (one with another swarm counts
     /// in both).
@@ -228,6 +321,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         energy_mwh: energy,
         latency_by_depth: depth_latencies(&latency.merged()),
         swarms,
+        agents_file: (agents.len() > AGENTS_LISTED_MAX).then_some("agents_summary.csv"),
         agents,
     }
 }

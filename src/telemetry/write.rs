@@ -5,19 +5,27 @@ use std::path::Path;
 
 use super::{Recorder, Summary};
 
-/// A run's three output files, serialised in memory.
+/// A run's output files, serialised in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOutputs {
     pub summary_json: Vec<u8>,
     pub agents_csv: Vec<u8>,
     pub events_jsonl: Vec<u8>,
+    pub agents_summary_csv: Vec<u8>,
 }
 
 impl RunOutputs {
     /// Serialises the summary and everything recorded.
     pub fn new(summary: &Summary, recorder: &Recorder) -> Result<Self, std::io::Error> {
-        Ok(Self { summary_json: summary_json(summary)?, agents_csv: csv_bytes(&recorder.rows)?, events_jsonl: events_jsonl(&recorder.events)? })
+        let [(_, events_jsonl), (_, agents_summary_csv), (_, summary_json)] = end_of_run_files(summary, &recorder.events)?;
+        Ok(Self { summary_json, agents_csv: csv_bytes(&recorder.rows)?, events_jsonl, agents_summary_csv })
     }
+}
+
+/// The files a run writes at its end (all but the streamed `agents.csv`), in writing order:
+/// `events.jsonl`, `agents_summary.csv`, and `summary.json` last.
+pub fn end_of_run_files(summary: &Summary, events: &[super::EventRow]) -> std::io::Result<[(&'static str, Vec<u8>); 3]> {
+    Ok([("events.jsonl", events_jsonl(events)?), ("agents_summary.csv", csv_bytes(summary.agent_rows())?), ("summary.json", summary_json(summary)?)])
 }
 
 /// `summary.json`'s bytes.
@@ -46,10 +54,18 @@ pub fn csv_bytes<T: serde::Serialize>(rows: impl IntoIterator<Item = T>) -> std:
     csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))
 }
 
-/// Writes `summary.json`, `agents.csv` and `events.jsonl` into `dir` (created if needed),
-/// the summary last.
+/// Writes `agents.csv`, `events.jsonl`, `agents_summary.csv` and `summary.json` into `dir`
+/// (created if needed), the summary last.
 pub fn write_outputs(dir: &Path, outputs: &RunOutputs) -> std::io::Result<()> {
-    write_files(dir, &[("agents.csv", &outputs.agents_csv), ("events.jsonl", &outputs.events_jsonl), ("summary.json", &outputs.summary_json)])
+    write_files(
+        dir,
+        &[
+            ("agents.csv", &outputs.agents_csv),
+            ("events.jsonl", &outputs.events_jsonl),
+            ("agents_summary.csv", &outputs.agents_summary_csv),
+            ("summary.json", &outputs.summary_json),
+        ],
+    )
 }
 
 /// Writes each (name, bytes) into `dir` (created if needed), in order. Each file is written

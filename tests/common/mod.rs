@@ -9,12 +9,17 @@ pub fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The repository's own `assets/` folder (not the bundled copy: a test of the files on disk).
+pub fn assets() -> Assets {
+    Assets::Dir(repo().join("assets"))
+}
+
 pub fn scenario(rel: &str) -> PathBuf {
     repo().join(rel)
 }
 
 pub fn load_static() -> LoadedScenario {
-    load(&scenario("scenarios/paper/static.ron"), &repo().join("assets")).expect("static scenario loads")
+    load(&scenario("scenarios/paper/static.ron"), &assets()).expect("static scenario loads")
 }
 
 /// Runs a loaded scenario to the end and returns the simulation.
@@ -30,7 +35,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 pub fn load_paper(file: &str) -> LoadedScenario {
-    load(&scenario(&format!("scenarios/paper/{file}")), &repo().join("assets")).expect("paper scenario loads")
+    load(&scenario(&format!("scenarios/paper/{file}")), &assets()).expect("paper scenario loads")
 }
 
 /// (t_s, agent, on) of every sensor switch in an events.jsonl.
@@ -55,5 +60,5 @@ pub fn mode_changes(events_jsonl: &[u8]) -> Vec<(f64, u32, String)> {
 
 /// Loads a scenario by its path from the repository root.
 pub fn load_path(rel: &str) -> LoadedScenario {
-    load(&scenario(rel), &repo().join("assets")).expect("scenario loads")
+    load(&scenario(rel), &assets()).expect("scenario loads")
 }

@@ -1,15 +1,18 @@
-//! The election that replaces a lost leader.
+//! The election that replaces a lost leader (beyond the paper): once the followers of a lost
+//! agent have timed out (Algorithm 5), the one with the most battery left takes its place, ties to
+//! the lowest id; its former siblings follow it, their slots moved so that the formation keeps
+//! its shape around it. Runs in `AdaptSystems::Election`.
 
 use bevy_ecs::prelude::*;
 
-use super::Health;
+use super::{LeaderLink, Mode, ModeChanged, SensorSwitched};
 use crate::agent::{AgentId, Devices, Role};
 use crate::comms::{RadioLedger, RelayedRecently};
 use crate::cross_check::ReplyOutbox;
 use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
+use crate::faults::Health;
 use crate::formation::{Broadcaster, FormationSlot};
 use crate::frames::{LeaderEstimate, Reference};
-use crate::mode::{LeaderLink, Mode, ModeChanged, SensorSwitched};
 use crate::sensing::SensorState;
 use crate::time::SimClock;
 

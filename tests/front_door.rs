@@ -34,13 +34,12 @@ fn sweep_into(out: &Path, extra: &[&str]) -> Output {
 }
 
 /// Waits until `ready()` or `limit`, then sends SIGINT to the child and returns its exit.
-fn interrupt_when(mut child: std::process::Child, limit: Duration, ready: impl Fn() -> bool) -> Output {
+fn interrupt_when(child: std::process::Child, limit: Duration, ready: impl Fn() -> bool) -> Output {
     let start = Instant::now();
     while !ready() && start.elapsed() < limit {
         std::thread::sleep(Duration::from_millis(50));
     }
     assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
-    let _ = &mut child;
     child.wait_with_output().unwrap()
 }
 

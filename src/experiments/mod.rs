@@ -55,9 +55,7 @@ impl Stop {
 
 /// Runs a loaded scenario to the end under `policy` and summarises it.
 pub fn run_to_end(loaded: &LoadedScenario, policy: Policy) -> Summary {
-    let mut sim = Simulation::new(loaded, Some(policy), None);
-    sim.run();
-    sim.summary()
+    run_unless_stopped(loaded, policy, Stop::never()).expect("a run nobody stops ends")
 }
 
 /// As `run_to_end`, or `None` if `stop` was asked for before the run ended.

@@ -112,18 +112,6 @@ impl Assets {
     }
 }
 
-impl From<&Path> for Assets {
-    fn from(dir: &Path) -> Self {
-        Assets::Dir(dir.to_path_buf())
-    }
-}
-
-impl From<PathBuf> for Assets {
-    fn from(dir: PathBuf) -> Self {
-        Assets::Dir(dir)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,9 +9,7 @@ mod schema;
 mod syntax;
 mod validate;
 
-pub use bundled::{
-    Assets, HARDWARE as BUNDLED_HARDWARE, SCENARIOS as BUNDLED_SCENARIOS, scenario as bundled_scenario, scenario_names as bundled_scenario_names,
-};
+pub use bundled::{Assets, SCENARIOS as BUNDLED_SCENARIOS};
 pub use error::{FieldProblem, ScenarioError};
 pub use hardware::{BatteryProfile, ComputeProfile, HardwareProfile, LidarProfile, RadioProfile};
 pub use locate::locate;

@@ -62,6 +62,15 @@ fn a_failed_sensor_never_turns_on() {
 }
 
 #[test]
+fn a_leaders_sensor_comes_back_when_its_failure_ends() {
+    let mut loaded = common::load_static();
+    loaded.scenario.faults.push(FaultSpec::SensorFailure { agent: 1, from_s: 100.0, to_s: 150.0 });
+    let summary = common::run(&loaded, Some(Policy::Adaptive)).summary();
+    // 450 s less the 50 s of failure, to the tick.
+    assert!((summary.agents[0].sensor_on_s - 400.0).abs() <= 0.1 + 1e-9, "{:?}", summary.agents[0]);
+}
+
+#[test]
 fn burst_loss_in_s1_loses_messages_in_bursts_and_nobody_collides() {
     // Bad for 10 ticks on average (bad_to_good 0.1), entered every 100 ticks on average: about
     // 9% of the time bad, every message lost while bad.

@@ -5,7 +5,7 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{LeaderLink, Mode, ModeChanged, SensorSwitched};
+use super::{LeaderLink, Mode, ModeChanged};
 use crate::agent::{AgentId, Devices, Role};
 use crate::comms::{RadioLedger, RelayedRecently};
 use crate::cross_check::ReplyOutbox;
@@ -13,7 +13,6 @@ use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
 use crate::faults::Health;
 use crate::formation::{Broadcaster, FormationSlot};
 use crate::frames::{LeaderEstimate, Reference};
-use crate::sensing::SensorState;
 use crate::time::SimClock;
 
 type Agent<'a> = (
@@ -31,8 +30,8 @@ type Agent<'a> = (
 
 /// For each lost agent that others follow: once every one of its followers that is not lost
 /// itself has timed out (Algorithm 5), the one with the most battery left (mWh; ties to the
-/// lowest id) takes its place. A successor to the root leader becomes `Role::Leader` with its
-/// sensor on and flies to the destination; a successor to a sub-leader takes its slot under its
+/// lowest id) takes its place. A successor to the root leader becomes `Role::Leader` (the policy
+/// then switches its sensor on, as every leader's) and flies to the destination; a successor to a sub-leader takes its slot under its
 /// leader. The others follow the successor, their slot offsets moved by its old offset, so the
 /// formation keeps its shape.
 #[allow(clippy::too_many_arguments)]
@@ -41,9 +40,7 @@ pub fn elect_new_leaders(
     clock: Res<SimClock>,
     mut agents: Query<Agent>,
     radios: Query<&RadioLedger>,
-    mut sensors: Query<&mut SensorState>,
     mut mode_changes: MessageWriter<ModeChanged>,
-    mut switches: MessageWriter<SensorSwitched>,
 ) {
     let mut vacancies: Vec<(AgentId, Entity, Option<FormationSlot>)> =
         agents.iter().filter(|a| a.2.is_lost() && !a.2.succeeded).map(|a| (*a.1, a.0, a.3.copied())).collect();
@@ -75,20 +72,15 @@ pub fn elect_new_leaders(
                 slot.offset -= moved_by;
             }
         }
-        let Ok((_, _, _, slot, _, devices, _, _, mut role, mut mode)) = agents.get_mut(successor) else { continue };
-        let sensor_entity = devices.sensor;
+        let Ok((_, _, _, slot, _, _, _, _, mut role, mut mode)) = agents.get_mut(successor) else { continue };
         match vacant_slot {
             None => {
                 *role = Role::Leader;
                 mode_changes.write(ModeChanged { agent: successor_id, from: *mode, to: Mode::Leader });
                 *mode = Mode::Leader;
+                // Its sensor is switched on by `apply_sensing_policy`, next in Adapt, as every
+                // leader's is.
                 commands.entity(successor).remove::<(FormationSlot, LeaderLink, LeaderEstimate, Reference, ReplyOutbox)>().insert(Broadcaster);
-                if let Ok(mut sensor) = sensors.get_mut(sensor_entity)
-                    && !sensor.on
-                {
-                    sensor.on = true;
-                    switches.write(SensorSwitched { agent: successor_id, on: true });
-                }
             }
             Some(inherited) => {
                 if let Some(mut slot) = slot {

@@ -1,6 +1,7 @@
 //! Adaptive consciousness (Algorithms 2 and 5): each follower's mode and sensor state under
 //! the run's policy, and the leader-timeout fail-safe.
 
+pub mod decide;
 mod elect;
 mod systems;
 pub mod threat;

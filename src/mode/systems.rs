@@ -2,8 +2,8 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{LeaderLink, Mode, ModeChanged, SensorSwitched, threat};
-use crate::agent::{AgentId, Devices, Pose, SwarmParams, Velocity};
+use super::{LeaderLink, Mode, ModeChanged, SensorSwitched, decide, threat};
+use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::AvoidSettings;
 use crate::comms::Inbox;
 use crate::cross_check::Dynamic;
@@ -24,6 +24,18 @@ pub struct ModeParams {
     pub release_s: f64,
     /// Sense while the path ahead crosses space no leader has seen free.
     pub sense_unseen_path: bool,
+}
+
+impl ModeParams {
+    /// The scenario's `mode` section under `policy`.
+    pub fn new(s: &crate::scenario::Scenario, policy: Policy) -> Self {
+        ModeParams {
+            policy,
+            timeout_s: f64::from(s.mode.timeout_s),
+            release_s: f64::from(s.mode.release_s),
+            sense_unseen_path: s.mode.sense_unseen_path,
+        }
+    }
 }
 
 /// Since when a high-conscious follower's own sensor has seen nothing moving in range.
@@ -101,6 +113,9 @@ fn reports_busy(motion: &ObstacleMotion, pose: &Pose, velocity: glam::Vec2, rang
 ///
 /// Under every policy a dead leader link makes the follower its own leader with its sensor on
 /// (Algorithm 5, lines 8–11), and a link that comes back returns it to following (lines 3–6).
+/// Leaders keep their sensor on while it works. The decision itself is `decide::decide`; this
+/// system and `apply_faults` (which switches a failed sensor off before Sense) are the only
+/// writers of `SensorState`.
 #[allow(clippy::type_complexity)]
 pub fn apply_sensing_policy(
     clock: Res<SimClock>,
@@ -120,10 +135,24 @@ pub fn apply_sensing_policy(
         &mut AdaptState,
         &mut Mode,
     )>,
+    leaders: Query<(&AgentId, &Role, &Devices), Without<LeaderLink>>,
     mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
+    // A leader senses whenever its sensor can (a lost leader's cannot): the root from spawn, an
+    // elected successor from the tick it takes over, any leader again once a failure ends.
+    for (id, role, devices) in &leaders {
+        if *role != Role::Leader {
+            continue;
+        }
+        if let Ok((mut sensor, fault, ..)) = sensors.get_mut(devices.sensor)
+            && sensor.on == fault.failed
+        {
+            sensor.on = !fault.failed;
+            switches.write(SensorSwitched { agent: *id, on: sensor.on });
+        }
+    }
     for (id, pose, velocity, link, devices, translated, motion, mut dynamic, mut adapt, mut mode) in &mut followers {
         let Ok((mut sensor, fault, ranging, tracks, watch)) = sensors.get_mut(devices.sensor) else { continue };
         let range = ranging.range_m;
@@ -144,66 +173,41 @@ pub fn apply_sensing_policy(
                     .and_then(|v| threat::threat(pose.position, velocity.0, m.predicted(clock.t_s), v, m.radius, swarm.safe_distance))
                     .is_some_and(|t| t.d_imp_m < range)
             });
-        let next = if !link.alive {
-            Mode::SelfLeader
-        } else {
-            match params.policy {
-                Policy::AlwaysOn => Mode::HighConscious,
-                Policy::LeaderTriggered => {
-                    if translated.count == 0 {
-                        Mode::LowConscious
-                    } else {
-                        Mode::HighConscious
-                    }
-                }
-                Policy::Adaptive => match *mode {
-                    Mode::HighConscious if sensor.on => {
-                        if threatened
-                            || mismatched
-                            || unseen_ahead
-                            || tracks.is_some_and(|t| own_sensor_busy(t, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
-                            || watch.is_some_and(|w| own_sensor_busy(&w.0, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
-                            || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
-                        {
-                            adapt.quiet_since_s = None;
-                            Mode::HighConscious
-                        } else {
-                            let since = *adapt.quiet_since_s.get_or_insert(clock.t_s);
-                            if clock.t_s - since >= params.release_s - 1e-9 {
-                                dynamic.on = false;
-                                Mode::LowConscious
-                            } else {
-                                Mode::HighConscious
-                            }
-                        }
-                    }
-                    _ if unseen_ahead => {
-                        adapt.quiet_since_s = None;
-                        Mode::HighConscious
-                    }
-                    _ if dynamic.on => {
-                        if threatened || mismatched {
-                            adapt.quiet_since_s = None;
-                            Mode::HighConscious
-                        } else {
-                            // Algorithm 6, line 12, while following: nothing the leader reports
-                            // is moving, and nothing moving is in range.
-                            let moving_in_range = motion.tracks.iter().any(|m| m.moving && m.position.distance(pose.position) <= range);
-                            if !translated.any_moving && !moving_in_range {
-                                dynamic.on = false;
-                            }
-                            Mode::LowConscious
-                        }
-                    }
-                    _ => Mode::LowConscious,
-                },
-            }
+        let situation = decide::Situation {
+            policy: params.policy,
+            mode: *mode,
+            sensor_on: sensor.on,
+            link_alive: link.alive,
+            sensor_failed: fault.failed,
+            translated_count: translated.count,
+            any_reported_moving: translated.any_moving,
+            dynamic: dynamic.on,
+            threatened,
+            mismatched,
+            unseen_ahead,
+            // Only a follower in a dynamic environment asks (Algorithm 6, line 12).
+            moving_in_range: dynamic.on && motion.tracks.iter().any(|m| m.moving && m.position.distance(pose.position) <= range),
+            quiet_since_s: adapt.quiet_since_s,
+            t_s: clock.t_s,
+            release_s: params.release_s,
         };
+        let decision = decide::decide(&situation, || {
+            tracks.is_some_and(|t| own_sensor_busy(t, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
+                || watch.is_some_and(|w| own_sensor_busy(&w.0, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
+                || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
+        });
+        if adapt.quiet_since_s != decision.quiet_since_s {
+            adapt.quiet_since_s = decision.quiet_since_s;
+        }
+        if dynamic.on != decision.dynamic {
+            dynamic.on = decision.dynamic;
+        }
+        let next = decision.mode;
         if *mode != next {
             mode_changes.write(ModeChanged { agent: *id, from: *mode, to: next });
             *mode = next;
         }
-        let sensor_on = next != Mode::LowConscious && !fault.failed;
+        let sensor_on = decision.sensor_on;
         if sensor.on != sensor_on {
             sensor.on = sensor_on;
             switches.write(SensorSwitched { agent: *id, on: sensor_on });

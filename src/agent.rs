@@ -102,3 +102,19 @@ pub struct SwarmParams {
     /// Arrival radius of the leader at the destination, m.
     pub arrival_radius: f32,
 }
+
+impl From<&crate::scenario::Scenario> for SwarmParams {
+    /// The scenario's `swarm` airframe and formation gains (`max_speed` defaults to 1.5 × cruise).
+    fn from(s: &crate::scenario::Scenario) -> Self {
+        SwarmParams {
+            cruise_speed: s.swarm.cruise_speed_m_s,
+            max_speed: s.swarm.max_speed_m_s.unwrap_or(1.5 * s.swarm.cruise_speed_m_s),
+            max_turn_rate: s.swarm.max_turn_rate_deg_s.to_radians(),
+            safe_distance: s.swarm.safe_distance_m,
+            body_radius: s.swarm.body_radius_m,
+            min_separation: s.swarm.min_separation_m,
+            slot_gain: s.swarm.slot_gain_per_s,
+            arrival_radius: s.swarm.arrival_radius_m,
+        }
+    }
+}

@@ -294,3 +294,47 @@ impl Airwaves {
         inbox.this_tick.map(|(age, i)| &self.sent_ago(age)[i as usize])
     }
 }
+
+impl RadioParams {
+    /// The hardware profile's radio, with the scenario's range if it sets one.
+    pub fn new(s: &crate::scenario::Scenario, hw: &crate::scenario::HardwareProfile) -> Self {
+        RadioParams {
+            range_m: s.radio.range_m.unwrap_or(hw.radio.range_m),
+            tx_w: hw.radio.tx_w,
+            rx_w: hw.radio.rx_w,
+            data_rate_bps: hw.radio.data_rate_bps,
+            frame_payload_bytes: hw.radio.frame_payload_bytes,
+            frame_overhead_bytes: hw.radio.frame_overhead_bytes,
+        }
+    }
+}
+
+impl Channel {
+    /// The scenario's `radio` channel (loss, bursts, jitter, airtime) and its radio silences,
+    /// counting a lost agent as silent from its loss on.
+    pub fn new(s: &crate::scenario::Scenario, seed: u64) -> Self {
+        use crate::scenario::FaultSpec;
+        let tps = s.ticks_per_second as f32;
+        Channel {
+            seed,
+            loss_probability: f64::from(s.radio.loss_probability),
+            burst: s.radio.burst.map(|b| GilbertElliott {
+                good_to_bad: b.good_to_bad.into(),
+                bad_to_good: b.bad_to_good.into(),
+                loss_good: b.loss_good.into(),
+                loss_bad: b.loss_bad.into(),
+            }),
+            jitter_ticks: (s.radio.hop_jitter_s * tps).round() as u32,
+            airtime_budget_s: f64::from(s.radio.max_airtime_fraction) / f64::from(s.ticks_per_second),
+            silences: s
+                .faults
+                .iter()
+                .filter_map(|f| match *f {
+                    FaultSpec::RadioSilence { agent, from_s, to_s } => Some((AgentId(agent), from_s, to_s)),
+                    FaultSpec::AgentLoss { agent, at_s } => Some((AgentId(agent), at_s, f64::INFINITY)),
+                    _ => None,
+                })
+                .collect(),
+        }
+    }
+}

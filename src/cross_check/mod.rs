@@ -141,3 +141,14 @@ pub struct DynamicDeclared {
     pub agent: AgentId,
     pub reason: DynamicReason,
 }
+
+impl CrossCheckParams {
+    /// The scenario's thresholds; the cross-check runs only under the adaptive policy.
+    pub fn new(s: &crate::scenario::Scenario, policy: crate::policy::Policy) -> Self {
+        CrossCheckParams {
+            enabled: policy == crate::policy::Policy::Adaptive,
+            threshold_c_m: s.cross_check.threshold_c_m,
+            threshold_a_rad: s.cross_check.threshold_a_deg.to_radians(),
+        }
+    }
+}

@@ -92,3 +92,22 @@ impl SimPlugin for FaultsPlugin {
         stages.add_script(ScriptSystems::Faults, apply_faults);
     }
 }
+
+impl From<&crate::scenario::Scenario> for FaultPlan {
+    /// The scenario's agent faults by kind (radio silences belong to `comms::Channel`).
+    fn from(s: &crate::scenario::Scenario) -> Self {
+        use crate::scenario::FaultSpec;
+        let mut plan = FaultPlan::default();
+        for f in &s.faults {
+            match *f {
+                FaultSpec::AgentLoss { agent, at_s } => plan.agent_losses.push((AgentId(agent), at_s)),
+                FaultSpec::GpsDrift { agent, from_s, drift_x_m_s, drift_y_m_s } => {
+                    plan.gps_drifts.push((AgentId(agent), from_s, Vec2::new(drift_x_m_s, drift_y_m_s)))
+                }
+                FaultSpec::SensorFailure { agent, from_s, to_s } => plan.sensor_failures.push((AgentId(agent), from_s, to_s)),
+                FaultSpec::RadioSilence { .. } => {}
+            }
+        }
+        plan
+    }
+}

@@ -73,3 +73,20 @@ impl SimPlugin for ScriptPlugin {
         stages.add_script(ScriptSystems::Timeline, update_destination);
     }
 }
+
+impl From<&crate::scenario::Scenario> for Destinations {
+    /// Every swarm's destination schedule, starting at its first waypoint.
+    fn from(s: &crate::scenario::Scenario) -> Self {
+        Destinations {
+            swarms: s.swarm_ranges(),
+            by_swarm: s
+                .swarms()
+                .iter()
+                .map(|l| Destination {
+                    current: Vec2::new(l.destination[0].x, l.destination[0].y),
+                    schedule: l.destination.iter().map(|w| (w.t_s, Vec2::new(w.x, w.y))).collect(),
+                })
+                .collect(),
+        }
+    }
+}

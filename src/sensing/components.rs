@@ -71,3 +71,18 @@ pub struct Detections {
     pub tick: Option<u64>,
     pub list: Vec<Detection>,
 }
+
+impl RangingParams {
+    /// The scenario's `sensor` section over the hardware profile's LiDAR.
+    pub fn new(s: &crate::scenario::Scenario, hw: &crate::scenario::HardwareProfile) -> Self {
+        RangingParams {
+            range_m: s.sensor.range_m.unwrap_or(hw.lidar.range_m),
+            resolution_rad: s.sensor.resolution_deg.to_radians(),
+            fov_half_rad: s.sensor.fov_half_deg.to_radians(),
+            watch_half_rad: s.sensor.watch_half_deg.max(s.sensor.fov_half_deg).to_radians(),
+            noise_sigma_m: s.sensor.noise_sigma_m.unwrap_or(hw.lidar.range_noise_sigma_m),
+            cluster_gap_m: s.sensor.cluster_gap_m,
+            power_w: hw.lidar.power_w,
+        }
+    }
+}

@@ -7,7 +7,7 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Airwaves, Channel, GilbertElliott, Inbox, Radio, RadioLedger, RadioParams, RelayedRecently};
+use crate::comms::{Airwaves, Channel, Inbox, Radio, RadioLedger, RadioParams, RelayedRecently};
 use crate::cross_check::{CrossCheckParams, Dynamic, ReplyOutbox};
 use crate::energy::{EnergyLedger, PowerParams, PowerProfile};
 use crate::faults::{FaultPlan, Health, SensorFault};
@@ -18,9 +18,8 @@ use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
 use crate::mode::{AdaptState, LeaderLink, Mode, ModeParams};
 use crate::obstacles::{Appears, ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
 use crate::policy::Policy;
-use crate::scenario::FaultSpec;
 use crate::scenario::LoadedScenario;
-use crate::script::{Destination, Destinations};
+use crate::script::Destinations;
 use crate::sensing::{Detections, RangingParams, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
@@ -34,45 +33,12 @@ pub fn total_ticks(loaded: &LoadedScenario) -> u64 {
 pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed: u64) {
     let s = &loaded.scenario;
     let hw = &loaded.hardware;
-    let swarm = SwarmParams {
-        cruise_speed: s.swarm.cruise_speed_m_s,
-        max_speed: s.swarm.max_speed_m_s.unwrap_or(1.5 * s.swarm.cruise_speed_m_s),
-        max_turn_rate: s.swarm.max_turn_rate_deg_s.to_radians(),
-        safe_distance: s.swarm.safe_distance_m,
-        body_radius: s.swarm.body_radius_m,
-        min_separation: s.swarm.min_separation_m,
-        slot_gain: s.swarm.slot_gain_per_s,
-        arrival_radius: s.swarm.arrival_radius_m,
-    };
-    let sensor = RangingParams {
-        range_m: s.sensor.range_m.unwrap_or(hw.lidar.range_m),
-        resolution_rad: s.sensor.resolution_deg.to_radians(),
-        fov_half_rad: s.sensor.fov_half_deg.to_radians(),
-        watch_half_rad: s.sensor.watch_half_deg.max(s.sensor.fov_half_deg).to_radians(),
-        noise_sigma_m: s.sensor.noise_sigma_m.unwrap_or(hw.lidar.range_noise_sigma_m),
-        cluster_gap_m: s.sensor.cluster_gap_m,
-        power_w: hw.lidar.power_w,
-    };
-    let radio = RadioParams {
-        range_m: s.radio.range_m.unwrap_or(hw.radio.range_m),
-        tx_w: hw.radio.tx_w,
-        rx_w: hw.radio.rx_w,
-        data_rate_bps: hw.radio.data_rate_bps,
-        frame_payload_bytes: hw.radio.frame_payload_bytes,
-        frame_overhead_bytes: hw.radio.frame_overhead_bytes,
-    };
+    let swarm = SwarmParams::from(s);
+    let sensor = RangingParams::new(s, hw);
+    let radio = RadioParams::new(s, hw);
     let swarms = s.swarms();
     let ranges = s.swarm_ranges();
-    let destinations = Destinations {
-        swarms: ranges.clone(),
-        by_swarm: swarms
-            .iter()
-            .map(|l| Destination {
-                current: Vec2::new(l.destination[0].x, l.destination[0].y),
-                schedule: l.destination.iter().map(|w| (w.t_s, Vec2::new(w.x, w.y))).collect(),
-            })
-            .collect(),
-    };
+    let destinations = Destinations::from(s);
     world.insert_resource(SimClock::new(s.ticks_per_second, total_ticks(loaded)));
     world.insert_resource(swarm);
     // Seen-free cells are kept only for the rule that reads them.
@@ -82,45 +48,10 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         crate::sensing::Coverage::default()
     });
     world.insert_resource(crate::sensing::RunSeed(seed));
-    world.insert_resource(CrossCheckParams {
-        enabled: policy == Policy::Adaptive,
-        threshold_c_m: s.cross_check.threshold_c_m,
-        threshold_a_rad: s.cross_check.threshold_a_deg.to_radians(),
-    });
+    world.insert_resource(CrossCheckParams::new(s, policy));
     let tps = s.ticks_per_second as f32;
-    world.insert_resource(Channel {
-        seed,
-        loss_probability: f64::from(s.radio.loss_probability),
-        burst: s.radio.burst.map(|b| GilbertElliott {
-            good_to_bad: b.good_to_bad.into(),
-            bad_to_good: b.bad_to_good.into(),
-            loss_good: b.loss_good.into(),
-            loss_bad: b.loss_bad.into(),
-        }),
-        jitter_ticks: (s.radio.hop_jitter_s * tps).round() as u32,
-        airtime_budget_s: f64::from(s.radio.max_airtime_fraction) / f64::from(s.ticks_per_second),
-        silences: s
-            .faults
-            .iter()
-            .filter_map(|f| match *f {
-                FaultSpec::RadioSilence { agent, from_s, to_s } => Some((AgentId(agent), from_s, to_s)),
-                FaultSpec::AgentLoss { agent, at_s } => Some((AgentId(agent), at_s, f64::INFINITY)),
-                _ => None,
-            })
-            .collect(),
-    });
-    let mut plan = FaultPlan::default();
-    for f in &s.faults {
-        match *f {
-            FaultSpec::AgentLoss { agent, at_s } => plan.agent_losses.push((AgentId(agent), at_s)),
-            FaultSpec::GpsDrift { agent, from_s, drift_x_m_s, drift_y_m_s } => {
-                plan.gps_drifts.push((AgentId(agent), from_s, Vec2::new(drift_x_m_s, drift_y_m_s)))
-            }
-            FaultSpec::SensorFailure { agent, from_s, to_s } => plan.sensor_failures.push((AgentId(agent), from_s, to_s)),
-            FaultSpec::RadioSilence { .. } => {}
-        }
-    }
-    world.insert_resource(plan);
+    world.insert_resource(Channel::new(s, seed));
+    world.insert_resource(FaultPlan::from(s));
     world.insert_resource(crate::avoidance::SeparationPush { swarms: ranges.clone(), ..Default::default() });
     world.insert_resource(crate::metrics::LatencyLedger { swarms: ranges.clone(), ..Default::default() });
     world.insert_resource(destinations);
@@ -128,12 +59,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m });
     world.insert_resource(MapMemory::from(&s.avoidance));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
-    world.insert_resource(ModeParams {
-        policy,
-        timeout_s: f64::from(s.mode.timeout_s),
-        release_s: f64::from(s.mode.release_s),
-        sense_unseen_path: s.mode.sense_unseen_path,
-    });
+    world.insert_resource(ModeParams::new(s, policy));
     world.insert_resource(RunInfo { scenario: s.name.clone(), seed, policy, arrival_radius_m: s.swarm.arrival_radius_m });
     world.insert_resource(Recorder { every_ticks: s.output.record_every_ticks, ..Default::default() });
 

@@ -5,7 +5,7 @@ mod common;
 use bevy_ecs::prelude::*;
 use ecoswarm::agent::{AgentId, Devices, Pose};
 use ecoswarm::cross_check::ReplyOutbox;
-use ecoswarm::frames::{AgentFrame, TranslatedDetections, edge_to_world};
+use ecoswarm::frames::{AgentFrame, TranslatedDetections};
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::{FormationSpec, Waypoint};
 use ecoswarm::sensing::Detections;
@@ -50,7 +50,7 @@ fn relayed_coordinates_at_depth_3_equal_the_leaders_own() {
             assert_eq!(t.track, d.track);
             for (theirs, ours) in [(t.right, d.right), (t.left, d.left), (t.nearest, d.nearest)] {
                 let relayed = AgentFrame::new(reply.position, reply.heading).world(theirs);
-                let direct = edge_to_world(leader_pose.position, leader_pose.heading, ours);
+                let direct = ours.to_world(leader_pose.position, leader_pose.heading);
                 assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
             }
         }
@@ -116,7 +116,7 @@ fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leader
         assert_eq!(reply.origin_s(), Some(translated.origin_s), "agent {id}: the reply carries this tick's translation");
         for (t, d) in reply.items().zip(&scan.list) {
             let relayed = AgentFrame::new(reply.position, reply.heading).world(t.left);
-            let direct = edge_to_world(leader_pose.position, leader_pose.heading, d.left);
+            let direct = d.left.to_world(leader_pose.position, leader_pose.heading);
             assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
         }
     }

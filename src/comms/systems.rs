@@ -8,7 +8,7 @@ use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Radio, RadioLedger, Relay
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
-use crate::frames::{LeaderEstimate, TranslatedDetections, edge_to_world};
+use crate::frames::{LeaderEstimate, TranslatedDetections};
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::Detections;
 use crate::time::SimClock;
@@ -87,7 +87,7 @@ pub fn broadcast_leader_state(
 fn own_scan(scan: Option<&Detections>, pose: &Pose, t_s: f64) -> ScanReport {
     let detections = scan.map(|d| d.list.clone()).unwrap_or_default();
     ScanReport {
-        world: detections.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(pose.position, pose.heading, e))).collect(),
+        world: detections.iter().map(|d| [d.right, d.nearest, d.left].map(|e| e.to_world(pose.position, pose.heading))).collect(),
         detections,
         seen_from: pose.position,
         origin_s: t_s,

@@ -260,7 +260,7 @@ impl SimPlugin for CrossCheckPlugin {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frames::{edge_to_world, translate_detection};
+    use crate::frames::translate_detection;
     use crate::sensing::{Detection, Edge, TrackerParams};
     use glam::Vec2;
 
@@ -287,7 +287,7 @@ mod tests {
     /// The leader's scan as a report: its world points seen from the origin.
     fn report_of(scan: &Detections) -> ScanReport {
         ScanReport {
-            world: scan.list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| edge_to_world(Vec2::ZERO, 0.0, e))).collect(),
+            world: scan.list.iter().map(|d| [d.right, d.nearest, d.left].map(|e| e.to_world(Vec2::ZERO, 0.0))).collect(),
             detections: scan.list.clone(),
             ..Default::default()
         }

@@ -15,4 +15,4 @@ pub use systems::{
     FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, forget_stale_obstacles, map_own_detections, shadowed_points,
     translate_detections,
 };
-pub use translate::{AgentFrame, TranslatedDetection, edge_to_world, polar, translate_detection, translate_edge, world_to_edge};
+pub use translate::{AgentFrame, TranslatedDetection, polar, translate_detection, translate_edge, world_to_edge};

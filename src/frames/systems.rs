@@ -5,7 +5,7 @@ use std::sync::Arc;
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{ObstacleMap, ObstacleMotion, TrackKey, edge_to_world};
+use super::{ObstacleMap, ObstacleMotion, TrackKey};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox, ScanReport};
 use crate::formation::{FormationSlot, SiblingRun};
@@ -245,7 +245,7 @@ pub fn map_own_detections(
         }
         for d in &detections.list {
             let velocity = d.moving.then(|| tracks.list.iter().find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
-            let points = [d.right, d.nearest, d.left].map(|e| edge_to_world(pose.position, pose.heading, e));
+            let points = [d.right, d.nearest, d.left].map(|e| e.to_world(pose.position, pose.heading));
             memory.map_detection(&mut map, pose.position, points, clock.t_s, TrackKey::Own(d.track), velocity);
         }
     }

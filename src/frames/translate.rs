@@ -4,13 +4,7 @@
 
 use glam::Vec2;
 
-use crate::geometry::unit;
 use crate::sensing::{Detection, Edge};
-
-/// An edge seen from `origin` at `heading`, in world coordinates, m.
-pub fn edge_to_world(origin: Vec2, heading: f32, edge: Edge) -> Vec2 {
-    origin + unit(heading + edge.bearing_rad) * edge.range_m
-}
 
 /// An agent's frame, its rotation worked out once for every point it takes in.
 #[derive(Debug, Clone, Copy)]
@@ -74,7 +68,7 @@ pub fn world_to_edge(origin: Vec2, heading: f32, point: Vec2) -> Edge {
 
 /// The leader's edge as the follower computes it (paper `D_1L`, `φ_F1L`, …).
 pub fn translate_edge(leader: Vec2, leader_heading: f32, edge: Edge, follower: Vec2, follower_heading: f32) -> Edge {
-    world_to_edge(follower, follower_heading, edge_to_world(leader, leader_heading, edge))
+    world_to_edge(follower, follower_heading, edge.to_world(leader, leader_heading))
 }
 
 /// A detection in a follower's frame: the paper's `d_ff` for one obstacle. Each edge is the
@@ -96,7 +90,7 @@ pub struct TranslatedDetection {
 
 /// Translates all three edges of a leader-frame detection into the follower's frame.
 pub fn translate_detection(leader: Vec2, leader_heading: f32, d: &Detection, follower: Vec2, follower_heading: f32) -> TranslatedDetection {
-    let world = [d.right, d.nearest, d.left].map(|e| edge_to_world(leader, leader_heading, e));
+    let world = [d.right, d.nearest, d.left].map(|e| e.to_world(leader, leader_heading));
     AgentFrame::new(follower, follower_heading).translate(d, &world)
 }
 
@@ -123,6 +117,6 @@ mod tests {
         let f = translate_edge(Vec2::ZERO, 0.0, edge, Vec2::new(-3.0, 4.0), 0.0);
         assert!((f.range_m - 6.0).abs() < 1e-5 && f.bearing_rad.abs() < 1e-5, "{f:?}");
         // And back: the follower's edge names the same world point.
-        assert!(edge_to_world(Vec2::new(-3.0, 4.0), 0.0, f).distance(Vec2::new(3.0, 4.0)) < 1e-5);
+        assert!(f.to_world(Vec2::new(-3.0, 4.0), 0.0).distance(Vec2::new(3.0, 4.0)) < 1e-5);
     }
 }

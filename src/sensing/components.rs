@@ -42,6 +42,14 @@ pub struct Edge {
     pub bearing_rad: f32,
 }
 
+impl Edge {
+    /// Where the edge is in world coordinates, m, seen from `origin` at `heading` (paper Fig. 2:
+    /// `p_E = p + D·(cos(ψ+θ), sin(ψ+θ))`).
+    pub fn to_world(self, origin: glam::Vec2, heading: f32) -> glam::Vec2 {
+        origin + crate::geometry::unit(heading + self.bearing_rad) * self.range_m
+    }
+}
+
 /// One obstacle as the sensor sees it: a cluster of consecutive hit points.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Detection {

@@ -33,15 +33,15 @@ pub enum SimSystems {
     Broadcast,
     /// `translate_detections`, `map_own_detections`, `forget_stale_obstacles`.
     Translate,
-    /// `cross_check_replies`, `flag_dynamic_environment`, `apply_set_dynamic`, `send_translation_replies` (Algorithm 1, lines 8–13).
+    /// `cross_check_replies`, `flag_dynamic_environment`, `send_translation_replies` (Algorithm 1, lines 8–13).
     CrossCheck,
-    /// [`AdaptSystems`]: `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`, `fit_sensor_memory`.
+    /// [`AdaptSystems`]: `take_set_dynamic`, `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`, `fit_sensor_memory`.
     Adapt,
     /// `push_apart`, `steer_agents`.
     Avoid,
     /// `integrate_poses`.
     Move,
-    /// `account_energy`; `measure_safety`, `track_deviation`, `measure_latency`.
+    /// `account_energy`; `find_neighbour_pairs`, `measure_safety`, `track_deviation`, `measure_latency`.
     Account,
     /// `record_rows`, `record_events`.
     Record,
@@ -79,7 +79,8 @@ pub enum ScriptSystems {
 /// Sub-stages of `Adapt`, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum AdaptSystems {
-    /// `update_leader_links`: timeouts, self-leaders (Algorithm 5).
+    /// `take_set_dynamic` (the leader's Set-Dynamic, Algorithm 3), `update_leader_links`:
+    /// timeouts, self-leaders (Algorithm 5).
     Links,
     /// `elect_new_leaders`: a lost leader's followers elect a successor once all have timed out.
     Election,

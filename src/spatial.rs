@@ -1,7 +1,32 @@
 //! Neighbours without all pairs: a uniform grid over agent positions, shared by separation
-//! keeping (Avoid) and the separation metrics (Account).
+//! keeping (Avoid) and the separation metrics (Account), and the pairs it found after Move.
 
+use bevy_ecs::prelude::Resource;
 use glam::Vec2;
+
+/// Pairs of agents near each other in the poses Move produced at tick `for_tick`, each pair
+/// once, in the grid's order: `(id_a, id_b, p_a − p_b)`. Written by `find_neighbour_pairs`
+/// (first in Account); read by `measure_safety` (Account) and by the next tick's `push_apart`
+/// (Avoid), so the grid is walked once per tick.
+#[derive(Resource, Debug, Default)]
+pub struct NeighbourPairs {
+    pub pairs: Vec<(u32, u32, Vec2)>,
+    /// Every pair whose squared distance is at most this is listed, m².
+    pub complete_m2: f32,
+    /// One more than the largest agent id.
+    pub ids: usize,
+    /// Agents the pairs were found among.
+    pub agents: usize,
+    pub for_tick: Option<u64>,
+}
+
+impl NeighbourPairs {
+    /// The pairs, if they are those of the poses of tick `tick` and hold every pair closer than
+    /// `radius_m`.
+    pub fn complete_for(&self, tick: u64, radius_m: f32) -> Option<&[(u32, u32, Vec2)]> {
+        (self.for_tick == Some(tick) && radius_m * radius_m <= self.complete_m2).then_some(&self.pairs)
+    }
+}
 
 /// Swarms up to this size check every pair of agents.
 pub const SMALL_SWARM: usize = 64;

@@ -22,11 +22,11 @@ const STAGES: [&[&str]; 10] = [
     &["scan_obstacles"],
     &["broadcast_leader_state", "deliver_broadcasts"],
     &["translate_detections", "map_own_detections", "forget_stale_obstacles"],
-    &["cross_check_replies", "flag_dynamic_environment", "apply_set_dynamic", "send_translation_replies"],
-    &["update_leader_links", "elect_new_leaders", "apply_sensing_policy", "fit_sensor_memory"],
+    &["cross_check_replies", "flag_dynamic_environment", "send_translation_replies"],
+    &["take_set_dynamic", "update_leader_links", "elect_new_leaders", "apply_sensing_policy", "fit_sensor_memory"],
     &["push_apart", "steer_agents"],
     &["integrate_poses"],
-    &["account_energy", "measure_safety", "track_deviation", "measure_latency"],
+    &["account_energy", "find_neighbour_pairs", "measure_safety", "track_deviation", "measure_latency"],
     &["record_rows", "record_events"],
 ];
 

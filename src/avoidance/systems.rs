@@ -47,10 +47,8 @@ pub struct AvoidanceChanged {
     pub sensing: bool,
 }
 
-/// The separation push per agent, m/s, indexed by agent id (0 unused), for the poses that
-/// Move produced at tick `for_tick`. Poses change only in Move, so `measure_safety` (Account)
-/// works it out in the same pass over neighbour pairs as the separation metrics, and the next
-/// tick's `push_apart` uses it as it is; `steer_agents` reads it.
+/// The separation push per agent, m/s, indexed by agent id (0 unused), for the poses Move
+/// produced last tick. Written by `push_apart` (Avoid); read by `steer_agents`.
 #[derive(Resource, Debug, Default)]
 pub struct SeparationPush {
     pub by_id: Vec<Vec2>,
@@ -59,7 +57,6 @@ pub struct SeparationPush {
     pub foreign_by_id: Vec<Vec2>,
     /// Set by `spawn`.
     pub swarms: crate::agent::SwarmRanges,
-    pub for_tick: Option<u64>,
 }
 
 impl SeparationPush {
@@ -71,7 +68,6 @@ impl SeparationPush {
             self.foreign_by_id.clear();
             self.foreign_by_id.resize(ids, Vec2::ZERO);
         }
-        self.for_tick = None;
     }
 
     /// The push agent `id` flies: all of it for a follower, other swarms' part for a leader.
@@ -107,12 +103,26 @@ impl SeparationPush {
 }
 
 /// Separation keeping: every pair of agents closer than `min_separation` pushes apart, each by
-/// `max_speed · (1 − d / min_separation)` along the line between them (found through the
-/// uniform grid, never all pairs). Agents know their neighbours' positions from the radio:
-/// every message carries its sender's position. Worked out here only when the last tick's
-/// Account stage did not (the first tick, or a separation wider than the metrics' grid).
-pub fn push_apart(clock: Res<crate::time::SimClock>, swarm: Res<SwarmParams>, agents: Query<(&AgentId, &Pose)>, mut push: ResMut<SeparationPush>) {
-    if push.for_tick.is_some_and(|t| t + 1 == clock.tick) {
+/// `max_speed · (1 − d / min_separation)` along the line between them. Agents know their
+/// neighbours' positions from the radio: every message carries its sender's position. The
+/// pairs are last tick's `NeighbourPairs` (found after Move, so of the poses this tick starts
+/// from); on the first tick, or with a separation wider than they reach, they are found here
+/// through the uniform grid (never all pairs).
+pub fn push_apart(
+    clock: Res<crate::time::SimClock>,
+    swarm: Res<SwarmParams>,
+    near: Res<crate::spatial::NeighbourPairs>,
+    agents: Query<(&AgentId, &Pose)>,
+    mut push: ResMut<SeparationPush>,
+) {
+    let r2 = swarm.min_separation * swarm.min_separation;
+    if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, swarm.min_separation)) {
+        push.reset(near.ids);
+        for &(a, b, delta) in pairs {
+            if delta.length_squared() < r2 {
+                push.add(a, b, delta, &swarm);
+            }
+        }
         return;
     }
     let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
@@ -274,6 +284,7 @@ mod tests {
         let mut world = World::new();
         world.insert_resource(params());
         world.init_resource::<SeparationPush>();
+        world.init_resource::<crate::spatial::NeighbourPairs>();
         world.insert_resource(crate::time::SimClock::new(10, 1));
         for (id, x) in [(1u32, 0.0f32), (2, 1.0), (3, 20.0)] {
             world.spawn((AgentId(id), Pose { position: Vec2::new(x, 0.0), heading: 0.0 }));

@@ -10,12 +10,11 @@
 //! m/s: under the default 0.5 m threshold); a follower whose localisation drifted gives `Δ`
 //! from its pose error. The leader also declares the environment dynamic when its tracker finds
 //! an obstacle moving (`moving` in the broadcast), which Set-Dynamics every follower that hears it.
+//! Set-Dynamic is a message; the follower's flag (`mode::Dynamic`) is the mode stage's.
 
 mod systems;
 
-pub use systems::{
-    CrossCheckPlugin, apply_set_dynamic, cross_check_replies, flag_dynamic_environment, relay_reply_deltas, reply_deltas, send_translation_replies,
-};
+pub use systems::{CrossCheckPlugin, cross_check_replies, flag_dynamic_environment, relay_reply_deltas, reply_deltas, send_translation_replies};
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
@@ -25,13 +24,6 @@ use std::sync::Arc;
 
 use crate::comms::ScanReport;
 use crate::frames::{AgentFrame, TranslatedDetection};
-
-/// The paper's `Dynamic` flag of one follower. Set by `apply_set_dynamic` (CrossCheck),
-/// cleared by `apply_sensing_policy` (Adapt, Algorithm 6 line 12).
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct Dynamic {
-    pub on: bool,
-}
 
 /// The paper's `d_ff`: a follower's translated coordinates, sent back to its leader.
 ///
@@ -128,17 +120,11 @@ pub enum DynamicReason {
     Mismatch { delta_c_m: f32, delta_a_rad: f32 },
 }
 
-/// Algorithm 3: the leader sets a follower's `Dynamic` flag.
+/// Algorithm 3: the leader sets a follower's `Dynamic` flag (a request; the follower's
+/// `mode::take_set_dynamic` sets it in Adapt).
 #[derive(Message, Debug, Clone, Copy)]
 pub struct SetDynamic {
     pub follower: Entity,
-    pub reason: DynamicReason,
-}
-
-/// A follower's `Dynamic` flag turned on (for telemetry).
-#[derive(Message, Debug, Clone, Copy)]
-pub struct DynamicDeclared {
-    pub agent: AgentId,
     pub reason: DynamicReason,
 }
 

@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{CrossCheckParams, Dynamic, DynamicDeclared, DynamicReason, ReplyOutbox, SetDynamic, TranslationReply};
+use super::{CrossCheckParams, DynamicReason, ReplyOutbox, SetDynamic, TranslationReply};
 use crate::agent::{AgentId, Devices, Pose, Role};
 use crate::comms::{Channel, Radio, RadioLedger, RelayedRecently, ScanReport};
 use crate::formation::FormationSlot;
@@ -173,25 +173,6 @@ pub fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, 
     }
 }
 
-/// Algorithm 3 on the followers.
-pub fn apply_set_dynamic(
-    clock: Res<SimClock>,
-    mut set: MessageReader<SetDynamic>,
-    mut followers: Query<(&AgentId, &mut Dynamic, &mut crate::mode::AdaptState)>,
-    mut declared: MessageWriter<DynamicDeclared>,
-) {
-    for m in set.read() {
-        let Ok((id, mut dynamic, mut adapt)) = followers.get_mut(m.follower) else { continue };
-        if matches!(m.reason, DynamicReason::Mismatch { .. }) {
-            adapt.mismatch_s = Some(clock.t_s);
-        }
-        if !dynamic.on {
-            dynamic.on = true;
-            declared.write(DynamicDeclared { agent: *id, reason: m.reason });
-        }
-    }
-}
-
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back
 /// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply.
 #[allow(clippy::type_complexity)]
@@ -202,7 +183,7 @@ pub fn send_translation_replies(
     air: Res<crate::comms::Airwaves>,
     mut followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
     leaders: Query<(&Pose, &Role, &Devices)>,
-    sensors: Query<&crate::sensing::SensorState>,
+    sensors: Query<(&crate::sensing::SensorState, &crate::faults::SensorFault)>,
     mut radios: Query<(&Radio, &mut RadioLedger, &crate::comms::Inbox)>,
 ) {
     if !params.enabled {
@@ -219,7 +200,7 @@ pub fn send_translation_replies(
             leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
                 // The leader checks a reply against its scan, so none goes to it while its sensor
                 // is off; a sub-leader checks against what it relayed.
-                let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|s| s.on);
+                let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
                 listening.then(|| (leader_pose.position, radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m)))
             })
         });
@@ -252,8 +233,7 @@ impl SimPlugin for CrossCheckPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<CrossCheckParams>();
         bevy_ecs::message::MessageRegistry::register_message::<SetDynamic>(world);
-        bevy_ecs::message::MessageRegistry::register_message::<DynamicDeclared>(world);
-        stages.add(SimSystems::CrossCheck, (cross_check_replies, flag_dynamic_environment, apply_set_dynamic, send_translation_replies).chain());
+        stages.add(SimSystems::CrossCheck, (cross_check_replies, flag_dynamic_environment, send_translation_replies).chain());
     }
 }
 

@@ -6,15 +6,17 @@
 //!   it translates, replies and keeps its slot with the wrong position (the leader ranges the
 //!   true one, which is how the cross-check finds it).
 //! - `SensorFailure`: the sensor cannot be turned on for a while.
+//!
+//! Faults never switch a sensor themselves: `apply_faults` marks it failed (`SensorFault`), every
+//! reader before Adapt asks [`crate::sensing::scanning`], and `apply_sensing_policy` switches it
+//! off in Adapt.
 //! - `RadioSilence` lives in [`crate::comms::Channel`].
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use crate::agent::{AgentId, Devices};
-use crate::mode::SensorSwitched;
 use crate::schedule::{ScriptSystems, SimPlugin};
-use crate::sensing::SensorState;
 use crate::time::SimClock;
 
 /// The scenario's agent faults, by kind. Inserted by `spawn`.
@@ -46,7 +48,8 @@ impl Health {
     }
 }
 
-/// On a sensor: it cannot be turned on now. Written by `apply_faults`; read by the Adapt stage.
+/// On a sensor: it cannot work now (a `SensorFailure`, or its agent is lost). Written by
+/// `apply_faults`; a request to `apply_sensing_policy`, which switches the sensor off.
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct SensorFault {
     pub failed: bool,
@@ -57,8 +60,7 @@ pub fn apply_faults(
     clock: Res<SimClock>,
     plan: Res<FaultPlan>,
     mut agents: Query<(&AgentId, &Devices, &mut Health)>,
-    mut sensors: Query<(&mut SensorState, &mut SensorFault)>,
-    mut switches: MessageWriter<SensorSwitched>,
+    mut sensors: Query<&mut SensorFault>,
 ) {
     if plan.agent_losses.is_empty() && plan.gps_drifts.is_empty() && plan.sensor_failures.is_empty() {
         return;
@@ -73,12 +75,10 @@ pub fn apply_faults(
             health.position_error = rate * (t - from) as f32;
         }
         let failed = health.is_lost() || plan.sensor_failures.iter().any(|&(a, from, to)| a == *id && t >= from - 1e-9 && t < to);
-        if let Ok((mut state, mut fault)) = sensors.get_mut(devices.sensor) {
+        if let Ok(mut fault) = sensors.get_mut(devices.sensor)
+            && fault.failed != failed
+        {
             fault.failed = failed;
-            if failed && state.on {
-                state.on = false;
-                switches.write(SensorSwitched { agent: *id, on: false });
-            }
         }
     }
 }

@@ -8,11 +8,12 @@ use glam::Vec2;
 use super::{ObstacleMap, ObstacleMotion, TrackKey};
 use crate::agent::{Devices, Pose};
 use crate::comms::{Airwaves, Inbox, ScanReport};
+use crate::faults::SensorFault;
 use crate::formation::{FormationSlot, SiblingRun};
 use crate::geometry::Rotation;
 use crate::scenario::AvoidanceSpec;
 use crate::schedule::{SimPlugin, SimSystems};
-use crate::sensing::{Detections, SensorState, Tracks};
+use crate::sensing::{Detections, SensorState, Tracks, scanning};
 use crate::time::SimClock;
 
 /// The leader as a follower last heard it. Written by `translate_detections`.
@@ -186,7 +187,7 @@ pub fn translate_detections(
     memory: Res<MapMemory>,
     air: Res<Airwaves>,
     inboxes: Query<&Inbox>,
-    sensors: Query<&SensorState>,
+    sensors: Query<(&SensorState, &SensorFault)>,
     mut followers: Query<(
         &FormationSlot,
         &Devices,
@@ -226,7 +227,7 @@ pub fn translate_detections(
         // Only a relay passes the report on; the rest need not hold it.
         translated.heard = relays.then(|| b.report.clone());
         translated.count = report.detections.len() as u32;
-        let mapping = !sensors.get(devices.sensor).is_ok_and(|s| s.on);
+        let mapping = !sensors.get(devices.sensor).is_ok_and(|(s, f)| scanning(s, f));
         (*map, *motion) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s);
     });
 }
@@ -235,12 +236,12 @@ pub fn translate_detections(
 pub fn map_own_detections(
     clock: Res<SimClock>,
     memory: Res<MapMemory>,
-    sensors: Query<(&SensorState, &Detections, &Tracks)>,
+    sensors: Query<(&SensorState, &SensorFault, &Detections, &Tracks)>,
     mut agents: Query<(&Pose, &Devices, &mut ObstacleMap)>,
 ) {
     for (pose, devices, mut map) in &mut agents {
-        let Ok((state, detections, tracks)) = sensors.get(devices.sensor) else { continue };
-        if !state.on || detections.tick != Some(clock.tick) {
+        let Ok((state, fault, detections, tracks)) = sensors.get(devices.sensor) else { continue };
+        if !scanning(state, fault) || detections.tick != Some(clock.tick) {
             continue;
         }
         for d in &detections.list {

@@ -14,8 +14,11 @@ use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::script::Destinations;
 use crate::sensing::SensorState;
-use crate::spatial::{SEPARATION_CELL_M, SMALL_SWARM, for_each_near_pair};
+use crate::spatial::NeighbourPairs;
 use crate::time::SimClock;
+
+mod neighbours;
+pub use neighbours::find_neighbour_pairs;
 
 /// Clearance is measured exactly below this distance, and separation too in small swarms, m.
 pub const METRIC_RADIUS_M: f32 = 50.0;
@@ -115,13 +118,12 @@ pub fn measure_safety(
     swarm: Res<SwarmParams>,
     index: Res<ObstacleIndex>,
     mut ledger: ResMut<SafetyLedger>,
-    mut push: ResMut<crate::avoidance::SeparationPush>,
+    near: Res<NeighbourPairs>,
     mut agents: Query<(&AgentId, &Pose, &Role, &Devices, &mut ObstacleContact)>,
     sensors: Query<&SensorState>,
     mut collisions: MessageWriter<Collision>,
 ) {
     let touch = swarm.body_radius;
-    let mut agents_xy: Vec<(u32, Vec2)> = Vec::new();
     for (id, pose, role, devices, mut contact) in &mut agents {
         // Only a clearance under safe_dist counts an event, and one under the run's minimum so
         // far changes that minimum: nothing farther needs to be searched for.
@@ -142,39 +144,20 @@ pub fn measure_safety(
         } else {
             *contact = ObstacleContact(false, false);
         }
-        agents_xy.push((id.0, pose.position));
     }
     let mut contacts = Vec::new();
-    let radius = if agents_xy.len() <= SMALL_SWARM { METRIC_RADIUS_M } else { SEPARATION_CELL_M };
-    // The same pass works out the separation push for the next tick's Avoid (these poses are
-    // the ones it will see), when the grid is wide enough to find every push.
-    let ids = agents_xy.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
-    let push = &mut *push;
-    push.reset(ids);
-    let pushes = swarm.min_separation <= SEPARATION_CELL_M || agents_xy.len() <= SMALL_SWARM;
-    // Squared distances that count: a pair farther than the run's closest so far changes no
-    // metric, and farther than all three limits it is skipped before any other work.
-    let metric_m2 = ledger.min_separation_m.map_or(radius * radius, |m| (m * m).min(radius * radius));
+    let metric_m2 = neighbours::metric_reach_m2(&ledger, near.agents);
     let contact_m2 = 4.0 * touch * touch;
-    let push_m2 = if pushes { swarm.min_separation * swarm.min_separation } else { 0.0 };
-    let reach_m2 = metric_m2.max(contact_m2).max(push_m2);
     let mut closest_m2 = f32::INFINITY;
-    for_each_near_pair(&agents_xy, SEPARATION_CELL_M, |a, b, delta| {
+    for &(a, b, delta) in &near.pairs {
         let d2 = delta.length_squared();
-        if d2 > reach_m2 {
-            return;
-        }
-        if d2 < push_m2 {
-            push.add(a, b, delta, &swarm);
-        }
         if d2 <= metric_m2 {
             closest_m2 = closest_m2.min(d2);
         }
         if d2 < contact_m2 {
             contacts.push((a.min(b), a.max(b)));
         }
-    });
-    push.for_tick = pushes.then_some(clock.tick);
+    }
     if closest_m2.is_finite() {
         ledger.min_separation_m = min_opt(ledger.min_separation_m, closest_m2.sqrt());
     }
@@ -252,9 +235,10 @@ impl SimPlugin for MetricsPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<SafetyLedger>();
         world.init_resource::<LatencyLedger>();
+        world.init_resource::<NeighbourPairs>();
         bevy_ecs::message::MessageRegistry::register_message::<Collision>(world);
         bevy_ecs::message::MessageRegistry::register_message::<DeviationEnded>(world);
-        stages.add(SimSystems::Account, (measure_safety, track_deviation, measure_latency).chain());
+        stages.add(SimSystems::Account, (neighbours::find_neighbour_pairs, measure_safety, track_deviation, measure_latency).chain());
     }
 }
 
@@ -266,10 +250,11 @@ mod tests {
 
     use crate::avoidance::{SeparationPush, push_apart};
 
-    /// The push `measure_safety` works out for the next tick equals what `push_apart` finds on
-    /// the same poses, in a crowd too large for all pairs.
+    /// The push that the next tick's `push_apart` works out from the neighbour pairs found after
+    /// Move equals what it finds through its own grid on the same poses, in a crowd too large
+    /// for all pairs.
     #[test]
-    fn the_metrics_pass_gives_the_push_push_apart_would() {
+    fn the_neighbour_pairs_give_the_push_the_grid_would() {
         let mut world = World::new();
         world.insert_resource(SwarmParams {
             cruise_speed: 1.5,
@@ -285,6 +270,7 @@ mod tests {
         world.init_resource::<ObstacleIndex>();
         world.init_resource::<SafetyLedger>();
         world.init_resource::<SeparationPush>();
+        world.init_resource::<NeighbourPairs>();
         bevy_ecs::message::MessageRegistry::register_message::<Collision>(&mut world);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let sensor = world.spawn(SensorState { on: false }).id();
@@ -298,15 +284,18 @@ mod tests {
                 ObstacleContact::default(),
             ));
         }
+        world.run_system_once(find_neighbour_pairs).unwrap();
         world.run_system_once(measure_safety).unwrap();
-        let from_metrics = world.resource::<SeparationPush>().by_id.clone();
-        assert_eq!(world.resource::<SeparationPush>().for_tick, Some(0));
-        assert!(from_metrics.iter().filter(|p| **p != Vec2::ZERO).count() > 20, "the test needs close pairs");
-        world.resource_mut::<SeparationPush>().for_tick = None;
+        assert_eq!(world.resource::<NeighbourPairs>().for_tick, Some(0));
+        world.resource_mut::<SimClock>().tick = 1;
+        world.run_system_once(push_apart).unwrap();
+        let from_pairs = world.resource::<SeparationPush>().by_id.clone();
+        assert!(from_pairs.iter().filter(|p| **p != Vec2::ZERO).count() > 20, "the test needs close pairs");
+        world.resource_mut::<NeighbourPairs>().for_tick = None;
         world.run_system_once(push_apart).unwrap();
         let own = &world.resource::<SeparationPush>().by_id;
-        assert_eq!(own.len(), from_metrics.len());
-        for (a, b) in own.iter().zip(&from_metrics) {
+        assert_eq!(own.len(), from_pairs.len());
+        for (a, b) in own.iter().zip(&from_pairs) {
             assert!((*a - *b).length() < 1e-5, "{a} vs {b}");
         }
     }

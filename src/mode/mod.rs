@@ -3,10 +3,12 @@
 
 pub mod decide;
 mod elect;
+mod set_dynamic;
 mod systems;
 pub mod threat;
 
 pub use elect::elect_new_leaders;
+pub use set_dynamic::{Dynamic, DynamicDeclared, take_set_dynamic};
 pub use systems::{AdaptState, ModeParams, ModePlugin, apply_sensing_policy, update_leader_links};
 
 use bevy_ecs::prelude::*;

@@ -2,11 +2,10 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{LeaderLink, Mode, ModeChanged, SensorSwitched, decide, threat};
+use super::{Dynamic, LeaderLink, Mode, ModeChanged, SensorSwitched, decide, threat};
 use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::AvoidSettings;
 use crate::comms::Inbox;
-use crate::cross_check::Dynamic;
 use crate::faults::SensorFault;
 use crate::frames::{ObstacleMotion, TranslatedDetections};
 use crate::policy::Policy;
@@ -38,13 +37,13 @@ impl ModeParams {
     }
 }
 
-/// Since when a high-conscious follower's own sensor has seen nothing moving in range.
-/// Written by `apply_sensing_policy`.
+/// Since when a high-conscious follower's own sensor has seen nothing moving in range
+/// (written by `apply_sensing_policy`), and its last cross-check mismatch.
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct AdaptState {
     pub quiet_since_s: Option<f64>,
     /// When the cross-check last found this follower's translation wrong, s (written by
-    /// `apply_set_dynamic`, CrossCheck).
+    /// `take_set_dynamic`, Adapt).
     pub mismatch_s: Option<f64>,
 }
 
@@ -114,8 +113,8 @@ fn reports_busy(motion: &ObstacleMotion, pose: &Pose, velocity: glam::Vec2, rang
 /// Under every policy a dead leader link makes the follower its own leader with its sensor on
 /// (Algorithm 5, lines 8–11), and a link that comes back returns it to following (lines 3–6).
 /// Leaders keep their sensor on while it works. The decision itself is `decide::decide`; this
-/// system and `apply_faults` (which switches a failed sensor off before Sense) are the only
-/// writers of `SensorState`.
+/// system is the only writer of `SensorState`: a fault (`SensorFault`, Script) and the election
+/// (`Role`) are requests it answers here.
 #[allow(clippy::type_complexity)]
 pub fn apply_sensing_policy(
     clock: Res<SimClock>,
@@ -222,7 +221,8 @@ impl SimPlugin for ModePlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         bevy_ecs::message::MessageRegistry::register_message::<ModeChanged>(world);
         bevy_ecs::message::MessageRegistry::register_message::<SensorSwitched>(world);
-        stages.add_adapt(AdaptSystems::Links, update_leader_links);
+        bevy_ecs::message::MessageRegistry::register_message::<super::DynamicDeclared>(world);
+        stages.add_adapt(AdaptSystems::Links, (super::take_set_dynamic, update_leader_links).chain());
         stages.add_adapt(AdaptSystems::Election, super::elect::elect_new_leaders);
         stages.add_adapt(AdaptSystems::Policy, apply_sensing_policy);
     }

@@ -26,11 +26,19 @@ pub struct RangingParams {
     pub power_w: f64,
 }
 
-/// Whether the sensor is on. Written by `apply_sensing_policy` (Adapt); takes effect at the
-/// next tick's Sense stage.
+/// Whether the sensor is switched on. Written by `apply_sensing_policy` (Adapt) only; takes
+/// effect at the next tick's Sense stage. Before Adapt, ask [`scanning`]: a fault applied in
+/// Script may have failed a sensor that is still switched on.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SensorState {
     pub on: bool,
+}
+
+/// Whether a sensor works this tick: switched on, and not failed (`SensorFault`, written in
+/// Script; the policy switches a failed sensor off in Adapt).
+#[inline]
+pub fn scanning(state: &SensorState, fault: &crate::faults::SensorFault) -> bool {
+    state.on && !fault.failed
 }
 
 /// One edge of a detection in the sensing agent's frame.

@@ -35,10 +35,10 @@ pub fn scan_obstacles(
     seed: Res<RunSeed>,
     poses: Query<(&Pose, &AgentId, &Role)>,
     mut coverage: ResMut<Coverage>,
-    mut sensors: Query<(&RangingSensor, &SensorState, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
+    mut sensors: Query<(&RangingSensor, &SensorState, &crate::faults::SensorFault, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
 ) {
-    for (sensor, state, mount, mut detections, mut tracks, mut watch) in &mut sensors {
-        if !state.on {
+    for (sensor, state, fault, mount, mut detections, mut tracks, mut watch) in &mut sensors {
+        if !super::scanning(state, fault) {
             if !detections.list.is_empty() || !tracks.list.is_empty() || !watch.0.list.is_empty() {
                 detections.list.clear();
                 *tracks = Tracks::default();

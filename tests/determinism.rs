@@ -40,7 +40,20 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-const GOLDEN_S2: &str = "29e7282aa265966a8353d6ff4653f715b4016db804a1b4c597441dcace75481f";
+/// Re-pinned when moving obstacles came to be avoided by velocity obstacles (issue 14); the
+/// earlier model still gives the earlier hash (`GOLDEN_S2_HEADINGS`).
+const GOLDEN_S2: &str = "726f8cdd818c793d0e4381e52e32adaab5174e8b2c1793479cbd954b6329c776";
+/// The same under `avoidance.moving: Headings`: the hash pinned before velocity obstacles.
+const GOLDEN_S2_HEADINGS: &str = "29e7282aa265966a8353d6ff4653f715b4016db804a1b4c597441dcace75481f";
+
+#[test]
+fn dynamic_s2_under_the_heading_only_model_gives_the_bytes_pinned_before_velocity_obstacles() {
+    let mut loaded = common::load_paper("dynamic_s2.ron");
+    loaded.scenario.avoidance.moving = ecoswarm::scenario::MovingAvoidance::Headings;
+    let out = common::run(&loaded, Some(Policy::Adaptive)).outputs().unwrap();
+    let all = [out.summary_json, out.agents_csv, out.events_jsonl].concat();
+    assert_eq!(common::sha256_hex(&all), GOLDEN_S2_HEADINGS);
+}
 
 #[test]
 fn dynamic_s2_is_pinned_by_a_golden_hash() {

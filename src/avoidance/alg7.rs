@@ -46,6 +46,9 @@ pub enum Decision {
     Gap { side: Side },
     /// Every candidate heading is blocked; the least blocked one was taken.
     Boxed,
+    /// Beyond Algorithm 7: the path was clear of static obstacles, and the velocity was changed
+    /// (heading, speed or both) to give way to a moving one (`orca.rs`).
+    Yield,
 }
 
 impl Decision {

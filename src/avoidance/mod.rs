@@ -2,6 +2,7 @@
 //! slot (followers) or the destination (leader and self-leaders).
 
 mod alg7;
+pub mod orca;
 mod systems;
 
 pub use alg7::{AvoidParams, Decision, GapDecision, ObstacleView, Plan, Side, gap_decision, plan_heading};

@@ -1,10 +1,11 @@
-//! The Avoid stage: guidance, then Algorithm 7.
+//! The Avoid stage: guidance, then Algorithm 7 on static obstacles, then velocity obstacles
+//! (ORCA, `orca.rs`) on moving ones.
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use super::{AvoidParams, Decision, ObstacleView, Side, plan_heading};
-use crate::agent::{AgentId, Pose, SwarmParams};
+use crate::agent::{AgentId, Pose, SwarmParams, Velocity};
 use crate::faults::Health;
 use crate::formation::{homing_velocity, keeping_velocity};
 use crate::frames::{LeaderEstimate, ObstacleMap, Reference};
@@ -132,6 +133,43 @@ pub fn push_apart(
     });
 }
 
+/// A velocity that differs from the preferred one by more than this gave way to a moving
+/// obstacle (`Decision::Yield`), m/s.
+const YIELD_TOLERANCE_M_S: f32 = 0.05;
+
+/// The velocity to fly among the moving obstacles of `map` (dead-reckoned from their last
+/// observation to now), m/s: the one nearest `preferred` within top speed outside every
+/// obstacle's velocity obstacle over the horizon (`horizon_m / max_speed`), each obstacle a
+/// non-reciprocal disc about its hull's bounding box (radius half its diagonal) grown by
+/// `safe_distance / 2`. `None` when no moving obstacle is within detection range.
+pub fn moving_obstacle_velocity(
+    clock: &crate::time::SimClock,
+    position: Vec2,
+    current: Vec2,
+    preferred: Vec2,
+    map: &ObstacleMap,
+    swarm: &SwarmParams,
+    settings: &AvoidSettings,
+) -> Option<Vec2> {
+    let tau_s = settings.horizon_m / swarm.max_speed;
+    let me = super::orca::Mover { position, velocity: current };
+    let planes: Vec<super::orca::HalfPlane> = map
+        .obstacles
+        .iter()
+        .filter_map(|o| {
+            let velocity = o.velocity?;
+            let moved = velocity * (clock.t_s - o.last_seen_s) as f32;
+            let (lo, hi) = (o.bounds.0 + moved, o.bounds.1 + moved);
+            let (centre, radius) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
+            (centre.distance(position) - radius <= settings.detection_range_m).then(|| {
+                let other = super::orca::Mover { position: centre, velocity };
+                super::orca::half_plane(me, other, radius + 0.5 * swarm.safe_distance, tau_s, clock.dt_s as f32, 1.0)
+            })
+        })
+        .collect();
+    (!planes.is_empty()).then(|| super::orca::solve(&planes, planes.len(), swarm.max_speed, preferred))
+}
+
 /// Avoidance reach and range. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
 pub struct AvoidSettings {
@@ -139,10 +177,14 @@ pub struct AvoidSettings {
     pub horizon_m: f32,
     /// Obstacles beyond this are ignored, m (the sensor's range).
     pub detection_range_m: f32,
+    /// How moving obstacles are avoided (the scenario's `avoidance.moving`).
+    pub moving: crate::scenario::MovingAvoidance,
 }
 
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader
-/// and self-leaders), then Algorithm 7 on its obstacle map.
+/// and self-leaders); then Algorithm 7 on the static obstacles of its map, which gives the
+/// preferred velocity; then the velocity obstacles of the moving ones it believes in
+/// (`moving_obstacle_velocity`), which give the velocity it flies.
 #[allow(clippy::type_complexity)]
 pub fn steer_agents(
     clock: Res<crate::time::SimClock>,
@@ -150,13 +192,23 @@ pub fn steer_agents(
     destinations: Res<Destinations>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
-    mut agents: Query<(&AgentId, &Pose, &Health, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering, &mut AvoidanceState)>,
+    mut agents: Query<(
+        &AgentId,
+        &Pose,
+        &Velocity,
+        &Health,
+        &Mode,
+        &ObstacleMap,
+        Option<(&Reference, &LeaderEstimate)>,
+        &mut Steering,
+        &mut AvoidanceState,
+    )>,
     mut changes: MessageWriter<AvoidanceChanged>,
 ) {
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
-    crate::parallel::for_each!(mut agents, |(id, pose, health, mode, map, follow, mut steering, mut state)| {
+    crate::parallel::for_each!(mut agents, |(id, pose, flown, health, mode, map, follow, mut steering, mut state)| {
         if health.is_lost() {
             *steering = Steering { heading: pose.heading, speed: 0.0 };
             return;
@@ -180,29 +232,53 @@ pub fn steer_agents(
         // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2
         // cannot come within safe_dist / 2 of any path of that reach: Algorithm 7 would find
         // the desired heading clear, so it is not run (most of a large swarm, most ticks).
-        let out_of_reach =
-            |o: &crate::frames::MappedObstacle| o.velocity.is_none() && o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance;
+        let by_velocity = settings.moving == crate::scenario::MovingAvoidance::VelocityObstacles;
+        let out_of_reach = |o: &crate::frames::MappedObstacle| match o.velocity {
+            Some(_) => by_velocity,
+            None => o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance,
+        };
         let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
-            // A moving obstacle is dead-reckoned from its last observation to now; static ones
-            // are used where they are.
-            let moved: Vec<Vec<glam::Vec2>> = map
-                .obstacles
-                .iter()
-                .filter_map(|o| o.velocity.map(|v| o.hull.iter().map(|p| *p + v * (clock.t_s - o.last_seen_s) as f32).collect()))
-                .collect();
+            // Under `Headings` a moving obstacle is dead-reckoned from its last observation to
+            // now; static ones are used where they are.
+            let moved: Vec<Vec<glam::Vec2>> = if by_velocity {
+                Vec::new()
+            } else {
+                map.obstacles
+                    .iter()
+                    .filter_map(|o| o.velocity.map(|v| o.hull.iter().map(|p| *p + v * (clock.t_s - o.last_seen_s) as f32).collect()))
+                    .collect()
+            };
             let mut moved_iter = moved.iter();
             let views: Vec<ObstacleView> = map
                 .obstacles
                 .iter()
-                .map(|o| match o.velocity {
-                    Some(v) => ObstacleView { hull: moved_iter.next().map_or(&o.hull[..], |h| &h[..]), velocity: v },
-                    None => ObstacleView::fixed(&o.hull),
+                .filter_map(|o| match o.velocity {
+                    Some(_) if by_velocity => None,
+                    Some(v) => Some(ObstacleView { hull: moved_iter.next().map_or(&o.hull[..], |h| &h[..]), velocity: v }),
+                    None => Some(ObstacleView::fixed(&o.hull)),
                 })
                 .collect();
             let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
             plan_heading(believed, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
         } else {
             super::Plan { heading: desired, decision: Decision::Clear }
+        };
+        // While bypassing, fly the part of the desired velocity that lies along the new heading,
+        // but at least half the cruise speed so the manoeuvre makes progress.
+        let speed = if plan.decision.is_avoiding() {
+            velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
+        } else {
+            speed
+        };
+        let preferred = crate::geometry::unit(plan.heading) * speed;
+        let flies = if by_velocity { moving_obstacle_velocity(&clock, believed, flown.0, preferred, map, &swarm, &settings) } else { None };
+        let (plan, speed) = match flies {
+            Some(v) if plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S => {
+                let heading = if v.length() > 1e-3 { v.to_angle() } else { plan.heading };
+                (super::Plan { heading, decision: Decision::Yield }, v.length())
+            }
+            Some(v) => (super::Plan { heading: if v.length() > 1e-3 { v.to_angle() } else { plan.heading }, ..plan }, v.length()),
+            None => (plan, speed),
         };
         if plan.decision.is_avoiding() != state.decision.is_avoiding() {
             let change = AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader };
@@ -212,16 +288,9 @@ pub fn steer_agents(
         state.side = match plan.decision {
             Decision::Bypass { side, .. } | Decision::Gap { side } => Some(side),
             Decision::Clear if state.clear_ticks >= SIDE_MEMORY_TICKS => None,
-            Decision::Clear | Decision::Boxed => state.side,
+            Decision::Clear | Decision::Boxed | Decision::Yield => state.side,
         };
         state.decision = plan.decision;
-        // While bypassing, fly the part of the desired velocity that lies along the new heading,
-        // but at least half the cruise speed so the manoeuvre makes progress.
-        let speed = if plan.decision.is_avoiding() {
-            velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
-        } else {
-            speed
-        };
         *steering = Steering { heading: plan.heading, speed };
     });
     changes.write_batch(changed.sorted_by_key(|c| c.agent));

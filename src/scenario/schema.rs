@@ -345,11 +345,32 @@ pub struct AvoidanceSpec {
     /// An obstacle is assumed to reach this far behind the edges seen of it, m: the unseen
     /// back of a detection is mapped as occupied.
     pub shadow_depth_m: f32,
+    /// How agents keep clear of moving obstacles.
+    pub moving: MovingAvoidance,
+}
+
+/// How an agent keeps clear of the moving obstacles it believes in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum MovingAvoidance {
+    /// Velocity obstacles (ORCA, a moving obstacle as a disc that does not avoid): heading and
+    /// speed change together, to the velocity nearest the wish; Algorithm 7 sees static
+    /// obstacles only.
+    VelocityObstacles,
+    /// Algorithm 7 also on moving obstacles: headings at the preferred speed are tried against
+    /// each one's relative motion (the model before velocity obstacles).
+    Headings,
 }
 
 impl Default for AvoidanceSpec {
     fn default() -> Self {
-        Self { horizon_m: 30.0, memory_s: 60.0, moving_memory_s: 10.0, rejoin_tolerance_m: 1.0, shadow_depth_m: 25.0 }
+        Self {
+            horizon_m: 30.0,
+            memory_s: 60.0,
+            moving_memory_s: 10.0,
+            rejoin_tolerance_m: 1.0,
+            shadow_depth_m: 25.0,
+            moving: MovingAvoidance::VelocityObstacles,
+        }
     }
 }
 

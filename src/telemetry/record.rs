@@ -159,6 +159,7 @@ fn decision_name(d: Decision) -> (&'static str, Option<&'static str>) {
         Decision::Bypass { side: s, merged: true } => ("bypass-merged", side(s)),
         Decision::Gap { side: s } => ("gap", side(s)),
         Decision::Boxed => ("boxed", None),
+        Decision::Yield => ("yield", None),
     }
 }
 

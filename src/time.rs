@@ -35,7 +35,7 @@ impl SimClock {
 }
 
 /// Moves the clock to the tick about to run.
-pub fn advance_clock(mut clock: ResMut<SimClock>) {
+pub(crate) fn advance_clock(mut clock: ResMut<SimClock>) {
     if clock.started {
         clock.tick += 1;
     }

@@ -3,7 +3,7 @@
 
 mod alg7;
 pub mod orca;
-mod systems;
+pub(crate) mod systems;
 
 pub use alg7::{AvoidParams, Decision, GapDecision, ObstacleView, Plan, Side, gap_decision, plan_heading};
-pub use systems::{AvoidSettings, AvoidanceChanged, AvoidancePlugin, AvoidanceState, SeparationPush, Steering, push_apart, steer_agents};
+pub use systems::{AvoidSettings, AvoidanceChanged, AvoidancePlugin, AvoidanceState, SeparationPush, Steering};

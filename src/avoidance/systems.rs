@@ -109,7 +109,7 @@ impl SeparationPush {
 /// pairs are last tick's `NeighbourPairs` (found after Move, so of the poses this tick starts
 /// from); on the first tick, or with a separation wider than they reach, they are found here
 /// through the uniform grid (never all pairs).
-pub fn push_apart(
+pub(crate) fn push_apart(
     clock: Res<crate::time::SimClock>,
     swarm: Res<SwarmParams>,
     near: Res<crate::spatial::NeighbourPairs>,
@@ -186,7 +186,7 @@ pub struct AvoidSettings {
 /// preferred velocity; then the velocity obstacles of the moving ones it believes in
 /// (`moving_obstacle_velocity`), which give the velocity it flies.
 #[allow(clippy::type_complexity)]
-pub fn steer_agents(
+pub(crate) fn steer_agents(
     clock: Res<crate::time::SimClock>,
     push: Res<SeparationPush>,
     destinations: Res<Destinations>,

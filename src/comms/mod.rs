@@ -6,7 +6,7 @@
 
 mod systems;
 
-pub use systems::{CommsPlugin, broadcast_leader_state, deliver_broadcasts};
+pub use systems::CommsPlugin;
 
 use bevy_ecs::resource::Resource;
 

@@ -18,7 +18,7 @@ use crate::time::SimClock;
 /// follower) what it translated last tick, relayed in its own frame — one tick per hop plus
 /// the channel's per-hop latency.
 #[allow(clippy::type_complexity)]
-pub fn broadcast_leader_state(
+pub(crate) fn broadcast_leader_state(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut air: ResMut<Airwaves>,
@@ -97,7 +97,7 @@ fn own_scan(scan: Option<&Detections>, pose: &Pose, t_s: f64) -> ScanReport {
 /// The medium: a follower hears the agent it follows when the broadcast arriving this tick
 /// (after latency and jitter) was sent within the range of both radios and the channel does not
 /// lose it (Algorithm 4's random transfer failure, or a Gilbert–Elliott burst).
-pub fn deliver_broadcasts(
+pub(crate) fn deliver_broadcasts(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     air: Res<Airwaves>,

@@ -14,7 +14,7 @@
 
 mod systems;
 
-pub use systems::{CrossCheckPlugin, cross_check_replies, flag_dynamic_environment, relay_reply_deltas, reply_deltas, send_translation_replies};
+pub use systems::{CrossCheckPlugin, relay_reply_deltas, reply_deltas};
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;

@@ -124,7 +124,7 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
 /// to — the leader against its fresh scan, a sub-leader against the world points it relayed for
 /// the same scan (`RelayedRecently`).
 #[allow(clippy::type_complexity)]
-pub fn cross_check_replies(
+pub(crate) fn cross_check_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     outboxes: Query<&ReplyOutbox>,
@@ -165,7 +165,7 @@ pub fn cross_check_replies(
 
 /// A broadcast that reports a moving obstacle declares the environment dynamic for every
 /// follower that heard it.
-pub fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, &TranslatedDetections)>, mut set: MessageWriter<SetDynamic>) {
+pub(crate) fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, &TranslatedDetections)>, mut set: MessageWriter<SetDynamic>) {
     for (entity, translated) in &followers {
         if translated.tick == Some(clock.tick) && translated.any_moving {
             set.write(SetDynamic { follower: entity, reason: DynamicReason::Motion });
@@ -176,7 +176,7 @@ pub fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, 
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back
 /// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply.
 #[allow(clippy::type_complexity)]
-pub fn send_translation_replies(
+pub(crate) fn send_translation_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     link: Res<Channel>,

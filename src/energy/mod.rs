@@ -75,7 +75,7 @@ impl EnergyLedger {
 
 /// Counts this tick into each agent's ledger: sensor on, compute active (sensor on or not
 /// following), high-conscious.
-pub fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, sensors: Query<&SensorState>) {
+pub(crate) fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, sensors: Query<&SensorState>) {
     // Each agent writes only its own ledger (integer counts): the same on any number of threads.
     crate::parallel::for_each!(mut agents, |(mode, devices, mut ledger)| {
         let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);

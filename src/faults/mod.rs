@@ -56,7 +56,7 @@ pub struct SensorFault {
 }
 
 /// Applies the fault plan at this tick's time.
-pub fn apply_faults(
+pub(crate) fn apply_faults(
     clock: Res<SimClock>,
     plan: Res<FaultPlan>,
     mut agents: Query<(&AgentId, &Devices, &mut Health)>,

@@ -72,6 +72,14 @@ pub struct MapState {
 }
 
 impl MapState {
+    /// Whether `p` lies within `margin_m` of a mapped static obstacle (its seen edges and the
+    /// back assumed behind them): space the map accounts for, seen free or not.
+    pub fn covers(&self, p: Vec2, margin_m: f32) -> bool {
+        self.obstacles
+            .iter()
+            .any(|o| o.velocity.is_none() && o.bounds_distance(p) <= margin_m && crate::geometry::point_hull_distance(p, &o.hull) <= margin_m)
+    }
+
     /// Whether [`Self::forget_before`] these times would drop anything.
     pub fn has_stale(&self, static_before_s: f64, moving_before_s: f64) -> bool {
         self.obstacles.iter().any(|o| o.is_stale(static_before_s, moving_before_s))

@@ -11,8 +11,5 @@ mod translate;
 pub use crate::shared::Shared;
 pub use map::{MapState, MappedObstacle, ObstacleMap, TrackKey};
 pub use motion::{MotionState, MotionTrack, ObstacleMotion};
-pub use systems::{
-    FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, forget_stale_obstacles, map_own_detections, shadowed_points,
-    translate_detections,
-};
+pub use systems::{FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, shadowed_points};
 pub use translate::{AgentFrame, TranslatedDetection, polar, translate_detection, translate_edge, world_to_edge};

@@ -11,7 +11,6 @@ use crate::comms::{Airwaves, Inbox, ScanReport};
 use crate::faults::SensorFault;
 use crate::formation::{FormationSlot, SiblingRun};
 use crate::geometry::Rotation;
-use crate::scenario::AvoidanceSpec;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::{Detections, SensorState, Tracks, scanning};
 use crate::time::SimClock;
@@ -61,7 +60,7 @@ pub const FAR_REFRESH_S: f64 = 1.0;
 /// How obstacles are mapped. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
 pub struct MapMemory {
-    /// How long a static mapped obstacle is remembered, s.
+    /// How long a static mapped obstacle is remembered since last seen, s (see `MapMemory::new`).
     pub memory_s: f64,
     /// How long a moving one is, s.
     pub moving_memory_s: f64,
@@ -69,9 +68,20 @@ pub struct MapMemory {
     pub shadow_depth_m: f32,
 }
 
-impl From<&AvoidanceSpec> for MapMemory {
-    fn from(a: &AvoidanceSpec) -> Self {
-        Self { memory_s: f64::from(a.memory_s), moving_memory_s: f64::from(a.moving_memory_s), shadow_depth_m: a.shadow_depth_m }
+impl MapMemory {
+    /// The scenario's memory settings, with a static obstacle remembered at least until the
+    /// last agent of the deepest formation has passed it: the leader sees it up to the sensor's
+    /// range ahead, the last row is the formation's depth behind, and the avoidance horizon
+    /// beyond it must stay clear, all flown at cruise speed. `avoidance.memory_s` is the least.
+    pub fn new(s: &crate::scenario::Scenario, sensor_range_m: f32) -> Self {
+        let a = &s.avoidance;
+        let depth_m = s
+            .swarms()
+            .iter()
+            .flat_map(|swarm| crate::formation::slot_positions(swarm.formation, swarm.followers()))
+            .fold(0.0f32, |deepest, slot| deepest.max(-slot.x));
+        let pass_s = f64::from((sensor_range_m + depth_m + a.horizon_m) / s.swarm.cruise_speed_m_s);
+        Self { memory_s: f64::from(a.memory_s).max(pass_s), moving_memory_s: f64::from(a.moving_memory_s), shadow_depth_m: a.shadow_depth_m }
     }
 }
 
@@ -182,7 +192,7 @@ impl BeliefMemo {
 /// their reference to their slot, and follow each reported obstacle's motion. A follower whose
 /// sensor is off (low-conscious) maps the translated edges — offline, without sensing.
 #[allow(clippy::type_complexity)]
-pub fn translate_detections(
+pub(crate) fn translate_detections(
     clock: Res<SimClock>,
     memory: Res<MapMemory>,
     air: Res<Airwaves>,
@@ -233,7 +243,7 @@ pub fn translate_detections(
 }
 
 /// Agents whose sensor is on map their own fresh detections, with their own tracker's motion.
-pub fn map_own_detections(
+pub(crate) fn map_own_detections(
     clock: Res<SimClock>,
     memory: Res<MapMemory>,
     sensors: Query<(&SensorState, &SensorFault, &Detections, &Tracks)>,
@@ -253,7 +263,7 @@ pub fn map_own_detections(
 }
 
 /// Forgets static obstacles not observed for `memory_s` and moving ones for `moving_memory_s`.
-pub fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut maps: Query<&mut ObstacleMap>) {
+pub(crate) fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut maps: Query<&mut ObstacleMap>) {
     let (static_cutoff, moving_cutoff) = (clock.t_s - memory.memory_s, clock.t_s - memory.moving_memory_s);
     // Maps shared before are shared after: the last few results are kept by what they came from.
     let mut done: Vec<(ObstacleMap, ObstacleMap)> = Vec::new();
@@ -280,5 +290,28 @@ pub struct FramesPlugin;
 impl SimPlugin for FramesPlugin {
     fn build(&self, _world: &mut World, stages: &mut crate::schedule::Stages) {
         stages.add(SimSystems::Translate, (translate_detections, map_own_detections, forget_stale_obstacles).chain());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A V of nine, 15 m back per rank: its last row is 60 m behind the leader, which sees 100 m
+    /// ahead, with 30 m of horizon beyond: (100 + 60 + 30) m at 1.5 m/s is 126.7 s.
+    #[test]
+    fn static_obstacles_are_remembered_until_the_last_row_has_passed_them() {
+        let mut s = crate::scenario::parse_scenario(
+            std::path::Path::new("v9.ron"),
+            r#"Scenario(name: "v9", duration_s: 10.0, hardware: "paper",
+                swarm: (formation: V(back_m: 15.0, lateral_m: 15.0), agents: 9, start: (x: 100.0, y: 100.0),
+                    cruise_speed_m_s: 1.5, safe_distance_m: 10.0, body_radius_m: 0.5),
+                destination: [(t_s: 0.0, x: 190.0, y: 100.0)])"#,
+        )
+        .unwrap();
+        let memory = MapMemory::new(&s, 100.0);
+        assert!((memory.memory_s - 190.0 / 1.5).abs() < 1e-3, "{}", memory.memory_s);
+        s.avoidance.memory_s = 300.0;
+        assert_eq!(MapMemory::new(&s, 100.0).memory_s, 300.0, "the scenario's memory is the least");
     }
 }

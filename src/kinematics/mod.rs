@@ -10,7 +10,7 @@ use crate::time::SimClock;
 
 /// Turns each agent toward its commanded heading by at most `max_turn_rate·dt`, slows it while
 /// the heading error exceeds 90° (a drone turns before it flies back), and integrates the pose.
-pub fn integrate_poses(
+pub(crate) fn integrate_poses(
     clock: Res<SimClock>,
     swarm: Res<SwarmParams>,
     mut fault: ResMut<PoseFault>,

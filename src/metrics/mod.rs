@@ -18,7 +18,6 @@ use crate::spatial::NeighbourPairs;
 use crate::time::SimClock;
 
 mod neighbours;
-pub use neighbours::find_neighbour_pairs;
 
 /// Clearance is measured exactly below this distance, and separation too in small swarms, m.
 pub const METRIC_RADIUS_M: f32 = 50.0;
@@ -82,7 +81,7 @@ impl LatencyLedger {
 }
 
 /// Adds this tick's fresh translations to the latency ledger.
-pub fn measure_latency(
+pub(crate) fn measure_latency(
     clock: Res<SimClock>,
     mut ledger: ResMut<LatencyLedger>,
     followers: Query<(&crate::agent::AgentId, &FormationSlot, &TranslatedDetections)>,
@@ -113,7 +112,7 @@ fn min_opt(a: Option<f32>, b: f32) -> Option<f32> {
 
 /// Clearance, separation and contacts of this tick's poses.
 #[allow(clippy::type_complexity)]
-pub fn measure_safety(
+pub(crate) fn measure_safety(
     clock: Res<SimClock>,
     swarm: Res<SwarmParams>,
     index: Res<ObstacleIndex>,
@@ -195,7 +194,7 @@ pub struct DeviationEnded {
 
 /// Opens an episode when Algorithm 7 overrides guidance and closes it when the path is clear
 /// and the agent is within `rejoin_tolerance_m` of its slot (or course).
-pub fn track_deviation(
+pub(crate) fn track_deviation(
     destinations: Res<Destinations>,
     tolerance: Res<RejoinTolerance>,
     mut agents: Query<(&AgentId, &Role, &Pose, &AvoidanceState, Option<&Reference>, &mut DeviationLedger)>,
@@ -248,7 +247,9 @@ mod tests {
     use bevy_ecs::system::RunSystemOnce;
     use rand::{RngExt, SeedableRng};
 
-    use crate::avoidance::{SeparationPush, push_apart};
+    use super::neighbours::find_neighbour_pairs;
+    use crate::avoidance::SeparationPush;
+    use crate::avoidance::systems::push_apart;
 
     /// The push that the next tick's `push_apart` works out from the neighbour pairs found after
     /// Move equals what it finds through its own grid on the same poses, in a crowd too large

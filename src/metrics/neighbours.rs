@@ -18,7 +18,7 @@ pub(super) fn metric_reach_m2(ledger: &SafetyLedger, agents: usize) -> f32 {
 /// Lists every pair of agents that the separation metric, a contact (two body radii) or
 /// separation keeping (`min_separation`, when the grid's cell reaches it) can need, through the
 /// uniform grid (every pair in small swarms).
-pub fn find_neighbour_pairs(
+pub(crate) fn find_neighbour_pairs(
     clock: Res<SimClock>,
     swarm: Res<SwarmParams>,
     ledger: Res<SafetyLedger>,

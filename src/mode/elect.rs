@@ -35,7 +35,7 @@ type Agent<'a> = (
 /// leader. The others follow the successor, their slot offsets moved by its old offset, so the
 /// formation keeps its shape.
 #[allow(clippy::too_many_arguments)]
-pub fn elect_new_leaders(
+pub(crate) fn elect_new_leaders(
     mut commands: Commands,
     clock: Res<SimClock>,
     mut agents: Query<Agent>,

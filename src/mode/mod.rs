@@ -7,9 +7,8 @@ mod set_dynamic;
 mod systems;
 pub mod threat;
 
-pub use elect::elect_new_leaders;
-pub use set_dynamic::{Dynamic, DynamicDeclared, take_set_dynamic};
-pub use systems::{AdaptState, ModeParams, ModePlugin, apply_sensing_policy, update_leader_links};
+pub use set_dynamic::{Dynamic, DynamicDeclared};
+pub use systems::{AdaptState, ModeParams, ModePlugin};
 
 use bevy_ecs::prelude::*;
 

@@ -24,7 +24,7 @@ pub struct DynamicDeclared {
 
 /// Sets `Dynamic` on every follower the leader Set-Dynamic this tick, and notes a mismatch's
 /// time in its `AdaptState` (it then senses for itself for `release_s`).
-pub fn take_set_dynamic(
+pub(crate) fn take_set_dynamic(
     clock: Res<SimClock>,
     mut set: MessageReader<SetDynamic>,
     mut followers: Query<(&AgentId, &mut Dynamic, &mut AdaptState)>,

@@ -7,10 +7,10 @@ use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::AvoidSettings;
 use crate::comms::Inbox;
 use crate::faults::SensorFault;
-use crate::frames::{ObstacleMotion, TranslatedDetections};
+use crate::frames::{ObstacleMap, ObstacleMotion, TranslatedDetections};
 use crate::policy::Policy;
 use crate::schedule::{AdaptSystems, SimPlugin};
-use crate::sensing::{Coverage, RangingSensor, SensorState, Tracks, WatchTracks};
+use crate::sensing::{COVERAGE_CELL_M, Coverage, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::time::SimClock;
 
 /// Policy and fail-safe parameters. Inserted by `spawn`.
@@ -49,7 +49,12 @@ pub struct AdaptState {
 
 /// `Lead_is_Alive`: heard within `timeout_s` (Algorithm 5, lines 2 and 9). A follower that has
 /// never heard its leader counts from the start of the mission.
-pub fn update_leader_links(clock: Res<SimClock>, params: Res<ModeParams>, inboxes: Query<&Inbox>, mut links: Query<(&Devices, &mut LeaderLink)>) {
+pub(crate) fn update_leader_links(
+    clock: Res<SimClock>,
+    params: Res<ModeParams>,
+    inboxes: Query<&Inbox>,
+    mut links: Query<(&Devices, &mut LeaderLink)>,
+) {
     for (devices, mut link) in &mut links {
         let last = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard_s).unwrap_or(0.0);
         let alive = clock.t_s - last <= params.timeout_s + 1e-9;
@@ -116,7 +121,7 @@ fn reports_busy(motion: &ObstacleMotion, pose: &Pose, velocity: glam::Vec2, rang
 /// system is the only writer of `SensorState`: a fault (`SensorFault`, Script) and the election
 /// (`Role`) are requests it answers here.
 #[allow(clippy::type_complexity)]
-pub fn apply_sensing_policy(
+pub(crate) fn apply_sensing_policy(
     clock: Res<SimClock>,
     params: Res<ModeParams>,
     swarm: Res<SwarmParams>,
@@ -130,6 +135,7 @@ pub fn apply_sensing_policy(
         &Devices,
         &TranslatedDetections,
         &ObstacleMotion,
+        &ObstacleMap,
         &mut Dynamic,
         &mut AdaptState,
         &mut Mode,
@@ -152,7 +158,7 @@ pub fn apply_sensing_policy(
             switches.write(SensorSwitched { agent: *id, on: sensor.on });
         }
     }
-    for (id, pose, velocity, link, devices, translated, motion, mut dynamic, mut adapt, mut mode) in &mut followers {
+    for (id, pose, velocity, link, devices, translated, motion, map, mut dynamic, mut adapt, mut mode) in &mut followers {
         let Ok((mut sensor, fault, ranging, tracks, watch)) = sensors.get_mut(devices.sensor) else { continue };
         let range = ranging.range_m;
         // A follower whose translation the cross-check found wrong (its own localisation, say)
@@ -162,7 +168,7 @@ pub fn apply_sensing_policy(
         // nearer obstacle, or never in range) may hold what no translated edge shows.
         let unseen_ahead = params.sense_unseen_path && {
             let course = if velocity.0.length() > 0.1 { velocity.0.to_angle() } else { pose.heading };
-            !coverage.path_seen(id.0, pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance)
+            !coverage.path_seen(id.0, pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance, |p| map.covers(p, COVERAGE_CELL_M))
         };
         // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
         // approach is a threat at a distance to impact within the sensor's range.
@@ -222,7 +228,7 @@ impl SimPlugin for ModePlugin {
         bevy_ecs::message::MessageRegistry::register_message::<ModeChanged>(world);
         bevy_ecs::message::MessageRegistry::register_message::<SensorSwitched>(world);
         bevy_ecs::message::MessageRegistry::register_message::<super::DynamicDeclared>(world);
-        stages.add_adapt(AdaptSystems::Links, (super::take_set_dynamic, update_leader_links).chain());
+        stages.add_adapt(AdaptSystems::Links, (super::set_dynamic::take_set_dynamic, update_leader_links).chain());
         stages.add_adapt(AdaptSystems::Election, super::elect::elect_new_leaders);
         stages.add_adapt(AdaptSystems::Policy, apply_sensing_policy);
     }

@@ -8,8 +8,6 @@ use parry2d::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d::query::Ray;
 use parry2d::shape::SharedShape;
 
-use crate::scenario::ShapeSpec;
-
 /// Every obstacle's shape and pose, in `ObstacleId` order, with a `Bvh` over them.
 /// Written by `rebuild_obstacle_index` (Script); read by sensing and accounting.
 #[derive(Resource, Default)]
@@ -73,18 +71,10 @@ impl ObstacleIndex {
     }
 }
 
-/// The parry2d shape of a scenario shape (polygon vertices must be convex; checked by validation).
-pub fn build_shape(spec: &ShapeSpec) -> Option<SharedShape> {
-    match spec {
-        ShapeSpec::Circle { radius_m } => Some(SharedShape::ball(*radius_m)),
-        ShapeSpec::Rectangle { width_m, height_m } => Some(SharedShape::cuboid(width_m / 2.0, height_m / 2.0)),
-        ShapeSpec::Polygon { points } => SharedShape::convex_polyline(points.iter().map(|p| Vec2::new(p.x, p.y)).collect()),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::obstacles::{ShapeSpec, build_shape};
     use rand::{RngExt, SeedableRng};
 
     #[test]
@@ -98,9 +88,9 @@ mod tests {
                 1 => SharedShape::cuboid(rng.random_range(1.0..10.0), rng.random_range(1.0..10.0)),
                 _ => build_shape(&ShapeSpec::Polygon {
                     points: vec![
-                        crate::scenario::Point { x: -4.0, y: -3.0 },
-                        crate::scenario::Point { x: 5.0, y: -2.0 },
-                        crate::scenario::Point { x: 1.0, y: 6.0 },
+                        crate::obstacles::Point { x: -4.0, y: -3.0 },
+                        crate::obstacles::Point { x: 5.0, y: -2.0 },
+                        crate::obstacles::Point { x: 1.0, y: 6.0 },
                     ],
                 })
                 .unwrap(),

@@ -2,10 +2,12 @@
 //! over them that sensing and clearance queries go through.
 
 mod index;
+mod shape;
 mod systems;
 
-pub use index::{ObstacleIndex, build_shape};
-pub use systems::{ObstaclesPlugin, move_obstacles, rebuild_obstacle_index};
+pub use index::ObstacleIndex;
+pub use shape::{Point, ShapeSpec, build_shape};
+pub use systems::ObstaclesPlugin;
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;

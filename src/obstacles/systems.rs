@@ -8,14 +8,14 @@ use crate::schedule::{ScriptSystems, SimPlugin};
 use crate::time::SimClock;
 
 /// Moves every obstacle with a path to its position at the current time.
-pub fn move_obstacles(clock: Res<SimClock>, mut moving: Query<(&ObstaclePath, &mut ObstaclePose)>) {
+pub(crate) fn move_obstacles(clock: Res<SimClock>, mut moving: Query<(&ObstaclePath, &mut ObstaclePose)>) {
     for (path, mut pose) in &mut moving {
         pose.position = path.position_at(clock.t_s);
     }
 }
 
 /// Makes an obstacle whose time has come present.
-pub fn reveal_obstacles(clock: Res<SimClock>, mut hidden: Query<&mut Appears>) {
+pub(crate) fn reveal_obstacles(clock: Res<SimClock>, mut hidden: Query<&mut Appears>) {
     for mut appears in &mut hidden {
         if !appears.present && clock.t_s >= appears.at_s - 1e-9 {
             appears.present = true;
@@ -25,7 +25,7 @@ pub fn reveal_obstacles(clock: Res<SimClock>, mut hidden: Query<&mut Appears>) {
 
 /// Rebuilds the `Bvh` of the present obstacles when any obstacle moved or appeared this tick
 /// (never for a static world).
-pub fn rebuild_obstacle_index(
+pub(crate) fn rebuild_obstacle_index(
     mut index: ResMut<ObstacleIndex>,
     obstacles: Query<(&ObstacleId, &ObstacleShape, &ObstaclePose, Option<&Appears>)>,
     moved: Query<(), Or<(Changed<ObstaclePose>, Changed<Appears>)>>,

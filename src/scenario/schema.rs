@@ -3,6 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::formation::FormationSpec;
+pub use crate::obstacles::{Point, ShapeSpec};
+
 use crate::policy::Policy;
 
 /// One scenario file. Sections are fixed; all but `name`, `duration_s`, `swarm` and
@@ -75,14 +78,6 @@ impl Default for Arena {
     }
 }
 
-/// A point in the plane, m.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Point {
-    pub x: f32,
-    pub y: f32,
-}
-
 /// A pose in the plane: position (m) and heading (deg, counter-clockwise from +x).
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -91,24 +86,6 @@ pub struct PoseSpec {
     pub y: f32,
     #[serde(default)]
     pub heading_deg: f32,
-}
-
-/// Formation shapes; offsets are in the leader's frame (x forward, y left), m.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-pub enum FormationSpec {
-    /// A V behind the leader: rank r sits `r·back_m` behind and `r·lateral_m` to the side,
-    /// even followers (2, 4, …) on the left, odd ones (3, 5, …) on the right.
-    V { back_m: f32, lateral_m: f32 },
-    /// A line abreast through the leader, followers alternating left and right.
-    Line { spacing_m: f32 },
-    /// Rows of `columns` behind the leader, `spacing_m` apart, all following the leader.
-    Grid { spacing_m: f32, columns: u32 },
-    /// A tree: agent 1 is the root, each agent leads up to `branching` followers (breadth-first
-    /// order), and coordinates are relayed hop by hop, one tick per hop. Each agent sits at the
-    /// front centre of its square region, its followers at the front centres of the sub-cells
-    /// behind it (a quadtree for branching 4), so nobody flies ahead of the leader; the smallest
-    /// cells are `spacing_m` wide. Slots are laid out along the root's heading.
-    Tree { branching: u32, spacing_m: f32 },
 }
 
 /// The swarm: one leader (agent 1) and `agents - 1` followers.
@@ -198,8 +175,8 @@ impl Scenario {
     }
 
     /// Which swarm each agent id belongs to.
-    pub fn swarm_ranges(&self) -> crate::agent::SwarmRanges {
-        crate::agent::SwarmRanges::new(&self.swarms().iter().map(|l| l.first_id).collect::<Vec<_>>())
+    pub fn swarm_ranges(&self) -> super::SwarmRanges {
+        super::SwarmRanges::new(&self.swarms().iter().map(|l| l.first_id).collect::<Vec<_>>())
     }
 
     /// Agents of every swarm together.
@@ -336,7 +313,9 @@ pub enum FaultSpec {
 pub struct AvoidanceSpec {
     /// A path is blocked if it comes within safe_dist/2 of an obstacle within this distance, m.
     pub horizon_m: f32,
-    /// Mapped static obstacles not seen again for this long are forgotten, s.
+    /// Mapped static obstacles not seen again for this long are forgotten, s: at least; they are
+    /// kept until the whole formation has passed them ((sensor range + formation depth +
+    /// horizon) / cruise speed) when that is longer.
     pub memory_s: f32,
     /// Mapped moving obstacles (tracks) not seen again for this long are forgotten, s.
     pub moving_memory_s: f32,
@@ -403,22 +382,6 @@ pub struct Waypoint {
     pub t_s: f64,
     pub x: f32,
     pub y: f32,
-}
-
-/// Obstacle geometry, in the obstacle's own frame, m.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-pub enum ShapeSpec {
-    Circle {
-        radius_m: f32,
-    },
-    Rectangle {
-        width_m: f32,
-        height_m: f32,
-    },
-    /// Convex polygon; vertices relative to the obstacle's pose.
-    Polygon {
-        points: Vec<Point>,
-    },
 }
 
 /// One obstacle: a shape at a pose, static unless `path` is given.

@@ -53,7 +53,7 @@ pub struct DestinationMoved {
 }
 
 /// Applies each swarm's destination timeline.
-pub fn update_destination(clock: Res<SimClock>, mut destinations: ResMut<Destinations>, mut moved: MessageWriter<DestinationMoved>) {
+pub(crate) fn update_destination(clock: Res<SimClock>, mut destinations: ResMut<Destinations>, mut moved: MessageWriter<DestinationMoved>) {
     for (k, destination) in destinations.by_swarm.iter_mut().enumerate() {
         let next = destination.at(clock.t_s);
         if next != destination.current {

@@ -85,14 +85,23 @@ impl Coverage {
     }
 
     /// Whether agent `id`'s swarm has seen free every cell along `length_m` ahead of `from`
-    /// along `heading`, and `half_width_m` to either side (sampled one cell apart).
-    pub fn path_seen(&self, id: u32, from: Vec2, heading: f32, length_m: f32, half_width_m: f32) -> bool {
+    /// along `heading`, and `half_width_m` to either side (sampled one cell apart), where
+    /// `known` (space a mapped obstacle accounts for) stands in for seen. The path ends at the
+    /// first point of its centre line that is known: what lies behind a mapped obstacle is not
+    /// where the agent will fly (it bypasses the obstacle).
+    pub fn path_seen(&self, id: u32, from: Vec2, heading: f32, length_m: f32, half_width_m: f32, known: impl Fn(Vec2) -> bool) -> bool {
         let (ahead, side, start) = (unit(heading), unit(heading + std::f32::consts::FRAC_PI_2), self.grid_start(id));
         let steps = (length_m / COVERAGE_CELL_M).ceil() as usize;
-        (1..=steps).all(|k| {
+        for k in 1..=steps {
             let p = from + ahead * (k as f32 * COVERAGE_CELL_M);
-            [0.0, -half_width_m, half_width_m].iter().all(|&w| self.seen_bit(start, p + side * w))
-        })
+            if !self.seen_bit(start, p) {
+                return known(p);
+            }
+            if ![-half_width_m, half_width_m].iter().all(|&w| self.seen_bit(start, p + side * w) || known(p + side * w)) {
+                return false;
+            }
+        }
+        true
     }
 }
 
@@ -106,9 +115,13 @@ mod tests {
         c.mark_ray(1, Vec2::new(10.0, 50.0), 0.0, 40.0);
         assert!(c.is_seen(7, Vec2::new(11.0, 50.5)) && c.is_seen(7, Vec2::new(47.0, 50.5)));
         assert!(!c.is_seen(7, Vec2::new(51.0, 50.5)), "behind the hit");
-        assert!(c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0));
-        assert!(!c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 50.0, 0.0));
-        assert!(!c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 10.0, 4.0), "the sides were never swept");
+        assert!(c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0, |_| false));
+        assert!(!c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 50.0, 0.0, |_| false));
+        assert!(!c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 10.0, 4.0, |_| false), "the sides were never swept");
+        // The hit at 40 m is a mapped obstacle reaching 10 m behind it: the path ends there.
+        let mapped = |p: Vec2| p.x >= 49.0 && p.x <= 60.0 && (p.y - 50.0).abs() < 6.0;
+        assert!(c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 70.0, 0.0, mapped), "behind a mapped obstacle is not the path");
+        assert!(!c.path_seen(7, Vec2::new(10.0, 50.5), 0.0, 70.0, 0.0, |p| p.x >= 55.0), "a gap of unseen cells before the mapped part");
     }
 
     #[test]
@@ -116,8 +129,8 @@ mod tests {
         // Swarm 0 is agents 1–4, swarm 1 agents 5 and up.
         let mut c = Coverage::new(100.0, 100.0, SwarmRanges::new(&[1, 5]));
         c.mark_ray(5, Vec2::new(10.0, 50.0), 0.0, 40.0);
-        assert!(c.path_seen(9, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0));
-        assert!(!c.is_seen(4, Vec2::new(11.0, 50.5)) && !c.path_seen(2, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0));
+        assert!(c.path_seen(9, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0, |_| false));
+        assert!(!c.is_seen(4, Vec2::new(11.0, 50.5)) && !c.path_seen(2, Vec2::new(10.0, 50.5), 0.0, 30.0, 0.0, |_| false));
         c.mark_ray(1, Vec2::new(10.0, 60.0), 0.0, 40.0);
         assert!(c.is_seen(3, Vec2::new(11.0, 60.5)) && !c.is_seen(6, Vec2::new(11.0, 60.5)));
     }

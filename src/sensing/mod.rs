@@ -11,5 +11,5 @@ mod track;
 pub use components::{Detection, Detections, Edge, RangingParams, RangingSensor, SensorState, scanning};
 pub use coverage::{COVERAGE_CELL_M, Coverage};
 pub use lidar::{Cluster, ScanPoint, cluster_points, scan, watch_scan};
-pub use systems::{RunSeed, SensingPlugin, scan_obstacles};
+pub use systems::{RunSeed, SensingPlugin};
 pub use track::{Track, TrackScan, TrackerParams, Tracks, WATCH_TRACK_IDS, WatchTracks};

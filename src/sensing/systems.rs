@@ -17,7 +17,7 @@ use crate::time::SimClock;
 /// on; this gives it, at the end of Adapt, to those switched on since (the next Sense is the
 /// first that scans). It is kept when the sensor goes off again (`scan_obstacles` clears it as
 /// it always has), so a sensor's track ids run on exactly as if it had always held it.
-pub fn fit_sensor_memory(mut commands: Commands, sensors: Query<(Entity, &SensorState), (Changed<SensorState>, Without<Detections>)>) {
+pub(crate) fn fit_sensor_memory(mut commands: Commands, sensors: Query<(Entity, &SensorState), (Changed<SensorState>, Without<Detections>)>) {
     for (entity, state) in &sensors {
         if state.on {
             commands.entity(entity).insert((Detections::default(), Tracks::default(), WatchTracks::default()));
@@ -28,7 +28,7 @@ pub fn fit_sensor_memory(mut commands: Commands, sensors: Query<(Entity, &Sensor
 /// Every sensor that is on scans from its agent's pose, clusters the points into detections
 /// and tracks them; a sensor that is off keeps an empty, stale `Detections` and forgets its
 /// tracks. Reads `Pose` (end of last tick) and the obstacle index.
-pub fn scan_obstacles(
+pub(crate) fn scan_obstacles(
     clock: Res<SimClock>,
     index: Res<ObstacleIndex>,
     tracker: Res<TrackerParams>,

@@ -6,6 +6,6 @@ pub mod round;
 mod summary;
 mod write;
 
-pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin, record_events, record_rows};
+pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin};
 pub use summary::{AGENTS_LISTED_MAX, AgentSummary, AgentSummaryRow, DepthLatency, RunInfo, Summary, SwarmSummary, summarize};
 pub use write::{RowSpool, RunOutputs, csv_bytes, end_of_run_files, events_jsonl, summary_json, write_files, write_outputs};

@@ -120,7 +120,7 @@ pub struct Recorder {
 
 /// Appends one row per agent, in agent-id order, on recorded ticks.
 #[allow(clippy::type_complexity)]
-pub fn record_rows(
+pub(crate) fn record_rows(
     clock: Res<SimClock>,
     mut recorder: ResMut<Recorder>,
     agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, &PowerProfile, Option<&Reference>)>,
@@ -165,7 +165,7 @@ fn decision_name(d: Decision) -> (&'static str, Option<&'static str>) {
 
 /// Turns this tick's messages into events, ordered by agent id.
 #[allow(clippy::too_many_arguments)]
-pub fn record_events(
+pub(crate) fn record_events(
     clock: Res<SimClock>,
     mut recorder: ResMut<Recorder>,
     mut modes: MessageReader<ModeChanged>,

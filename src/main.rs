@@ -94,6 +94,19 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// The crossing suite (scenarios/crossing/: movers crossing, meeting and overtaking each
+    /// follower of a V3, a V5 and a line) under every policy; prints the table, writes crossing.csv.
+    Crossing {
+        #[arg(long, default_value = "runs/crossing")]
+        out: PathBuf,
+        /// Write the suite's scenario files into DIR instead of flying them.
+        #[arg(long)]
+        write_scenarios: Option<PathBuf>,
+        #[arg(long)]
+        quiet: bool,
+        #[arg(long)]
+        force: bool,
+    },
     /// Seeded random obstacle fields (static and moving) with random fault mixes, each flown under
     /// every policy; prints the table and writes stress.csv and stress.json.
     Stress {
@@ -198,6 +211,9 @@ fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliErro
         }
         Command::Depth { scenario, branching, max_depth, out, quiet, force } => {
             cli::depth::run(cli::depth::DepthArgs { scenario, branching, max_depth, out, quiet, force }, ctx)
+        }
+        Command::Crossing { out, write_scenarios, quiet, force } => {
+            cli::crossing::run(cli::crossing::CrossingArgs { out, write_scenarios, quiet, force }, ctx)
         }
         Command::Stress { runs, seed, scenario, out, quiet, force } => {
             cli::stress::run(cli::stress::StressArgs { runs, seed, scenario, out, quiet, force }, ctx)

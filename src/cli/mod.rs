@@ -2,6 +2,7 @@
 //! every command returns (`CliError`: a message and an exit code), the Ctrl-C flag, and loading.
 
 pub mod bench;
+pub mod crossing;
 pub mod depth;
 pub mod output;
 pub mod progress;

@@ -37,6 +37,9 @@ pub const REPRODUCE: Owned =
 /// `ecoswarm stress`.
 pub const STRESS: Owned = Owned { files: &["stress.csv", "stress.json"], dirs: &["fields"] };
 
+/// `ecoswarm crossing`.
+pub const CROSSING: Owned = Owned { files: &["crossing.csv"], dirs: &[] };
+
 /// `ecoswarm depth`.
 pub const DEPTH: Owned = Owned { files: &["depth.csv", "depth.json"], dirs: &[] };
 

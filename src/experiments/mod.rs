@@ -1,13 +1,15 @@
 //! Experiments built from whole runs: the paper's Figure 8 cases and Figure 9, the swarm-depth
-//! sweep, the stress test of random fields, and the crowded bench world. Not imported by
+//! sweep, the stress test of random fields, the crossing suite, and the crowded bench world. Not imported by
 //! any simulation stage.
 
+mod crossing;
 mod crowd;
 mod depth;
 mod fig9;
 mod reproduce;
 mod stress;
 
+pub use crossing::{Approach, CrossingRow, fly_suite, load_case, suite};
 pub use crowd::{crowd_paper_world, split_into_swarms};
 pub use depth::{DepthReport, DepthRow, depth_sweep};
 pub use fig9::{Fig9Row, SPEED_FACTORS, figure9};

@@ -8,18 +8,9 @@ use std::path::{Component, Path, PathBuf};
 /// `(profile name, RON text)` of every bundled hardware profile.
 pub const HARDWARE: &[(&str, &str)] = &[("paper", include_str!("../../assets/hardware/paper.ron"))];
 
-/// `(path in the repository, RON text)` of every bundled scenario and sweep file.
-pub const SCENARIOS: &[(&str, &str)] = &[
-    ("scenarios/paper/static.ron", include_str!("../../scenarios/paper/static.ron")),
-    ("scenarios/paper/dynamic_s1.ron", include_str!("../../scenarios/paper/dynamic_s1.ron")),
-    ("scenarios/paper/dynamic_s2.ron", include_str!("../../scenarios/paper/dynamic_s2.ron")),
-    ("scenarios/paper/dynamic_s3.ron", include_str!("../../scenarios/paper/dynamic_s3.ron")),
-    ("scenarios/scale/deep_tree.ron", include_str!("../../scenarios/scale/deep_tree.ron")),
-    ("scenarios/scale/tree_depth3.ron", include_str!("../../scenarios/scale/tree_depth3.ron")),
-    ("scenarios/scale/two_swarms.ron", include_str!("../../scenarios/scale/two_swarms.ron")),
-    ("scenarios/sweeps/loss_policy.ron", include_str!("../../scenarios/sweeps/loss_policy.ron")),
-    ("scenarios/sweeps/random_speed_depth.ron", include_str!("../../scenarios/sweeps/random_speed_depth.ron")),
-];
+/// `(path in the repository, RON text)` of every bundled scenario and sweep file, sorted by
+/// path (listed by `build.rs`: every `.ron` under `scenarios/`).
+pub const SCENARIOS: &[(&str, &str)] = include!(concat!(env!("OUT_DIR"), "/bundled_scenarios.rs"));
 
 /// The bundled scenario a name stands for: its repository path (`scenarios/paper/static.ron`),
 /// or that path without `scenarios/` and `.ron` (`paper/static`). `..` and `.` are resolved, so

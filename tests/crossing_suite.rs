@@ -1,0 +1,42 @@
+//! The crossing suite's files (`scenarios/crossing/`) are what `experiments::suite` writes, and
+//! each flies under every policy.
+
+mod common;
+
+use ecoswarm::experiments::{fly_suite, load_case, suite};
+use ecoswarm::scenario::BUNDLED_SCENARIOS;
+
+#[test]
+fn the_crossing_files_are_the_suite_and_every_one_is_valid() {
+    let bundled: Vec<(&str, &str)> = BUNDLED_SCENARIOS
+        .iter()
+        .filter_map(|(path, text)| path.strip_prefix("scenarios/crossing/").and_then(|p| p.strip_suffix(".ron")).map(|name| (name, *text)))
+        .collect();
+    let generated = suite();
+    // Three formations × (left, right, head-on at four speeds, along at the three that differ
+    // from the swarm's cruise).
+    assert_eq!(generated.len(), 45);
+    assert_eq!(bundled.len(), generated.len(), "run `ecoswarm crossing --write-scenarios scenarios/crossing` after changing the suite");
+    let hardware = common::load_static().hardware;
+    for (name, text) in &generated {
+        let file = bundled.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name}.ron is not in scenarios/crossing"));
+        assert_eq!(file.1, text, "{name}.ron differs from the suite");
+        let loaded = load_case(name, text, &hardware).unwrap_or_else(|e| panic!("{e}"));
+        let movers = loaded.scenario.obstacles.iter().filter(|o| !o.path.is_empty()).count();
+        assert_eq!(movers, loaded.scenario.swarm.agents as usize - 1, "{name}: one mover per follower");
+    }
+}
+
+#[test]
+fn a_case_flies_under_every_policy_and_reports_each() {
+    let hardware = common::load_static().hardware;
+    let (name, text) = suite().into_iter().find(|(n, _)| n == "v3-left-1.0").expect("the case exists");
+    let loaded = load_case(&name, &text, &hardware).unwrap();
+    let rows = fly_suite(&[(name.clone(), loaded)], ecoswarm::experiments::Stop::never(), |_| {});
+    assert_eq!(rows.iter().map(|r| r.policy).collect::<Vec<_>>(), ["always-on", "leader-triggered", "adaptive"]);
+    for r in &rows {
+        assert_eq!(r.collisions, 0, "{r:?}");
+        assert!(r.reached_destination, "{r:?}");
+        assert_eq!(r.followers_sensing_at_end, if r.policy == "always-on" { 2 } else { 0 }, "{r:?}");
+    }
+}

@@ -271,15 +271,13 @@ pub(crate) fn steer_agents(
             speed
         };
         let preferred = crate::geometry::unit(plan.heading) * speed;
-        // Most agents believe in no mover most ticks: nothing to solve then.
-        let movers = by_velocity && map.obstacles.iter().any(|o| o.velocity.is_some());
-        let flies = if movers { moving_obstacle_velocity(&clock, believed, flown.0, preferred, map, &swarm, &settings) } else { None };
+        let flies = if by_velocity { moving_obstacle_velocity(&clock, believed, flown.0, preferred, map, &swarm, &settings) } else { None };
         let (plan, speed) = match flies {
-            Some(v) if plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S => {
+            Some(v) => {
                 let heading = if v.length() > 1e-3 { v.to_angle() } else { plan.heading };
-                (super::Plan { heading, decision: Decision::Yield }, v.length())
+                let gave_way = plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
+                (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, v.length())
             }
-            Some(v) => (super::Plan { heading: if v.length() > 1e-3 { v.to_angle() } else { plan.heading }, ..plan }, v.length()),
             None => (plan, speed),
         };
         if plan.decision.is_avoiding() != state.decision.is_avoiding() {

@@ -99,7 +99,8 @@ pub fn case(name: &str, formation: &FormationSpec, agents: u32, approach: Approa
     let formation_text = match formation {
         FormationSpec::V { back_m, lateral_m } => format!("V(back_m: {back_m:.1}, lateral_m: {lateral_m:.1})"),
         FormationSpec::Line { spacing_m } => format!("Line(spacing_m: {spacing_m:.1})"),
-        other => format!("{other:?}"),
+        FormationSpec::Grid { spacing_m, columns } => format!("Grid(spacing_m: {spacing_m:.1}, columns: {columns})"),
+        FormationSpec::Tree { branching, spacing_m } => format!("Tree(branching: {branching}, spacing_m: {spacing_m:.1})"),
     };
     Some(format!(
         "// Crossing suite: {agents} agents in {formation_text}, eastbound at {CRUISE_M_S} m/s; a mover of radius 3 m for each\n\

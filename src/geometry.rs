@@ -124,6 +124,17 @@ pub fn hull_edges(poly: &[Vec2]) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
     (0..count).map(move |i| (poly[i], poly[(i + 1) % n]))
 }
 
+/// The point of a convex hull's boundary nearest `p` (`None` for an empty hull).
+pub fn nearest_on_hull(p: Vec2, poly: &[Vec2]) -> Option<Vec2> {
+    hull_edges(poly)
+        .map(|(a, b)| {
+            let ab = b - a;
+            let t = if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+            a + ab * t
+        })
+        .min_by(|x, y| x.distance_squared(p).total_cmp(&y.distance_squared(p)))
+}
+
 /// Distance from point `p` to a convex hull (0 inside).
 pub fn point_hull_distance(p: Vec2, poly: &[Vec2]) -> f32 {
     if convex_contains(poly, p) {

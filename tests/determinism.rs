@@ -10,8 +10,8 @@ use ecoswarm::prelude::*;
 /// µs, energies to the µWh, lengths to the mm, per cents to a thousandth: `telemetry::round`):
 /// every value of summary.json was checked equal to the run before within that rounding, and
 /// agents.csv and events.jsonl byte for byte.
-const GOLDEN_SUMMARY: &str = "fa4dbee941eeea1b9b46bd786ffd6852381e06a95d77947415439d9e21eca5ad";
-const GOLDEN_AGENTS: &str = "e450c48a7fb94eeaffcef7828535c7c498a1270750347b1dec318238652f90c1";
+const GOLDEN_SUMMARY: &str = "dc11c13ff3bcf36baa4cd743a2aef6178ab5cf570108f59250b7650726e5933c";
+const GOLDEN_AGENTS: &str = "aceff8d9a3ab4a2044c530bf69e729bdcfd407d14bd06159a90b0afa16b590e7";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();
@@ -40,16 +40,20 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 }
 
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
-/// Re-pinned when moving obstacles came to be avoided by velocity obstacles (issue 14); the
-/// earlier model still gives the earlier hash (`GOLDEN_S2_HEADINGS`).
-const GOLDEN_S2: &str = "726f8cdd818c793d0e4381e52e32adaab5174e8b2c1793479cbd954b6329c776";
-/// The same under `avoidance.moving: Headings`: the hash pinned before velocity obstacles.
-const GOLDEN_S2_HEADINGS: &str = "29e7282aa265966a8353d6ff4653f715b4016db804a1b4c597441dcace75481f";
+/// Re-pinned when moving obstacles came to be avoided by velocity obstacles (issue 14), and again
+/// with agent–agent avoidance, neighbour beacons, static obstacles as velocity limits and the
+/// summary's `agent_collisions`.
+const GOLDEN_S2: &str = "f065cd85daeba4a1062e9ee174961f446393a1f8b1116b6f04b8cdfc5aebed3d";
+/// The same under `avoidance.moving: Headings` with beacons off: the earlier model, whose bytes
+/// differ from those pinned before velocity obstacles only by the summary's `agent_collisions`.
+const GOLDEN_S2_HEADINGS: &str = "0d26aab3d69ea1e6f16325a469e0c6f73f292f1954b139d897a3213c7891fba8";
 
 #[test]
 fn dynamic_s2_under_the_heading_only_model_gives_the_bytes_pinned_before_velocity_obstacles() {
     let mut loaded = common::load_paper("dynamic_s2.ron");
     loaded.scenario.avoidance.moving = ecoswarm::scenario::MovingAvoidance::Headings;
+    // Beacons came with agent–agent avoidance; without them the earlier model is whole.
+    loaded.scenario.radio.beacon_period_s = 0.0;
     let out = common::run(&loaded, Some(Policy::Adaptive)).outputs().unwrap();
     let all = [out.summary_json, out.agents_csv, out.events_jsonl].concat();
     assert_eq!(common::sha256_hex(&all), GOLDEN_S2_HEADINGS);

@@ -103,6 +103,8 @@ fn an_airtime_limit_drops_replies_that_do_not_fit_and_counts_them() {
     // at 250 kbit/s) never fits, so the leader sends nothing and followers fly on their own.
     let mut loaded = common::load_static();
     loaded.scenario.radio.max_airtime_fraction = 0.002;
+    // Neighbour beacons off: this is about the leader's broadcasts and the replies.
+    loaded.scenario.radio.beacon_period_s = 0.0;
     loaded.scenario.duration_s = 30.0;
     let summary = common::run(&loaded, Some(Policy::Adaptive)).summary();
     let leader = &summary.agents[0];

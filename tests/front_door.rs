@@ -197,19 +197,19 @@ fn a_rerun_into_an_old_folder_leaves_no_stale_file_and_a_foreign_folder_is_refus
 #[test]
 fn a_big_run_prints_aggregates_and_keeps_per_agent_figures_in_a_csv() {
     let dir = tempfile::tempdir().unwrap();
-    // The deep tree, cut to 20 s: 5,461 agents.
-    let text = std::fs::read_to_string(common::scenario("scenarios/scale/deep_tree.ron")).unwrap().replace("duration_s: 300.0", "duration_s: 20.0");
+    // The deep tree, cut to 20 s: 1,365 agents.
+    let text = std::fs::read_to_string(common::scenario("scenarios/scale/deep_tree.ron")).unwrap().replace("duration_s: 420.0", "duration_s: 20.0");
     let file = dir.path().join("deep.ron");
     std::fs::write(&file, text).unwrap();
     let said = ok(ecoswarm_in(dir.path(), &["run", file.to_str().unwrap(), "--out", "deep"]));
     assert!(said.lines().count() < 20, "{} lines", said.lines().count());
-    assert!(said.contains("5461 agents: one line per swarm and role"), "{said}");
+    assert!(said.contains("1365 agents: one line per swarm and role"), "{said}");
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("deep/summary.json")).unwrap()).unwrap();
     assert!(summary.get("agents").is_none());
     assert_eq!(summary["agents_file"], "agents_summary.csv");
     let mut reader = csv::Reader::from_path(dir.path().join("deep/agents_summary.csv")).unwrap();
     let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), 5461);
+    assert_eq!(rows.len(), 1365);
     assert_eq!(&rows[0][0], "1");
     assert_eq!(&rows[0][2], "leader");
     // The small static run keeps its agents in summary.json.

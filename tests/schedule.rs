@@ -20,11 +20,11 @@ fn tick_schedule_builds_without_ambiguities() {
 const STAGES: [&[&str]; 10] = [
     &["advance_clock", "message_update_system", "update_destination", "apply_faults", "reveal_obstacles", "move_obstacles", "rebuild_obstacle_index"],
     &["scan_obstacles"],
-    &["broadcast_leader_state", "deliver_broadcasts"],
+    &["broadcast_leader_state", "deliver_broadcasts", "send_beacons"],
     &["translate_detections", "map_own_detections", "forget_stale_obstacles"],
     &["cross_check_replies", "flag_dynamic_environment", "send_translation_replies"],
     &["take_set_dynamic", "update_leader_links", "elect_new_leaders", "apply_sensing_policy", "fit_sensor_memory"],
-    &["push_apart", "steer_agents"],
+    &["push_apart", "list_agent_neighbours", "steer_agents"],
     &["integrate_poses"],
     &["account_energy", "find_neighbour_pairs", "measure_safety", "track_deviation", "measure_latency"],
     &["record_rows", "record_events"],

@@ -86,16 +86,19 @@ fn adaptive_followers_pay_idle_compute_and_listening_radio() {
     let mut sim = common::run(&loaded, Some(Policy::Adaptive));
     let s = sim.summary();
     let f = &s.agents[1];
-    // Raspberry Pi idle 1.4 W; XBee TX 0.71 W while sending its cross-check replies, RX 0.182 W
-    // the rest of the 450 s.
+    // Raspberry Pi idle 1.4 W; XBee TX 0.71 W while sending its cross-check replies and a
+    // neighbour beacon every tick (4,500), RX 0.182 W the rest of the 450 s.
     assert!((f.energy_mwh.compute - 175.0).abs() < 1e-6, "{f:?}");
-    assert!(f.messages_sent > 100 && f.messages_sent < 4500, "replies only while the leader sees obstacles: {f:?}");
+    assert!(f.messages_sent > 4500 + 100 && f.messages_sent < 2 * 4500, "beacons, and replies only while the leader sees obstacles: {f:?}");
+    let beacons_s = 4500.0 * (25.0 + 19.0) * 8.0 / 250_000.0;
+    assert!(f.radio_tx_s > beacons_s, "{f:?}");
     let radio = (0.71 * f.radio_tx_s + 0.182 * (450.0 - f.radio_tx_s)) / 3.6;
     assert!((f.energy_mwh.radio - radio).abs() < 1e-9, "{f:?}");
     assert_eq!(f.messages_heard, 4500);
-    // The leader transmits every tick; its radio costs more than listening alone.
+    // The leader transmits its broadcast and its beacon every tick; its radio costs more than
+    // listening alone.
     let l = &s.agents[0];
-    assert_eq!(l.messages_sent, 4500);
+    assert_eq!(l.messages_sent, 2 * 4500);
     assert!(l.energy_mwh.radio > 0.182 * 450.0 / 3.6);
     assert!(l.battery_left_pct < 100.0 && l.battery_left_pct > 90.0);
 }

@@ -62,10 +62,10 @@ fn both_swarms_reach_their_own_destinations_and_the_summary_splits_them() {
     assert!((a.energy_mwh.total + b.energy_mwh.total - total).abs() < 1e-6 * total);
     let agents_energy: f64 = summary.agents.iter().filter(|x| x.id >= 22).map(|x| x.energy_mwh.total).sum();
     assert!((agents_energy - b.energy_mwh.total).abs() < 1e-9 * total);
-    // The one contact is between the swarms (follower 11 of the tree, follower 26 of the V): it
-    // counts once in all and once in each swarm.
-    assert_eq!(summary.collisions, 1);
-    assert_eq!((a.collisions, a.collisions_with_other_swarms, b.collisions, b.collisions_with_other_swarms), (1, 1, 1, 1));
+    // Agents of the two swarms give way to each other through their beacons (agent–agent ORCA):
+    // the contact there was between follower 11 of the tree and follower 26 of the V is gone.
+    assert_eq!(summary.collisions, 0);
+    assert_eq!((a.collisions, a.collisions_with_other_swarms, b.collisions, b.collisions_with_other_swarms), (0, 0, 0, 0));
     // Latency per swarm: the quadtree's two levels (0.1 s per hop plus a relay tick), the V's one.
     let means = |l: &[ecoswarm::telemetry::DepthLatency]| l.iter().map(|d| (d.mean_s * 10.0).round() / 10.0).collect::<Vec<_>>();
     assert_eq!(means(&a.latency_by_depth), vec![0.1, 0.3]);

@@ -137,37 +137,55 @@ pub(crate) fn push_apart(
 /// obstacle (`Decision::Yield`), m/s.
 const YIELD_TOLERANCE_M_S: f32 = 0.05;
 
-/// The velocity to fly among the moving obstacles of `map` (dead-reckoned from their last
-/// observation to now), m/s: the one nearest `preferred` within top speed outside every
-/// obstacle's velocity obstacle over the horizon (`horizon_m / max_speed`), each obstacle a
-/// non-reciprocal disc about its hull's bounding box (radius half its diagonal) grown by
-/// `safe_distance / 2`. `None` when no moving obstacle is within detection range.
-pub fn moving_obstacle_velocity(
+/// Appends to `out` the velocity obstacles of the moving obstacles of `map` (dead-reckoned from
+/// their last observation to now) within detection range: each a non-reciprocal disc about its
+/// hull's bounding box (radius half its diagonal) grown by `safe_distance / 2`, over
+/// `horizon_m / max_speed`, as ORCA half-planes for an agent at `position` that flew `current`.
+pub fn moving_obstacle_planes(
     clock: &crate::time::SimClock,
     position: Vec2,
     current: Vec2,
-    preferred: Vec2,
     map: &ObstacleMap,
     swarm: &SwarmParams,
     settings: &AvoidSettings,
-) -> Option<Vec2> {
-    let tau_s = settings.horizon_m / swarm.max_speed;
+    out: &mut Vec<super::orca::HalfPlane>,
+) {
+    let reach_s = settings.horizon_m / swarm.max_speed;
     let me = super::orca::Mover { position, velocity: current };
-    let planes: Vec<super::orca::HalfPlane> = map
-        .obstacles
-        .iter()
-        .filter_map(|o| {
-            let velocity = o.velocity?;
-            let moved = velocity * (clock.t_s - o.last_seen_s) as f32;
-            let (lo, hi) = (o.bounds.0 + moved, o.bounds.1 + moved);
-            let (centre, radius) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
-            (centre.distance(position) - radius <= settings.detection_range_m).then(|| {
-                let other = super::orca::Mover { position: centre, velocity };
-                super::orca::half_plane(me, other, radius + 0.5 * swarm.safe_distance, tau_s, clock.dt_s as f32, 1.0)
-            })
-        })
-        .collect();
-    (!planes.is_empty()).then(|| super::orca::solve(&planes, planes.len(), swarm.max_speed, preferred))
+    out.extend(map.obstacles.iter().filter_map(|o| {
+        let velocity = o.velocity?;
+        let moved = velocity * (clock.t_s - o.last_seen_s) as f32;
+        let (lo, hi) = (o.bounds.0 + moved, o.bounds.1 + moved);
+        let (centre, radius) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
+        if centre.distance(position) - radius > settings.detection_range_m {
+            return None;
+        }
+        let other = super::orca::Mover { position: centre, velocity };
+        let radius = radius + 0.5 * swarm.safe_distance;
+        Some(super::orca::half_plane(me, other, radius, reach_s, clock.dt_s as f32, 1.0))
+    }));
+}
+
+/// The speed to command for velocity `v` (heading `target`) so that what the agent actually flies
+/// this step — along the heading it can turn to, at `speed · cos(turn left)`
+/// (`kinematics::next_heading`) — stays in every half-plane `v` itself is in: while it turns,
+/// an agent slows rather than swing its velocity through a neighbour's or an obstacle's.
+fn flyable_speed(heading: f32, target: f32, v: Vec2, planes: &[super::orca::HalfPlane], max_turn: f32) -> f32 {
+    let (next, left) = crate::kinematics::next_heading(heading, target, max_turn);
+    let cos = left.cos();
+    if cos <= 1e-3 {
+        return 0.0;
+    }
+    let along = crate::geometry::unit(next);
+    let mut flown = v.length() * cos;
+    for p in planes.iter().filter(|p| p.violation(v) <= 1e-4) {
+        // violation(s · along) = base − s · k: it grows with s when k < 0.
+        let (base, k) = (p.direction.perp_dot(p.point), p.direction.perp_dot(along));
+        if k < 0.0 {
+            flown = flown.min((base / k).max(0.0));
+        }
+    }
+    flown / cos
 }
 
 /// Avoidance reach and range. Inserted by `spawn`.
@@ -184,7 +202,8 @@ pub struct AvoidSettings {
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader
 /// and self-leaders); then Algorithm 7 on the static obstacles of its map, which gives the
 /// preferred velocity; then the velocity obstacles of the moving ones it believes in
-/// (`moving_obstacle_velocity`), which give the velocity it flies.
+/// (`moving_obstacle_planes`, kept if at all possible) and of its neighbours (their beacons,
+/// `neighbours::agent_planes`), which give the velocity it flies.
 #[allow(clippy::type_complexity)]
 pub(crate) fn steer_agents(
     clock: Res<crate::time::SimClock>,
@@ -192,6 +211,8 @@ pub(crate) fn steer_agents(
     destinations: Res<Destinations>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
+    beacons: Res<crate::comms::Beacons>,
+    neighbours: Res<super::neighbours::AgentNeighbours>,
     mut agents: Query<(
         &AgentId,
         &Pose,
@@ -208,7 +229,7 @@ pub(crate) fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
-    crate::parallel::for_each!(mut agents, |(id, pose, flown, health, mode, map, follow, mut steering, mut state)| {
+    crate::parallel::for_each_init!(mut agents, Vec::new, |planes: &mut Vec<super::orca::HalfPlane>, (id, pose, flown, health, mode, map, follow, mut steering, mut state)| {
         if health.is_lost() {
             *steering = Steering { heading: pose.heading, speed: 0.0 };
             return;
@@ -271,14 +292,35 @@ pub(crate) fn steer_agents(
             speed
         };
         let preferred = crate::geometry::unit(plan.heading) * speed;
-        let flies = if by_velocity { moving_obstacle_velocity(&clock, believed, flown.0, preferred, map, &swarm, &settings) } else { None };
-        let (plan, speed) = match flies {
-            Some(v) => {
-                let heading = if v.length() > 1e-3 { v.to_angle() } else { plan.heading };
-                let gave_way = plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
-                (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, v.length())
-            }
-            None => (plan, speed),
+        planes.clear();
+        if by_velocity {
+            moving_obstacle_planes(&clock, believed, flown.0, map, &swarm, &settings, planes);
+        }
+        let movers = planes.len();
+        if by_velocity {
+            super::walls::wall_planes(believed, map, &swarm, planes);
+        }
+        let hard = planes.len();
+        let me = super::neighbours::Avoider {
+            id: id.0,
+            me: super::orca::Mover { position: believed, velocity: flown.0 },
+            leads: *mode == Mode::Leader,
+            swarms: &push.swarms,
+        };
+        if by_velocity {
+            super::neighbours::agent_planes(me, neighbours.of(id.0), &beacons, clock.t_s, clock.dt_s as f32, &swarm, planes);
+        }
+        let (plan, speed) = if planes.is_empty() {
+            (plan, speed)
+        } else {
+            let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
+            let heading = if v.length() > 1e-3 { v.to_angle() } else { plan.heading };
+            // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
+            let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
+            // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and
+            // neighbours are what a turn must not swing through.
+            let speed = flyable_speed(pose.heading, heading, v, &planes[movers..], swarm.max_turn_rate * clock.dt_s as f32);
+            (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, speed)
         };
         if plan.decision.is_avoiding() != state.decision.is_avoiding() {
             let change = AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader };
@@ -303,7 +345,8 @@ impl SimPlugin for AvoidancePlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         bevy_ecs::message::MessageRegistry::register_message::<AvoidanceChanged>(world);
         world.init_resource::<SeparationPush>();
-        stages.add(SimSystems::Avoid, (push_apart, steer_agents).chain());
+        world.init_resource::<super::neighbours::AgentNeighbours>();
+        stages.add(SimSystems::Avoid, (push_apart, super::neighbours::list_agent_neighbours, steer_agents).chain());
     }
 }
 

@@ -42,29 +42,31 @@ pub fn run(args: DepthArgs, ctx: &Context) -> Result<(), CliError> {
     folder.remove_stale(&written)?;
     if !args.quiet {
         say!(
-            "{:>5} {:>9} {:>12} {:>12} {:>8} {:>10} {:>10} {:>9} {:>12}",
+            "{:>5} {:>9} {:>12} {:>12} {:>8} {:>14} {:>14} {:>9} {:>10} {:>8}",
             "depth",
             "followers",
             "adaptive_mWh",
             "always_mWh",
             "saved_%",
-            "coll_adapt",
-            "coll_alway",
+            "adapt_obs/agt",
+            "always_obs/agt",
             "sensing",
-            "latency_s"
+            "latency_s",
+            "radio_m"
         );
         for r in &report.rows {
             say!(
-                "{:>5} {:>9} {:>12.1} {:>12.1} {:>8.1} {:>10} {:>10} {:>9} {:>12.2}",
+                "{:>5} {:>9} {:>12.1} {:>12.1} {:>8.1} {:>14} {:>14} {:>9} {:>10.2} {:>8}",
                 r.depth,
                 r.followers,
                 r.adaptive_sensor_mwh,
                 r.always_on_sensor_mwh,
                 r.sensor_energy_saved_pct,
-                r.adaptive_collisions,
-                r.always_on_collisions,
+                format!("{}/{}", r.adaptive_collisions - r.adaptive_agent_collisions, r.adaptive_agent_collisions),
+                format!("{}/{}", r.always_on_collisions - r.always_on_agent_collisions, r.always_on_agent_collisions),
                 r.followers_sensing,
-                r.deepest_latency_max_s
+                r.deepest_latency_max_s,
+                r.radio_range_m
             );
         }
         say!("{}", output::wrote(&args.out, &written));

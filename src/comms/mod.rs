@@ -4,8 +4,11 @@
 //! hop latency and jitter, and an airtime budget per radio (`Channel`, `Airwaves`); all default to
 //! the paper's ideal link.
 
+mod beacons;
 mod systems;
 
+pub use beacons::{BEACON_BYTES, Beacon, Beacons};
+pub(crate) use beacons::send_beacons;
 pub use systems::CommsPlugin;
 
 use bevy_ecs::resource::Resource;

@@ -139,6 +139,7 @@ impl SimPlugin for CommsPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<Airwaves>();
         world.init_resource::<Channel>();
-        stages.add(SimSystems::Broadcast, (broadcast_leader_state, deliver_broadcasts).chain());
+        world.init_resource::<super::Beacons>();
+        stages.add(SimSystems::Broadcast, (broadcast_leader_state, deliver_broadcasts, super::send_beacons).chain());
     }
 }

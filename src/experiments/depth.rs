@@ -19,6 +19,12 @@ pub struct DepthRow {
     pub sensor_energy_saved_pct: f64,
     pub adaptive_collisions: u64,
     pub always_on_collisions: u64,
+    /// The part of the collisions between two agents (the rest are with obstacles).
+    pub adaptive_agent_collisions: u64,
+    pub always_on_agent_collisions: u64,
+    /// The radio range flown, m: the base's, or the tree's longest link (rounded up to 10 m)
+    /// where the base's would leave a follower out of reach of the agent it follows.
+    pub radio_range_m: f32,
     /// Followers whose sensor was ever on (adaptive).
     pub followers_sensing: usize,
     /// Age of the root leader's scan when the deepest level translated it, s (adaptive).
@@ -37,7 +43,8 @@ pub struct DepthReport {
 
 /// `base` flown as a tree of `branching` and each depth 1 to `max_depth` (the base's heading must
 /// be 0°, east). The leader is moved east when needed so that the tree's last row starts at least
-/// 10 m inside the arena; the mission is otherwise the base's. A `stop` ends it between ticks;
+/// 10 m inside the arena, and the radio's range raised to the tree's longest link when that is
+/// beyond it (reported per row); the mission is otherwise the base's. A `stop` ends it between ticks;
 /// the depth under way is dropped.
 pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, stop: Stop, mut progress: impl FnMut(u32)) -> DepthReport {
     let spacing = match base.scenario.swarm.formation {
@@ -55,6 +62,13 @@ pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, stop: 
             swarm.agents = followers + 1;
             let rearmost = crate::formation::slot_positions(&swarm.formation, followers as usize).iter().map(|p| p.x).fold(0.0, f32::min);
             swarm.start.x = swarm.start.x.max(10.0 - rearmost);
+            // A quadtree's longest link (a root's rear children) doubles with each level.
+            let longest = crate::formation::slots(&swarm.formation, followers as usize).iter().map(|s| s.offset.length()).fold(0.0, f32::max);
+            let base_range = loaded.scenario.radio.range_m.unwrap_or(base.hardware.radio.range_m);
+            if longest > base_range {
+                loaded.scenario.radio.range_m = Some((longest / 10.0).ceil() * 10.0);
+            }
+            let radio_range_m = loaded.scenario.radio.range_m.unwrap_or(base_range);
             loaded.scenario.name = format!("{}-depth{depth}", base.scenario.name);
             let Some(adaptive) = run_unless_stopped(&loaded, Policy::Adaptive, stop) else { break };
             let Some(always_on) = run_unless_stopped(&loaded, Policy::AlwaysOn, stop) else { break };
@@ -67,6 +81,9 @@ pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, stop: 
                 sensor_energy_saved_pct: 100.0 * (1.0 - adaptive.energy_mwh.sensor / always_on.energy_mwh.sensor),
                 adaptive_collisions: adaptive.collisions,
                 always_on_collisions: always_on.collisions,
+                adaptive_agent_collisions: adaptive.agent_collisions,
+                always_on_agent_collisions: always_on.agent_collisions,
+                radio_range_m,
                 followers_sensing: adaptive.agents.iter().filter(|a| a.role == "follower" && a.sensor_on_s > 0.0).count(),
                 deepest_latency_mean_s: deepest.map_or(0.0, |l| l.mean_s),
                 deepest_latency_max_s: deepest.map_or(0.0, |l| l.max_s),

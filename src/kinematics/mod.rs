@@ -22,9 +22,7 @@ pub(crate) fn integrate_poses(
     // whatever the number of threads.
     let failed = crate::parallel::Reports::default();
     crate::parallel::for_each!(mut agents, |(id, steering, mut pose, mut velocity)| {
-        let error = wrap_angle(steering.heading - pose.heading);
-        let heading = wrap_angle(pose.heading + error.clamp(-max_turn, max_turn));
-        let remaining = wrap_angle(steering.heading - heading);
+        let (heading, remaining) = next_heading(pose.heading, steering.heading, max_turn);
         let speed = steering.speed * remaining.cos().max(0.0);
         let v = unit(heading) * speed;
         pose.heading = heading;
@@ -39,6 +37,16 @@ pub(crate) fn integrate_poses(
     {
         fault.first = Some((clock.tick, id));
     }
+}
+
+/// The heading after one step from `heading` towards `target` with at most `max_turn` rad of
+/// turn, and what is left of the turn (rad). An agent flies `speed · cos(left)` along it (none
+/// while more than a right angle off): `integrate_poses`, and Avoid when it checks the velocity
+/// it will actually fly.
+pub fn next_heading(heading: f32, target: f32, max_turn: f32) -> (f32, f32) {
+    let error = wrap_angle(target - heading);
+    let next = wrap_angle(heading + error.clamp(-max_turn, max_turn));
+    (next, wrap_angle(target - next))
 }
 
 /// The first agent whose pose stopped being a finite number, and the tick. Written by

@@ -31,6 +31,8 @@ pub struct SafetyLedger {
     pub min_separation_m: Option<f32>,
     /// Contacts begun: an agent touching an obstacle or another agent (body radius).
     pub collisions: u64,
+    /// The part of `collisions` between two agents (the rest are with obstacles).
+    pub agent_collisions: u64,
     /// Near misses begun: an agent's centre within `safe_distance/2` of an obstacle surface
     /// without touching it.
     pub near_misses: u64,
@@ -164,6 +166,7 @@ pub(crate) fn measure_safety(
     for &(a, b) in &contacts {
         if ledger.agent_contacts.binary_search(&(a, b)).is_err() {
             ledger.collisions += 1;
+            ledger.agent_collisions += 1;
             collisions.write(Collision { agent: AgentId(a), other: Some(AgentId(b)) });
         }
     }
@@ -272,6 +275,7 @@ mod tests {
         world.init_resource::<SafetyLedger>();
         world.init_resource::<SeparationPush>();
         world.init_resource::<NeighbourPairs>();
+        world.init_resource::<crate::comms::Beacons>();
         bevy_ecs::message::MessageRegistry::register_message::<Collision>(&mut world);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let sensor = world.spawn(SensorState { on: false }).id();

@@ -15,13 +15,15 @@ pub(super) fn metric_reach_m2(ledger: &SafetyLedger, agents: usize) -> f32 {
     ledger.min_separation_m.map_or(radius * radius, |m| (m * m).min(radius * radius))
 }
 
-/// Lists every pair of agents that the separation metric, a contact (two body radii) or
-/// separation keeping (`min_separation`, when the grid's cell reaches it) can need, through the
-/// uniform grid (every pair in small swarms).
+/// Lists every pair of agents that the separation metric, a contact (two body radii),
+/// separation keeping (`min_separation`) or agent–agent avoidance (`agent_reach_m`, when beacons
+/// are on) can need, through the uniform grid (every pair in small swarms; in larger ones up to
+/// the grid's cell).
 pub(crate) fn find_neighbour_pairs(
     clock: Res<SimClock>,
     swarm: Res<SwarmParams>,
     ledger: Res<SafetyLedger>,
+    beacons: Res<crate::comms::Beacons>,
     agents: Query<(&AgentId, &Pose), With<ObstacleContact>>,
     mut near: ResMut<NeighbourPairs>,
 ) {
@@ -29,7 +31,9 @@ pub(crate) fn find_neighbour_pairs(
     let small = agents_xy.len() <= SMALL_SWARM;
     let touch = swarm.body_radius;
     let push_m2 = if swarm.min_separation <= SEPARATION_CELL_M || small { swarm.min_separation * swarm.min_separation } else { 0.0 };
-    let reach_m2 = metric_reach_m2(&ledger, agents_xy.len()).max(4.0 * touch * touch).max(push_m2);
+    let avoid = if beacons.period_ticks > 0 { crate::avoidance::neighbours::agent_reach_m(&swarm) } else { 0.0 };
+    let avoid_m2 = if avoid <= SEPARATION_CELL_M || small { avoid * avoid } else { 0.0 };
+    let reach_m2 = metric_reach_m2(&ledger, agents_xy.len()).max(4.0 * touch * touch).max(push_m2).max(avoid_m2);
     let near = &mut *near;
     near.pairs.clear();
     for_each_near_pair(&agents_xy, SEPARATION_CELL_M, |a, b, delta| {

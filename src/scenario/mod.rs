@@ -17,7 +17,7 @@ pub use locate::locate;
 pub use ranges::SwarmRanges;
 pub use schema::*;
 pub use syntax::first_identifier;
-pub use validate::validate;
+pub use validate::{validate, validate_links};
 
 use std::path::{Path, PathBuf};
 
@@ -143,5 +143,6 @@ fn load_text(path: PathBuf, src: &str, assets: &Assets) -> Result<LoadedScenario
     let (profile_path, profile_src) = profile.map_err(|source| ScenarioError::Io { file: path.clone(), source })?;
     let hardware: HardwareProfile = parse(&profile_path, &profile_src, &ron::Options::default())?;
     validate::validate_hardware(&hardware).map_err(|p| invalid(&profile_path, &profile_src, p))?;
+    validate::validate_links(&scenario, hardware.radio.range_m).map_err(|p| invalid(&path, &src, p))?;
     Ok(LoadedScenario { path, scenario, hardware })
 }

@@ -247,6 +247,9 @@ pub struct RadioSpec {
     /// Most of each tick a radio may spend transmitting, 0 to 1 (its share of the medium); a
     /// message that does not fit in what is left this tick is dropped and counted.
     pub max_airtime_fraction: f32,
+    /// Time between two neighbour beacons of one agent (its id, position and velocity, for
+    /// agent–agent avoidance), s; 0 sends none.
+    pub beacon_period_s: f32,
 }
 
 /// A two-state (good/bad) Markov channel; transitions are drawn once per tick per receiver.
@@ -271,7 +274,7 @@ fn default_loss_bad() -> f32 {
 
 impl Default for RadioSpec {
     fn default() -> Self {
-        Self { range_m: None, loss_probability: 0.0, hop_latency_s: 0.0, hop_jitter_s: 0.0, burst: None, max_airtime_fraction: 1.0 }
+        Self { range_m: None, loss_probability: 0.0, hop_latency_s: 0.0, hop_jitter_s: 0.0, burst: None, max_airtime_fraction: 1.0, beacon_period_s: 0.1 }
     }
 }
 

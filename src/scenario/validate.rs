@@ -164,6 +164,7 @@ fn validate_sensing(s: &Scenario) -> Check {
     positive("mode.release_s", s.mode.release_s.into())?;
     non_negative("radio.hop_latency_s", s.radio.hop_latency_s.into())?;
     non_negative("radio.hop_jitter_s", s.radio.hop_jitter_s.into())?;
+    non_negative("radio.beacon_period_s", s.radio.beacon_period_s.into())?;
     if s.radio.hop_jitter_s > 10.0 {
         return Err(FieldProblem::new("radio.hop_jitter_s", format!("must be at most 10 s (got {})", s.radio.hop_jitter_s)));
     }
@@ -390,4 +391,27 @@ pub fn validate_hardware(h: &HardwareProfile) -> Check {
     }
     positive("battery.capacity_mah", h.battery.capacity_mah)?;
     positive("battery.voltage_v", h.battery.voltage_v)
+}
+
+/// Every follower's slot within radio range of the agent it follows (the leader, or its parent
+/// in a tree), given the hardware profile's range `profile_range_m` unless `radio.range_m` sets
+/// one: a follower placed beyond it would never hear its leader and fly as a self-leader.
+pub fn validate_links(s: &Scenario, profile_range_m: f32) -> Check {
+    let range = s.radio.range_m.unwrap_or(profile_range_m);
+    for (k, swarm) in s.swarms().iter().enumerate() {
+        let name = if k == 0 { "swarm".to_string() } else { format!("more_swarms[{}]", k - 1) };
+        let slots = crate::formation::slots(swarm.formation, swarm.followers());
+        let too_far = slots.iter().enumerate().find(|(_, slot)| slot.offset.length() > range);
+        if let Some((i, slot)) = too_far {
+            let (agent, parent) = (swarm.first_id + i as u32 + 1, swarm.first_id + slot.parent as u32);
+            return Err(FieldProblem::new(
+                format!("{name}.formation"),
+                format!(
+                    "agent {agent}'s slot is {:.1} m from agent {parent}, which it follows: beyond the radio range of {range} m, so it would never hear it (make the formation smaller or set radio.range_m)",
+                    slot.offset.length()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -51,6 +51,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     world.insert_resource(CrossCheckParams::new(s, policy));
     let tps = s.ticks_per_second as f32;
     world.insert_resource(Channel::new(s, seed));
+    world.insert_resource(crate::comms::Beacons::new(s));
     world.insert_resource(FaultPlan::from(s));
     world.insert_resource(crate::avoidance::SeparationPush { swarms: ranges.clone(), ..Default::default() });
     world.insert_resource(crate::metrics::LatencyLedger { swarms: ranges.clone(), ..Default::default() });

@@ -74,6 +74,7 @@ pub fn apply(base: &LoadedScenario, run: &RunPlan) -> Result<(LoadedScenario, Po
     }
     let scenario: Scenario = serde_json::from_value(value).map_err(|e| format!("run {}: {e}", run.run))?;
     validate(&scenario).map_err(|p| format!("run {}: {}: {}", run.run, p.field, p.message))?;
+    crate::scenario::validate_links(&scenario, base.hardware.radio.range_m).map_err(|p| format!("run {}: {}: {}", run.run, p.field, p.message))?;
     let mut loaded = base.clone();
     loaded.scenario = scenario;
     Ok((loaded, policy))

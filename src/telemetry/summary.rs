@@ -78,6 +78,8 @@ pub struct Summary {
     #[serde(serialize_with = "super::round::seconds")]
     pub duration_s: f64,
     pub collisions: u64,
+    /// The part of `collisions` between two agents (the rest are agents touching obstacles).
+    pub agent_collisions: u64,
     /// Near misses begun: within safe_distance/2 of an obstacle surface, not touching.
     pub near_misses: u64,
     /// Follower-seconds within safe_distance of an obstacle surface with the sensor off, s.
@@ -311,6 +313,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         dt_s: clock.dt_s,
         duration_s: ticks_run as f64 / f64::from(clock.ticks_per_second),
         collisions: safety.collisions,
+        agent_collisions: safety.agent_collisions,
         near_misses: safety.near_misses,
         danger_sensor_off_s: safety.danger_sensor_off_s,
         min_clearance_m: safety.min_clearance_m,

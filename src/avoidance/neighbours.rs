@@ -1,0 +1,232 @@
+//! Reciprocal agent–agent avoidance: each agent's neighbours within avoidance reach, listed
+//! once per tick, and the ORCA half-planes they give (`orca.rs`). A neighbour is known from its
+//! latest beacon (`comms::Beacons`), dead-reckoned to now: its believed position and velocity,
+//! never its true pose, and no sensor is needed.
+//!
+//! Responsibility: two agents that both avoid take half of the move each; a swarm's leader
+//! holds its course through its own followers (they take all of it) but shares with agents of
+//! other swarms.
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use super::orca::{HalfPlane, Mover, half_plane};
+use crate::agent::{AgentId, Pose, SwarmParams, SwarmRanges};
+use crate::comms::Beacons;
+use crate::spatial::{NeighbourPairs, SEPARATION_CELL_M, for_each_near_pair};
+
+/// The longest agent–agent horizon, s.
+pub const AGENT_HORIZON_S: f32 = 2.0;
+
+/// The agent–agent horizon τ, s: `AGENT_HORIZON_S`, shortened so that the reach
+/// `min_separation + 2 · max_speed · τ` stays within the neighbour grid's cell (so large swarms
+/// find every neighbour that matters in the pairs Account already lists), but at least 0.5 s.
+pub fn agent_horizon_s(swarm: &SwarmParams) -> f32 {
+    ((SEPARATION_CELL_M - swarm.min_separation) / (2.0 * swarm.max_speed)).clamp(0.5, AGENT_HORIZON_S)
+}
+
+/// Beyond this distance, m, no pair of velocities within top speed brings two agents within
+/// `min_separation` inside the horizon: such a neighbour gives no constraint.
+pub fn agent_reach_m(swarm: &SwarmParams) -> f32 {
+    swarm.min_separation + 2.0 * swarm.max_speed * agent_horizon_s(swarm)
+}
+
+/// Each agent's neighbours within `agent_reach_m`, by true position (who is near enough to
+/// matter; what an agent uses of them is their beacon), in compressed rows by agent id.
+/// Written by `list_agent_neighbours` (Avoid); read by `steer_agents`.
+#[derive(Resource, Debug, Default)]
+pub struct AgentNeighbours {
+    /// Agent `id`'s neighbours are `ids[start[id] .. start[id + 1]]`.
+    start: Vec<u32>,
+    ids: Vec<u32>,
+}
+
+impl AgentNeighbours {
+    /// The neighbours of agent `id` (none for an id it does not hold).
+    pub fn of(&self, id: u32) -> &[u32] {
+        let i = id as usize;
+        if i + 1 >= self.start.len() {
+            return &[];
+        }
+        &self.ids[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Rebuilds the rows from pairs `(a, b)` among ids below `ids`.
+    fn fill(&mut self, ids: usize, pairs: &[(u32, u32)]) {
+        self.start.clear();
+        self.start.resize(ids + 1, 0);
+        for &(a, b) in pairs {
+            self.start[a as usize + 1] += 1;
+            self.start[b as usize + 1] += 1;
+        }
+        for k in 1..self.start.len() {
+            self.start[k] += self.start[k - 1];
+        }
+        let mut next = self.start.clone();
+        self.ids.clear();
+        self.ids.resize(pairs.len() * 2, 0);
+        // Within a row, neighbours come in the pairs' order: fixed by positions and ids alone.
+        for &(a, b) in pairs {
+            self.ids[next[a as usize] as usize] = b;
+            next[a as usize] += 1;
+            self.ids[next[b as usize] as usize] = a;
+            next[b as usize] += 1;
+        }
+    }
+}
+
+/// Lists each agent's neighbours within avoidance reach from last tick's `NeighbourPairs` (the
+/// poses this tick starts from); on the first tick, or when the pairs do not reach that far,
+/// through the uniform grid. Nothing when beacons are off: then nobody knows a neighbour.
+pub(crate) fn list_agent_neighbours(
+    clock: Res<crate::time::SimClock>,
+    swarm: Res<SwarmParams>,
+    beacons: Res<Beacons>,
+    near: Res<NeighbourPairs>,
+    agents: Query<(&AgentId, &Pose)>,
+    mut neighbours: ResMut<AgentNeighbours>,
+) {
+    if beacons.period_ticks == 0 {
+        return;
+    }
+    let reach = agent_reach_m(&swarm);
+    let reach2 = reach * reach;
+    if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, reach)) {
+        let within: Vec<(u32, u32)> = pairs.iter().filter(|p| p.2.length_squared() <= reach2).map(|p| (p.0, p.1)).collect();
+        neighbours.fill(near.ids, &within);
+        return;
+    }
+    let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
+    let mut within = Vec::new();
+    for_each_near_pair(&positions, SEPARATION_CELL_M.max(reach), |a, b, delta| {
+        if delta.length_squared() <= reach2 {
+            within.push((a, b));
+        }
+    });
+    neighbours.fill(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, &within);
+}
+
+/// Who an agent is, for the half-planes of its neighbours.
+#[derive(Debug, Clone, Copy)]
+pub struct Avoider<'a> {
+    pub id: u32,
+    /// Believed position m, and the velocity it flew last tick m/s.
+    pub me: Mover,
+    /// Whether it is its swarm's leader (it then ignores its own swarm).
+    pub leads: bool,
+    pub swarms: &'a SwarmRanges,
+}
+
+/// Appends to `out` the ORCA half-plane of every neighbour in `list` whose beacon is known, at
+/// time `t_s`, combined radius `min_separation`, horizon `agent_horizon_s`.
+pub fn agent_planes(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, dt_s: f32, swarm: &SwarmParams, out: &mut Vec<HalfPlane>) {
+    let tau = agent_horizon_s(swarm);
+    let reach = agent_reach_m(swarm);
+    let mine = a.swarms.of(a.id);
+    for &other in list {
+        let Some(b) = beacons.of(other) else { continue };
+        let same_swarm = a.swarms.of(other) == mine;
+        let responsibility = match (a.leads, same_swarm, b.leads) {
+            (true, true, _) => continue,
+            (false, true, true) => 1.0,
+            _ => 0.5,
+        };
+        let position = b.position_at(t_s);
+        if position.distance_squared(a.me.position) > reach * reach {
+            continue;
+        }
+        out.push(half_plane(a.me, Mover { position, velocity: b.velocity }, swarm.min_separation, tau, dt_s, responsibility));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::comms::Beacon;
+
+    fn params() -> SwarmParams {
+        SwarmParams {
+            cruise_speed: 1.5,
+            max_speed: 2.0,
+            max_turn_rate: 1.0,
+            safe_distance: 10.0,
+            body_radius: 0.5,
+            min_separation: 2.0,
+            slot_gain: 0.3,
+            arrival_radius: 3.0,
+        }
+    }
+
+    #[test]
+    fn rows_list_each_pair_both_ways_in_pair_order() {
+        let mut n = AgentNeighbours::default();
+        n.fill(5, &[(1, 2), (3, 1), (2, 4)]);
+        assert_eq!(n.of(1), &[2, 3]);
+        assert_eq!(n.of(2), &[1, 4]);
+        assert_eq!(n.of(3), &[1]);
+        assert_eq!(n.of(4), &[2]);
+        assert!(n.of(0).is_empty() && n.of(9).is_empty());
+    }
+
+    #[test]
+    fn the_horizon_keeps_the_reach_inside_the_grid_cell() {
+        let swarm = params();
+        // (10 − 2) / (2 · 2) = 2 s: exactly the longest horizon, reach 2 + 2·2·2 = 10 m.
+        assert_eq!(agent_horizon_s(&swarm), 2.0);
+        assert_eq!(agent_reach_m(&swarm), 10.0);
+        let fast = SwarmParams { max_speed: 4.0, ..swarm };
+        assert_eq!(agent_horizon_s(&fast), 1.0);
+        assert_eq!(agent_reach_m(&fast), 10.0);
+    }
+
+    /// Two followers flying head-on at 2 m/s, 6 m apart: each moves half the way out of the
+    /// other's velocity obstacle, so the pair is symmetric; a leader ignores its own follower,
+    /// and a follower takes all of the move against its leader.
+    #[test]
+    fn head_on_followers_share_and_a_leader_is_given_way_to() {
+        let swarm = params();
+        let swarms = SwarmRanges::default();
+        let mut beacons = Beacons { by_id: vec![None; 3], period_ticks: 1 };
+        beacons.by_id[1] = Some(Beacon { position: Vec2::new(0.0, 0.0), velocity: Vec2::new(2.0, 0.0), sent_s: 0.0, leads: false });
+        beacons.by_id[2] = Some(Beacon { position: Vec2::new(6.0, 0.0), velocity: Vec2::new(-2.0, 0.0), sent_s: 0.0, leads: false });
+        let start = [Vec2::ZERO, Vec2::ZERO, Vec2::new(6.0, 0.0)];
+        let flying = [Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(-2.0, 0.0)];
+        let me = |id: u32| Avoider { id, me: Mover { position: start[id as usize], velocity: flying[id as usize] }, leads: false, swarms: &swarms };
+        let (mut one, mut two) = (Vec::new(), Vec::new());
+        agent_planes(me(1), &[2], &beacons, 0.0, 0.1, &swarm, &mut one);
+        agent_planes(me(2), &[1], &beacons, 0.0, 0.1, &swarm, &mut two);
+        assert_eq!((one.len(), two.len()), (1, 1));
+        // Mirror images through the origin of velocity space (the pair is point-symmetric).
+        assert!((one[0].point + two[0].point).length() < 1e-5, "{one:?} {two:?}");
+        assert!((one[0].direction + two[0].direction).length() < 1e-5);
+        // Flying on head-on violates each plane; the solution keeps them 2 m apart over 2 s.
+        assert!(one[0].violation(Vec2::new(2.0, 0.0)) > 0.0);
+        let v1 = super::super::orca::solve(&one, 0, swarm.max_speed, Vec2::new(2.0, 0.0));
+        let v2 = super::super::orca::solve(&two, 0, swarm.max_speed, Vec2::new(-2.0, 0.0));
+        let closest = closest_approach(Vec2::ZERO, v1, Vec2::new(6.0, 0.0), v2, 2.0);
+        assert!(closest >= 2.0 - 1e-3, "they pass {closest} m apart with {v1} and {v2}");
+        // A leader (agent 1) ignores its follower; the follower does all of the move.
+        beacons.by_id[1].as_mut().unwrap().leads = true;
+        let mut leader = Vec::new();
+        agent_planes(Avoider { leads: true, ..me(1) }, &[2], &beacons, 0.0, 0.1, &swarm, &mut leader);
+        assert!(leader.is_empty());
+        let mut follower = Vec::new();
+        agent_planes(me(2), &[1], &beacons, 0.0, 0.1, &swarm, &mut follower);
+        let v2 = super::super::orca::solve(&follower, 0, swarm.max_speed, Vec2::new(-2.0, 0.0));
+        let closest = closest_approach(Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(6.0, 0.0), v2, 2.0);
+        assert!(closest >= 2.0 - 1e-3, "the follower alone keeps 2 m: {closest} with {v2}");
+    }
+
+    /// The closest two constant-velocity discs come within `tau_s`, m.
+    fn closest_approach(pa: Vec2, va: Vec2, pb: Vec2, vb: Vec2, tau_s: f32) -> f32 {
+        let (p, v) = (pb - pa, vb - va);
+        let t = if v.length_squared() > 0.0 { (-p.dot(v) / v.length_squared()).clamp(0.0, tau_s) } else { 0.0 };
+        (p + v * t).length()
+    }
+
+    #[test]
+    fn a_neighbour_is_where_its_beacon_says_it_has_flown_to() {
+        let b = Beacon { position: Vec2::new(1.0, 2.0), velocity: Vec2::new(2.0, -1.0), sent_s: 3.0, leads: false };
+        assert_eq!(b.position_at(3.5), Vec2::new(2.0, 1.5));
+    }
+}

@@ -1,0 +1,93 @@
+//! Neighbour beacons: how an agent knows its neighbours without its sensor. Every agent's radio
+//! sends a short beacon (its id, believed position and velocity, and the send time) every
+//! `radio.beacon_period_s`, staggered by id; every agent in radio range hears it. Agent–agent
+//! avoidance (`avoidance/neighbours.rs`) reads the latest beacon of each neighbour,
+//! dead-reckoned to now. The airtime is counted in the sender's `RadioLedger`, so beacons are
+//! in the radio energy. Beacons are not lost to the channel: a neighbour within avoidance reach
+//! (metres) is far inside radio range (100 m), and a beacon is repeated every period.
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use super::{Channel, Radio, RadioLedger};
+use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
+use crate::time::SimClock;
+
+/// Beacon payload: id (4 B), position (2 × 4 B), velocity (2 × 4 B), send time (4 B), role (1 B).
+pub const BEACON_BYTES: u32 = 25;
+
+/// What one beacon said: believed position m and velocity m/s (world), sent at `sent_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Beacon {
+    pub position: Vec2,
+    pub velocity: Vec2,
+    pub sent_s: f64,
+    /// The sender is its swarm's leader.
+    pub leads: bool,
+}
+
+impl Beacon {
+    /// Where the sender is at `t_s`, dead-reckoned from the beacon, m.
+    pub fn position_at(&self, t_s: f64) -> Vec2 {
+        self.position + self.velocity * (t_s - self.sent_s) as f32
+    }
+}
+
+/// The latest beacon heard from each agent, indexed by agent id (`None`: never heard, or the
+/// agent is lost). Written by `send_beacons` (Broadcast); read by the Avoid stage.
+#[derive(Resource, Debug, Default)]
+pub struct Beacons {
+    pub by_id: Vec<Option<Beacon>>,
+    /// Ticks between two beacons of one agent (0: beacons off). Set by `spawn`.
+    pub period_ticks: u32,
+}
+
+impl Beacons {
+    /// Beacons every `radio.beacon_period_s` (at least one tick; 0 turns them off).
+    pub fn new(s: &crate::scenario::Scenario) -> Self {
+        let period = s.radio.beacon_period_s;
+        let period_ticks = if period <= 0.0 { 0 } else { ((period * s.ticks_per_second as f32).round() as u32).max(1) };
+        Self { by_id: Vec::new(), period_ticks }
+    }
+
+    /// The latest beacon of agent `id`.
+    pub fn of(&self, id: u32) -> Option<&Beacon> {
+        self.by_id.get(id as usize).and_then(Option::as_ref)
+    }
+
+    /// Whether agent `id` sends a beacon at `tick`.
+    pub fn sends(&self, id: u32, tick: u64) -> bool {
+        self.period_ticks > 0 && (tick + u64::from(id)).is_multiple_of(u64::from(self.period_ticks))
+    }
+}
+
+/// Each agent that is due and whose radio works (not lost, not silenced) sends its beacon from
+/// the pose Move gave it last tick, paying the airtime; a lost agent's beacon is forgotten.
+pub(crate) fn send_beacons(
+    clock: Res<SimClock>,
+    channel: Res<Channel>,
+    mut beacons: ResMut<Beacons>,
+    agents: Query<(&AgentId, &Role, &Pose, &Velocity, &crate::faults::Health, &Devices)>,
+    mut radios: Query<(&Radio, &mut RadioLedger)>,
+) {
+    if beacons.period_ticks == 0 {
+        return;
+    }
+    for (id, role, pose, velocity, health, devices) in &agents {
+        let slot = id.0 as usize;
+        if beacons.by_id.len() <= slot {
+            beacons.by_id.resize(slot + 1, None);
+        }
+        if health.is_lost() {
+            beacons.by_id[slot] = None;
+            continue;
+        }
+        if !beacons.sends(id.0, clock.tick) || channel.is_silent(*id, clock.t_s) {
+            continue;
+        }
+        let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) else { continue };
+        if ledger.try_send(radio, BEACON_BYTES, clock.tick, channel.airtime_budget_s) {
+            beacons.by_id[slot] = Some(Beacon { position: pose.position + health.position_error, velocity: velocity.0, sent_s: clock.t_s, leads: *role == Role::Leader });
+        }
+    }
+}

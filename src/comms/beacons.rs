@@ -87,7 +87,12 @@ pub(crate) fn send_beacons(
         }
         let Ok((radio, mut ledger)) = radios.get_mut(devices.radio) else { continue };
         if ledger.try_send(radio, BEACON_BYTES, clock.tick, channel.airtime_budget_s) {
-            beacons.by_id[slot] = Some(Beacon { position: pose.position + health.position_error, velocity: velocity.0, sent_s: clock.t_s, leads: *role == Role::Leader });
+            beacons.by_id[slot] = Some(Beacon {
+                position: pose.position + health.position_error,
+                velocity: velocity.0,
+                sent_s: clock.t_s,
+                leads: *role == Role::Leader,
+            });
         }
     }
 }

@@ -7,8 +7,8 @@
 mod beacons;
 mod systems;
 
-pub use beacons::{BEACON_BYTES, Beacon, Beacons};
 pub(crate) use beacons::send_beacons;
+pub use beacons::{BEACON_BYTES, Beacon, Beacons};
 pub use systems::CommsPlugin;
 
 use bevy_ecs::resource::Resource;

@@ -274,7 +274,15 @@ fn default_loss_bad() -> f32 {
 
 impl Default for RadioSpec {
     fn default() -> Self {
-        Self { range_m: None, loss_probability: 0.0, hop_latency_s: 0.0, hop_jitter_s: 0.0, burst: None, max_airtime_fraction: 1.0, beacon_period_s: 0.1 }
+        Self {
+            range_m: None,
+            loss_probability: 0.0,
+            hop_latency_s: 0.0,
+            hop_jitter_s: 0.0,
+            burst: None,
+            max_airtime_fraction: 1.0,
+            beacon_period_s: 0.1,
+        }
     }
 }
 

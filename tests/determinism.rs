@@ -9,9 +9,10 @@ use ecoswarm::prelude::*;
 /// Last re-pinned when summary.json began printing its figures to what they mean (times to the
 /// µs, energies to the µWh, lengths to the mm, per cents to a thousandth: `telemetry::round`):
 /// every value of summary.json was checked equal to the run before within that rounding, and
-/// agents.csv and events.jsonl byte for byte.
+/// agents.csv and events.jsonl byte for byte. Re-pinned in issue 14 for neighbour beacons (radio
+/// energy), agent–agent avoidance and static obstacles as velocity limits when giving way.
 const GOLDEN_SUMMARY: &str = "dc11c13ff3bcf36baa4cd743a2aef6178ab5cf570108f59250b7650726e5933c";
-const GOLDEN_AGENTS: &str = "aceff8d9a3ab4a2044c530bf69e729bdcfd407d14bd06159a90b0afa16b590e7";
+const GOLDEN_AGENTS: &str = "083ce4803d3b7cc5c6c688daee417834673f18d7a4726546515dd9138f82d162";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();

@@ -171,13 +171,15 @@ fn the_stress_table_has_every_field_under_every_policy_and_is_reproducible() {
 
 #[test]
 fn a_follower_senses_where_no_leader_has_seen_and_avoids_the_box_hidden_there() {
-    // Stress field 34 of seed 3: static boxes and discs only, 30% message loss, no other faults.
-    // Trusting the translated map, a follower meets an obstacle with its sensor off; sensing
-    // where the leader's sweeps never reached, none does. (Field 3 of seed 2 showed this until
-    // the unseen back of an obstacle was cast from the sensor that saw it, not from each follower.)
-    let base = common::load_static();
-    let (mut field, info) = ecoswarm::experiments::random_field(&base, 3, 34);
-    assert_eq!((info.moving_obstacles, info.burst, info.gps_drift_m_s), (0, false, 0.0), "{info:?}");
+    // Stress field 34 of seed 3 as the stress test drew it before its fields were made feasible
+    // by construction (kept in tests/fields/): static boxes and discs only, 30% message loss, no
+    // other faults. Trusting the translated map, a follower meets an obstacle with its sensor off;
+    // sensing where the leader's sweeps never reached, none does. (Field 3 of seed 2 showed this
+    // until the unseen back of an obstacle was cast from the sensor that saw it, not from each
+    // follower.)
+    let mut field = common::load_path("tests/fields/stress-3-34.ron");
+    let s = &field.scenario;
+    assert!(s.obstacles.iter().all(|o| o.path.is_empty()) && s.radio.burst.is_none() && s.faults.is_empty(), "{s:?}");
     let careful = common::run(&field, Some(Policy::Adaptive)).summary();
     assert_eq!(careful.collisions, 0, "{careful:?}");
     assert!(careful.agents[2].sensor_on_s > 0.0 && careful.energy_mwh.sensor < 1500.0, "{:?}", careful.energy_mwh);

@@ -280,3 +280,22 @@ fn validate_recognises_a_sweep_file_and_a_bad_sweep_parameter_points_into_the_sw
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("this is a sweep file"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// A follower placed beyond radio range of the agent it follows is refused at load, naming the
+/// agent and the distance; the same formation with a longer radio loads.
+#[test]
+fn a_slot_beyond_radio_range_is_refused_naming_the_agent() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::scenario("scenarios/paper/static.ron")).unwrap();
+    // A V of nine at 20 m: agents 8 and 9 are 4 rows back, √(80² + 80²) = 113.1 m from the leader.
+    let wide = text.replacen("agents: 3,", "agents: 9,", 1).replacen("start: (x: 40.0,", "start: (x: 100.0,", 1);
+    assert_ne!(wide, text, "the static scenario names its agents as expected");
+    let file = dir.path().join("wide.ron");
+    std::fs::write(&file, &wide).unwrap();
+    let err = ecoswarm::scenario::load(&file, &common::assets()).unwrap_err().to_string();
+    assert!(err.contains("swarm.formation") && err.contains("agent 8's slot is 113.1 m from agent 1"), "{err}");
+    assert!(err.contains("beyond the radio range of 100 m"), "{err}");
+    let longer = wide.replacen("Scenario(", "Scenario(\n    radio: (range_m: 120.0),", 1);
+    std::fs::write(&file, longer).unwrap();
+    ecoswarm::scenario::load(&file, &common::assets()).expect("a 120 m radio reaches every slot");
+}

@@ -72,7 +72,8 @@ pub const POLICIES: [Policy; 3] = [Policy::AlwaysOn, Policy::LeaderTriggered, Po
 
 /// A random field and fault mix on `base` (the paper's static scenario): 3 to 6 static
 /// obstacles in the corridor the swarm flies, 0 to 2 boxes crossing it at 0.5 to 2 m/s, and a
-/// loss rate, a burst channel or a GPS drift. Redrawn until the scenario is valid.
+/// loss rate, a burst channel or a GPS drift. Redrawn until the scenario is valid and feasible
+/// by construction (`leaves_room`), so that a collision always means a defect.
 pub fn random_field(base: &LoadedScenario, seed: u64, run: u32) -> (LoadedScenario, FieldInfo) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (u64::from(run) << 32) ^ 0x5EED_F1E1D);
     loop {
@@ -120,7 +121,7 @@ pub fn random_field(base: &LoadedScenario, seed: u64, run: u32) -> (LoadedScenar
             let agent = rng.random_range(2..=s.swarm.agents.max(2));
             s.faults.push(FaultSpec::GpsDrift { agent, from_s: rng.random_range(50.0..200.0), drift_x_m_s: 0.0, drift_y_m_s: drift });
         }
-        if validate(s).is_ok() {
+        if validate(s).is_ok() && leaves_room(s) {
             let info = FieldInfo {
                 run,
                 static_obstacles: statics,
@@ -132,6 +133,37 @@ pub fn random_field(base: &LoadedScenario, seed: u64, run: u32) -> (LoadedScenar
             return (l, info);
         }
     }
+}
+
+/// The free width the swarm needs to pass between two obstacles, m: its formation's extent across
+/// its heading plus `safe_distance` (half of it on each side).
+pub fn passage_width_m(s: &crate::scenario::Scenario) -> f32 {
+    let slots = crate::formation::slot_positions(&s.swarm.formation, s.swarm.agents.saturating_sub(1) as usize);
+    let (lo, hi) = slots.iter().fold((0.0f32, 0.0f32), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
+    hi - lo + s.swarm.safe_distance_m
+}
+
+/// Whether every two static obstacles (as their circumscribed circles) leave the passage width
+/// between them, and every mover's lane passes at least half of it from every static obstacle,
+/// so that the whole formation can always pass between obstacles and wait for a mover clear of
+/// the rest.
+pub fn leaves_room(s: &crate::scenario::Scenario) -> bool {
+    let need = passage_width_m(s);
+    let circle = |o: &ObstacleSpec| {
+        let r = match o.shape {
+            ShapeSpec::Circle { radius_m } => radius_m,
+            ShapeSpec::Rectangle { width_m, height_m } => 0.5 * width_m.hypot(height_m),
+            ShapeSpec::Polygon { ref points } => points.iter().map(|p| p.x.hypot(p.y)).fold(0.0, f32::max),
+        };
+        (glam::Vec2::new(o.at.x, o.at.y), r)
+    };
+    let statics: Vec<(glam::Vec2, f32)> = s.obstacles.iter().filter(|o| o.path.is_empty()).map(circle).collect();
+    let apart = statics.iter().enumerate().all(|(i, a)| statics[i + 1..].iter().all(|b| a.0.distance(b.0) - a.1 - b.1 >= need));
+    let lanes_clear = s.obstacles.iter().filter(|o| !o.path.is_empty()).all(|m| {
+        let half = circle(m).1;
+        statics.iter().all(|(c, r)| (c.x - m.at.x).abs() - r - half >= 0.5 * need)
+    });
+    apart && lanes_clear
 }
 
 /// `runs` fields from `seed`, each under every policy. A `stop` ends it between ticks; a field
@@ -183,4 +215,33 @@ pub fn stress(base: &LoadedScenario, runs: u32, seed: u64, stop: Stop, mut progr
     let collided = |run: u32, policy: Policy| rows.iter().any(|r| r.run == run && r.policy == policy.name() && r.collisions > 0);
     let adaptive_worse_on = (0..done).filter(|&run| !collided(run, Policy::AlwaysOn) && collided(run, Policy::Adaptive)).collect();
     StressReport { seed, complete: done == runs, fields_planned: runs, fields_done: done, totals, adaptive_worse_on, rows, fields }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field(obstacles: Vec<ObstacleSpec>) -> crate::scenario::Scenario {
+        let text = include_str!("../../scenarios/paper/static.ron");
+        let mut s = crate::scenario::parse_scenario(std::path::Path::new("static.ron"), text).unwrap();
+        s.obstacles = obstacles;
+        s
+    }
+
+    fn circle(x: f32, y: f32, r: f32, moving: bool) -> ObstacleSpec {
+        let path = if moving { vec![Waypoint { t_s: 0.0, x, y }, Waypoint { t_s: 100.0, x, y: y + 100.0 }] } else { vec![] };
+        ObstacleSpec { name: None, shape: ShapeSpec::Circle { radius_m: r }, at: PoseSpec { x, y, heading_deg: 0.0 }, path, appears_s: None }
+    }
+
+    /// The paper's V of three (20 m lateral) needs 40 m + safe_distance 10 m = 50 m between
+    /// obstacles; a mover's lane half of that from every static obstacle.
+    #[test]
+    fn fields_leave_the_formation_room_to_pass() {
+        let s = field(vec![]);
+        assert_eq!(passage_width_m(&s), 50.0);
+        assert!(leaves_room(&field(vec![circle(200.0, 200.0, 5.0, false), circle(200.0, 260.0, 5.0, false)])), "50 m of free gap");
+        assert!(!leaves_room(&field(vec![circle(200.0, 200.0, 5.0, false), circle(200.0, 259.0, 5.0, false)])), "49 m");
+        assert!(leaves_room(&field(vec![circle(200.0, 200.0, 5.0, false), circle(235.0, 100.0, 5.0, true)])), "lane 25 m off");
+        assert!(!leaves_room(&field(vec![circle(200.0, 200.0, 5.0, false), circle(234.0, 100.0, 5.0, true)])), "lane 24 m off");
+    }
 }

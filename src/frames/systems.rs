@@ -243,21 +243,25 @@ pub(crate) fn translate_detections(
 }
 
 /// Agents whose sensor is on map their own fresh detections, with their own tracker's motion.
+/// The sensor measures range and bearing; an agent puts them on its map from where it believes
+/// it is (its position estimate, wrong under GPS drift), so what it senses stays where it is
+/// relative to it when it steers by that estimate.
 pub(crate) fn map_own_detections(
     clock: Res<SimClock>,
     memory: Res<MapMemory>,
     sensors: Query<(&SensorState, &SensorFault, &Detections, &Tracks)>,
-    mut agents: Query<(&Pose, &Devices, &mut ObstacleMap)>,
+    mut agents: Query<(&Pose, &crate::faults::Health, &Devices, &mut ObstacleMap)>,
 ) {
-    for (pose, devices, mut map) in &mut agents {
+    for (pose, health, devices, mut map) in &mut agents {
+        let believed = pose.position + health.position_error;
         let Ok((state, fault, detections, tracks)) = sensors.get(devices.sensor) else { continue };
         if !scanning(state, fault) || detections.tick != Some(clock.tick) {
             continue;
         }
         for d in &detections.list {
             let velocity = d.moving.then(|| tracks.list.iter().find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
-            let points = [d.right, d.nearest, d.left].map(|e| e.to_world(pose.position, pose.heading));
-            memory.map_detection(&mut map, pose.position, points, clock.t_s, TrackKey::Own(d.track), velocity);
+            let points = [d.right, d.nearest, d.left].map(|e| e.to_world(believed, pose.heading));
+            memory.map_detection(&mut map, believed, points, clock.t_s, TrackKey::Own(d.track), velocity);
         }
     }
 }

@@ -162,7 +162,12 @@ pub fn moving_obstacle_planes(
         }
         let other = super::orca::Mover { position: centre, velocity };
         let radius = radius + 0.5 * swarm.safe_distance;
-        Some(super::orca::half_plane(me, other, radius, reach_s, clock.dt_s as f32, 1.0))
+        // Inside the disc (which only bounds the obstacle) the agent is asked to leave it no
+        // faster than its top speed allows, so the half-plane stays within reach and the
+        // neighbours' planes still count; just inside, that is within the step.
+        let depth = radius - centre.distance(position);
+        let leave_s = (depth / swarm.max_speed).clamp(clock.dt_s as f32, 1.0);
+        Some(super::orca::half_plane(me, other, radius, reach_s, leave_s, 1.0))
     }));
 }
 

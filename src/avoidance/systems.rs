@@ -381,16 +381,7 @@ mod tests {
     use bevy_ecs::system::RunSystemOnce;
 
     fn params() -> SwarmParams {
-        SwarmParams {
-            cruise_speed: 1.5,
-            max_speed: 2.0,
-            max_turn_rate: 1.0,
-            safe_distance: 10.0,
-            body_radius: 0.5,
-            min_separation: 3.0,
-            slot_gain: 0.3,
-            arrival_radius: 3.0,
-        }
+        super::super::test_swarm(3.0)
     }
 
     #[test]

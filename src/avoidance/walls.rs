@@ -41,16 +41,7 @@ mod tests {
     use super::*;
 
     fn params() -> SwarmParams {
-        SwarmParams {
-            cruise_speed: 1.5,
-            max_speed: 2.0,
-            max_turn_rate: 1.0,
-            safe_distance: 10.0,
-            body_radius: 0.5,
-            min_separation: 2.0,
-            slot_gain: 0.3,
-            arrival_radius: 3.0,
-        }
+        super::super::test_swarm(2.0)
     }
 
     /// A wall 5 m east of the agent (x = 5, y from −10 to 10): with a gap of 3 m kept over 2 s,

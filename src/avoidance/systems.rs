@@ -193,6 +193,10 @@ fn flyable_speed(heading: f32, target: f32, v: Vec2, planes: &[super::orca::Half
     flown / cos
 }
 
+/// One batch's reusable half-plane buffers in `steer_agents`: all of an agent's planes, and its
+/// walls before they are put in place.
+type Scratch = (Vec<super::orca::HalfPlane>, Vec<super::orca::HalfPlane>);
+
 /// Avoidance reach and range. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
 pub struct AvoidSettings {
@@ -234,132 +238,124 @@ pub(crate) fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
-    crate::parallel::for_each_init!(mut agents, || (Vec::new(), Vec::new()), |(planes, walls): &mut (
-        Vec<super::orca::HalfPlane>,
-        Vec<super::orca::HalfPlane>
-    ),
-                                                                              (
-        id,
-        pose,
-        flown,
-        health,
-        mode,
-        map,
-        follow,
-        mut steering,
-        mut state,
-    )| {
-        if health.is_lost() {
-            *steering = Steering { heading: pose.heading, speed: 0.0 };
-            return;
-        }
-        // An agent steers by where it believes it is (wrong under GPS drift).
-        let believed = pose.position + health.position_error;
-        let destination = destinations.of(*id);
-        let to_destination = (destination.current - believed).length();
-        let (velocity, reach) = match (mode, follow) {
-            (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
-                (keeping_velocity(believed, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
+    crate::parallel::for_each_init!(
+        mut agents,
+        Scratch::default,
+        |(planes, walls): &mut Scratch, (id, pose, flown, health, mode, map, follow, mut steering, mut state)| {
+            if health.is_lost() {
+                *steering = Steering { heading: pose.heading, speed: 0.0 };
+                return;
             }
-            _ => (homing_velocity(believed, destination.current, swarm.cruise_speed, swarm.arrival_radius), settings.horizon_m.min(to_destination)),
-        };
-        // Followers also keep clear of their neighbours; a leader holds its course through its
-        // own swarm (its followers make way) but keeps clear of other swarms' agents.
-        let p = push.on(*id, follow.is_some());
-        let velocity = if p != Vec2::ZERO { (velocity + p).clamp_length_max(swarm.max_speed) } else { velocity };
-        let speed = velocity.length();
-        let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
-        // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2
-        // cannot come within safe_dist / 2 of any path of that reach: Algorithm 7 would find
-        // the desired heading clear, so it is not run (most of a large swarm, most ticks).
-        let by_velocity = settings.moving == crate::scenario::MovingAvoidance::VelocityObstacles;
-        let out_of_reach = |o: &crate::frames::MappedObstacle| match o.velocity {
-            Some(_) => by_velocity,
-            None => o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance,
-        };
-        let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
-            // Under `Headings` a moving obstacle is dead-reckoned from its last observation to
-            // now; static ones are used where they are.
-            let moved: Vec<Vec<glam::Vec2>> = if by_velocity {
-                Vec::new()
-            } else {
-                map.obstacles
-                    .iter()
-                    .filter_map(|o| o.velocity.map(|v| o.hull.iter().map(|p| *p + v * (clock.t_s - o.last_seen_s) as f32).collect()))
-                    .collect()
+            // An agent steers by where it believes it is (wrong under GPS drift).
+            let believed = pose.position + health.position_error;
+            let destination = destinations.of(*id);
+            let to_destination = (destination.current - believed).length();
+            let (velocity, reach) = match (mode, follow) {
+                (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
+                    (keeping_velocity(believed, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
+                }
+                _ => {
+                    (homing_velocity(believed, destination.current, swarm.cruise_speed, swarm.arrival_radius), settings.horizon_m.min(to_destination))
+                }
             };
-            let mut moved_iter = moved.iter();
-            let views: Vec<ObstacleView> = map
-                .obstacles
-                .iter()
-                .filter_map(|o| match o.velocity {
-                    Some(_) if by_velocity => None,
-                    Some(v) => Some(ObstacleView { hull: moved_iter.next().map_or(&o.hull[..], |h| &h[..]), velocity: v }),
-                    None => Some(ObstacleView::fixed(&o.hull)),
-                })
-                .collect();
-            let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
-            plan_heading(believed, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
-        } else {
-            super::Plan { heading: desired, decision: Decision::Clear }
-        };
-        // While bypassing, fly the part of the desired velocity that lies along the new heading,
-        // but at least half the cruise speed so the manoeuvre makes progress.
-        let speed = if plan.decision.is_avoiding() {
-            velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
-        } else {
-            speed
-        };
-        let preferred = crate::geometry::unit(plan.heading) * speed;
-        planes.clear();
-        if by_velocity {
-            moving_obstacle_planes(&clock, believed, flown.0, map, &swarm, &settings, planes);
+            // Followers also keep clear of their neighbours; a leader holds its course through its
+            // own swarm (its followers make way) but keeps clear of other swarms' agents.
+            let p = push.on(*id, follow.is_some());
+            let velocity = if p != Vec2::ZERO { (velocity + p).clamp_length_max(swarm.max_speed) } else { velocity };
+            let speed = velocity.length();
+            let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
+            // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2
+            // cannot come within safe_dist / 2 of any path of that reach: Algorithm 7 would find
+            // the desired heading clear, so it is not run (most of a large swarm, most ticks).
+            let by_velocity = settings.moving == crate::scenario::MovingAvoidance::VelocityObstacles;
+            let out_of_reach = |o: &crate::frames::MappedObstacle| match o.velocity {
+                Some(_) => by_velocity,
+                None => o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance,
+            };
+            let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
+                // Under `Headings` a moving obstacle is dead-reckoned from its last observation to
+                // now; static ones are used where they are.
+                let moved: Vec<Vec<glam::Vec2>> = if by_velocity {
+                    Vec::new()
+                } else {
+                    map.obstacles
+                        .iter()
+                        .filter_map(|o| o.velocity.map(|v| o.hull.iter().map(|p| *p + v * (clock.t_s - o.last_seen_s) as f32).collect()))
+                        .collect()
+                };
+                let mut moved_iter = moved.iter();
+                let views: Vec<ObstacleView> = map
+                    .obstacles
+                    .iter()
+                    .filter_map(|o| match o.velocity {
+                        Some(_) if by_velocity => None,
+                        Some(v) => Some(ObstacleView { hull: moved_iter.next().map_or(&o.hull[..], |h| &h[..]), velocity: v }),
+                        None => Some(ObstacleView::fixed(&o.hull)),
+                    })
+                    .collect();
+                let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
+                plan_heading(believed, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
+            } else {
+                super::Plan { heading: desired, decision: Decision::Clear }
+            };
+            // While bypassing, fly the part of the desired velocity that lies along the new heading,
+            // but at least half the cruise speed so the manoeuvre makes progress.
+            let speed = if plan.decision.is_avoiding() {
+                velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
+            } else {
+                speed
+            };
+            let preferred = crate::geometry::unit(plan.heading) * speed;
+            planes.clear();
+            if by_velocity {
+                moving_obstacle_planes(&clock, believed, flown.0, map, &swarm, &settings, planes);
+            }
+            let movers = planes.len();
+            let me = super::neighbours::Avoider {
+                id: id.0,
+                me: super::orca::Mover { position: believed, velocity: flown.0 },
+                leads: *mode == Mode::Leader,
+                swarms: &push.swarms,
+            };
+            if by_velocity {
+                super::neighbours::agent_planes(me, neighbours.of(id.0), &beacons, clock.t_s, clock.dt_s as f32, &swarm, planes);
+            }
+            // Walls only keep what movers and neighbours ask for from carrying the agent into a
+            // static obstacle; with neither, Algorithm 7 alone has the static obstacles. They rank
+            // after the movers and before the neighbours.
+            let neighbours_planes = planes.len() - movers;
+            if by_velocity && !planes.is_empty() {
+                walls.clear();
+                super::walls::wall_planes(believed, map, &swarm, walls);
+                planes.splice(movers..movers, walls.drain(..));
+            }
+            let hard = planes.len() - neighbours_planes;
+            let (plan, speed) = if planes.is_empty() {
+                (plan, speed)
+            } else {
+                let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
+                let heading = if v.length() > 1e-3 { v.to_angle() } else { plan.heading };
+                // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
+                let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
+                // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and
+                // neighbours are what a turn must not swing through.
+                let speed = flyable_speed(pose.heading, heading, v, &planes[movers..], swarm.max_turn_rate * clock.dt_s as f32);
+                (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, speed)
+            };
+            if plan.decision.is_avoiding() != state.decision.is_avoiding() {
+                let change = AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader };
+                changed.push(change);
+            }
+            state.clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
+            state.side = match plan.decision {
+                Decision::Bypass { side, .. } | Decision::Gap { side } => Some(side),
+                Decision::Clear if state.clear_ticks >= SIDE_MEMORY_TICKS => None,
+                Decision::Clear | Decision::Boxed | Decision::Yield => state.side,
+            };
+            state.decision = plan.decision;
+            *steering = Steering { heading: plan.heading, speed };
         }
-        let movers = planes.len();
-        let me = super::neighbours::Avoider {
-            id: id.0,
-            me: super::orca::Mover { position: believed, velocity: flown.0 },
-            leads: *mode == Mode::Leader,
-            swarms: &push.swarms,
-        };
-        if by_velocity {
-            super::neighbours::agent_planes(me, neighbours.of(id.0), &beacons, clock.t_s, clock.dt_s as f32, &swarm, planes);
-        }
-        // Walls only keep what movers and neighbours ask for from carrying the agent into a
-        // static obstacle; with neither, Algorithm 7 alone has the static obstacles. They rank
-        // after the movers and before the neighbours.
-        let neighbours_planes = planes.len() - movers;
-        if by_velocity && !planes.is_empty() {
-            walls.clear();
-            super::walls::wall_planes(believed, map, &swarm, walls);
-            planes.splice(movers..movers, walls.drain(..));
-        }
-        let hard = planes.len() - neighbours_planes;
-        let (plan, speed) = if planes.is_empty() {
-            (plan, speed)
-        } else {
-            let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
-            let heading = if v.length() > 1e-3 { v.to_angle() } else { plan.heading };
-            // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
-            let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
-            // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and
-            // neighbours are what a turn must not swing through.
-            let speed = flyable_speed(pose.heading, heading, v, &planes[movers..], swarm.max_turn_rate * clock.dt_s as f32);
-            (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, speed)
-        };
-        if plan.decision.is_avoiding() != state.decision.is_avoiding() {
-            let change = AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader };
-            changed.push(change);
-        }
-        state.clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
-        state.side = match plan.decision {
-            Decision::Bypass { side, .. } | Decision::Gap { side } => Some(side),
-            Decision::Clear if state.clear_ticks >= SIDE_MEMORY_TICKS => None,
-            Decision::Clear | Decision::Boxed | Decision::Yield => state.side,
-        };
-        state.decision = plan.decision;
-        *steering = Steering { heading: plan.heading, speed };
-    });
+    );
     changes.write_batch(changed.sorted_by_key(|c| c.agent));
 }
 

@@ -140,7 +140,8 @@ const YIELD_TOLERANCE_M_S: f32 = 0.05;
 /// Appends to `out` the velocity obstacles of the moving obstacles of `map` (dead-reckoned from
 /// their last observation to now) within detection range: each a non-reciprocal disc about its
 /// hull's bounding box (radius half its diagonal) grown by `safe_distance / 2`, over
-/// `horizon_m / max_speed`, as ORCA half-planes for an agent at `position` that flew `current`.
+/// `horizon_m / max_speed` (left by the cone's side, never by slowing, for one that would run
+/// into the agent where it is), as ORCA half-planes for an agent at `position` that flew `current`.
 pub fn moving_obstacle_planes(
     clock: &crate::time::SimClock,
     position: Vec2,
@@ -167,8 +168,24 @@ pub fn moving_obstacle_planes(
         // neighbours' planes still count; just inside, that is within the step.
         let depth = radius - centre.distance(position);
         let leave_s = (depth / swarm.max_speed).clamp(clock.dt_s as f32, 1.0);
-        Some(super::orca::half_plane(me, other, radius, reach_s, leave_s, 1.0))
+        let plane = super::orca::half_plane(me, other, radius, reach_s, leave_s, 1.0);
+        // A mover that would run into the agent where it is (meeting it head-on, or overtaking
+        // it) cannot be waited out: putting the contact off beyond the horizon only lowers the
+        // closing speed allowed until the agent would have to back away faster than it can
+        // turn. Once on course to meet it within the horizon, the agent leaves by the cone's
+        // nearer side (the half-plane with no horizon), so it steps aside.
+        if plane.violation(current) > 0.0 && runs_into(other, position, radius) {
+            return Some(super::orca::half_plane(me, other, radius, f32::INFINITY, leave_s, 1.0));
+        }
+        Some(plane)
     }));
+}
+
+/// Whether `mover`, keeping its velocity, comes within `radius_m` of a still point `at`.
+fn runs_into(mover: super::orca::Mover, at: Vec2, radius_m: f32) -> bool {
+    let (r, v) = (at - mover.position, mover.velocity);
+    let v2 = v.length_squared();
+    v2 > 1e-9 && r.dot(v) > 0.0 && r.perp_dot(v).abs() < radius_m * v2.sqrt()
 }
 
 /// The speed to command for velocity `v` (heading `target`) so that what the agent actually flies
@@ -378,6 +395,30 @@ mod tests {
 
     fn params() -> SwarmParams {
         super::super::test_swarm(3.0)
+    }
+
+    /// A mover 39 m ahead meets the agent head-on (1.5 m/s against 1 m/s, combined radius 6 m):
+    /// the contact comes in 13.2 s, just inside a 13.3 s horizon. With that horizon the nearest
+    /// way out is to slow down a little, then a little more each step, until it would have to
+    /// back away; against the whole cone it steps aside and keeps its speed.
+    #[test]
+    fn a_mover_met_head_on_is_stepped_aside_from_not_waited_for() {
+        use super::super::orca::{Mover, half_plane, solve};
+        let me = Mover { position: Vec2::ZERO, velocity: Vec2::new(1.5, 0.0) };
+        let mover = Mover { position: Vec2::new(39.0, 0.1), velocity: Vec2::new(-1.0, 0.0) };
+        assert!(runs_into(mover, Vec2::ZERO, 6.0), "head-on");
+        assert!(runs_into(Mover { position: Vec2::new(-30.0, 2.0), velocity: Vec2::new(2.5, 0.0) }, Vec2::ZERO, 6.0), "overtaking");
+        let crosser = Mover { position: Vec2::new(30.0, 20.0), velocity: Vec2::new(0.0, -1.0) };
+        assert!(!runs_into(crosser, Vec2::ZERO, 6.0), "a crosser ahead passes a still agent by");
+        assert!(!runs_into(Mover { velocity: -mover.velocity, ..mover }, Vec2::ZERO, 6.0), "receding");
+        let waited = solve(&[half_plane(me, mover, 6.0, 30.0 / 2.25, 0.1, 1.0)], 1, 2.25, me.velocity);
+        assert!(waited.y.abs() < 1e-3 && waited.x < 1.5, "with the horizon it only slows: {waited}");
+        let stepped = solve(&[half_plane(me, mover, 6.0, f32::INFINITY, 0.1, 1.0)], 1, 2.25, me.velocity);
+        assert!(stepped.y.abs() > 0.2 && stepped.x > 1.3, "it steps aside at speed: {stepped}");
+        // Flown straight, that velocity never brings the two within the combined radius.
+        let (p, w) = (mover.position, mover.velocity - stepped);
+        let closest = (p + w * (-p.dot(w) / w.length_squared()).max(0.0)).length();
+        assert!(closest >= 6.0 - 1e-3, "{closest}");
     }
 
     #[test]

@@ -40,3 +40,20 @@ fn a_case_flies_under_every_policy_and_reports_each() {
         assert_eq!(r.followers_sensing_at_end, if r.policy == "always-on" { 2 } else { 0 }, "{r:?}");
     }
 }
+
+/// Head-on movers, which hit followers under every policy while a velocity obstacle could be
+/// left by slowing down (its horizon's cap), and under leader-triggered while a follower forgot
+/// a mover it had seen once its sensor went off: clean under every policy, at the slowest and
+/// fastest speeds.
+#[test]
+fn head_on_movers_are_stepped_aside_from_under_every_policy() {
+    let hardware = common::load_static().hardware;
+    let cases: Vec<_> = suite().into_iter().filter(|(n, _)| n == "v3-head-on-0.5" || n == "line3-head-on-2.0").collect();
+    assert_eq!(cases.len(), 2);
+    let loaded: Vec<_> = cases.iter().map(|(name, text)| (name.clone(), load_case(name, text, &hardware).unwrap())).collect();
+    for r in fly_suite(&loaded, ecoswarm::experiments::Stop::never(), |_| {}) {
+        assert_eq!(r.collisions, 0, "{r:?}");
+        assert!(r.min_clearance_m.is_some_and(|c| c > 0.5), "{r:?}");
+        assert!(r.reached_destination, "{r:?}");
+    }
+}

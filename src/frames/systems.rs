@@ -64,6 +64,11 @@ pub struct MapMemory {
     pub memory_s: f64,
     /// How long a moving one is, s.
     pub moving_memory_s: f64,
+    /// How long a moving one of the agent's own tracks that, dead-reckoned, is still on course
+    /// to come within `closing_margin_m` of it is, s: as long as a static one.
+    pub closing_memory_s: f64,
+    /// Half the safe distance, m (the margin of a mover's velocity obstacle).
+    pub closing_margin_m: f32,
     /// Assumed depth of an obstacle behind its seen edges, m.
     pub shadow_depth_m: f32,
 }
@@ -81,7 +86,14 @@ impl MapMemory {
             .flat_map(|swarm| crate::formation::slot_positions(swarm.formation, swarm.followers()))
             .fold(0.0f32, |deepest, slot| deepest.max(-slot.x));
         let pass_s = f64::from((sensor_range_m + depth_m + a.horizon_m) / s.swarm.cruise_speed_m_s);
-        Self { memory_s: f64::from(a.memory_s).max(pass_s), moving_memory_s: f64::from(a.moving_memory_s), shadow_depth_m: a.shadow_depth_m }
+        let (memory_s, moving_memory_s) = (f64::from(a.memory_s).max(pass_s), f64::from(a.moving_memory_s));
+        Self {
+            memory_s,
+            moving_memory_s,
+            closing_memory_s: memory_s.max(moving_memory_s),
+            closing_margin_m: 0.5 * s.swarm.safe_distance_m,
+            shadow_depth_m: a.shadow_depth_m,
+        }
     }
 }
 
@@ -266,13 +278,34 @@ pub(crate) fn map_own_detections(
     }
 }
 
-/// Forgets static obstacles not observed for `memory_s` and moving ones for `moving_memory_s`.
-pub(crate) fn forget_stale_obstacles(clock: Res<SimClock>, memory: Res<MapMemory>, mut maps: Query<&mut ObstacleMap>) {
+/// Forgets static obstacles not observed for `memory_s` and moving ones for `moving_memory_s`,
+/// except, while the agent's sensor is off, a moving one it tracked itself that, dead-reckoned,
+/// is still on course to run into it (up to `closing_memory_s`): a follower whose sensor went off still gives way to it when it arrives.
+pub(crate) fn forget_stale_obstacles(
+    clock: Res<SimClock>,
+    memory: Res<MapMemory>,
+    sensors: Query<(&SensorState, &SensorFault)>,
+    mut maps: Query<(&Pose, &crate::faults::Health, &Devices, &mut ObstacleMap)>,
+) {
     let (static_cutoff, moving_cutoff) = (clock.t_s - memory.memory_s, clock.t_s - memory.moving_memory_s);
+    let closing_cutoff = clock.t_s - memory.closing_memory_s;
     // Maps shared before are shared after: the last few results are kept by what they came from.
     let mut done: Vec<(ObstacleMap, ObstacleMap)> = Vec::new();
-    for mut map in &mut maps {
+    for (pose, health, devices, mut map) in &mut maps {
         if !map.has_stale(static_cutoff, moving_cutoff) {
+            continue;
+        }
+        // While its sensor scans, a mover it no longer sees is out of view or gone, and dead
+        // reckoning it on would only make a ghost; with the sensor off, it is kept while it is on
+        // course to run into the agent, by where this agent believes it is (rare: per agent).
+        let blind = sensors.get(devices.sensor).is_ok_and(|(state, fault)| !scanning(state, fault));
+        let at = pose.position + health.position_error;
+        let kept: Vec<usize> =
+            if blind { map.closing_unseen(at, clock.t_s, moving_cutoff, closing_cutoff, memory.closing_margin_m).collect() } else { Vec::new() };
+        if !kept.is_empty() {
+            if map.obstacles.iter().enumerate().any(|(i, o)| o.is_stale(static_cutoff, moving_cutoff) && kept.binary_search(&i).is_err()) {
+                map.forget_before_keeping(static_cutoff, moving_cutoff, &kept);
+            }
             continue;
         }
         if let Some((_, to)) = done.iter().find(|(from, _)| from.shares(&map)) {

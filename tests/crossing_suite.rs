@@ -57,3 +57,19 @@ fn head_on_movers_are_stepped_aside_from_under_every_policy() {
         assert!(r.reached_destination, "{r:?}");
     }
 }
+
+/// A mover the swarm overtakes at 0.5 m/s, which stops once its follower is 40 m past it: under
+/// leader-triggered the follower's sensor goes off while it is still behind the mover, and
+/// forgetting it 10 s later ran it into the mover; it is clean under every policy, and no
+/// follower that switched its sensor on for it is still sensing at the end.
+#[test]
+fn a_mover_overtaken_is_remembered_by_a_follower_whose_sensor_went_off() {
+    let hardware = common::load_static().hardware;
+    let (name, text) = suite().into_iter().find(|(n, _)| n == "line3-along-0.5").expect("the case exists");
+    let loaded = load_case(&name, &text, &hardware).unwrap();
+    for r in fly_suite(&[(name, loaded)], ecoswarm::experiments::Stop::never(), |_| {}) {
+        assert_eq!(r.collisions, 0, "{r:?}");
+        assert!(r.reached_destination, "{r:?}");
+        assert_eq!(r.followers_sensing_at_end, if r.policy == "always-on" { 2 } else { 0 }, "{r:?}");
+    }
+}

@@ -1,7 +1,7 @@
 //! The crossing suite (`scenarios/crossing/`): for a V of three, a V of five and a line of
 //! three, one mover per follower that meets it in its own lane — crossing from the follower's
-//! left or right, head-on, or along the lane (overtaken when slower than the swarm, overtaking
-//! when faster) — at 0.5, 1.0, 1.5 and 2.0 m/s. Each follower meets its mover at its own point,
+//! left or right, head-on, or along the lane (overtaken when slower than the swarm, then it stops
+//! 40 m behind its follower; overtaking when faster) — at 0.5, 1.0, 1.5 and 2.0 m/s. Each follower meets its mover at its own point,
 //! 120 m further on than the last, so the encounters do not overlap. `suite` writes the files;
 //! `fly_suite` flies them under every policy.
 
@@ -65,6 +65,8 @@ const START: (f32, f32) = (100.0, 1000.0);
 /// The first follower meets its mover this far from the start, the next 120 m further, m.
 const FIRST_MEETING_M: f32 = 200.0;
 const MEETING_GAP_M: f32 = 120.0;
+/// A mover the swarm overtakes stops when its follower is this far ahead of it, m.
+const OVERTAKEN_BY_M: f32 = 40.0;
 
 /// One case's scenario file, or `None` for a mover along the lane at the swarm's own speed
 /// (it would never meet its follower).
@@ -84,16 +86,23 @@ pub fn case(name: &str, formation: &FormationSpec, agents: u32, approach: Approa
         // The follower's slot passes the meeting point at t_meet (it keeps its slot at cruise).
         let t_meet = (meet.x - (START.0 + slot.x)) / CRUISE_M_S;
         let at = |t: f32| meet + approach.direction() * speed * (t - t_meet);
-        let (from, to) = (at(0.0), at(duration_s));
+        let from = at(0.0);
+        // A mover the swarm overtakes stops once its follower is `OVERTAKEN_BY_M` ahead of it;
+        // flying on, it would reach the swarm again hovering at the destination, a second
+        // encounter the case is not about.
+        let stop_s = (approach == Approach::Along && speed < CRUISE_M_S).then(|| t_meet + OVERTAKEN_BY_M / (CRUISE_M_S - speed));
+        let mut path = vec![(0.0, from)];
+        match stop_s.filter(|&t| t < duration_s) {
+            Some(t) => path.extend([(t, at(t)), (duration_s, at(t))]),
+            None => path.push((duration_s, at(duration_s))),
+        }
+        let path: Vec<String> = path.iter().map(|(t, p)| format!("(t_s: {t:.1}, x: {:.1}, y: {:.1})", p.x, p.y)).collect();
         movers.push(format!(
-            "        (name: \"mover-{}\", shape: Circle(radius_m: 3.0), at: (x: {:.1}, y: {:.1}),\n            path: [(t_s: 0.0, x: {:.1}, y: {:.1}), (t_s: {duration_s:.1}, x: {:.1}, y: {:.1})]),",
+            "        (name: \"mover-{}\", shape: Circle(radius_m: 3.0), at: (x: {:.1}, y: {:.1}),\n            path: [{}]),",
             k + 2,
             from.x,
             from.y,
-            from.x,
-            from.y,
-            to.x,
-            to.y
+            path.join(", ")
         ));
     }
     let formation_text = match formation {

@@ -44,7 +44,7 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 /// Re-pinned when moving obstacles came to be avoided by velocity obstacles (issue 14), and again
 /// with agent–agent avoidance, neighbour beacons, static obstacles as velocity limits and the
 /// summary's `agent_collisions`.
-const GOLDEN_S2: &str = "ec14da06a030cd850db1fb02e4be1572da83f6404558367a8a65e5b764362f25";
+const GOLDEN_S2: &str = "05be55a72bb40f70c52d1c6f4e61774e7f5efa72afb864878fed786723aab59a";
 /// The same under `avoidance.moving: Headings` with beacons off: the earlier model, whose bytes
 /// differ from those pinned before velocity obstacles only by the summary's `agent_collisions`.
 const GOLDEN_S2_HEADINGS: &str = "0d26aab3d69ea1e6f16325a469e0c6f73f292f1954b139d897a3213c7891fba8";

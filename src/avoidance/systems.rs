@@ -169,12 +169,13 @@ pub fn moving_obstacle_planes(
         let depth = radius - centre.distance(position);
         let leave_s = (depth / swarm.max_speed).clamp(clock.dt_s as f32, 1.0);
         let plane = super::orca::half_plane(me, other, radius, reach_s, leave_s, 1.0);
-        // A mover that would run into the agent where it is (meeting it head-on, or overtaking
-        // it) cannot be waited out: putting the contact off beyond the horizon only lowers the
-        // closing speed allowed until the agent would have to back away faster than it can
-        // turn. Once on course to meet it within the horizon, the agent leaves by the cone's
-        // nearer side (the half-plane with no horizon), so it steps aside.
-        if plane.violation(current) > 0.0 && runs_into(other, position, radius) {
+        // A mover that would run into the agent where it is, coming against the agent's own
+        // motion (head-on), cannot be waited out: putting the contact off beyond the horizon
+        // only lowers the closing speed allowed until the agent would have to back away faster
+        // than it can turn round. Once on course to meet such a mover within the horizon, the
+        // agent leaves by the cone's nearer side (the half-plane with no horizon): it steps
+        // aside. One from behind or the side it can outrun, as the horizon's cap asks.
+        if plane.violation(current) > 0.0 && velocity.dot(current) < 0.0 && runs_into(other, position, radius) {
             return Some(super::orca::half_plane(me, other, radius, f32::INFINITY, leave_s, 1.0));
         }
         Some(plane)

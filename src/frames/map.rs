@@ -139,16 +139,14 @@ impl MapState {
 
     /// The moving obstacles of its own sensor's tracks last seen before `moving_before_s` (but
     /// not before `kept_before_s`) that, dead-reckoned from then, are still on course to come
-    /// within `margin_m` of their bounding disc of `at`, or are within `near_m` of it (one it
-    /// follows or is about to overtake) (indices, ascending). Told motion is too noisy to
-    /// dead-reckon that long.
+    /// within `margin_m` of their bounding disc of `at` (indices, ascending). Told motion is too
+    /// noisy to dead-reckon that long.
     pub fn closing_unseen(
         &self,
         at: Vec2,
         t_s: f64,
         (moving_before_s, kept_before_s): (f64, f64),
         margin_m: f32,
-        near_m: f32,
     ) -> impl Iterator<Item = usize> + '_ {
         self.obstacles.iter().enumerate().filter_map(move |(i, o)| {
             let v = o.velocity.filter(|_| matches!(o.track, Some(TrackKey::Own(_))))?;
@@ -158,8 +156,7 @@ impl MapState {
             let centre = 0.5 * (o.bounds.0 + o.bounds.1) + v * (t_s - o.last_seen_s) as f32;
             let reach = 0.5 * (o.bounds.1 - o.bounds.0).length() + margin_m;
             let r = at - centre;
-            let on_course = r.dot(v) > 0.0 && r.perp_dot(v).abs() < reach * v.length();
-            (on_course || r.length() < reach + near_m).then_some(i)
+            (r.dot(v) > 0.0 && r.perp_dot(v).abs() < reach * v.length()).then_some(i)
         })
     }
 
@@ -227,8 +224,7 @@ mod tests {
 
     /// A disc of 2 m (bounding radius 2√2) seen at x = 50 moving west at 1 m/s, last seen at
     /// t = 0. At t = 20 it is dead-reckoned at x = 30: on course for an agent at the origin
-    /// (within 2√2 + 5 m of its path), not for one 20 m off it, and no longer once 10 m past
-    /// unless within the near distance (12 m here) plus 2√2 + 5.
+    /// (within 2√2 + 5 m of its path), not for one 20 m off it, and no longer once past.
     #[test]
     fn an_unseen_mover_is_kept_only_while_on_course_to_run_into_the_agent() {
         let mut map = MapState::default();
@@ -236,15 +232,13 @@ mod tests {
         map.observe_moving(&disc, 0.0, TrackKey::Own(1), Vec2::new(-1.0, 0.0));
         map.observe_moving(&disc.map(|p| p + Vec2::new(0.0, 40.0)), 0.0, TrackKey::Leader(2), Vec2::new(-1.0, 0.0));
         map.observe(&[Vec2::new(0.0, -30.0), Vec2::new(2.0, -30.0), Vec2::new(2.0, -28.0)], 0.0, None);
-        let kept = |at: Vec2, t: f64| map.closing_unseen(at, t, (t - 10.0, t - 60.0), 5.0, 0.0).collect::<Vec<_>>();
+        let kept = |at: Vec2, t: f64| map.closing_unseen(at, t, (t - 10.0, t - 60.0), 5.0).collect::<Vec<_>>();
         assert_eq!(kept(Vec2::ZERO, 20.0), vec![0], "own track on course; the told one is never kept");
         assert_eq!(kept(Vec2::new(0.0, 7.0), 20.0), vec![0], "7 m off: within 2√2 + 5");
         assert!(kept(Vec2::new(0.0, 20.0), 20.0).is_empty(), "20 m off its path");
         assert!(kept(Vec2::new(40.0, 0.0), 20.0).is_empty(), "already past the agent");
         assert!(kept(Vec2::ZERO, 5.0).is_empty(), "seen within the moving memory: not stale yet");
         assert!(kept(Vec2::ZERO, 70.0).is_empty(), "unseen longer than the kept memory");
-        let near = map.closing_unseen(Vec2::new(40.0, 0.0), 20.0, (10.0, -40.0), 5.0, 12.0).collect::<Vec<_>>();
-        assert_eq!(near, vec![0], "10 m past, within 12 + 2√2 + 5: one it follows");
         let mut forgot = map.clone();
         forgot.forget_before_keeping(10.0, 10.0, &[0]);
         assert_eq!(forgot.obstacles.len(), 1);

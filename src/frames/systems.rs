@@ -69,9 +69,6 @@ pub struct MapMemory {
     pub closing_memory_s: f64,
     /// Half the safe distance, m (the margin of a mover's velocity obstacle).
     pub closing_margin_m: f32,
-    /// Such a mover is also kept while within this distance (the avoidance horizon), m: one the
-    /// agent follows or is about to overtake.
-    pub closing_near_m: f32,
     /// Assumed depth of an obstacle behind its seen edges, m.
     pub shadow_depth_m: f32,
 }
@@ -95,7 +92,6 @@ impl MapMemory {
             moving_memory_s,
             closing_memory_s: memory_s.max(moving_memory_s),
             closing_margin_m: 0.5 * s.swarm.safe_distance_m,
-            closing_near_m: a.horizon_m,
             shadow_depth_m: a.shadow_depth_m,
         }
     }
@@ -284,7 +280,7 @@ pub(crate) fn map_own_detections(
 
 /// Forgets static obstacles not observed for `memory_s` and moving ones for `moving_memory_s`,
 /// except, while the agent's sensor is off, a moving one it tracked itself that, dead-reckoned,
-/// is still on course to run into it or near it (up to `closing_memory_s`): a follower whose sensor went off still gives way to it when it arrives.
+/// is still on course to run into it (up to `closing_memory_s`): a follower whose sensor went off still gives way to it when it arrives.
 pub(crate) fn forget_stale_obstacles(
     clock: Res<SimClock>,
     memory: Res<MapMemory>,
@@ -304,11 +300,8 @@ pub(crate) fn forget_stale_obstacles(
         // course to run into the agent, by where this agent believes it is (rare: per agent).
         let blind = sensors.get(devices.sensor).is_ok_and(|(state, fault)| !scanning(state, fault));
         let at = pose.position + health.position_error;
-        let kept: Vec<usize> = if blind {
-            map.closing_unseen(at, clock.t_s, (moving_cutoff, closing_cutoff), memory.closing_margin_m, memory.closing_near_m).collect()
-        } else {
-            Vec::new()
-        };
+        let kept: Vec<usize> =
+            if blind { map.closing_unseen(at, clock.t_s, (moving_cutoff, closing_cutoff), memory.closing_margin_m).collect() } else { Vec::new() };
         if !kept.is_empty() {
             if map.obstacles.iter().enumerate().any(|(i, o)| o.is_stale(static_cutoff, moving_cutoff) && kept.binary_search(&i).is_err()) {
                 map.forget_before_keeping(static_cutoff, moving_cutoff, &kept);

@@ -140,8 +140,9 @@ const YIELD_TOLERANCE_M_S: f32 = 0.05;
 /// Appends to `out` the velocity obstacles of the moving obstacles of `map` (dead-reckoned from
 /// their last observation to now) within detection range: each a non-reciprocal disc about its
 /// hull's bounding box (radius half its diagonal) grown by `safe_distance / 2`, over
-/// `horizon_m / max_speed` (left by the cone's side, never by slowing, for one that would run
-/// into the agent where it is), as ORCA half-planes for an agent at `position` that flew `current`.
+/// `horizon_m / max_speed` (left by the cone's side, never by slowing, for one met head-on that
+/// would run into the agent where it is), as ORCA half-planes for an agent at `position` that
+/// flew `current`.
 pub fn moving_obstacle_planes(
     clock: &crate::time::SimClock,
     position: Vec2,

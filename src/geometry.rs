@@ -48,6 +48,14 @@ impl Rotation {
     }
 }
 
+/// Whether a point leaving `from` at `velocity` (m/s) is still heading for `at` and passes
+/// within `radius_m` of it (the ray, not the line: once past, no).
+pub fn heads_within(from: Vec2, velocity: Vec2, at: Vec2, radius_m: f32) -> bool {
+    let r = at - from;
+    let v2 = velocity.length_squared();
+    v2 > 1e-9 && r.dot(velocity) > 0.0 && r.perp_dot(velocity).abs() < radius_m * v2.sqrt()
+}
+
 /// Distance from point `p` to segment `[a, b]`.
 pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     let ab = b - a;

@@ -185,9 +185,7 @@ pub fn moving_obstacle_planes(
 
 /// Whether `mover`, keeping its velocity, comes within `radius_m` of a still point `at`.
 fn runs_into(mover: super::orca::Mover, at: Vec2, radius_m: f32) -> bool {
-    let (r, v) = (at - mover.position, mover.velocity);
-    let v2 = v.length_squared();
-    v2 > 1e-9 && r.dot(v) > 0.0 && r.perp_dot(v).abs() < radius_m * v2.sqrt()
+    crate::geometry::heads_within(mover.position, mover.velocity, at, radius_m)
 }
 
 /// The speed to command for velocity `v` (heading `target`) so that what the agent actually flies

@@ -155,8 +155,7 @@ impl MapState {
             }
             let centre = 0.5 * (o.bounds.0 + o.bounds.1) + v * (t_s - o.last_seen_s) as f32;
             let reach = 0.5 * (o.bounds.1 - o.bounds.0).length() + margin_m;
-            let r = at - centre;
-            (r.dot(v) > 0.0 && r.perp_dot(v).abs() < reach * v.length()).then_some(i)
+            crate::geometry::heads_within(centre, v, at, reach).then_some(i)
         })
     }
 

@@ -39,6 +39,30 @@ impl ObstacleIndex {
             .map(|(leaf, toi)| (toi, leaf))
     }
 
+    /// The world bearings (rad) a ray from `origin` must point near to hit anything within
+    /// `range_m`: one (centre bearing, half-width) per obstacle whose AABB is in reach, the cone
+    /// around its AABB's bounding circle widened by 1 mrad. `None` when `origin` is inside one of
+    /// those circles (any ray may hit). A ray outside every cone misses: that is what lets a scan
+    /// skip it with the same answer as casting it.
+    pub fn bearing_cones(&self, origin: Vec2, range_m: f32) -> Option<Vec<(f32, f32)>> {
+        if self.shapes.is_empty() {
+            return Some(Vec::new());
+        }
+        let reach = Aabb::new(origin - Vec2::splat(range_m), origin + Vec2::splat(range_m));
+        let mut cones = Vec::new();
+        for leaf in self.bvh.intersect_aabb(&reach) {
+            let i = leaf as usize;
+            let aabb = self.shapes[i].compute_aabb(&self.poses[i]);
+            let to_centre = aabb.center() - origin;
+            let (distance, radius) = (to_centre.length(), aabb.half_extents().length() * (1.0 + 1e-5) + 1e-4);
+            if distance <= radius {
+                return None;
+            }
+            cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3));
+        }
+        Some(cones)
+    }
+
     /// Same answer as [`cast_ray`](Self::cast_ray), testing every obstacle (reference for tests).
     pub fn cast_ray_brute_force(&self, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<(f32, u32)> {
         let ray = Ray::new(origin, dir);

@@ -10,7 +10,7 @@ use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
 use super::{Detection, Edge, RangingParams};
-use crate::geometry::unit;
+use crate::geometry::{unit, wrap_angle};
 use crate::obstacles::ObstacleIndex;
 
 /// One ray of a scan: its bearing from the heading (rad) and the noisy range if it hit (m).
@@ -53,9 +53,15 @@ fn cast_rays(
     rng: &mut impl Rng,
 ) -> Vec<ScanPoint> {
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
+    // Rays outside every obstacle's bearing cone miss: they are not cast (same points, same noise
+    // draws, since only hits draw noise).
+    let may_hit = rays_in_cones(index.bearing_cones(origin, sensor.range_m).as_deref(), heading, sensor.resolution_rad, &rays);
+    let first = *rays.start();
     rays.map(|k| {
         let bearing = k as f32 * sensor.resolution_rad;
-        let range_m = index.cast_ray(origin, unit(heading + bearing), sensor.range_m).map(|(toi, _)| {
+        let cast = may_hit.as_ref().is_none_or(|m| m[(k - first) as usize]);
+        let hit = if cast { index.cast_ray(origin, unit(heading + bearing), sensor.range_m) } else { None };
+        let range_m = hit.map(|(toi, _)| {
             let n = match noise {
                 Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
                 _ => 0.0,
@@ -65,6 +71,27 @@ fn cast_rays(
         ScanPoint { bearing_rad: bearing, range_m }
     })
     .collect()
+}
+
+/// Which of `rays` (ray `k` at `heading + k·resolution`) point into a bearing cone, one ray
+/// widened on each side; `None` (cast them all) when `cones` is. Every turn of the sweep is
+/// covered, so a ray's world bearing may be any multiple of 2π away from a cone's centre.
+fn rays_in_cones(cones: Option<&[(f32, f32)]>, heading: f32, resolution: f32, rays: &std::ops::RangeInclusive<i32>) -> Option<Vec<bool>> {
+    let cones = cones?;
+    let (first, last) = (*rays.start(), *rays.end());
+    let mut mask = vec![false; (last - first + 1).max(0) as usize];
+    for &(centre, half) in cones {
+        let offset = wrap_angle(centre - heading);
+        for turn in -1..=2 {
+            let k_centre = (offset + turn as f32 * std::f32::consts::TAU) / resolution;
+            let from = ((k_centre - half / resolution).floor() as i32 - 1).max(first);
+            let to = ((k_centre + half / resolution).ceil() as i32 + 1).min(last);
+            for k in from..=to {
+                mask[(k - first) as usize] = true;
+            }
+        }
+    }
+    Some(mask)
 }
 
 /// An edge this close to the sensor's range may be where the surface leaves range, not its end, m.
@@ -177,6 +204,45 @@ mod tests {
         assert!((low.left.range_m - 52f32.hypot(8.0)).abs() < 0.5, "{low:?}");
         assert!((high.nearest.range_m - 48f32.hypot(8.0)).abs() < 0.05, "{high:?}");
         assert!(low.points > 5 && high.points > 5);
+    }
+
+    #[test]
+    fn skipping_rays_outside_the_obstacles_cones_changes_no_point() {
+        // A field of discs, boxes and thin walls; sensors inside, beside and far from them, at
+        // every heading: each ray of the full sweep gives the range of a brute-force cast.
+        use rand::RngExt;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut shapes = Vec::new();
+        let mut poses = Vec::new();
+        for k in 0..25 {
+            shapes.push(match k % 3 {
+                0 => SharedShape::ball(rng.random_range(0.5..8.0)),
+                1 => SharedShape::cuboid(rng.random_range(0.5..6.0), rng.random_range(0.5..6.0)),
+                _ => SharedShape::cuboid(rng.random_range(10.0..30.0), 0.2),
+            });
+            poses.push(Pose::new(Vec2::new(rng.random_range(0.0..200.0), rng.random_range(0.0..200.0)), rng.random_range(0.0..6.3)));
+        }
+        let index = ObstacleIndex::new(shapes, poses);
+        let mut s = sensor();
+        s.watch_half_rad = std::f32::consts::PI;
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..300 {
+            let origin = Vec2::new(rng.random_range(-50.0..250.0), rng.random_range(-50.0..250.0));
+            let heading: f32 = rng.random_range(-7.0..7.0);
+            let mut points = scan(&index, origin, heading, &s, &mut rng);
+            points.extend(watch_scan(&index, origin, heading, &s, &mut rng).into_iter().flatten());
+            assert_eq!(points.len(), 1800);
+            for p in points {
+                let want = index.cast_ray_brute_force(origin, unit(heading + p.bearing_rad), s.range_m).map(|(t, _)| t);
+                match (p.range_m, want) {
+                    (Some(a), Some(b)) => assert!((a - b).abs() < 1e-4, "{a} vs {b} at {origin} bearing {}", heading + p.bearing_rad),
+                    (None, None) => {}
+                    other => panic!("{other:?} at {origin} bearing {}", heading + p.bearing_rad),
+                }
+                if p.range_m.is_some() { hits += 1 } else { misses += 1 }
+            }
+        }
+        assert!(hits > 20_000 && misses > 20_000, "{hits} hits, {misses} misses: too few of one to test the cones");
     }
 
     #[test]

@@ -42,8 +42,8 @@ pub struct DepthReport {
 }
 
 /// `base` flown as a tree of `branching` and each depth 1 to `max_depth` (the base's heading must
-/// be 0°, east). The leader is moved east when needed so that the tree's last row starts at least
-/// 10 m inside the arena, and the radio's range raised to the tree's longest link when that is
+/// be 0°, east). The arena is widened west (everything in it moved east) when needed so that the
+/// tree's last row starts at least 10 m inside it, and the radio's range raised to the tree's longest link when that is
 /// beyond it (reported per row); the mission is otherwise the base's. A `stop` ends it between ticks;
 /// the depth under way is dropped.
 pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, stop: Stop, mut progress: impl FnMut(u32)) -> DepthReport {
@@ -61,9 +61,13 @@ pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, stop: 
             swarm.formation = FormationSpec::Tree { branching, spacing_m: spacing };
             swarm.agents = followers + 1;
             let rearmost = crate::formation::slot_positions(&swarm.formation, followers as usize).iter().map(|p| p.x).fold(0.0, f32::min);
-            swarm.start.x = swarm.start.x.max(10.0 - rearmost);
+            // Room for the last row: the world widens west, so the leader meets the obstacles
+            // where the base's leader does (moving only the swarm would start it on them).
+            let room = (10.0 - rearmost - swarm.start.x).max(0.0);
+            loaded.scenario.widen_west(room);
             // A quadtree's longest link (a root's rear children) doubles with each level.
-            let longest = crate::formation::slots(&swarm.formation, followers as usize).iter().map(|s| s.offset.length()).fold(0.0, f32::max);
+            let longest =
+                crate::formation::slots(&loaded.scenario.swarm.formation, followers as usize).iter().map(|s| s.offset.length()).fold(0.0, f32::max);
             let base_range = loaded.scenario.radio.range_m.unwrap_or(base.hardware.radio.range_m);
             if longest > base_range {
                 loaded.scenario.radio.range_m = Some((longest / 10.0).ceil() * 10.0);

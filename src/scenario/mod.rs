@@ -7,6 +7,7 @@ mod hardware;
 mod locate;
 mod ranges;
 mod schema;
+mod shift;
 mod syntax;
 mod validate;
 

@@ -43,9 +43,9 @@ pub struct DepthReport {
 
 /// `base` flown as a tree of `branching` and each depth 1 to `max_depth` (the base's heading must
 /// be 0°, east). The arena is widened west (everything in it moved east) when needed so that the
-/// tree's last row starts at least 10 m inside it, and the radio's range raised to the tree's longest link when that is
-/// beyond it (reported per row); the mission is otherwise the base's. A `stop` ends it between ticks;
-/// the depth under way is dropped.
+/// tree's last row starts at least 10 m inside it, and the radio's range raised to the tree's
+/// longest link when that is beyond it (reported per row); the mission is otherwise the base's.
+/// A `stop` ends it between ticks; the depth under way is dropped.
 pub fn depth_sweep(base: &LoadedScenario, branching: u32, max_depth: u32, stop: Stop, mut progress: impl FnMut(u32)) -> DepthReport {
     let spacing = match base.scenario.swarm.formation {
         FormationSpec::Tree { spacing_m, .. } => spacing_m,

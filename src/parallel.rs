@@ -27,9 +27,40 @@ impl<T> Reports<T> {
     }
 }
 
-/// Whether the compute pool has more than one thread.
+/// The thread count set by [`init`] (0 before).
+static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+
+/// Sets the number of threads the parallel loops use, once per process (later calls keep the
+/// first count), and returns the count in force. The compute pool gets one worker fewer than
+/// that: the thread that runs the schedule works through the batches too (a `scope` ticks the
+/// pool's executor), so `threads` threads share the work and none waits on an oversubscribed
+/// core.
+pub fn init(threads: usize) -> usize {
+    *THREADS.get_or_init(|| {
+        let threads = threads.max(1);
+        bevy_tasks::ComputeTaskPool::get_or_init(|| bevy_tasks::TaskPoolBuilder::new().num_threads(threads).thread_name("ecoswarm".into()).build());
+        threads
+    })
+}
+
+/// Whether the parallel loops run on more than one thread.
 pub fn is_parallel() -> bool {
-    bevy_tasks::ComputeTaskPool::try_get().is_some_and(|pool| pool.thread_num() > 1)
+    THREADS.get().is_some_and(|&t| t > 1)
+}
+
+/// Batches per loop and thread: enough for one thread to take over another's share when that
+/// one is held up, few enough that a batch's cost (a task, ~1 µs) stays negligible.
+const BATCHES_PER_THREAD: usize = 4;
+
+/// Fewest items in a batch: below this a batch costs more than it saves.
+const MIN_BATCH: usize = 512;
+
+/// The batching of every parallel loop: `BATCHES_PER_THREAD` batches for each of the threads
+/// (the pool's workers and the thread running the schedule), of at least `MIN_BATCH` items.
+pub fn batching() -> bevy_ecs::batching::BatchingStrategy {
+    let threads = THREADS.get().copied().unwrap_or(1);
+    let workers = bevy_tasks::ComputeTaskPool::try_get().map_or(1, |p| p.thread_num().max(1));
+    bevy_ecs::batching::BatchingStrategy::new().min_batch_size(MIN_BATCH).batches_per_thread((BATCHES_PER_THREAD * threads).div_ceil(workers))
 }
 
 /// The plain loop of [`for_each_init!`]: `f(&mut state, item)` for every item, in order.
@@ -46,14 +77,14 @@ macro_rules! for_each_init {
     (mut $query:expr, $init:expr, $f:expr $(,)?) => {{
         // The closure is written out in each branch, so each infers its item type.
         if $crate::parallel::is_parallel() {
-            $query.par_iter_mut().for_each_init($init, $f);
+            $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
         } else {
             $crate::parallel::run_each($query.iter_mut(), ($init)(), $f);
         }
     }};
     ($query:expr, $init:expr, $f:expr $(,)?) => {{
         if $crate::parallel::is_parallel() {
-            $query.par_iter().for_each_init($init, $f);
+            $query.par_iter().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
         } else {
             $crate::parallel::run_each($query.iter(), ($init)(), $f);
         }
@@ -64,7 +95,7 @@ macro_rules! for_each_init {
 macro_rules! for_each {
     (mut $query:expr, $f:expr $(,)?) => {{
         if $crate::parallel::is_parallel() {
-            $query.par_iter_mut().for_each($f);
+            $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each($f);
         } else {
             $query.iter_mut().for_each($f);
         }

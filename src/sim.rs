@@ -67,8 +67,7 @@ pub fn build_schedule(world: &mut World) -> Schedule {
 /// only lets each entity write its own components. Returns the count in force, which stays the
 /// first one set.
 pub fn init_threads(threads: usize) -> usize {
-    bevy_tasks::ComputeTaskPool::get_or_init(|| bevy_tasks::TaskPoolBuilder::new().num_threads(threads.max(1)).thread_name("ecoswarm".into()).build())
-        .thread_num()
+    crate::parallel::init(threads)
 }
 
 fn initialize(schedule: &mut Schedule, world: &mut World) {

@@ -117,10 +117,10 @@ pub struct Avoider<'a> {
     pub swarms: &'a SwarmRanges,
 }
 
-/// Appends to `out` the ORCA half-plane of every neighbour in `list` whose beacon is known, at
-/// time `t_s`, combined radius `min_separation`, horizon `agent_horizon_s`.
-pub fn agent_planes(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, dt_s: f32, swarm: &SwarmParams, out: &mut Vec<HalfPlane>) {
-    let tau = agent_horizon_s(swarm);
+/// Each neighbour in `list` whose beacon is known and that `a` gives way to, as it is at
+/// `t_s` (dead-reckoned from its beacon), with `a`'s share of the move: what
+/// [`agent_planes`] and [`all_clear`] both walk.
+fn each_neighbour(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: &SwarmParams, mut f: impl FnMut(Mover, f32) -> bool) -> bool {
     let reach = agent_reach_m(swarm);
     let mine = a.swarms.of(a.id);
     for &other in list {
@@ -135,8 +135,35 @@ pub fn agent_planes(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, dt_s:
         if position.distance_squared(a.me.position) > reach * reach {
             continue;
         }
-        out.push(half_plane(a.me, Mover { position, velocity: b.velocity }, swarm.min_separation, tau, dt_s, responsibility));
+        if !f(Mover { position, velocity: b.velocity }, responsibility) {
+            return false;
+        }
     }
+    true
+}
+
+/// Appends to `out` the ORCA half-plane of every neighbour in `list` whose beacon is known, at
+/// time `t_s`, combined radius `min_separation`, horizon `agent_horizon_s`.
+pub fn agent_planes(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, dt_s: f32, swarm: &SwarmParams, out: &mut Vec<HalfPlane>) {
+    let tau = agent_horizon_s(swarm);
+    each_neighbour(a, list, beacons, t_s, swarm, |other, responsibility| {
+        out.push(half_plane(a.me, other, swarm.min_separation, tau, dt_s, responsibility));
+        true
+    });
+}
+
+/// How many half-planes [`agent_planes`] would give, if every velocity within `slack` (m/s) of
+/// `a.me.velocity` lies in all of them (`orca::clear_within`); `None` if that is not certain.
+/// Velocities that are clear so give the same solution with these planes as without them, so
+/// the common case (a formation in cruise, nobody on a collision course) needs no plane.
+pub fn all_clear(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: &SwarmParams, slack: f32) -> Option<usize> {
+    let tau = agent_horizon_s(swarm);
+    let mut count = 0;
+    each_neighbour(a, list, beacons, t_s, swarm, |other, responsibility| {
+        count += 1;
+        super::orca::clear_within(a.me, other, swarm.min_separation, tau, responsibility, slack)
+    })
+    .then_some(count)
 }
 
 #[cfg(test)]

@@ -122,16 +122,39 @@ fn on_boundary(planes: &[HalfPlane], i: usize, max_speed: f32, towards: Vec2, ma
     Some(line.point + t * line.direction)
 }
 
+/// `v` cut to `max_speed` (m/s): where [`solve`] starts, and what it returns when `v` lies in
+/// every half-plane.
+pub fn within_speed(v: Vec2, max_speed: f32) -> Vec2 {
+    if v.length_squared() > max_speed * max_speed { v.normalize_or_zero() * max_speed } else { v }
+}
+
+/// Whether every velocity within `slack` (m/s) of `me.velocity` lies in the ORCA half-plane of
+/// [`half_plane`] against `other` (same radius, horizon and responsibility), by a bound that
+/// needs no plane: the velocity obstacle lies where the relative velocity along the line of
+/// centres is at least `(d − r) / τ`, so the relative velocity is at least that much short of it,
+/// less its own component, and the half-plane lets `me` move `responsibility` times that
+/// distance towards it. False (undecided) for agents closer than `radius_m`; a margin of 1 mm/s
+/// covers round-off, so a true answer holds for the plane as computed.
+pub fn clear_within(me: Mover, other: Mover, radius_m: f32, tau_s: f32, responsibility: f32, slack: f32) -> bool {
+    let p = other.position - me.position;
+    let dist2 = p.length_squared();
+    if dist2 <= radius_m * radius_m {
+        return false;
+    }
+    // ρ ((d − r)/τ − v·p/d) ≥ s, times τd: d² − τ v·p ≥ d (r + sτ/ρ), squared (no root, no
+    // division in the loop).
+    let lhs = dist2 - tau_s * (me.velocity - other.velocity).dot(p);
+    let k = radius_m + (slack + CLEAR_MARGIN) * tau_s / responsibility;
+    lhs > 0.0 && lhs * lhs >= dist2 * k * k
+}
+
+/// Round-off margin of [`clear_within`], m/s.
+const CLEAR_MARGIN: f32 = 1e-3;
+
 /// Incremental solve: (index of the first plane that could not be met, or `planes.len()`; the
 /// best velocity so far).
 fn nearest(planes: &[HalfPlane], max_speed: f32, towards: Vec2, maximise: bool) -> (usize, Vec2) {
-    let mut v = if maximise {
-        towards * max_speed
-    } else if towards.length_squared() > max_speed * max_speed {
-        towards.normalize_or_zero() * max_speed
-    } else {
-        towards
-    };
+    let mut v = if maximise { towards * max_speed } else { within_speed(towards, max_speed) };
     for i in 0..planes.len() {
         if planes[i].violation(v) > 0.0 {
             match on_boundary(planes, i, max_speed, towards, maximise) {
@@ -189,6 +212,45 @@ mod tests {
         let (p, v) = (b.position - a.position, b.velocity - va);
         let t = if v.length_squared() > 0.0 { (-p.dot(v) / v.length_squared()).clamp(0.0, tau) } else { 0.0 };
         (p + v * t).length()
+    }
+
+    /// Random pairs of agents: whenever `clear_within` answers yes, every velocity within the
+    /// slack of the agent's own lies in the half-plane as computed (sampled on the slack's circle,
+    /// where the half-plane's boundary is nearest); it answers yes often enough to matter, and
+    /// no for agents closing on each other.
+    #[test]
+    fn a_neighbour_certified_clear_gives_a_half_plane_that_holds_every_nearby_velocity() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut certified = 0;
+        for _ in 0..20_000 {
+            let r = rng.random_range(0.5f32..4.0);
+            let tau = rng.random_range(0.5f32..3.0);
+            let rho = if rng.random_bool(0.5) { 0.5 } else { 1.0 };
+            let slack = rng.random_range(0.0f32..0.5);
+            let at = |rng: &mut rand_chacha::ChaCha8Rng, span: f32| Vec2::new(rng.random_range(-span..span), rng.random_range(-span..span));
+            let me = Mover { position: at(&mut rng, 10.0), velocity: at(&mut rng, 2.5) };
+            let other = Mover { position: at(&mut rng, 10.0), velocity: at(&mut rng, 2.5) };
+            if !clear_within(me, other, r, tau, rho, slack) {
+                continue;
+            }
+            certified += 1;
+            let plane = half_plane(me, other, r, tau, 0.1, rho);
+            for k in 0..16 {
+                let y = me.velocity + slack * Vec2::from_angle(k as f32 * std::f32::consts::TAU / 16.0);
+                assert!(
+                    plane.violation(y) <= 0.0,
+                    "{me:?} {other:?} r {r} tau {tau} rho {rho} slack {slack}: {y} violates by {}",
+                    plane.violation(y)
+                );
+            }
+        }
+        assert!(certified > 5_000, "{certified}");
+        // Closing head-on at 2 m/s, 3 m apart with r = 2 m and τ = 2 s: not clear.
+        let me = Mover { position: Vec2::ZERO, velocity: Vec2::X };
+        assert!(!clear_within(me, Mover { position: Vec2::new(3.0, 0.0), velocity: -Vec2::X }, 2.0, 2.0, 0.5, 0.0));
+        // The same pair flying side by side is.
+        assert!(clear_within(me, Mover { position: Vec2::new(0.0, 5.0), velocity: Vec2::X }, 2.0, 2.0, 0.5, 0.1));
     }
 
     #[test]

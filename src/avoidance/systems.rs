@@ -210,6 +210,18 @@ fn flyable_speed(heading: f32, target: f32, v: Vec2, planes: &[super::orca::Half
     flown / cos
 }
 
+/// Whether an agent that flew `flown` and is to fly `v` (m/s) turns by no more than a step's
+/// turn (`cos_max_turn`: the cosine of `max_turn_rate · dt`): then it flies `v` itself this step,
+/// to round-off, not a slower velocity along a heading it is still turning to.
+fn flies_straight(v: Vec2, flown: Vec2, cos_max_turn: f32) -> bool {
+    let (a, b) = (v.length_squared(), flown.length_squared());
+    a > 1e-6 && b > 1e-6 && v.dot(flown) >= (cos_max_turn + 1e-5) * (a * b).sqrt()
+}
+
+/// What a straight step's velocity differs from the one it was asked for by round-off of the
+/// heading's sine and cosine, at most, m/s.
+const STRAIGHT_ROUND_OFF_M_S: f32 = 1e-4;
+
 /// One batch's reusable half-plane buffers in `steer_agents`: all of an agent's planes, and its
 /// walls before they are put in place.
 type Scratch = (Vec<super::orca::HalfPlane>, Vec<super::orca::HalfPlane>);
@@ -223,6 +235,9 @@ pub struct AvoidSettings {
     pub detection_range_m: f32,
     /// How moving obstacles are avoided (the scenario's `avoidance.moving`).
     pub moving: crate::scenario::MovingAvoidance,
+    /// Skip the neighbours' half-planes when each is certainly slack (`neighbours::all_clear`);
+    /// on by default. The same bytes either way (tests/shortcuts.rs runs both).
+    pub skip_clear_neighbours: bool,
 }
 
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader
@@ -255,6 +270,7 @@ pub(crate) fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
+    let cos_max_turn = (swarm.max_turn_rate * clock.dt_s as f32).min(std::f32::consts::PI).cos();
     crate::parallel::for_each_init!(
         mut agents,
         Scratch::default,
@@ -334,20 +350,40 @@ pub(crate) fn steer_agents(
                 leads: *mode == Mode::Leader,
                 swarms: &push.swarms,
             };
-            if by_velocity {
-                super::neighbours::agent_planes(me, neighbours.of(id.0), &beacons, clock.t_s, clock.dt_s as f32, &swarm, planes);
+            // In cruise no neighbour's plane can bind: when each is certainly clear of every
+            // velocity the agent may fly this step, the planes are not built (`all_clear`).
+            let first_try = super::orca::within_speed(preferred, swarm.max_speed);
+            let slack = flies_straight(first_try, flown.0, cos_max_turn).then(|| first_try.distance(flown.0) + STRAIGHT_ROUND_OFF_M_S);
+            let list = neighbours.of(id.0);
+            let clear = match slack {
+                Some(slack) if by_velocity && settings.skip_clear_neighbours => {
+                    super::neighbours::all_clear(me, list, &beacons, clock.t_s, &swarm, slack).filter(|&n| n > 0)
+                }
+                _ => None,
+            };
+            let neighbour_planes = |planes: &mut Vec<_>| {
+                super::neighbours::agent_planes(me, list, &beacons, clock.t_s, clock.dt_s as f32, &swarm, planes);
+            };
+            if by_velocity && clear.is_none() {
+                neighbour_planes(planes);
             }
             // Walls only keep what movers and neighbours ask for from carrying the agent into a
             // static obstacle; with neither, Algorithm 7 alone has the static obstacles. They rank
             // after the movers and before the neighbours.
-            let neighbours_planes = planes.len() - movers;
-            if by_velocity && !planes.is_empty() {
+            let constrained = !planes.is_empty() || clear.is_some();
+            let mut hard = movers;
+            if by_velocity && constrained {
                 walls.clear();
                 super::walls::wall_planes(believed, map, &swarm, walls);
+                hard += walls.len();
                 planes.splice(movers..movers, walls.drain(..));
             }
-            let hard = planes.len() - neighbours_planes;
-            let (plan, speed) = if planes.is_empty() {
+            // A mover or a wall that moves the velocity off the first try makes the neighbours'
+            // planes count after all: they go last, as above.
+            if clear.is_some() && planes.iter().any(|p| p.violation(first_try) > 0.0) {
+                neighbour_planes(planes);
+            }
+            let (plan, speed) = if !constrained {
                 (plan, speed)
             } else {
                 let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);

@@ -57,7 +57,12 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     world.insert_resource(crate::metrics::LatencyLedger { swarms: ranges.clone(), ..Default::default() });
     world.insert_resource(destinations);
     world.insert_resource(Airwaves::new((s.radio.hop_latency_s * tps).round() as u32, (s.radio.hop_jitter_s * tps).round() as u32));
-    world.insert_resource(AvoidSettings { horizon_m: s.avoidance.horizon_m, detection_range_m: sensor.range_m, moving: s.avoidance.moving });
+    world.insert_resource(AvoidSettings {
+        horizon_m: s.avoidance.horizon_m,
+        detection_range_m: sensor.range_m,
+        moving: s.avoidance.moving,
+        skip_clear_neighbours: true,
+    });
     world.insert_resource(MapMemory::new(s, sensor.range_m));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
     world.insert_resource(ModeParams::new(s, policy));

@@ -1,0 +1,33 @@
+//! Work skipped because its result cannot matter gives the same bytes as doing it: each
+//! shortcut is switched off and the run compared with the default one.
+
+mod common;
+
+use ecoswarm::avoidance::AvoidSettings;
+use ecoswarm::prelude::*;
+
+/// The outputs of `rel` under `policy`, with the neighbours' half-planes skipped when they are
+/// certainly slack (`skip`) or always built.
+fn outputs(rel: &str, policy: Policy, skip: bool) -> RunOutputs {
+    let loaded = common::load_path(rel);
+    let mut sim = Simulation::new(&loaded, Some(policy), None);
+    sim.world.resource_mut::<AvoidSettings>().skip_clear_neighbours = skip;
+    sim.run();
+    sim.outputs().unwrap()
+}
+
+/// Two swarms crossing (agents giving way to each other and to the other swarm), a crosser
+/// cutting through a V of five, and a moving obstacle through the paper's three followers.
+#[test]
+fn skipping_slack_neighbour_planes_changes_no_byte() {
+    for (rel, policy) in [
+        ("scenarios/scale/two_swarms.ron", Policy::Adaptive),
+        ("scenarios/crossing/v5-left-1.0.ron", Policy::AlwaysOn),
+        ("scenarios/paper/dynamic_s3.ron", Policy::Adaptive),
+    ] {
+        let (fast, full) = (outputs(rel, policy, true), outputs(rel, policy, false));
+        assert!(fast.summary_json == full.summary_json, "{rel}: summary.json differs");
+        assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
+        assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
+    }
+}

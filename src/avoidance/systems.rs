@@ -188,39 +188,54 @@ fn runs_into(mover: super::orca::Mover, at: Vec2, radius_m: f32) -> bool {
     crate::geometry::heads_within(mover.position, mover.velocity, at, radius_m)
 }
 
-/// The speed to command for velocity `v` (heading `target`) so that what the agent actually flies
-/// this step — along the heading it can turn to, at `speed · cos(turn left)`
-/// (`kinematics::next_heading`) — stays in every half-plane `v` itself is in: while it turns,
-/// an agent slows rather than swing its velocity through a neighbour's or an obstacle's.
-fn flyable_speed(heading: f32, target: f32, v: Vec2, planes: &[super::orca::HalfPlane], max_turn: f32) -> f32 {
-    let (next, left) = crate::kinematics::next_heading(heading, target, max_turn);
-    let cos = left.cos();
-    if cos <= 1e-3 {
+/// One step of an agent turning from its heading towards `target` (rad) by at most a step's
+/// turn (`kinematics::next_heading`): the unit vector along the heading it turns to, and the
+/// cosine of the turn left, which its speed is flown at.
+#[derive(Debug, Clone, Copy)]
+struct Turn {
+    along: Vec2,
+    cos: f32,
+}
+
+impl Turn {
+    fn towards(heading: f32, target: f32, max_turn: f32) -> Self {
+        let (next, left) = crate::kinematics::next_heading(heading, target, max_turn);
+        Self { along: crate::geometry::unit(next), cos: left.cos() }
+    }
+
+    /// What an agent commanded velocity `v` flies this step, before `flyable_speed` (m/s);
+    /// `None` when it is more than a right angle off and does not fly.
+    fn flown(&self, v: Vec2) -> Option<Vec2> {
+        (self.cos > 1e-3).then(|| self.along * (v.length() * self.cos))
+    }
+}
+
+/// The heading of velocity `v` (rad), or `otherwise` for a velocity too small to have one.
+fn heading_of(v: Vec2, otherwise: f32) -> f32 {
+    if v.length() > 1e-3 { v.to_angle() } else { otherwise }
+}
+
+/// The speed to command for velocity `v` (turning as `turn`) so that what the agent actually flies
+/// this step — along the heading it can turn to, at `speed · cos(turn left)` — stays in every
+/// half-plane `v` itself is in: while it turns, an agent slows rather than swing its velocity
+/// through a neighbour's or an obstacle's.
+fn flyable_speed(turn: Turn, v: Vec2, planes: &[super::orca::HalfPlane]) -> f32 {
+    if turn.cos <= 1e-3 {
         return 0.0;
     }
-    let along = crate::geometry::unit(next);
-    let mut flown = v.length() * cos;
+    let mut flown = v.length() * turn.cos;
     for p in planes.iter().filter(|p| p.violation(v) <= 1e-4) {
         // violation(s · along) = base − s · k: it grows with s when k < 0.
-        let (base, k) = (p.direction.perp_dot(p.point), p.direction.perp_dot(along));
+        let (base, k) = (p.direction.perp_dot(p.point), p.direction.perp_dot(turn.along));
         if k < 0.0 {
             flown = flown.min((base / k).max(0.0));
         }
     }
-    flown / cos
+    flown / turn.cos
 }
 
-/// Whether an agent that flew `flown` and is to fly `v` (m/s) turns by no more than a step's
-/// turn (`cos_max_turn`: the cosine of `max_turn_rate · dt`): then it flies `v` itself this step,
-/// to round-off, not a slower velocity along a heading it is still turning to.
-fn flies_straight(v: Vec2, flown: Vec2, cos_max_turn: f32) -> bool {
-    let (a, b) = (v.length_squared(), flown.length_squared());
-    a > 1e-6 && b > 1e-6 && v.dot(flown) >= (cos_max_turn + 1e-5) * (a * b).sqrt()
-}
-
-/// What a straight step's velocity differs from the one it was asked for by round-off of the
-/// heading's sine and cosine, at most, m/s.
-const STRAIGHT_ROUND_OFF_M_S: f32 = 1e-4;
+/// Round-off of a certification's slack, m/s.
+const SLACK_ROUND_OFF_M_S: f32 = 1e-4;
 
 /// One batch's reusable half-plane buffers in `steer_agents`: all of an agent's planes, and its
 /// walls before they are put in place.
@@ -270,7 +285,6 @@ pub(crate) fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
-    let cos_max_turn = (swarm.max_turn_rate * clock.dt_s as f32).min(std::f32::consts::PI).cos();
     crate::parallel::for_each_init!(
         mut agents,
         Scratch::default,
@@ -350,17 +364,19 @@ pub(crate) fn steer_agents(
                 leads: *mode == Mode::Leader,
                 swarms: &push.swarms,
             };
-            // In cruise no neighbour's plane can bind: when each is certainly clear of every
-            // velocity the agent may fly this step, the planes are not built (`all_clear`).
-            let first_try = super::orca::within_speed(preferred, swarm.max_speed);
-            let slack = flies_straight(first_try, flown.0, cos_max_turn).then(|| first_try.distance(flown.0) + STRAIGHT_ROUND_OFF_M_S);
+            // In cruise no neighbour's plane can bind: when each is certainly clear of both the
+            // velocity the agent would fly with no neighbour and what it flies of it this step
+            // while turning, the planes are not built (`all_clear`): the solution is the same.
             let list = neighbours.of(id.0);
-            let clear = match slack {
-                Some(slack) if by_velocity && settings.skip_clear_neighbours => {
-                    super::neighbours::all_clear(me, list, &beacons, clock.t_s, &swarm, slack).filter(|&n| n > 0)
-                }
-                _ => None,
-            };
+            let max_turn = swarm.max_turn_rate * clock.dt_s as f32;
+            let first_try = super::orca::within_speed(preferred, swarm.max_speed);
+            let first_turn = (by_velocity && settings.skip_clear_neighbours && !list.is_empty())
+                .then(|| Turn::towards(pose.heading, heading_of(first_try, plan.heading), max_turn));
+            let clear = first_turn.and_then(|turn| {
+                let off = |v: Vec2| v.distance(flown.0);
+                let slack = turn.flown(first_try).map_or(off(first_try), |f| off(first_try).max(off(f))) + SLACK_ROUND_OFF_M_S;
+                super::neighbours::all_clear(me, list, &beacons, clock.t_s, &swarm, slack).filter(|&n| n > 0)
+            });
             let neighbour_planes = |planes: &mut Vec<_>| {
                 super::neighbours::agent_planes(me, list, &beacons, clock.t_s, clock.dt_s as f32, &swarm, planes);
             };
@@ -387,12 +403,16 @@ pub(crate) fn steer_agents(
                 (plan, speed)
             } else {
                 let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
-                let heading = if v.length() > 1e-3 { v.to_angle() } else { plan.heading };
+                let heading = heading_of(v, plan.heading);
                 // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
                 let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
                 // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and
                 // neighbours are what a turn must not swing through.
-                let speed = flyable_speed(pose.heading, heading, v, &planes[movers..], swarm.max_turn_rate * clock.dt_s as f32);
+                let turn = match first_turn {
+                    Some(turn) if v == first_try => turn,
+                    _ => Turn::towards(pose.heading, heading, max_turn),
+                };
+                let speed = flyable_speed(turn, v, &planes[movers..]);
                 (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, speed)
             };
             if plan.decision.is_avoiding() != state.decision.is_avoiding() {

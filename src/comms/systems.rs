@@ -5,7 +5,7 @@ use bevy_ecs::prelude::*;
 use std::sync::Arc;
 
 use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Radio, RadioLedger, RelayedRecently, ScanReport};
-use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
+use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
 use crate::frames::{LeaderEstimate, TranslatedDetections};
@@ -101,35 +101,35 @@ pub(crate) fn deliver_broadcasts(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     air: Res<Airwaves>,
-    followers: Query<(&AgentId, &Pose, &FormationSlot, &Devices)>,
+    followers: Query<(&AgentId, &Pose, &FormationSlot)>,
     senders: Query<(&AgentId, &Devices)>,
-    mut radios: Query<(&Radio, &mut Inbox, &mut RadioLedger)>,
+    ranges: Query<&Radio>,
+    mut radios: Query<(&MountedOn, &Radio, &mut Inbox, &mut RadioLedger)>,
 ) {
-    // The sender's id and radio range, looked up once per run of siblings.
-    let mut sender = crate::formation::SiblingRun::default();
-    for (id, pose, slot, devices) in &followers {
-        let from = sender.get(slot.leader, || {
-            senders.get(slot.leader).ok().map(|(sender_id, d)| (*sender_id, radios.get(d.radio).map_or(0.0, |(r, ..)| r.range_m)))
+    // Each radio writes only its own inbox and ledger, and every draw is keyed by receiver and
+    // tick: the same on any number of threads. The sender's id and radio range are looked up
+    // once per run of siblings (per batch).
+    crate::parallel::for_each_init!(mut radios, crate::formation::SiblingRun::default, |sender, (mount, radio, mut inbox, mut ledger)| {
+        let Ok((id, pose, slot)) = followers.get(mount.0) else { return };
+        let from = sender
+            .get(slot.leader, || senders.get(slot.leader).ok().map(|(sender_id, d)| (*sender_id, ranges.get(d.radio).map_or(0.0, |r| r.range_m))));
+        let in_range = from.and_then(|(sender_id, tx_range)| {
+            let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
+            (pose.position.distance(air.sent_ago(age)[i as usize].position) <= tx_range.min(radio.range_m)).then_some((age, i))
         });
-        if let Ok((radio, mut inbox, mut ledger)) = radios.get_mut(devices.radio) {
-            let in_range = from.and_then(|(sender_id, tx_range)| {
-                let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
-                (pose.position.distance(air.sent_ago(age)[i as usize].position) <= tx_range.min(radio.range_m)).then_some((age, i))
-            });
-            inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
-            let bad = inbox.burst_bad;
-            let heard = in_range.filter(|_| {
-                let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss, bad);
-                ledger.messages_lost += u64::from(lost);
-                !lost
-            });
-            inbox.this_tick = heard;
-            if heard.is_some() {
-                inbox.last_heard_s = Some(clock.t_s);
-                ledger.messages_heard += 1;
-            }
+        inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
+        let bad = inbox.burst_bad;
+        let heard = in_range.filter(|_| {
+            let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss, bad);
+            ledger.messages_lost += u64::from(lost);
+            !lost
+        });
+        inbox.this_tick = heard;
+        if heard.is_some() {
+            inbox.last_heard_s = Some(clock.t_s);
+            ledger.messages_heard += 1;
         }
-    }
+    });
 }
 
 /// The radio medium, in the Broadcast stage.

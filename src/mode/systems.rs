@@ -158,8 +158,13 @@ pub(crate) fn apply_sensing_policy(
             switches.write(SensorSwitched { agent: *id, on: sensor.on });
         }
     }
-    for (id, pose, velocity, link, devices, translated, motion, map, mut dynamic, mut adapt, mut mode) in &mut followers {
-        let Ok((mut sensor, fault, ranging, tracks, watch)) = sensors.get_mut(devices.sensor) else { continue };
+    // Each follower writes only its own components; the sensor switches (its sensor is another
+    // entity) and the messages are taken afterwards in agent-id order, so the result is the same
+    // on any number of threads.
+    let mode_reports = crate::parallel::Reports::default();
+    let switch_reports = crate::parallel::Reports::default();
+    crate::parallel::for_each!(mut followers, |(id, pose, velocity, link, devices, translated, motion, map, mut dynamic, mut adapt, mut mode)| {
+        let Ok((sensor, fault, ranging, tracks, watch)) = sensors.get(devices.sensor) else { return };
         let range = ranging.range_m;
         // A follower whose translation the cross-check found wrong (its own localisation, say)
         // cannot trust the leader's coordinates: it senses for itself while that lasts.
@@ -209,14 +214,19 @@ pub(crate) fn apply_sensing_policy(
         }
         let next = decision.mode;
         if *mode != next {
-            mode_changes.write(ModeChanged { agent: *id, from: *mode, to: next });
+            mode_reports.push(ModeChanged { agent: *id, from: *mode, to: next });
             *mode = next;
         }
-        let sensor_on = decision.sensor_on;
-        if sensor.on != sensor_on {
-            sensor.on = sensor_on;
-            switches.write(SensorSwitched { agent: *id, on: sensor_on });
+        if sensor.on != decision.sensor_on {
+            switch_reports.push((SensorSwitched { agent: *id, on: decision.sensor_on }, devices.sensor));
         }
+    });
+    mode_changes.write_batch(mode_reports.sorted_by_key(|m| m.agent));
+    for (switch, sensor) in switch_reports.sorted_by_key(|s| s.0.agent) {
+        if let Ok((mut state, ..)) = sensors.get_mut(sensor) {
+            state.on = switch.on;
+        }
+        switches.write(switch);
     }
 }
 

@@ -52,8 +52,10 @@ pub fn is_parallel() -> bool {
 /// one is held up, few enough that a batch's cost (a task, ~1 µs) stays negligible.
 const BATCHES_PER_THREAD: usize = 4;
 
-/// Fewest items in a batch: below this a batch costs more than it saves.
-const MIN_BATCH: usize = 512;
+/// Fewest items in a batch. Small enough that the bundled scenarios of tens of agents are split
+/// into several batches on two threads (so the 1-vs-2-thread byte test splits them); a batch
+/// costs about a microsecond, which large swarms spread over thousands of items.
+const MIN_BATCH: usize = 16;
 
 /// The batching of every parallel loop: `BATCHES_PER_THREAD` batches for each of the threads
 /// (the pool's workers and the thread running the schedule), of at least `MIN_BATCH` items.

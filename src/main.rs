@@ -76,6 +76,11 @@ enum Command {
         /// Split the followers into this many swarms side by side, each with its own leader.
         #[arg(long, default_value_t = 1)]
         swarms: u32,
+        /// The like-for-like preset for ARGoS's foot-bot figures: every agent senses (always-on)
+        /// with a 24-ray sweep and sends a beacon every tick, robots on a 1 m grid (1 per m²),
+        /// 8.5 cm body radius as a foot-bot's.
+        #[arg(long, conflicts_with_all = ["formation", "policy", "rays"])]
+        compare_argos: bool,
     },
     /// The swarm-depth experiment: trees of depth 1 to --max-depth through a scenario, adaptive and
     /// always-on; writes depth.csv and depth.json (energy saved, collisions, end-to-end latency).
@@ -201,9 +206,13 @@ fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliErro
             cli::run::run(cli::run::RunArgs { scenario, out, policy, seed, record_every, quiet, plots, replay, force }, ctx)
         }
         Command::Validate { scenario } => cli::validate::run(&scenario, ctx),
-        Command::Bench { followers, formation, ticks, policy, rays, swarms } => {
-            let args =
-                cli::bench::BenchArgs { followers, formation, ticks, threads, policy: Policy::from_name(&policy).unwrap_or_default(), rays, swarms };
+        Command::Bench { followers, formation, ticks, policy, rays, swarms, compare_argos } => {
+            let policy = Policy::from_name(&policy).unwrap_or_default();
+            let args = if compare_argos {
+                cli::bench::BenchArgs::argos(followers, ticks, threads, swarms)
+            } else {
+                cli::bench::BenchArgs { followers, formation, ticks, threads, policy, rays, swarms, argos: false }
+            };
             let report = cli::bench::run(&args, &ctx.assets).map_err(CliError::input)?;
             let line = serde_json::to_string(&report).map_err(CliError::failure)?;
             cli::say!("{line}");

@@ -18,6 +18,26 @@ pub struct BenchArgs {
     pub rays: Option<u32>,
     /// Swarms the followers are split into (1: one leader).
     pub swarms: u32,
+    /// The ARGoS preset ([`BenchArgs::argos`]): robots 1 m apart with a foot-bot's body.
+    pub argos: bool,
+}
+
+/// The grid spacing of the ARGoS preset, m: one robot per m².
+const ARGOS_SPACING_M: f32 = 1.0;
+/// A foot-bot's body radius, m (17 cm across).
+const ARGOS_BODY_RADIUS_M: f32 = 0.085;
+/// Kept between two agents in the ARGoS preset, m (below the grid's spacing).
+const ARGOS_MIN_SEPARATION_M: f32 = 0.5;
+/// Cruise and top speed of the ARGoS preset, m/s: a foot-bot's pace (assumed, about 30 cm/s
+/// at most), not a drone's.
+const ARGOS_SPEEDS_M_S: (f32, f32) = (0.2, 0.3);
+
+impl BenchArgs {
+    /// The like-for-like preset for ARGoS: every agent senses (always-on) with 24 rays over
+    /// 360° and sends a beacon every tick (the default period), on a 1 m grid.
+    pub fn argos(followers: u32, ticks: u64, threads: u32, swarms: u32) -> Self {
+        Self { followers, formation: "grid".into(), ticks, threads, policy: Policy::AlwaysOn, rays: Some(24), swarms, argos: true }
+    }
 }
 
 /// The JSON line printed.
@@ -27,6 +47,8 @@ pub struct BenchReport {
     /// Swarms (leaders) the followers are split into.
     pub swarms: u32,
     pub formation: String,
+    /// `argos` for the `--compare-argos` preset.
+    pub preset: Option<&'static str>,
     pub policy: &'static str,
     pub ticks: u64,
     /// Worker threads of the parallel loops.
@@ -88,7 +110,15 @@ fn stage_name(s: SimSystems) -> &'static str {
 /// Builds the world, runs `ticks` ticks stage by stage and reports.
 pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
     let mut loaded = ecoswarm::scenario::load_bundled("paper/static", assets).map_err(|e| e.to_string())?;
-    let formation = formation(&args.formation, args.followers)?;
+    if args.argos {
+        loaded.scenario.swarm.body_radius_m = ARGOS_BODY_RADIUS_M;
+        loaded.scenario.swarm.min_separation_m = ARGOS_MIN_SEPARATION_M;
+        (loaded.scenario.swarm.cruise_speed_m_s, loaded.scenario.swarm.max_speed_m_s) = (ARGOS_SPEEDS_M_S.0, Some(ARGOS_SPEEDS_M_S.1));
+    }
+    let formation = match formation(&args.formation, args.followers)? {
+        FormationSpec::Grid { columns, .. } if args.argos => FormationSpec::Grid { spacing_m: ARGOS_SPACING_M, columns },
+        f => f,
+    };
     ecoswarm::experiments::crowd_paper_world(&mut loaded, &args.formation, formation, args.followers, args.ticks)?;
     ecoswarm::experiments::split_into_swarms(&mut loaded, args.swarms)?;
     let s = &mut loaded.scenario;
@@ -129,6 +159,7 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
         followers: args.followers,
         swarms: args.swarms,
         formation: args.formation.clone(),
+        preset: args.argos.then_some("argos"),
         policy: args.policy.name(),
         ticks: args.ticks,
         threads: args.threads,

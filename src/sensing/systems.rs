@@ -37,23 +37,28 @@ pub(crate) fn scan_obstacles(
     mut coverage: ResMut<Coverage>,
     mut sensors: Query<(&RangingSensor, &SensorState, &crate::faults::SensorFault, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
 ) {
-    for (sensor, state, fault, mount, mut detections, mut tracks, mut watch) in &mut sensors {
+    // Each sensor writes only its own components and draws from its own stream; the leaders'
+    // coverage marks are set afterwards (bits set in any order give the same grid), so the
+    // result is the same on any number of threads.
+    let keeps_coverage = coverage.is_kept();
+    let marks = crate::parallel::Reports::default();
+    crate::parallel::for_each!(mut sensors, |(sensor, state, fault, mount, mut detections, mut tracks, mut watch)| {
         if !super::scanning(state, fault) {
             if !detections.list.is_empty() || !tracks.list.is_empty() || !watch.0.list.is_empty() {
                 detections.list.clear();
                 *tracks = Tracks::default();
                 *watch = WatchTracks::default();
             }
-            continue;
+            return;
         }
-        let Ok((pose, id, role)) = poses.get(mount.0) else { continue };
+        let Ok((pose, id, role)) = poses.get(mount.0) else { return };
         let mut rng = stream_at(seed.0, id.0, Purpose::RangeNoise, clock.tick);
         let points = scan(&index, pose.position, pose.heading, sensor, &mut rng);
-        let is_leader = *role == Role::Leader && coverage.is_kept();
-        let mut mark = |arc: &[super::ScanPoint]| {
+        let is_leader = *role == Role::Leader && keeps_coverage;
+        let mark = |arc: &[super::ScanPoint]| {
             if is_leader {
                 for p in arc.iter().step_by(super::coverage::COVERAGE_RAY_STRIDE) {
-                    coverage.mark_ray(id.0, pose.position, pose.heading + p.bearing_rad, p.range_m.unwrap_or(sensor.range_m));
+                    marks.push((id.0, pose.position, pose.heading + p.bearing_rad, p.range_m.unwrap_or(sensor.range_m)));
                 }
             }
         };
@@ -89,6 +94,9 @@ pub(crate) fn scan_obstacles(
             }));
         }
         detections.tick = Some(clock.tick);
+    });
+    for (id, origin, angle, free_m) in marks.sorted_by_key(|m| m.0) {
+        coverage.mark_ray(id, origin, angle, free_m);
     }
 }
 

@@ -255,3 +255,21 @@ fn every_scenario_and_profile_on_disk_is_bundled_as_it_is() {
         p
     });
 }
+
+/// The ARGoS preset: every agent senses (always-on) on a 1 m grid, the report names it, and
+/// the options it sets itself are refused beside it.
+#[test]
+fn the_argos_bench_preset_runs_every_sensor_on_a_one_metre_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let line = ok(ecoswarm_in(dir.path(), &["bench", "--compare-argos", "--followers", "48", "--ticks", "3"]));
+    let report: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    assert_eq!(report["preset"], "argos");
+    assert_eq!(report["policy"], "always-on");
+    assert_eq!(report["formation"], "grid");
+    assert!(report["stage_ns"]["sense"].as_f64().unwrap() > 0.0);
+    let plain: serde_json::Value = serde_json::from_str(ok(ecoswarm_in(dir.path(), &["bench", "--followers", "48", "--ticks", "3"])).trim()).unwrap();
+    assert!(plain["preset"].is_null());
+    let both = ecoswarm_in(dir.path(), &["bench", "--compare-argos", "--policy", "adaptive"]);
+    assert_eq!(both.status.code(), Some(2), "{}", String::from_utf8_lossy(&both.stderr));
+    assert!(String::from_utf8_lossy(&both.stderr).contains("--policy"));
+}

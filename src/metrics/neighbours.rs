@@ -8,6 +8,9 @@ use crate::agent::{AgentId, Pose, SwarmParams};
 use crate::spatial::{NeighbourPairs, SEPARATION_CELL_M, SMALL_SWARM, for_each_near_pair};
 use crate::time::SimClock;
 
+/// The smallest grid cell, m: below it the cells outnumber the agents of any real formation.
+const MIN_CELL_M: f32 = 1.0;
+
 /// Squared distance below which a pair can change the separation metric, m²: the run's closest
 /// so far, within 50 m in small swarms and the grid's cell in larger ones.
 pub(super) fn metric_reach_m2(ledger: &SafetyLedger, agents: usize) -> f32 {
@@ -36,12 +39,15 @@ pub(crate) fn find_neighbour_pairs(
     let reach_m2 = metric_reach_m2(&ledger, agents_xy.len()).max(4.0 * touch * touch).max(push_m2).max(avoid_m2);
     let near = &mut *near;
     near.pairs.clear();
-    for_each_near_pair(&agents_xy, SEPARATION_CELL_M, |a, b, delta| {
+    // A crowd denser than the cell needs walks only the cells its reach needs: the grid finds
+    // every pair closer than its cell.
+    let cell_m = reach_m2.sqrt().clamp(MIN_CELL_M, SEPARATION_CELL_M);
+    for_each_near_pair(&agents_xy, cell_m, |a, b, delta| {
         if delta.length_squared() <= reach_m2 {
             near.pairs.push((a, b, delta));
         }
     });
-    near.complete_m2 = if small { reach_m2 } else { reach_m2.min(SEPARATION_CELL_M * SEPARATION_CELL_M) };
+    near.complete_m2 = if small { reach_m2 } else { reach_m2.min(cell_m * cell_m) };
     near.ids = agents_xy.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
     near.agents = agents_xy.len();
     near.for_tick = Some(clock.tick);

@@ -30,11 +30,23 @@ impl<T> Reports<T> {
 /// The thread count set by [`init`] (0 before).
 static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
 
+/// Loops over fewer items than this run as plain loops even with threads: waking the pool for
+/// each of a tick's dozen loops costs tens of µs, more than a thousand agents' work in the
+/// light stages (at 10^3 followers, Move took 90 ns per follower on two threads against 12 on
+/// one). `ECOSWARM_PARALLEL_MIN_ITEMS` overrides it (the 1-vs-2-thread byte test sets 1, so
+/// that its small scenarios are split).
+pub const PARALLEL_MIN_ITEMS: usize = 4096;
+
+/// As [`PARALLEL_MIN_ITEMS`] for loops whose items each cost microseconds.
+pub const HEAVY_MIN_ITEMS: usize = 64;
+
+/// The threshold in force: [`PARALLEL_MIN_ITEMS`] or its override, read once.
+static MIN_ITEMS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+
 /// Sets the number of threads the parallel loops use, once per process (later calls keep the
-/// first count), and returns the count in force. The compute pool gets one worker fewer than
-/// that: the thread that runs the schedule works through the batches too (a `scope` ticks the
-/// pool's executor), so `threads` threads share the work and none waits on an oversubscribed
-/// core.
+/// first count), and returns the count in force. The compute pool gets that many workers (bevy
+/// runs a query's loop serially with fewer than two); the thread running the schedule works
+/// through the batches beside them.
 pub fn init(threads: usize) -> usize {
     *THREADS.get_or_init(|| {
         let threads = threads.max(1);
@@ -43,9 +55,10 @@ pub fn init(threads: usize) -> usize {
     })
 }
 
-/// Whether the parallel loops run on more than one thread.
-pub fn is_parallel() -> bool {
-    THREADS.get().is_some_and(|&t| t > 1)
+/// Whether a loop over `items` runs on more than one thread.
+pub fn is_parallel(items: usize) -> bool {
+    let min = *MIN_ITEMS.get_or_init(|| std::env::var("ECOSWARM_PARALLEL_MIN_ITEMS").ok().and_then(|v| v.parse().ok()).unwrap_or(PARALLEL_MIN_ITEMS));
+    THREADS.get().is_some_and(|&t| t > 1) && items >= min
 }
 
 /// Batches per loop and thread: enough for one thread to take over another's share when that
@@ -78,14 +91,14 @@ pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl 
 macro_rules! for_each_init {
     (mut $query:expr, $init:expr, $f:expr $(,)?) => {{
         // The closure is written out in each branch, so each infers its item type.
-        if $crate::parallel::is_parallel() {
+        if $crate::parallel::is_parallel($query.iter().len()) {
             $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
         } else {
             $crate::parallel::run_each($query.iter_mut(), ($init)(), $f);
         }
     }};
     ($query:expr, $init:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel() {
+        if $crate::parallel::is_parallel($query.iter().len()) {
             $query.par_iter().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
         } else {
             $crate::parallel::run_each($query.iter(), ($init)(), $f);
@@ -95,8 +108,16 @@ macro_rules! for_each_init {
 
 /// `for_each(query, f)`: `f(item)` for every item of a query, in parallel when there are threads.
 macro_rules! for_each {
-    (mut $query:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel() {
+    (mut $query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each!(mut $query, heavy = false, $f) }};
+    // `heavy = true`: items that each cost microseconds (a LiDAR scan) go parallel from
+    // `HEAVY_MIN_ITEMS` on.
+    (mut $query:expr, heavy = $heavy:expr, $f:expr $(,)?) => {{
+        let items = $query.iter().len();
+        if $crate::parallel::is_parallel(if $heavy {
+            items.saturating_mul($crate::parallel::PARALLEL_MIN_ITEMS / $crate::parallel::HEAVY_MIN_ITEMS)
+        } else {
+            items
+        }) {
             $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each($f);
         } else {
             $query.iter_mut().for_each($f);

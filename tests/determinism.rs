@@ -78,9 +78,11 @@ fn stage_by_stage_schedules_give_the_same_bytes() {
     assert_eq!(a, b);
 }
 
-/// The CLI's outputs of one run with `--threads threads`.
+/// The CLI's outputs of one run with `--threads threads`, every loop split however small (a
+/// plain loop is the default below 4,096 items).
 fn cli_run_with_threads(scenario: &std::path::Path, threads: u32, out: &std::path::Path) -> Vec<u8> {
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+        .env("ECOSWARM_PARALLEL_MIN_ITEMS", "1")
         .args(["run", scenario.to_str().unwrap(), "--quiet", "--threads", &threads.to_string(), "--out", out.to_str().unwrap()])
         .status()
         .unwrap();

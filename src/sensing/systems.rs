@@ -42,7 +42,7 @@ pub(crate) fn scan_obstacles(
     // result is the same on any number of threads.
     let keeps_coverage = coverage.is_kept();
     let marks = crate::parallel::Reports::default();
-    crate::parallel::for_each!(mut sensors, |(sensor, state, fault, mount, mut detections, mut tracks, mut watch)| {
+    crate::parallel::for_each!(mut sensors, heavy = true, |(sensor, state, fault, mount, mut detections, mut tracks, mut watch)| {
         if !super::scanning(state, fault) {
             if !detections.list.is_empty() || !tracks.list.is_empty() || !watch.0.list.is_empty() {
                 detections.list.clear();

@@ -40,8 +40,8 @@ pub const PARALLEL_MIN_ITEMS: usize = 4096;
 /// As [`PARALLEL_MIN_ITEMS`] for loops whose items each cost microseconds.
 pub const HEAVY_MIN_ITEMS: usize = 64;
 
-/// The threshold in force: [`PARALLEL_MIN_ITEMS`] or its override, read once.
-static MIN_ITEMS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+/// `ECOSWARM_PARALLEL_MIN_ITEMS`, read once: when set, it replaces both thresholds.
+static MIN_ITEMS_OVERRIDE: std::sync::OnceLock<Option<usize>> = std::sync::OnceLock::new();
 
 /// Sets the number of threads the parallel loops use, once per process (later calls keep the
 /// first count), and returns the count in force. The compute pool gets that many workers (bevy
@@ -55,9 +55,10 @@ pub fn init(threads: usize) -> usize {
     })
 }
 
-/// Whether a loop over `items` runs on more than one thread.
-pub fn is_parallel(items: usize) -> bool {
-    let min = *MIN_ITEMS.get_or_init(|| std::env::var("ECOSWARM_PARALLEL_MIN_ITEMS").ok().and_then(|v| v.parse().ok()).unwrap_or(PARALLEL_MIN_ITEMS));
+/// Whether a loop over `items` runs on more than one thread: with threads, from `min_items`
+/// ([`PARALLEL_MIN_ITEMS`] or [`HEAVY_MIN_ITEMS`]) on, unless the override says otherwise.
+pub fn is_parallel(items: usize, min_items: usize) -> bool {
+    let min = MIN_ITEMS_OVERRIDE.get_or_init(|| std::env::var("ECOSWARM_PARALLEL_MIN_ITEMS").ok().and_then(|v| v.parse().ok())).unwrap_or(min_items);
     THREADS.get().is_some_and(|&t| t > 1) && items >= min
 }
 
@@ -70,12 +71,10 @@ const BATCHES_PER_THREAD: usize = 4;
 /// costs about a microsecond, which large swarms spread over thousands of items.
 const MIN_BATCH: usize = 16;
 
-/// The batching of every parallel loop: `BATCHES_PER_THREAD` batches for each of the threads
-/// (the pool's workers and the thread running the schedule), of at least `MIN_BATCH` items.
+/// The batching of every parallel loop: `BATCHES_PER_THREAD` batches for each of the pool's
+/// threads, of at least `MIN_BATCH` items.
 pub fn batching() -> bevy_ecs::batching::BatchingStrategy {
-    let threads = THREADS.get().copied().unwrap_or(1);
-    let workers = bevy_tasks::ComputeTaskPool::try_get().map_or(1, |p| p.thread_num().max(1));
-    bevy_ecs::batching::BatchingStrategy::new().min_batch_size(MIN_BATCH).batches_per_thread((BATCHES_PER_THREAD * threads).div_ceil(workers))
+    bevy_ecs::batching::BatchingStrategy::new().min_batch_size(MIN_BATCH).batches_per_thread(BATCHES_PER_THREAD)
 }
 
 /// The plain loop of [`for_each_init!`]: `f(&mut state, item)` for every item, in order.
@@ -91,14 +90,14 @@ pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl 
 macro_rules! for_each_init {
     (mut $query:expr, $init:expr, $f:expr $(,)?) => {{
         // The closure is written out in each branch, so each infers its item type.
-        if $crate::parallel::is_parallel($query.iter().len()) {
+        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
             $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
         } else {
             $crate::parallel::run_each($query.iter_mut(), ($init)(), $f);
         }
     }};
     ($query:expr, $init:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel($query.iter().len()) {
+        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
             $query.par_iter().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
         } else {
             $crate::parallel::run_each($query.iter(), ($init)(), $f);
@@ -112,12 +111,10 @@ macro_rules! for_each {
     // `heavy = true`: items that each cost microseconds (a LiDAR scan) go parallel from
     // `HEAVY_MIN_ITEMS` on.
     (mut $query:expr, heavy = $heavy:expr, $f:expr $(,)?) => {{
-        let items = $query.iter().len();
-        if $crate::parallel::is_parallel(if $heavy {
-            items.saturating_mul($crate::parallel::PARALLEL_MIN_ITEMS / $crate::parallel::HEAVY_MIN_ITEMS)
-        } else {
-            items
-        }) {
+        if $crate::parallel::is_parallel(
+            $query.iter().len(),
+            if $heavy { $crate::parallel::HEAVY_MIN_ITEMS } else { $crate::parallel::PARALLEL_MIN_ITEMS },
+        ) {
             $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each($f);
         } else {
             $query.iter_mut().for_each($f);

@@ -43,14 +43,17 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 /// sha256 of summary.json, agents.csv and events.jsonl of dynamic S2 (adaptive, seed 2021).
 /// Re-pinned when moving obstacles came to be avoided by velocity obstacles (issue 14), and again
 /// with agent–agent avoidance, neighbour beacons, static obstacles as velocity limits and the
-/// summary's `agent_collisions`.
-const GOLDEN_S2: &str = "05be55a72bb40f70c52d1c6f4e61774e7f5efa72afb864878fed786723aab59a";
+/// summary's `agent_collisions`; and again when a follower's tracker came to use what it was told
+/// moves (a box sliding along its visible face) and crossers came to be passed behind.
+const GOLDEN_S2: &str = "af2513e0152240d8711b644b8676681f4bf506f603b0703b7324e31142796a47";
 /// The same under `avoidance.moving: Headings` with beacons off: the earlier model, whose bytes
-/// differ from those pinned before velocity obstacles only by the summary's `agent_collisions`.
-const GOLDEN_S2_HEADINGS: &str = "0d26aab3d69ea1e6f16325a469e0c6f73f292f1954b139d897a3213c7891fba8";
+/// differed from those pinned before velocity obstacles only by the summary's `agent_collisions`,
+/// until the tracker came to use what the follower was told moves (re-pinned then: the sensing
+/// changed, not the avoidance).
+const GOLDEN_S2_HEADINGS: &str = "55e999f0b71c75f65a06a3735553850bf5ad9659d4f3c112822bd7365eaeb998";
 
 #[test]
-fn dynamic_s2_under_the_heading_only_model_gives_the_bytes_pinned_before_velocity_obstacles() {
+fn dynamic_s2_under_the_heading_only_model_is_pinned_by_its_own_golden_hash() {
     let mut loaded = common::load_paper("dynamic_s2.ron");
     loaded.scenario.avoidance.moving = ecoswarm::scenario::MovingAvoidance::Headings;
     // Beacons came with agent–agent avoidance; without them the earlier model is whole.

@@ -51,6 +51,32 @@ fn gps_drift_is_caught_by_the_cross_check_and_turns_the_sensor_on() {
 }
 
 #[test]
+fn gps_drift_with_nothing_in_view_is_caught_by_the_beacon_check() {
+    // From 5 s, long before the leader sees anything (no reply carries edges to compare), agent
+    // 3's own position drifts north at 0.2 m/s: its beacons, which its leader ranges, are
+    // 0.5 m (threshold_c) off after 2.5 s. It senses for itself from then on.
+    let mut loaded = common::load_static();
+    loaded.scenario.faults.push(FaultSpec::GpsDrift { agent: 3, from_s: 5.0, drift_x_m_s: 0.0, drift_y_m_s: 0.2 });
+    let mut sim = common::run(&loaded, Some(Policy::Adaptive));
+    let summary = sim.summary();
+    let out = sim.outputs().unwrap();
+    let events = String::from_utf8_lossy(&out.events_jsonl).to_string();
+    let first = events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|v| v["event"] == "dynamic_set" && v["reason"] == "mismatch" && v["agent"] == 3)
+        .expect("agent 3's drift is flagged");
+    let t = first["t_s"].as_f64().unwrap();
+    assert!((7.5..=7.7).contains(&t), "flagged at {t} s");
+    let dc = first["delta_c_m"].as_f64().unwrap();
+    assert!(dc > 0.5 && dc < 0.55, "Δc {dc} m is the position error just past the threshold");
+    let on = common::sensor_switches(&out.events_jsonl).into_iter().find(|s| s.1 == 3 && s.2).expect("agent 3 turns its sensor on");
+    assert!(on.0 >= t && on.0 <= t + 0.2, "sensor on at {} s, flagged at {t} s", on.0);
+    assert!(!events.lines().any(|l| l.contains("\"mismatch\"") && l.contains("\"agent\":2,")));
+    assert_eq!(summary.collisions, 0);
+}
+
+#[test]
 fn a_failed_sensor_never_turns_on() {
     let mut loaded = common::load_paper("dynamic_s1.ron");
     let healthy = common::run(&loaded, Some(Policy::Adaptive)).summary();

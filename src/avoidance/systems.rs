@@ -142,7 +142,7 @@ const YIELD_TOLERANCE_M_S: f32 = 0.05;
 /// hull's bounding box (radius half its diagonal) grown by `safe_distance / 2`, over
 /// `horizon_m / max_speed` (left by the cone's side, never by slowing, for one met head-on that
 /// would run into the agent where it is), as ORCA half-planes for an agent at `position` that
-/// flew `current`.
+/// flew `current`; each mover, as a disc centre and velocity, goes to `seen` in the same order.
 pub fn moving_obstacle_planes(
     clock: &crate::time::SimClock,
     position: Vec2,
@@ -151,6 +151,7 @@ pub fn moving_obstacle_planes(
     swarm: &SwarmParams,
     settings: &AvoidSettings,
     out: &mut Vec<super::orca::HalfPlane>,
+    seen: &mut Vec<super::orca::Mover>,
 ) {
     let reach_s = settings.horizon_m / swarm.max_speed;
     let me = super::orca::Mover { position, velocity: current };
@@ -163,6 +164,7 @@ pub fn moving_obstacle_planes(
             return None;
         }
         let other = super::orca::Mover { position: centre, velocity };
+        seen.push(other);
         let radius = radius + 0.5 * swarm.safe_distance;
         // Inside the disc (which only bounds the obstacle) the agent is asked to leave it no
         // faster than its top speed allows, so the half-plane stays within reach and the
@@ -182,6 +184,34 @@ pub fn moving_obstacle_planes(
         Some(plane)
     }));
 }
+
+/// The preferred velocity that passes behind the crossers the agent would otherwise fly
+/// alongside: `v` (the solution for `preferred`) lies on a mover's half-plane, goes the way the
+/// mover goes but slower (so the mover neither falls behind nor is outrun) and `preferred` heads
+/// across the mover's line. Flying along would keep the agent beside the mover, off its slot,
+/// for as long as the mover keeps going its way. Without the part of `preferred` along each
+/// such mover's motion, the agent holds back and crosses behind it. `None`: no such mover.
+fn passing_behind(position: Vec2, preferred: Vec2, v: Vec2, planes: &[super::orca::HalfPlane], movers: &[super::orca::Mover]) -> Option<Vec2> {
+    let mut adjusted = preferred;
+    for (plane, mover) in planes.iter().zip(movers) {
+        let speed = mover.velocity.length();
+        if speed < MIN_CROSSER_SPEED_M_S || plane.violation(v) < -SLACK_ROUND_OFF_M_S {
+            continue;
+        }
+        let along = mover.velocity / speed;
+        let alongside = v.dot(along);
+        let r = mover.position - position;
+        let across = r - r.dot(along) * along;
+        let following = adjusted.dot(along);
+        if alongside > 0.0 && alongside < speed && adjusted.dot(across) > 0.0 && following > 0.0 {
+            adjusted -= following * along;
+        }
+    }
+    (adjusted != preferred).then_some(adjusted)
+}
+
+/// Movers slower than this are not crossed behind (`passing_behind`), m/s.
+const MIN_CROSSER_SPEED_M_S: f32 = 0.05;
 
 /// Whether `mover`, keeping its velocity, comes within `radius_m` of a still point `at`.
 fn runs_into(mover: super::orca::Mover, at: Vec2, radius_m: f32) -> bool {
@@ -237,9 +267,9 @@ fn flyable_speed(turn: Turn, v: Vec2, planes: &[super::orca::HalfPlane]) -> f32 
 /// Round-off of a certification's slack, m/s.
 const SLACK_ROUND_OFF_M_S: f32 = 1e-4;
 
-/// One batch's reusable half-plane buffers in `steer_agents`: all of an agent's planes, and its
-/// walls before they are put in place.
-type Scratch = (Vec<super::orca::HalfPlane>, Vec<super::orca::HalfPlane>);
+/// One batch's reusable buffers in `steer_agents`: all of an agent's half-planes, its walls
+/// before they are put in place, and the movers behind its first planes.
+type Scratch = (Vec<super::orca::HalfPlane>, Vec<super::orca::HalfPlane>, Vec<super::orca::Mover>);
 
 /// Avoidance reach and range. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
@@ -288,7 +318,7 @@ pub(crate) fn steer_agents(
     crate::parallel::for_each_init!(
         mut agents,
         Scratch::default,
-        |(planes, walls): &mut Scratch, (id, pose, flown, health, mode, map, follow, mut steering, mut state)| {
+        |(planes, walls, movers_seen): &mut Scratch, (id, pose, flown, health, mode, map, follow, mut steering, mut state)| {
             if health.is_lost() {
                 *steering = Steering { heading: pose.heading, speed: 0.0 };
                 return;
@@ -354,8 +384,9 @@ pub(crate) fn steer_agents(
             };
             let preferred = crate::geometry::unit(plan.heading) * speed;
             planes.clear();
+            movers_seen.clear();
             if by_velocity {
-                moving_obstacle_planes(&clock, believed, flown.0, map, &swarm, &settings, planes);
+                moving_obstacle_planes(&clock, believed, flown.0, map, &swarm, &settings, planes, movers_seen);
             }
             let movers = planes.len();
             let me = super::neighbours::Avoider {
@@ -403,6 +434,10 @@ pub(crate) fn steer_agents(
                 (plan, speed)
             } else {
                 let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
+                let v = match passing_behind(believed, preferred, v, &planes[..movers], movers_seen) {
+                    Some(behind) => super::orca::solve(planes, hard, swarm.max_speed, behind),
+                    None => v,
+                };
                 let heading = heading_of(v, plan.heading);
                 // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
                 let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
@@ -451,6 +486,34 @@ mod tests {
 
     fn params() -> SwarmParams {
         super::super::test_swarm(3.0)
+    }
+
+    /// A box crossing the agent's way north at 0.9 m/s, 12.6 m east-north-east; the agent prefers
+    /// north-east (its slot).
+    /// ORCA's nearest admissible velocity runs north beside the box, slower than it: the agent
+    /// would stay beside it. Without the northward part it holds back and crosses behind.
+    #[test]
+    fn a_crosser_is_passed_behind_not_flown_alongside() {
+        use super::super::orca::{Mover, half_plane, solve};
+        let me = Mover { position: Vec2::ZERO, velocity: Vec2::new(0.07, 0.66) };
+        let box_ = Mover { position: Vec2::new(12.4, 2.3), velocity: Vec2::new(0.0, 0.9) };
+        let planes = [half_plane(me, box_, 9.24, 30.0 / 2.25, 0.1, 1.0)];
+        let preferred = Vec2::new(1.2, 1.2);
+        let v = solve(&planes, 1, 2.25, preferred);
+        assert!(v.y > 0.5 && v.y < 0.9, "ORCA alone flies north alongside, slower than the box: {v}");
+        let behind = passing_behind(me.position, preferred, v, &planes, &[box_]).expect("a crosser flown alongside");
+        assert!((behind - Vec2::new(1.2, 0.0)).length() < 1e-6, "{behind}");
+        let held = solve(&planes, 1, 2.25, behind);
+        assert!(held.y < 0.1 && held.x > 0.0 && planes[0].violation(held) <= 1e-4, "crosses behind, within the half-plane: {held}");
+        // Fast enough along to outrun it, or going against it: nothing to change.
+        let outrun = Vec2::new(0.5, 2.0);
+        assert_eq!(passing_behind(me.position, Vec2::new(1.0, 2.0), outrun, &planes, &[box_]), None);
+        assert_eq!(passing_behind(me.position, Vec2::new(1.5, -0.5), Vec2::new(0.2, -0.5), &planes, &[box_]), None);
+        // A mover in the agent's own lane, overtaking it: not a crosser.
+        let overtaker = Mover { position: Vec2::new(-20.0, 0.0), velocity: Vec2::new(2.0, 0.0) };
+        let planes = [half_plane(me, overtaker, 6.0, 30.0 / 2.25, 0.1, 1.0)];
+        let v = solve(&planes, 1, 2.25, Vec2::new(1.5, 0.0));
+        assert_eq!(passing_behind(me.position, Vec2::new(1.5, 0.0), v, &planes, &[overtaker]), None);
     }
 
     /// A mover 39 m ahead meets the agent head-on (1.5 m/s against 1 m/s, combined radius 6 m):

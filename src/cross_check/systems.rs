@@ -163,6 +163,45 @@ pub(crate) fn cross_check_replies(
     set.write_batch(mismatches.sorted_by_key(|(from, _)| *from).into_iter().map(|(_, m)| m));
 }
 
+/// The position check on each beacon (beyond the paper's Algorithm 1, which needs an obstacle
+/// in view): the follower's parent hears it and ranges the sender, as it does a reply. A
+/// believed position farther than `threshold_c` from where it ranges the sender is a mismatch
+/// with `Δ_c` that distance. It catches a follower whose own localisation drifted while
+/// nothing is in view, when no reply carries edges to compare and it flies on remembered,
+/// mistranslated ones.
+#[allow(clippy::type_complexity)]
+pub(crate) fn check_beaconed_positions(
+    clock: Res<SimClock>,
+    params: Res<CrossCheckParams>,
+    beacons: Res<crate::comms::Beacons>,
+    followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices)>,
+    parents: Query<(&Pose, &crate::faults::Health, &Devices)>,
+    radios: Query<&Radio>,
+    mut set: MessageWriter<SetDynamic>,
+) {
+    if !params.enabled || beacons.period_ticks == 0 {
+        return;
+    }
+    let threshold2 = params.threshold_c_m * params.threshold_c_m;
+    for (entity, id, pose, health, slot, devices) in &followers {
+        // A beacon's error is the sender's position error: most agents have none, and are
+        // passed before any lookup.
+        if health.position_error.length_squared() <= threshold2 {
+            continue;
+        }
+        let Some(beacon) = beacons.of(id.0).filter(|b| b.sent_s == clock.t_s) else { continue };
+        let Ok((parent, parent_health, parent_devices)) = parents.get(slot.leader) else { continue };
+        let range = |d: &Devices| radios.get(d.radio).map_or(0.0, |r| r.range_m);
+        if parent_health.is_lost() || pose.position.distance(parent.position) > range(devices).min(range(parent_devices)) {
+            continue;
+        }
+        let delta_c_m = beacon.position.distance(pose.position);
+        if delta_c_m > params.threshold_c_m {
+            set.write(SetDynamic { follower: entity, reason: DynamicReason::Mismatch { delta_c_m, delta_a_rad: 0.0 } });
+        }
+    }
+}
+
 /// A broadcast that reports a moving obstacle declares the environment dynamic for every
 /// follower that heard it.
 pub(crate) fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, &TranslatedDetections)>, mut set: MessageWriter<SetDynamic>) {
@@ -233,7 +272,8 @@ impl SimPlugin for CrossCheckPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<CrossCheckParams>();
         bevy_ecs::message::MessageRegistry::register_message::<SetDynamic>(world);
-        stages.add(SimSystems::CrossCheck, (cross_check_replies, flag_dynamic_environment, send_translation_replies).chain());
+        stages
+            .add(SimSystems::CrossCheck, (cross_check_replies, check_beaconed_positions, flag_dynamic_environment, send_translation_replies).chain());
     }
 }
 
@@ -249,7 +289,7 @@ mod tests {
         let leader = Pose { position: Vec2::ZERO, heading: 0.0 };
         let wall: Vec<Vec2> = (0..=50).map(|k| Vec2::new(40.0, -5.0 + 0.2 * k as f32)).collect();
         let mut tracks = Tracks::default();
-        let (track, _) = tracks.update(&[(wall.clone(), true)], 0.0, &TrackerParams::default())[0];
+        let (track, _) = tracks.update(&[(wall.clone(), true)], 0.0, &TrackerParams::default(), &[])[0];
         let edge = |p: Vec2| Edge { range_m: p.length(), bearing_rad: p.to_angle() };
         let d = Detection {
             right: edge(wall[0]),

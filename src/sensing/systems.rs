@@ -33,7 +33,7 @@ pub(crate) fn scan_obstacles(
     index: Res<ObstacleIndex>,
     tracker: Res<TrackerParams>,
     seed: Res<RunSeed>,
-    poses: Query<(&Pose, &AgentId, &Role)>,
+    poses: Query<(&Pose, &AgentId, &Role, Option<&crate::frames::ObstacleMotion>)>,
     mut coverage: ResMut<Coverage>,
     mut sensors: Query<(&RangingSensor, &SensorState, &crate::faults::SensorFault, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
 ) {
@@ -51,7 +51,11 @@ pub(crate) fn scan_obstacles(
             }
             return;
         }
-        let Ok((pose, id, role)) = poses.get(mount.0) else { return };
+        let Ok((pose, id, role, motion)) = poses.get(mount.0) else { return };
+        // Where the obstacles the agent was told are moving are now (dead-reckoned from last
+        // tick's reports): its own tracks of them are known to move.
+        let told_moving: Vec<(Vec2, f32)> =
+            motion.map(|m| m.tracks.iter().filter(|t| t.moving).map(|t| (t.predicted(clock.t_s), t.radius)).collect()).unwrap_or_default();
         let mut rng = stream_at(seed.0, id.0, Purpose::RangeNoise, clock.tick);
         let points = scan(&index, pose.position, pose.heading, sensor, &mut rng);
         let is_leader = *role == Role::Leader && keeps_coverage;
@@ -72,7 +76,7 @@ pub(crate) fn scan_obstacles(
                 (pts, !c.detection.right_clipped && !c.detection.left_clipped)
             })
             .collect();
-        let ids = tracks.update(&world, clock.t_s, &tracker);
+        let ids = tracks.update(&world, clock.t_s, &tracker, &told_moving);
         detections.list = clusters.into_iter().zip(ids).map(|(c, (track, moving))| Detection { track, moving, ..c.detection }).collect();
         // The motion watch: the rest of the sweep, tracked apart; only what moves is reported.
         let mut watched: Vec<(Detection, Vec<Vec2>)> = Vec::new();
@@ -86,7 +90,7 @@ pub(crate) fn scan_obstacles(
         }
         if !watched.is_empty() || !watch.0.list.is_empty() {
             let world: Vec<(Vec<Vec2>, bool)> = watched.iter().map(|(d, pts)| (pts.clone(), !d.right_clipped && !d.left_clipped)).collect();
-            let ids = watch.0.update(&world, clock.t_s, &tracker);
+            let ids = watch.0.update(&world, clock.t_s, &tracker, &told_moving);
             detections.list.extend(watched.into_iter().zip(ids).filter(|(_, (_, moving))| *moving).map(|((d, _), (track, _))| Detection {
                 track,
                 moving: true,

@@ -56,6 +56,10 @@ pub struct Track {
     pub ever_moving: bool,
 }
 
+/// A track whose surface comes this close to where the agent was told a moving obstacle is
+/// (beyond that obstacle's radius), m, is that obstacle: see [`Tracks::update`].
+pub const TOLD_MOVING_MARGIN_M: f32 = 1.0;
+
 /// A moving track is declared static only after this many still baselines in a row: motion
 /// along a smooth visible surface can hide for a while (the aperture problem).
 const STILL_BASELINES_TO_STOP: u32 = 3;
@@ -140,10 +144,23 @@ fn displacement(now: &[Vec2], before: &[Vec2]) -> Option<(f32, Vec2)> {
     Some((d[d.len() / 2], mean))
 }
 
+/// Whether a surface (`points`) is one of the moving obstacles the agent was told about.
+fn is_told_moving(points: &[Vec2], told_moving: &[(Vec2, f32)]) -> bool {
+    told_moving.iter().any(|&(centre, radius)| {
+        let reach = radius + TOLD_MOVING_MARGIN_M;
+        points.iter().any(|p| p.distance_squared(centre) <= reach * reach)
+    })
+}
+
 impl Tracks {
     /// Associates this scan's clusters (world points, whether whole) with tracks and returns
     /// each cluster's (track id, moving).
-    pub fn update(&mut self, clusters: &[(Vec<Vec2>, bool)], t_s: f64, params: &TrackerParams) -> Vec<(u32, bool)> {
+    ///
+    /// `told_moving` is where the agent was told moving obstacles are now (centre, radius; m,
+    /// world frame): a track whose surface comes within a told obstacle's radius plus
+    /// [`TOLD_MOVING_MARGIN_M`] is marked `ever_moving`. The agent then knows it moves even
+    /// while its own scans cannot show it (a box sliding along the face it shows).
+    pub fn update(&mut self, clusters: &[(Vec<Vec2>, bool)], t_s: f64, params: &TrackerParams, told_moving: &[(Vec2, f32)]) -> Vec<(u32, bool)> {
         let scans: Vec<TrackScan> = clusters
             .iter()
             .map(|(pts, whole)| {
@@ -179,8 +196,14 @@ impl Tracks {
                     if dt >= params.baseline_s - 1e-9 {
                         if let Some((median, mean)) = displacement(&scan.points, &track.baseline.points) {
                             track.motion_known = true;
-                            let shift = if scan.whole && track.baseline.whole { scan.centre - track.baseline.centre } else { mean };
-                            if median > params.motion_threshold_m {
+                            let both_whole = scan.whole && track.baseline.whole;
+                            let shift = if both_whole { scan.centre - track.baseline.centre } else { mean };
+                            // An obstacle known to move that slides along the surface it shows
+                            // moves its edges only (the aperture problem): for it, the edges'
+                            // shift is its motion. Not for others: a static curved surface's
+                            // edges shift as the viewer moves.
+                            let sliding = track.ever_moving && both_whole && shift.length() > params.motion_threshold_m;
+                            if median > params.motion_threshold_m || sliding {
                                 track.moving = true;
                                 track.ever_moving = true;
                                 track.still_baselines = 0;
@@ -198,11 +221,15 @@ impl Tracks {
                         track.baseline = scan.clone();
                     }
                     track.latest = scan;
+                    if !track.ever_moving && is_told_moving(&track.latest.points, told_moving) {
+                        track.ever_moving = true;
+                    }
                     out.push((track.id, track.moving));
                 }
                 None => {
                     self.next_id += 1;
                     let id = self.next_id;
+                    let ever_moving = is_told_moving(&scan.points, told_moving);
                     self.list.push(Track {
                         id,
                         latest: scan.clone(),
@@ -211,7 +238,7 @@ impl Tracks {
                         moving: false,
                         motion_known: false,
                         still_baselines: 0,
-                        ever_moving: false,
+                        ever_moving,
                     });
                     out.push((id, false));
                 }
@@ -238,7 +265,7 @@ mod tests {
         for tick in 0..30 {
             // The viewer slides along the face: a different part of it is seen each scan.
             let pts: Vec<Vec2> = face(50.0).into_iter().skip(tick % 4).collect();
-            ids.push(tracks.update(&[(pts, true)], tick as f64 * 0.1, &p)[0]);
+            ids.push(tracks.update(&[(pts, true)], tick as f64 * 0.1, &p, &[])[0]);
         }
         assert!(ids.iter().all(|&(id, moving)| id == ids[0].0 && !moving), "{ids:?}");
         assert!(tracks.list[0].motion_known);
@@ -250,20 +277,52 @@ mod tests {
         let mut tracks = Tracks::default();
         let mut last = (0, false);
         for tick in 0..25 {
-            last = tracks.update(&[(face(50.0 - 1.2 * tick as f32 * 0.1), true)], tick as f64 * 0.1, &p)[0];
+            last = tracks.update(&[(face(50.0 - 1.2 * tick as f32 * 0.1), true)], tick as f64 * 0.1, &p, &[])[0];
         }
         assert!(last.1, "moving at 1.2 m/s");
         let v = tracks.list[0].velocity;
         assert!((v.x + 1.2).abs() < 0.05 && v.y.abs() < 0.05, "{v}");
     }
 
+    /// A 6 m face at x = 50 with both corners in view, sliding along itself at 0.8 m/s.
+    fn sliding_face(t_s: f32) -> Vec<Vec2> {
+        (0..13).map(|k| Vec2::new(50.0, k as f32 * 0.5 + 0.8 * t_s)).collect()
+    }
+
+    #[test]
+    fn a_box_sliding_along_its_face_moves_only_if_the_agent_was_told_it_does() {
+        let p = TrackerParams::default();
+        let fly = |told: bool| {
+            let mut tracks = Tracks::default();
+            let mut last = (0, false);
+            for tick in 0..30 {
+                let t = tick as f32 * 0.1;
+                // Where the leader's report puts it: its centre, half its diagonal.
+                let report = [(Vec2::new(53.0, 3.0 + 0.8 * t), 4.3)];
+                last = tracks.update(&[(sliding_face(t), true)], f64::from(t), &p, if told { &report } else { &[] })[0];
+            }
+            (last, tracks.list[0].clone())
+        };
+        // Its face lies where it was: on its own scans it looks still (the aperture problem).
+        let ((_, moving), track) = fly(false);
+        assert!(!moving && !track.ever_moving);
+        // Told it moves, its corners' shift is its motion.
+        let ((_, moving), track) = fly(true);
+        assert!(moving && track.ever_moving);
+        assert!(track.velocity.x.abs() < 0.05 && (track.velocity.y - 0.8).abs() < 0.05, "{}", track.velocity);
+        // A report of a mover elsewhere says nothing about this face.
+        let mut tracks = Tracks::default();
+        tracks.update(&[(sliding_face(0.0), true)], 0.0, &p, &[(Vec2::new(70.0, 3.0), 4.3)]);
+        assert!(!tracks.list[0].ever_moving);
+    }
+
     #[test]
     fn two_obstacles_get_two_ids_and_a_lost_one_is_dropped() {
         let p = TrackerParams::default();
         let mut tracks = Tracks::default();
-        let out = tracks.update(&[(face(20.0), true), (face(40.0), true)], 0.0, &p);
+        let out = tracks.update(&[(face(20.0), true), (face(40.0), true)], 0.0, &p, &[]);
         assert_ne!(out[0].0, out[1].0);
-        tracks.update(&[(face(20.0), true)], p.lost_after_s + 1.0, &p);
+        tracks.update(&[(face(20.0), true)], p.lost_after_s + 1.0, &p, &[]);
         assert_eq!(tracks.list.len(), 1);
     }
 }

@@ -51,27 +51,34 @@ impl AgentNeighbours {
         &self.ids[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
-    /// Rebuilds the rows from pairs `(a, b)` among ids below `ids`.
-    fn fill(&mut self, ids: usize, pairs: &[(u32, u32)]) {
+    /// Rebuilds the rows from pairs `(a, b)` among ids below `ids`; `pairs` is walked twice (to
+    /// count, then to place), so it is taken as a function that yields them afresh.
+    fn fill<I: Iterator<Item = (u32, u32)>>(&mut self, ids: usize, pairs: impl Fn() -> I) {
         self.start.clear();
         self.start.resize(ids + 1, 0);
-        for &(a, b) in pairs {
+        let mut count = 0;
+        for (a, b) in pairs() {
             self.start[a as usize + 1] += 1;
             self.start[b as usize + 1] += 1;
+            count += 1;
         }
         for k in 1..self.start.len() {
             self.start[k] += self.start[k - 1];
         }
-        let mut next = self.start.clone();
         self.ids.clear();
-        self.ids.resize(pairs.len() * 2, 0);
-        // Within a row, neighbours come in the pairs' order: fixed by positions and ids alone.
-        for &(a, b) in pairs {
-            self.ids[next[a as usize] as usize] = b;
-            next[a as usize] += 1;
-            self.ids[next[b as usize] as usize] = a;
-            next[b as usize] += 1;
+        self.ids.resize(count * 2, 0);
+        // `start[id]` is row `id`'s cursor while placing, so it ends at the row's end (the next
+        // row's start); moved up by one row afterwards. Within a row, neighbours come in the
+        // pairs' order: fixed by positions and ids alone.
+        for (a, b) in pairs() {
+            for (me, other) in [(a, b), (b, a)] {
+                let cursor = &mut self.start[me as usize];
+                self.ids[*cursor as usize] = other;
+                *cursor += 1;
+            }
         }
+        self.start.copy_within(..ids, 1);
+        self.start[0] = 0;
     }
 }
 
@@ -92,8 +99,7 @@ pub(crate) fn list_agent_neighbours(
     let reach = agent_reach_m(&swarm);
     let reach2 = reach * reach;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, reach)) {
-        let within: Vec<(u32, u32)> = pairs.iter().filter(|p| p.2.length_squared() <= reach2).map(|p| (p.0, p.1)).collect();
-        neighbours.fill(near.ids, &within);
+        neighbours.fill(near.ids, || pairs.iter().filter(|p| p.2.length_squared() <= reach2).map(|p| (p.0, p.1)));
         return;
     }
     let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
@@ -103,7 +109,7 @@ pub(crate) fn list_agent_neighbours(
             within.push((a, b));
         }
     });
-    neighbours.fill(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, &within);
+    neighbours.fill(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, || within.iter().copied());
 }
 
 /// Who an agent is, for the half-planes of its neighbours.
@@ -178,7 +184,7 @@ mod tests {
     #[test]
     fn rows_list_each_pair_both_ways_in_pair_order() {
         let mut n = AgentNeighbours::default();
-        n.fill(5, &[(1, 2), (3, 1), (2, 4)]);
+        n.fill(5, || [(1, 2), (3, 1), (2, 4)].into_iter());
         assert_eq!(n.of(1), &[2, 3]);
         assert_eq!(n.of(2), &[1, 4]);
         assert_eq!(n.of(3), &[1]);

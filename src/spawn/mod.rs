@@ -123,7 +123,10 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     // Every swarm's devices in two batches (leaders', followers'), so each table is reserved once.
     let leader_devices = spawn_devices(world, swarms.len(), true);
     let all_follower_devices = spawn_devices(world, swarms.iter().map(|l| l.followers()).sum(), always_on);
-    let mut follower_devices_left = &all_follower_devices[..];
+    // Where each follower starts and whom it follows, in slot order (swarm after swarm); parents
+    // come before their followers.
+    let mut plans: Vec<FollowerPlan> = Vec::with_capacity(all_follower_devices.len());
+    let mut follower_devices = all_follower_devices.iter();
     for (layout, &devices) in swarms.iter().zip(&leader_devices) {
         let start = Vec2::new(layout.start.x, layout.start.y);
         let heading = layout.start.heading_deg.to_radians();
@@ -137,43 +140,70 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         let leader_bundle = (common(layout.first_id, start, heading, leader_power.clone()), Role::Leader, Mode::Leader, devices);
         let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
         mount(world, devices, leader);
-        // Entity and start position of every agent by slot index; parents come before their
-        // followers in slot order.
-        let mut placed: Vec<(Entity, Vec2, u32)> = Vec::with_capacity(followers + 1);
-        placed.push((leader, start, 0));
-        let (follower_devices, rest) = follower_devices_left.split_at(followers);
-        follower_devices_left = rest;
+        let first = plans.len();
         for (k, slot) in slots.iter().enumerate() {
-            let id = layout.first_id + k as u32 + 1;
-            let (parent, parent_position, parent_depth) = placed[slot.parent];
-            let depth = parent_depth + 1;
-            let offset = slot.offset;
-            let position = parent_position + rotate(offset, heading);
-            let devices = follower_devices[k];
-            let bundle = (
-                common(id, position, heading, follower_power.clone()),
-                Role::Follower,
-                if always_on { Mode::HighConscious } else { Mode::LowConscious },
-                devices,
-                FormationSlot { leader: parent, offset, depth },
-                (
-                    LeaderEstimate { position: parent_position, heading, formation_heading: heading, velocity: Vec2::ZERO, heard_s: None },
-                    Reference { position },
-                    TranslatedDetections::default(),
-                    empty_motion.clone(),
-                    Dynamic::default(),
-                    ReplyOutbox::default(),
-                    AdaptState::default(),
-                    LeaderLink { alive: true },
-                ),
-            );
-            // A sub-leader is spawned with its relay components (no archetype move afterwards).
-            let follower =
-                if broadcasts[k + 1] { world.spawn((bundle, Broadcaster, RelayedRecently::default())).id() } else { world.spawn(bundle).id() };
-            mount(world, devices, follower);
-            placed.push((follower, position, depth));
+            let (parent, parent_position, parent_depth) = match slot.parent {
+                0 => (Parent::Leader(leader), start, 0),
+                p => {
+                    let plan = &plans[first + p - 1];
+                    (Parent::Follower(first + p - 1), plan.position, plan.depth)
+                }
+            };
+            plans.push(FollowerPlan {
+                id: layout.first_id + k as u32 + 1,
+                position: parent_position + rotate(slot.offset, heading),
+                heading,
+                parent,
+                parent_position,
+                offset: slot.offset,
+                depth: parent_depth + 1,
+                relay: broadcasts[k + 1],
+                devices: *follower_devices.next().expect("a device pair per follower"),
+            });
         }
     }
+    let follower_mode = if always_on { Mode::HighConscious } else { Mode::LowConscious };
+    let bundle = |p: &FollowerPlan| {
+        (
+            common(p.id, p.position, p.heading, follower_power.clone()),
+            Role::Follower,
+            follower_mode,
+            p.devices,
+            // Whom it follows is set below, once every follower has its entity.
+            FormationSlot { leader: Entity::PLACEHOLDER, offset: p.offset, depth: p.depth },
+            (
+                LeaderEstimate { position: p.parent_position, heading: p.heading, formation_heading: p.heading, velocity: Vec2::ZERO, heard_s: None },
+                Reference { position: p.position },
+                TranslatedDetections::default(),
+                empty_motion.clone(),
+                Dynamic::default(),
+                ReplyOutbox::default(),
+                AdaptState::default(),
+                LeaderLink { alive: true },
+            ),
+        )
+    };
+    // Sub-leaders (with their relay components) and plain followers in one batch each, so each
+    // table is reserved once at its exact size; each table's order is slot order.
+    let relays = plans.iter().filter(|p| p.relay).count();
+    let relay_entities: Vec<Entity> = world
+        .spawn_batch(Counted::new(plans.iter().filter(|p| p.relay).map(|p| (bundle(p), Broadcaster, RelayedRecently::default())), relays))
+        .collect();
+    let plain_entities: Vec<Entity> = world.spawn_batch(Counted::new(plans.iter().filter(|p| !p.relay).map(bundle), plans.len() - relays)).collect();
+    let (mut relay_entities, mut plain_entities) = (relay_entities.into_iter(), plain_entities.into_iter());
+    let entities: Vec<Entity> =
+        plans.iter().map(|p| if p.relay { relay_entities.next() } else { plain_entities.next() }.expect("an entity per follower")).collect();
+    for (plan, &follower) in plans.iter().zip(&entities) {
+        let leader = match plan.parent {
+            Parent::Leader(leader) => leader,
+            Parent::Follower(k) => entities[k],
+        };
+        if let Some(mut slot) = world.get_mut::<FormationSlot>(follower) {
+            slot.leader = leader;
+        }
+        mount(world, plan.devices, follower);
+    }
+    drop(plans);
     let mut shapes = Vec::new();
     let mut poses = Vec::new();
     for (i, o) in s.obstacles.iter().enumerate() {
@@ -195,4 +225,52 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         }
     }
     world.insert_resource(ObstacleIndex::new(shapes, poses));
+}
+
+/// Whom a follower follows while the world is being built: its swarm's leader, or the follower
+/// planned at that index.
+#[derive(Debug, Clone, Copy)]
+enum Parent {
+    Leader(Entity),
+    Follower(usize),
+}
+
+/// One follower to spawn: id, start pose (m, rad), its parent and the parent's start position
+/// (m), its slot offset (m, parent frame) and depth, whether others follow it, its devices.
+#[derive(Debug, Clone, Copy)]
+struct FollowerPlan {
+    id: u32,
+    position: Vec2,
+    heading: f32,
+    parent: Parent,
+    parent_position: Vec2,
+    offset: Vec2,
+    depth: u32,
+    relay: bool,
+    devices: Devices,
+}
+
+/// An iterator that says exactly how many items it yields (`len`), so `spawn_batch` reserves
+/// exactly that (a filter's upper bound is its source's length).
+struct Counted<I> {
+    inner: I,
+    left: usize,
+}
+
+impl<I> Counted<I> {
+    fn new(inner: I, len: usize) -> Self {
+        Self { inner, left: len }
+    }
+}
+
+impl<I: Iterator> Iterator for Counted<I> {
+    type Item = I::Item;
+    fn next(&mut self) -> Option<I::Item> {
+        let item = self.inner.next()?;
+        self.left = self.left.saturating_sub(1);
+        Some(item)
+    }
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.left, Some(self.left))
+    }
 }

@@ -142,7 +142,8 @@ const YIELD_TOLERANCE_M_S: f32 = 0.05;
 /// hull's bounding box (radius half its diagonal) grown by `safe_distance / 2`, over
 /// `horizon_m / max_speed` (left by the cone's side, never by slowing, for one met head-on that
 /// would run into the agent where it is), as ORCA half-planes for an agent at `position` that
-/// flew `current`; each mover, as a disc centre and velocity, goes to `seen` in the same order.
+/// flew `current`; each mover, as a disc (centre, velocity, radius m), goes to `seen` in the same
+/// order.
 pub fn moving_obstacle_planes(
     clock: &crate::time::SimClock,
     position: Vec2,
@@ -151,7 +152,7 @@ pub fn moving_obstacle_planes(
     swarm: &SwarmParams,
     settings: &AvoidSettings,
     out: &mut Vec<super::orca::HalfPlane>,
-    seen: &mut Vec<super::orca::Mover>,
+    seen: &mut Vec<(super::orca::Mover, f32)>,
 ) {
     let reach_s = settings.horizon_m / swarm.max_speed;
     let me = super::orca::Mover { position, velocity: current };
@@ -164,8 +165,8 @@ pub fn moving_obstacle_planes(
             return None;
         }
         let other = super::orca::Mover { position: centre, velocity };
-        seen.push(other);
         let radius = radius + 0.5 * swarm.safe_distance;
+        seen.push((other, radius));
         // Inside the disc (which only bounds the obstacle) the agent is asked to leave it no
         // faster than its top speed allows, so the half-plane stays within reach and the
         // neighbours' planes still count; just inside, that is within the step.
@@ -187,13 +188,14 @@ pub fn moving_obstacle_planes(
 
 /// The preferred velocity that passes behind the crossers the agent would otherwise fly
 /// alongside: `v` (the solution for `preferred`) lies on a mover's half-plane, goes the way the
-/// mover goes but slower (so the mover neither falls behind nor is outrun) and `preferred` heads
-/// across the mover's line. Flying along would keep the agent beside the mover, off its slot,
+/// mover goes but slower (so the mover neither falls behind nor is outrun), the agent is outside
+/// the lane the mover's disc sweeps, and `preferred` heads across that lane. (An agent inside
+/// the lane is in the mover's way: it must leave the lane or outrun the mover, as ORCA asks.) Flying along would keep the agent beside the mover, off its slot,
 /// for as long as the mover keeps going its way. Without the part of `preferred` along each
 /// such mover's motion, the agent holds back and crosses behind it. `None`: no such mover.
-fn passing_behind(position: Vec2, preferred: Vec2, v: Vec2, planes: &[super::orca::HalfPlane], movers: &[super::orca::Mover]) -> Option<Vec2> {
+fn passing_behind(position: Vec2, preferred: Vec2, v: Vec2, planes: &[super::orca::HalfPlane], movers: &[(super::orca::Mover, f32)]) -> Option<Vec2> {
     let mut adjusted = preferred;
-    for (plane, mover) in planes.iter().zip(movers) {
+    for (plane, &(mover, radius)) in planes.iter().zip(movers) {
         let speed = mover.velocity.length();
         if speed < MIN_CROSSER_SPEED_M_S || plane.violation(v) < -SLACK_ROUND_OFF_M_S {
             continue;
@@ -203,7 +205,8 @@ fn passing_behind(position: Vec2, preferred: Vec2, v: Vec2, planes: &[super::orc
         let r = mover.position - position;
         let across = r - r.dot(along) * along;
         let following = adjusted.dot(along);
-        if alongside > 0.0 && alongside < speed && adjusted.dot(across) > 0.0 && following > 0.0 {
+        let outside_lane = across.length_squared() > radius * radius;
+        if alongside > 0.0 && alongside < speed && outside_lane && adjusted.dot(across) > 0.0 && following > 0.0 {
             adjusted -= following * along;
         }
     }
@@ -269,7 +272,7 @@ const SLACK_ROUND_OFF_M_S: f32 = 1e-4;
 
 /// One batch's reusable buffers in `steer_agents`: all of an agent's half-planes, its walls
 /// before they are put in place, and the movers behind its first planes.
-type Scratch = (Vec<super::orca::HalfPlane>, Vec<super::orca::HalfPlane>, Vec<super::orca::Mover>);
+type Scratch = (Vec<super::orca::HalfPlane>, Vec<super::orca::HalfPlane>, Vec<(super::orca::Mover, f32)>);
 
 /// Avoidance reach and range. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
@@ -501,19 +504,26 @@ mod tests {
         let preferred = Vec2::new(1.2, 1.2);
         let v = solve(&planes, 1, 2.25, preferred);
         assert!(v.y > 0.5 && v.y < 0.9, "ORCA alone flies north alongside, slower than the box: {v}");
-        let behind = passing_behind(me.position, preferred, v, &planes, &[box_]).expect("a crosser flown alongside");
+        let behind = passing_behind(me.position, preferred, v, &planes, &[(box_, 9.24)]).expect("a crosser flown alongside");
         assert!((behind - Vec2::new(1.2, 0.0)).length() < 1e-6, "{behind}");
         let held = solve(&planes, 1, 2.25, behind);
         assert!(held.y < 0.1 && held.x > 0.0 && planes[0].violation(held) <= 1e-4, "crosses behind, within the half-plane: {held}");
         // Fast enough along to outrun it, or going against it: nothing to change.
         let outrun = Vec2::new(0.5, 2.0);
-        assert_eq!(passing_behind(me.position, Vec2::new(1.0, 2.0), outrun, &planes, &[box_]), None);
-        assert_eq!(passing_behind(me.position, Vec2::new(1.5, -0.5), Vec2::new(0.2, -0.5), &planes, &[box_]), None);
+        assert_eq!(passing_behind(me.position, Vec2::new(1.0, 2.0), outrun, &planes, &[(box_, 9.24)]), None);
+        assert_eq!(passing_behind(me.position, Vec2::new(1.5, -0.5), Vec2::new(0.2, -0.5), &planes, &[(box_, 9.24)]), None);
         // A mover in the agent's own lane, overtaking it: not a crosser.
         let overtaker = Mover { position: Vec2::new(-20.0, 0.0), velocity: Vec2::new(2.0, 0.0) };
         let planes = [half_plane(me, overtaker, 6.0, 30.0 / 2.25, 0.1, 1.0)];
         let v = solve(&planes, 1, 2.25, Vec2::new(1.5, 0.0));
-        assert_eq!(passing_behind(me.position, Vec2::new(1.5, 0.0), v, &planes, &[overtaker]), None);
+        assert_eq!(passing_behind(me.position, Vec2::new(1.5, 0.0), v, &planes, &[(overtaker, 6.0)]), None);
+        // A box coming up from behind, 5.5 m to the side (inside its 9.24 m lane), that the
+        // agent flees ahead of while heading across: it must not hold back in the box's way.
+        let chaser = Mover { position: Vec2::new(5.5, -8.6), velocity: Vec2::new(0.0, 2.0) };
+        let planes = [half_plane(me, chaser, 9.24, 30.0 / 2.25, 0.1, 1.0)];
+        let preferred = Vec2::new(1.0, 0.2);
+        let v = solve(&planes, 1, 2.25, preferred);
+        assert_eq!(passing_behind(me.position, preferred, v, &planes, &[(chaser, 9.24)]), None, "{v}");
     }
 
     /// A mover 39 m ahead meets the agent head-on (1.5 m/s against 1 m/s, combined radius 6 m):

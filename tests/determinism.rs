@@ -44,8 +44,9 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 /// Re-pinned when moving obstacles came to be avoided by velocity obstacles (issue 14), and again
 /// with agent–agent avoidance, neighbour beacons, static obstacles as velocity limits and the
 /// summary's `agent_collisions`; and again when a follower's tracker came to use what it was told
-/// moves (a box sliding along its visible face) and crossers came to be passed behind.
-const GOLDEN_S2: &str = "af2513e0152240d8711b644b8676681f4bf506f603b0703b7324e31142796a47";
+/// moves (a box sliding along its visible face) and crossers came to be passed behind; and again
+/// when an agent in the lane of a mover from behind came to leave it.
+const GOLDEN_S2: &str = "9dcfaca5e2938a87dc1f252e0630094cfeea8533a1a6d62e7dc61ff3967260ef";
 /// The same under `avoidance.moving: Headings` with beacons off: the earlier model, whose bytes
 /// differed from those pinned before velocity obstacles only by the summary's `agent_collisions`,
 /// until the tracker came to use what the follower was told moves (re-pinned then: the sensing

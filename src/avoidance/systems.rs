@@ -213,6 +213,44 @@ fn passing_behind(position: Vec2, preferred: Vec2, v: Vec2, planes: &[super::orc
     (adjusted != preferred).then_some(adjusted)
 }
 
+/// The preferred velocity that leaves the lane of a mover coming up from behind, which the
+/// agent would otherwise fly ahead of, slower than it: `v` lies on the mover's half-plane, the
+/// agent is inside the lane the mover's disc sweeps, the mover is behind it, and `v` goes the
+/// mover's way slower than the mover. Re-solved each step, ORCA's nearest velocity lets the
+/// mover close in a little every step until it is caught. The preferred velocity becomes the
+/// way out of the lane at top speed, to the side of the mover's line the agent is on (the
+/// preferred velocity's side when on the line): what the half-plane admits nearest to it
+/// outruns the mover while it leaves the lane. `None`: no such mover.
+fn leaving_lane(
+    position: Vec2,
+    preferred: Vec2,
+    v: Vec2,
+    max_speed: f32,
+    planes: &[super::orca::HalfPlane],
+    movers: &[(super::orca::Mover, f32)],
+) -> Option<Vec2> {
+    planes.iter().zip(movers).find_map(|(plane, &(mover, radius))| {
+        let speed = mover.velocity.length();
+        if speed < MIN_CROSSER_SPEED_M_S || plane.violation(v) < -SLACK_ROUND_OFF_M_S {
+            return None;
+        }
+        let along = mover.velocity / speed;
+        let r = mover.position - position;
+        let across = r - r.dot(along) * along;
+        let alongside = v.dot(along);
+        let caught = r.dot(along) < 0.0 && alongside > 0.0 && alongside < speed && across.length_squared() <= radius * radius;
+        caught.then(|| {
+            let lateral = along.perp();
+            let away = match -across.dot(lateral) {
+                d if d.abs() > 1e-3 => d.signum(),
+                _ if preferred.dot(lateral) < 0.0 => -1.0,
+                _ => 1.0,
+            };
+            lateral * (away * max_speed)
+        })
+    })
+}
+
 /// Movers slower than this are not crossed behind (`passing_behind`), m/s.
 const MIN_CROSSER_SPEED_M_S: f32 = 0.05;
 
@@ -437,7 +475,8 @@ pub(crate) fn steer_agents(
                 (plan, speed)
             } else {
                 let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
-                let v = match passing_behind(believed, preferred, v, &planes[..movers], movers_seen) {
+                let aside = || leaving_lane(believed, preferred, v, swarm.max_speed, &planes[..movers], movers_seen);
+                let v = match passing_behind(believed, preferred, v, &planes[..movers], movers_seen).or_else(aside) {
                     Some(behind) => super::orca::solve(planes, hard, swarm.max_speed, behind),
                     None => v,
                 };
@@ -524,6 +563,38 @@ mod tests {
         let preferred = Vec2::new(1.0, 0.2);
         let v = solve(&planes, 1, 2.25, preferred);
         assert_eq!(passing_behind(me.position, preferred, v, &planes, &[(chaser, 9.24)]), None, "{v}");
+    }
+
+    /// A box coming up from behind at 2 m/s, 15 m back and 3 m east (the agent is inside its
+    /// 9.24 m lane); the agent (top speed 2.25) prefers north-east. ORCA's nearest velocity
+    /// runs ahead of the box, slower than it, and towards its line; leaving the lane, the agent
+    /// flies at top speed, outrunning the box and drifting out of its lane.
+    #[test]
+    fn an_agent_in_the_lane_of_a_mover_from_behind_steps_out_of_it() {
+        use super::super::orca::{Mover, half_plane, solve};
+        let me = Mover { position: Vec2::ZERO, velocity: Vec2::new(0.5, 1.0) };
+        let chaser = Mover { position: Vec2::new(3.0, -15.0), velocity: Vec2::new(0.0, 2.0) };
+        let planes = [half_plane(me, chaser, 9.24, 30.0 / 2.25, 0.1, 1.0)];
+        let preferred = Vec2::new(1.0, 1.0);
+        let v = solve(&planes, 1, 2.25, preferred);
+        assert!(v.y > 0.0 && v.y < 2.0 && planes[0].violation(v) > -1e-4, "ORCA alone flies ahead of it, slower: {v}");
+        let movers = [(chaser, 9.24)];
+        assert_eq!(passing_behind(me.position, preferred, v, &planes, &movers), None, "inside the lane: not a crossing");
+        let aside = leaving_lane(me.position, preferred, v, 2.25, &planes, &movers).expect("caught in the lane");
+        assert!((aside - Vec2::new(-2.25, 0.0)).length() < 1e-5, "west, away from the box's line: {aside}");
+        // The horizon's cap admits only velocities that outrun it: the nearest to the way out
+        // is at top speed, faster than the box, and drifts out of its lane.
+        let stepped = solve(&planes, 1, 2.25, aside);
+        assert!(stepped.y > 2.0 && stepped.x < 0.0 && (stepped.length() - 2.25).abs() < 1e-3, "{stepped}");
+        assert!(planes[0].violation(stepped) <= 1e-4 && v.x > 0.0, "ORCA alone drifted into the lane: {v}");
+        // Met head-on (going against it: the cone's rule), faster than it along its way
+        // (outrunning it), or outside its lane: nothing.
+        assert_eq!(leaving_lane(me.position, preferred, Vec2::new(0.3, -1.0), 2.25, &planes, &movers), None);
+        assert_eq!(leaving_lane(me.position, preferred, Vec2::new(0.0, 2.2), 2.25, &planes, &movers), None);
+        let beside = [(Mover { position: Vec2::new(12.0, -15.0), ..chaser }, 9.24)];
+        let planes = [half_plane(me, beside[0].0, 9.24, 30.0 / 2.25, 0.1, 1.0)];
+        let v = solve(&planes, 1, 2.25, preferred);
+        assert_eq!(leaving_lane(me.position, preferred, v, 2.25, &planes, &beside), None);
     }
 
     /// A mover 39 m ahead meets the agent head-on (1.5 m/s against 1 m/s, combined radius 6 m):

@@ -27,6 +27,14 @@ fn a_lost_leader_is_replaced_within_the_timeout_and_the_swarm_reaches_the_destin
     assert!(follower.messages_heard > 4400 - 40, "{follower:?}");
 }
 
+/// The first `dynamic_set` event with reason `mismatch` for `agent` in an events.jsonl text.
+fn first_mismatch_of(events: &str, agent: u32) -> Option<serde_json::Value> {
+    events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|v| v["event"] == "dynamic_set" && v["reason"] == "mismatch" && v["agent"] == agent)
+}
+
 #[test]
 fn gps_drift_is_caught_by_the_cross_check_and_turns_the_sensor_on() {
     // From 60 s (obstacle 1 is in the leader's view) agent 3's own position drifts north at
@@ -37,12 +45,7 @@ fn gps_drift_is_caught_by_the_cross_check_and_turns_the_sensor_on() {
     let mut sim = common::run(&loaded, Some(Policy::Adaptive));
     let out = sim.outputs().unwrap();
     let events = String::from_utf8_lossy(&out.events_jsonl).to_string();
-    let first_mismatch = events
-        .lines()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
-        .find(|v| v["event"] == "dynamic_set" && v["reason"] == "mismatch" && v["agent"] == 3)
-        .map(|v| v["t_s"].as_f64().unwrap())
-        .expect("agent 3's drift is flagged");
+    let first_mismatch = first_mismatch_of(&events, 3).expect("agent 3's drift is flagged")["t_s"].as_f64().unwrap();
     assert!((61.0..=62.6).contains(&first_mismatch), "flagged at {first_mismatch} s");
     let on = common::sensor_switches(&out.events_jsonl).into_iter().find(|s| s.1 == 3 && s.2).expect("agent 3 turns its sensor on");
     assert!(on.0 >= first_mismatch && on.0 <= first_mismatch + 0.2, "sensor on at {} s, flagged at {first_mismatch} s", on.0);
@@ -61,11 +64,7 @@ fn gps_drift_with_nothing_in_view_is_caught_by_the_beacon_check() {
     let summary = sim.summary();
     let out = sim.outputs().unwrap();
     let events = String::from_utf8_lossy(&out.events_jsonl).to_string();
-    let first = events
-        .lines()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
-        .find(|v| v["event"] == "dynamic_set" && v["reason"] == "mismatch" && v["agent"] == 3)
-        .expect("agent 3's drift is flagged");
+    let first = first_mismatch_of(&events, 3).expect("agent 3's drift is flagged");
     let t = first["t_s"].as_f64().unwrap();
     assert!((7.5..=7.7).contains(&t), "flagged at {t} s");
     let dc = first["delta_c_m"].as_f64().unwrap();

@@ -186,28 +186,62 @@ pub fn moving_obstacle_planes(
     }));
 }
 
+/// A mover whose half-plane the solution `v` lies on, as the agent at `position` sees it.
+struct BindingMover {
+    /// Its speed m/s, and the unit vector of its motion.
+    speed: f32,
+    along: Vec2,
+    /// How far ahead of the agent it is along its motion (negative: it comes up behind), m.
+    ahead_m: f32,
+    /// From the agent to the mover's line, square to its motion, m.
+    across: Vec2,
+    /// Whether the agent is in the lane its disc sweeps.
+    in_lane: bool,
+    /// The part of `v` along its motion, m/s.
+    alongside: f32,
+}
+
+/// Each mover (`movers`, with its disc radius m) whose half-plane (`planes`, in the same order)
+/// `v` lies on, at least `MIN_CROSSER_SPEED_M_S` fast.
+fn binding_movers<'a>(
+    position: Vec2,
+    v: Vec2,
+    planes: &'a [super::orca::HalfPlane],
+    movers: &'a [(super::orca::Mover, f32)],
+) -> impl Iterator<Item = BindingMover> + 'a {
+    planes.iter().zip(movers).filter_map(move |(plane, &(mover, radius))| {
+        let speed = mover.velocity.length();
+        if speed < MIN_CROSSER_SPEED_M_S || plane.violation(v) < -SLACK_ROUND_OFF_M_S {
+            return None;
+        }
+        let along = mover.velocity / speed;
+        let r = mover.position - position;
+        let across = r - r.dot(along) * along;
+        Some(BindingMover {
+            speed,
+            along,
+            ahead_m: r.dot(along),
+            across,
+            in_lane: across.length_squared() <= radius * radius,
+            alongside: v.dot(along),
+        })
+    })
+}
+
 /// The preferred velocity that passes behind the crossers the agent would otherwise fly
 /// alongside: `v` (the solution for `preferred`) lies on a mover's half-plane, goes the way the
 /// mover goes but slower (so the mover neither falls behind nor is outrun), the agent is outside
 /// the lane the mover's disc sweeps, and `preferred` heads across that lane. (An agent inside
-/// the lane is in the mover's way: it must leave the lane or outrun the mover, as ORCA asks.) Flying along would keep the agent beside the mover, off its slot,
-/// for as long as the mover keeps going its way. Without the part of `preferred` along each
-/// such mover's motion, the agent holds back and crosses behind it. `None`: no such mover.
+/// the lane is in the mover's way: `leaving_lane`.) Flying along would keep the agent beside the
+/// mover, off its slot, for as long as the mover keeps going its way. Without the part of
+/// `preferred` along each such mover's motion, the agent holds back and crosses behind it.
+/// `None`: no such mover.
 fn passing_behind(position: Vec2, preferred: Vec2, v: Vec2, planes: &[super::orca::HalfPlane], movers: &[(super::orca::Mover, f32)]) -> Option<Vec2> {
     let mut adjusted = preferred;
-    for (plane, &(mover, radius)) in planes.iter().zip(movers) {
-        let speed = mover.velocity.length();
-        if speed < MIN_CROSSER_SPEED_M_S || plane.violation(v) < -SLACK_ROUND_OFF_M_S {
-            continue;
-        }
-        let along = mover.velocity / speed;
-        let alongside = v.dot(along);
-        let r = mover.position - position;
-        let across = r - r.dot(along) * along;
-        let following = adjusted.dot(along);
-        let outside_lane = across.length_squared() > radius * radius;
-        if alongside > 0.0 && alongside < speed && outside_lane && adjusted.dot(across) > 0.0 && following > 0.0 {
-            adjusted -= following * along;
+    for m in binding_movers(position, v, planes, movers) {
+        let following = adjusted.dot(m.along);
+        if m.alongside > 0.0 && m.alongside < m.speed && !m.in_lane && adjusted.dot(m.across) > 0.0 && following > 0.0 {
+            adjusted -= following * m.along;
         }
     }
     (adjusted != preferred).then_some(adjusted)
@@ -229,29 +263,18 @@ fn leaving_lane(
     planes: &[super::orca::HalfPlane],
     movers: &[(super::orca::Mover, f32)],
 ) -> Option<Vec2> {
-    planes.iter().zip(movers).find_map(|(plane, &(mover, radius))| {
-        let speed = mover.velocity.length();
-        if speed < MIN_CROSSER_SPEED_M_S || plane.violation(v) < -SLACK_ROUND_OFF_M_S {
-            return None;
-        }
-        let along = mover.velocity / speed;
-        let r = mover.position - position;
-        let across = r - r.dot(along) * along;
-        let alongside = v.dot(along);
-        let caught = r.dot(along) < 0.0 && alongside > 0.0 && alongside < speed && across.length_squared() <= radius * radius;
-        caught.then(|| {
-            let lateral = along.perp();
-            let away = match -across.dot(lateral) {
-                d if d.abs() > 1e-3 => d.signum(),
-                _ if preferred.dot(lateral) < 0.0 => -1.0,
-                _ => 1.0,
-            };
-            lateral * (away * max_speed)
-        })
+    binding_movers(position, v, planes, movers).find(|m| m.ahead_m < 0.0 && m.alongside > 0.0 && m.alongside < m.speed && m.in_lane).map(|m| {
+        let lateral = m.along.perp();
+        let away = match -m.across.dot(lateral) {
+            d if d.abs() > 1e-3 => d.signum(),
+            _ if preferred.dot(lateral) < 0.0 => -1.0,
+            _ => 1.0,
+        };
+        lateral * (away * max_speed)
     })
 }
 
-/// Movers slower than this are not crossed behind (`passing_behind`), m/s.
+/// Movers slower than this are neither crossed behind nor left (`binding_movers`), m/s.
 const MIN_CROSSER_SPEED_M_S: f32 = 0.05;
 
 /// Whether `mover`, keeping its velocity, comes within `radius_m` of a still point `at`.

@@ -610,10 +610,12 @@ mod tests {
         let stepped = solve(&planes, 1, 2.25, aside);
         assert!(stepped.y > 2.0 && stepped.x < 0.0 && (stepped.length() - 2.25).abs() < 1e-3, "{stepped}");
         assert!(planes[0].violation(stepped) <= 1e-4 && v.x > 0.0, "ORCA alone drifted into the lane: {v}");
-        // Met head-on (going against it: the cone's rule), faster than it along its way
-        // (outrunning it), or outside its lane: nothing.
+        // Going against it (the head-on cone's case), clear of its half-plane (outrunning it
+        // with room to spare), or outside its lane: nothing.
         assert_eq!(leaving_lane(me.position, preferred, Vec2::new(0.3, -1.0), 2.25, &planes, &movers), None);
-        assert_eq!(leaving_lane(me.position, preferred, Vec2::new(0.0, 2.2), 2.25, &planes, &movers), None);
+        let clear = Vec2::new(0.0, 2.2);
+        assert!(planes[0].violation(clear) < -1e-3, "{}", planes[0].violation(clear));
+        assert_eq!(leaving_lane(me.position, preferred, clear, 2.25, &planes, &movers), None);
         let beside = [(Mover { position: Vec2::new(12.0, -15.0), ..chaser }, 9.24)];
         let planes = [half_plane(me, beside[0].0, 9.24, 30.0 / 2.25, 0.1, 1.0)];
         let v = solve(&planes, 1, 2.25, preferred);

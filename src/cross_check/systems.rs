@@ -174,12 +174,14 @@ pub(crate) fn check_beaconed_positions(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     beacons: Res<crate::comms::Beacons>,
+    faults: Res<crate::faults::FaultPlan>,
     followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices)>,
     parents: Query<(&Pose, &crate::faults::Health, &Devices)>,
     radios: Query<&Radio>,
     mut set: MessageWriter<SetDynamic>,
 ) {
-    if !params.enabled || beacons.period_ticks == 0 {
+    // Only a GPS drift moves a belief off the truth: without one, no follower is walked.
+    if !params.enabled || beacons.period_ticks == 0 || faults.gps_drifts.is_empty() {
         return;
     }
     let threshold2 = params.threshold_c_m * params.threshold_c_m;

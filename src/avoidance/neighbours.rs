@@ -128,17 +128,20 @@ pub struct Avoider<'a> {
 /// [`agent_planes`] and [`all_clear`] both walk.
 fn each_neighbour(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: &SwarmParams, mut f: impl FnMut(Mover, f32) -> bool) -> bool {
     let reach = agent_reach_m(swarm);
+    let reach2 = reach * reach;
+    // With one swarm every neighbour is of the agent's own.
+    let single = a.swarms.is_single();
     let mine = a.swarms.of(a.id);
     for &other in list {
         let Some(b) = beacons.of(other) else { continue };
-        let same_swarm = a.swarms.of(other) == mine;
+        let same_swarm = single || a.swarms.of(other) == mine;
         let responsibility = match (a.leads, same_swarm, b.leads) {
             (true, true, _) => continue,
             (false, true, true) => 1.0,
             _ => 0.5,
         };
         let position = b.position_at(t_s);
-        if position.distance_squared(a.me.position) > reach * reach {
+        if position.distance_squared(a.me.position) > reach2 {
             continue;
         }
         if !f(Mover { position, velocity: b.velocity }, responsibility) {

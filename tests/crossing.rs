@@ -91,7 +91,7 @@ fn a_mover_head_on_and_one_overtaken_are_passed() {
 /// and a mover head-on both hit an agent (the defect velocity obstacles mend).
 #[test]
 fn the_heading_only_model_is_hit_where_velocity_obstacles_are_not() {
-    for (mover, speed) in [(Mover::Left, 2.0), (Mover::HeadOn, 1.0)] {
+    for (mover, speed) in [(Mover::Right, 2.0), (Mover::HeadOn, 1.0)] {
         let (s, _) = fly(mover, speed, Policy::AlwaysOn, "Headings");
         assert!(s.collisions > 0, "{mover:?} at {speed} m/s: the old model now passes too; clearance {:?}", s.min_clearance_m);
     }

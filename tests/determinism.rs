@@ -45,13 +45,15 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 /// with agent–agent avoidance, neighbour beacons, static obstacles as velocity limits and the
 /// summary's `agent_collisions`; and again when a follower's tracker came to use what it was told
 /// moves (a box sliding along its visible face) and crossers came to be passed behind; and again
-/// when an agent in the lane of a mover from behind came to leave it.
-const GOLDEN_S2: &str = "9dcfaca5e2938a87dc1f252e0630094cfeea8533a1a6d62e7dc61ff3967260ef";
+/// when an agent in the lane of a mover from behind came to leave it; and again when a mover seen
+/// by the motion watch came to be mapped with its tracked velocity (it was mapped as still).
+const GOLDEN_S2: &str = "31fb48489a0fafbb6adaa4b98a805d6eb6c572c544456ef09df234331c3eee21";
 /// The same under `avoidance.moving: Headings` with beacons off: the earlier model, whose bytes
 /// differed from those pinned before velocity obstacles only by the summary's `agent_collisions`,
 /// until the tracker came to use what the follower was told moves (re-pinned then: the sensing
-/// changed, not the avoidance).
-const GOLDEN_S2_HEADINGS: &str = "55e999f0b71c75f65a06a3735553850bf5ad9659d4f3c112822bd7365eaeb998";
+/// changed, not the avoidance), and when a mover seen by the motion watch came to be mapped with
+/// its tracked velocity.
+const GOLDEN_S2_HEADINGS: &str = "29b50d803d774571c157ba0f3fe10a03cf4311d8c37fb204714ed12b4f38fada";
 
 #[test]
 fn dynamic_s2_under_the_heading_only_model_is_pinned_by_its_own_golden_hash() {

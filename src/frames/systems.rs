@@ -261,17 +261,18 @@ pub(crate) fn translate_detections(
 pub(crate) fn map_own_detections(
     clock: Res<SimClock>,
     memory: Res<MapMemory>,
-    sensors: Query<(&SensorState, &SensorFault, &Detections, &Tracks)>,
+    sensors: Query<(&SensorState, &SensorFault, &Detections, &Tracks, &crate::sensing::WatchTracks)>,
     mut agents: Query<(&Pose, &crate::faults::Health, &Devices, &mut ObstacleMap)>,
 ) {
     for (pose, health, devices, mut map) in &mut agents {
         let believed = pose.position + health.position_error;
-        let Ok((state, fault, detections, tracks)) = sensors.get(devices.sensor) else { continue };
+        let Ok((state, fault, detections, tracks, watch)) = sensors.get(devices.sensor) else { continue };
         if !scanning(state, fault) || detections.tick != Some(clock.tick) {
             continue;
         }
         for d in &detections.list {
-            let velocity = d.moving.then(|| tracks.list.iter().find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
+            // A detection's track is the crop's or the motion watch's (ids apart: `WATCH_TRACK_IDS`).
+            let velocity = d.moving.then(|| tracks.list.iter().chain(&watch.0.list).find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
             let points = [d.right, d.nearest, d.left].map(|e| e.to_world(believed, pose.heading));
             memory.map_detection(&mut map, believed, points, clock.t_s, TrackKey::Own(d.track), velocity);
         }

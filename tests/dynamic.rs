@@ -171,3 +171,32 @@ fn a_sensor_holds_its_memory_from_the_first_time_it_is_on_and_only_then() {
     assert_eq!(ever_on.into_iter().collect::<Vec<_>>(), vec![1, 2, 3, 4, 5]);
     assert!(with_memory_before_on.is_empty(), "{with_memory_before_on:?}");
 }
+
+/// A mover that a sensing agent's motion watch (the sweep outside its ±30° crop) picks up is
+/// mapped with the velocity its watch tracker measured: obstacle 1 of S1 goes west at 1.1 m/s
+/// ((420 − 2) m in 380 s), and every follower senses (always-on), so the box passes their
+/// sides. (Its track was once looked up in the crop's tracker only, and the mover was mapped
+/// standing still.)
+#[test]
+fn a_mover_seen_by_the_motion_watch_is_mapped_with_its_tracked_velocity() {
+    use ecoswarm::frames::{ObstacleMap, TrackKey};
+    let loaded = common::load_paper("dynamic_s1.ron");
+    let mut sim = Simulation::new(&loaded, Some(Policy::AlwaysOn), None);
+    let mut speeds = Vec::new();
+    for _ in 0..1500 {
+        sim.step();
+        let mut maps = sim.world.query::<&ObstacleMap>();
+        for map in maps.iter(&sim.world) {
+            for o in &map.obstacles {
+                if let (Some(TrackKey::Own(id)), Some(v)) = (o.track, o.velocity)
+                    && id > ecoswarm::sensing::WATCH_TRACK_IDS
+                {
+                    speeds.push((v.x, v.length()));
+                }
+            }
+        }
+    }
+    assert!(speeds.len() > 100, "the watch mapped the mover {} times", speeds.len());
+    let westward = speeds.iter().filter(|&&(vx, speed)| vx < 0.0 && (speed - 1.1).abs() < 0.4).count();
+    assert!(westward * 10 >= speeds.len() * 9, "{westward} of {} watch-mapped velocities go west at 1.1 ± 0.4 m/s", speeds.len());
+}

@@ -5,7 +5,8 @@
 //!
 //! Responsibility: two agents that both avoid take half of the move each; a swarm's leader
 //! holds its course through its own followers (they take all of it) but shares with agents of
-//! other swarms.
+//! other swarms; an agent turning on the spot (its beacon says so) cannot move this step, so
+//! its neighbours take all of it.
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
@@ -138,6 +139,8 @@ fn each_neighbour(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: 
         let responsibility = match (a.leads, same_swarm, b.leads) {
             (true, true, _) => continue,
             (false, true, true) => 1.0,
+            // A neighbour turning on the spot does not fly this step: all of the move is `a`'s.
+            _ if b.turning => 1.0,
             _ => 0.5,
         };
         let position = b.position_at(t_s);
@@ -214,8 +217,8 @@ mod tests {
         let swarm = params();
         let swarms = SwarmRanges::default();
         let mut beacons = Beacons { by_id: vec![None; 3], period_ticks: 1 };
-        beacons.by_id[1] = Some(Beacon { position: Vec2::new(0.0, 0.0), velocity: Vec2::new(2.0, 0.0), sent_s: 0.0, leads: false });
-        beacons.by_id[2] = Some(Beacon { position: Vec2::new(6.0, 0.0), velocity: Vec2::new(-2.0, 0.0), sent_s: 0.0, leads: false });
+        beacons.by_id[1] = Some(Beacon { position: Vec2::new(0.0, 0.0), velocity: Vec2::new(2.0, 0.0), sent_s: 0.0, leads: false, turning: false });
+        beacons.by_id[2] = Some(Beacon { position: Vec2::new(6.0, 0.0), velocity: Vec2::new(-2.0, 0.0), sent_s: 0.0, leads: false, turning: false });
         let start = [Vec2::ZERO, Vec2::ZERO, Vec2::new(6.0, 0.0)];
         let flying = [Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(-2.0, 0.0)];
         let me = |id: u32| Avoider { id, me: Mover { position: start[id as usize], velocity: flying[id as usize] }, leads: false, swarms: &swarms };
@@ -244,6 +247,34 @@ mod tests {
         assert!(closest >= 2.0 - 1e-3, "the follower alone keeps 2 m: {closest} with {v2}");
     }
 
+    /// A neighbour turning on the spot does not fly this step: the agent closing on it takes all
+    /// of the move (the plane of responsibility 1), and keeps the combined radius by itself.
+    #[test]
+    fn a_neighbour_turning_on_the_spot_is_given_all_of_the_move() {
+        let swarm = params();
+        let swarms = SwarmRanges::default();
+        let mut beacons = Beacons { by_id: vec![None; 3], period_ticks: 1 };
+        beacons.by_id[1] = Some(Beacon { position: Vec2::ZERO, velocity: Vec2::new(2.0, 0.0), sent_s: 0.0, leads: false, turning: false });
+        beacons.by_id[2] = Some(Beacon { position: Vec2::new(5.0, 0.0), velocity: Vec2::ZERO, sent_s: 0.0, leads: false, turning: true });
+        let me = Avoider { id: 1, me: Mover { position: Vec2::ZERO, velocity: Vec2::new(2.0, 0.0) }, leads: false, swarms: &swarms };
+        let mut planes = Vec::new();
+        agent_planes(me, &[2], &beacons, 0.0, 0.1, &swarm, &mut planes);
+        let tau = agent_horizon_s(&swarm);
+        let still = Mover { position: Vec2::new(5.0, 0.0), velocity: Vec2::ZERO };
+        let whole = half_plane(me.me, still, swarm.min_separation, tau, 0.1, 1.0);
+        assert_eq!(planes.len(), 1);
+        assert!((planes[0].point - whole.point).length() < 1e-6 && (planes[0].direction - whole.direction).length() < 1e-6, "{planes:?} {whole:?}");
+        let v = super::super::orca::solve(&planes, 0, swarm.max_speed, Vec2::new(2.0, 0.0));
+        let closest = closest_approach(Vec2::ZERO, v, Vec2::new(5.0, 0.0), Vec2::ZERO, tau);
+        assert!(closest >= swarm.min_separation - 1e-3, "alone it keeps {closest} m with {v}");
+        // Not turning, it would be left half of the move.
+        beacons.by_id[2].as_mut().unwrap().turning = false;
+        let mut shared = Vec::new();
+        agent_planes(me, &[2], &beacons, 0.0, 0.1, &swarm, &mut shared);
+        let half = super::super::orca::solve(&shared, 0, swarm.max_speed, Vec2::new(2.0, 0.0));
+        assert!(closest_approach(Vec2::ZERO, half, Vec2::new(5.0, 0.0), Vec2::ZERO, tau) < swarm.min_separation - 0.1, "{half}");
+    }
+
     /// The closest two constant-velocity discs come within `tau_s`, m.
     fn closest_approach(pa: Vec2, va: Vec2, pb: Vec2, vb: Vec2, tau_s: f32) -> f32 {
         let (p, v) = (pb - pa, vb - va);
@@ -253,7 +284,7 @@ mod tests {
 
     #[test]
     fn a_neighbour_is_where_its_beacon_says_it_has_flown_to() {
-        let b = Beacon { position: Vec2::new(1.0, 2.0), velocity: Vec2::new(2.0, -1.0), sent_s: 3.0, leads: false };
+        let b = Beacon { position: Vec2::new(1.0, 2.0), velocity: Vec2::new(2.0, -1.0), sent_s: 3.0, leads: false, turning: false };
         assert_eq!(b.position_at(3.5), Vec2::new(2.0, 1.5));
     }
 }

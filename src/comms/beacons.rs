@@ -13,7 +13,8 @@ use super::{Channel, Radio, RadioLedger};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::time::SimClock;
 
-/// Beacon payload: id (4 B), position (2 × 4 B), velocity (2 × 4 B), send time (4 B), role (1 B).
+/// Beacon payload: id (4 B), position (2 × 4 B), velocity (2 × 4 B), send time (4 B), role and
+/// state flags (1 B).
 pub const BEACON_BYTES: u32 = 25;
 
 /// What one beacon said: believed position m and velocity m/s (world), sent at `sent_s`.
@@ -24,6 +25,10 @@ pub struct Beacon {
     pub sent_s: f64,
     /// The sender is its swarm's leader.
     pub leads: bool,
+    /// The sender is turning on the spot: its commanded heading is more than a right angle
+    /// from its heading, so it does not fly this step (`kinematics`) and cannot take a share of
+    /// any avoidance.
+    pub turning: bool,
 }
 
 impl Beacon {
@@ -67,13 +72,13 @@ pub(crate) fn send_beacons(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut beacons: ResMut<Beacons>,
-    agents: Query<(&AgentId, &Role, &Pose, &Velocity, &crate::faults::Health, &Devices)>,
+    agents: Query<(&AgentId, &Role, &Pose, &Velocity, &crate::avoidance::Steering, &crate::faults::Health, &Devices)>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
 ) {
     if beacons.period_ticks == 0 {
         return;
     }
-    for (id, role, pose, velocity, health, devices) in &agents {
+    for (id, role, pose, velocity, steering, health, devices) in &agents {
         let slot = id.0 as usize;
         if beacons.by_id.len() <= slot {
             beacons.by_id.resize(slot + 1, None);
@@ -92,6 +97,7 @@ pub(crate) fn send_beacons(
                 velocity: velocity.0,
                 sent_s: clock.t_s,
                 leads: *role == Role::Leader,
+                turning: crate::geometry::wrap_angle(steering.heading - pose.heading).abs() >= std::f32::consts::FRAC_PI_2,
             });
         }
     }

@@ -25,9 +25,9 @@ pub struct Beacon {
     pub sent_s: f64,
     /// The sender is its swarm's leader.
     pub leads: bool,
-    /// The sender is turning on the spot: its commanded heading is more than a right angle
-    /// from its heading, so it does not fly this step (`kinematics`) and cannot take a share of
-    /// any avoidance.
+    /// The sender is turning on the spot: its last commanded heading is a right angle or more
+    /// from its heading, so it flies little or nothing in the coming step (`kinematics` flies
+    /// `speed · cos(turn left)`) and cannot take a share of any avoidance.
     pub turning: bool,
 }
 

@@ -40,6 +40,32 @@ pub struct AgentNeighbours {
     /// Agent `id`'s neighbours are `ids[start[id] .. start[id + 1]]`.
     start: Vec<u32>,
     ids: Vec<u32>,
+    /// What each agent's latest beacon says of it now, by agent id: dead-reckoned once per tick
+    /// for every agent that asks (about 15 neighbours each in a crowded formation).
+    pub heard: Vec<Heard>,
+}
+
+/// An agent as its latest beacon tells it at this tick: position dead-reckoned to now m (the
+/// same arithmetic as `Beacon::position_at`), velocity m/s, and whether it leads or is turning
+/// on the spot. `known` is false when it was never heard or is lost.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Heard {
+    pub position: Vec2,
+    pub velocity: Vec2,
+    pub known: bool,
+    pub leads: bool,
+    pub turning: bool,
+}
+
+impl Heard {
+    /// Every agent's latest beacon, at `t_s`, by agent id.
+    pub fn table(beacons: &Beacons, t_s: f64, out: &mut Vec<Heard>) {
+        out.clear();
+        out.extend(beacons.by_id.iter().map(|b| match b {
+            Some(b) => Heard { position: b.position_at(t_s), velocity: b.velocity, known: true, leads: b.leads, turning: b.turning },
+            None => Heard::default(),
+        }));
+    }
 }
 
 impl AgentNeighbours {
@@ -97,6 +123,7 @@ pub(crate) fn list_agent_neighbours(
     if beacons.period_ticks == 0 {
         return;
     }
+    Heard::table(&beacons, clock.t_s, &mut neighbours.heard);
     let reach = agent_reach_m(&swarm);
     let reach2 = reach * reach;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, reach)) {
@@ -124,17 +151,17 @@ pub struct Avoider<'a> {
     pub swarms: &'a SwarmRanges,
 }
 
-/// Each neighbour in `list` whose beacon is known and that `a` gives way to, as it is at
-/// `t_s` (dead-reckoned from its beacon), with `a`'s share of the move: what
+/// Each neighbour in `list` whose beacon is known (`heard`, by id) and that `a` gives way to, as
+/// it is now (dead-reckoned from its beacon), with `a`'s share of the move: what
 /// [`agent_planes`] and [`all_clear`] both walk.
-fn each_neighbour(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: &SwarmParams, mut f: impl FnMut(Mover, f32) -> bool) -> bool {
+fn each_neighbour(a: Avoider, list: &[u32], heard: &[Heard], swarm: &SwarmParams, mut f: impl FnMut(Mover, f32) -> bool) -> bool {
     let reach = agent_reach_m(swarm);
     let reach2 = reach * reach;
     // With one swarm every neighbour is of the agent's own.
     let single = a.swarms.is_single();
     let mine = a.swarms.of(a.id);
     for &other in list {
-        let Some(b) = beacons.of(other) else { continue };
+        let Some(b) = heard.get(other as usize).filter(|h| h.known) else { continue };
         let same_swarm = single || a.swarms.of(other) == mine;
         let responsibility = match (a.leads, same_swarm, b.leads) {
             (true, true, _) => continue,
@@ -143,7 +170,7 @@ fn each_neighbour(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: 
             _ if b.turning => 1.0,
             _ => 0.5,
         };
-        let position = b.position_at(t_s);
+        let position = b.position;
         if position.distance_squared(a.me.position) > reach2 {
             continue;
         }
@@ -154,11 +181,11 @@ fn each_neighbour(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: 
     true
 }
 
-/// Appends to `out` the ORCA half-plane of every neighbour in `list` whose beacon is known, at
-/// time `t_s`, combined radius `min_separation`, horizon `agent_horizon_s`.
-pub fn agent_planes(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, dt_s: f32, swarm: &SwarmParams, out: &mut Vec<HalfPlane>) {
+/// Appends to `out` the ORCA half-plane of every neighbour in `list` whose beacon is known
+/// (`heard`, by id), combined radius `min_separation`, horizon `agent_horizon_s`.
+pub fn agent_planes(a: Avoider, list: &[u32], heard: &[Heard], dt_s: f32, swarm: &SwarmParams, out: &mut Vec<HalfPlane>) {
     let tau = agent_horizon_s(swarm);
-    each_neighbour(a, list, beacons, t_s, swarm, |other, responsibility| {
+    each_neighbour(a, list, heard, swarm, |other, responsibility| {
         out.push(half_plane(a.me, other, swarm.min_separation, tau, dt_s, responsibility));
         true
     });
@@ -168,10 +195,10 @@ pub fn agent_planes(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, dt_s:
 /// `a.me.velocity` lies in all of them (`orca::clear_within`); `None` if that is not certain.
 /// Velocities that are clear so give the same solution with these planes as without them, so
 /// the common case (a formation in cruise, nobody on a collision course) needs no plane.
-pub fn all_clear(a: Avoider, list: &[u32], beacons: &Beacons, t_s: f64, swarm: &SwarmParams, slack: f32) -> Option<usize> {
+pub fn all_clear(a: Avoider, list: &[u32], heard: &[Heard], swarm: &SwarmParams, slack: f32) -> Option<usize> {
     let tau = agent_horizon_s(swarm);
     let mut count = 0;
-    each_neighbour(a, list, beacons, t_s, swarm, |other, responsibility| {
+    each_neighbour(a, list, heard, swarm, |other, responsibility| {
         count += 1;
         super::orca::clear_within(a.me, other, swarm.min_separation, tau, responsibility, slack)
     })
@@ -223,8 +250,8 @@ mod tests {
         let flying = [Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(-2.0, 0.0)];
         let me = |id: u32| Avoider { id, me: Mover { position: start[id as usize], velocity: flying[id as usize] }, leads: false, swarms: &swarms };
         let (mut one, mut two) = (Vec::new(), Vec::new());
-        agent_planes(me(1), &[2], &beacons, 0.0, 0.1, &swarm, &mut one);
-        agent_planes(me(2), &[1], &beacons, 0.0, 0.1, &swarm, &mut two);
+        agent_planes(me(1), &[2], &heard(&beacons), 0.1, &swarm, &mut one);
+        agent_planes(me(2), &[1], &heard(&beacons), 0.1, &swarm, &mut two);
         assert_eq!((one.len(), two.len()), (1, 1));
         // Mirror images through the origin of velocity space (the pair is point-symmetric).
         assert!((one[0].point + two[0].point).length() < 1e-5, "{one:?} {two:?}");
@@ -238,10 +265,10 @@ mod tests {
         // A leader (agent 1) ignores its follower; the follower does all of the move.
         beacons.by_id[1].as_mut().unwrap().leads = true;
         let mut leader = Vec::new();
-        agent_planes(Avoider { leads: true, ..me(1) }, &[2], &beacons, 0.0, 0.1, &swarm, &mut leader);
+        agent_planes(Avoider { leads: true, ..me(1) }, &[2], &heard(&beacons), 0.1, &swarm, &mut leader);
         assert!(leader.is_empty());
         let mut follower = Vec::new();
-        agent_planes(me(2), &[1], &beacons, 0.0, 0.1, &swarm, &mut follower);
+        agent_planes(me(2), &[1], &heard(&beacons), 0.1, &swarm, &mut follower);
         let v2 = super::super::orca::solve(&follower, 0, swarm.max_speed, Vec2::new(-2.0, 0.0));
         let closest = closest_approach(Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(6.0, 0.0), v2, 2.0);
         assert!(closest >= 2.0 - 1e-3, "the follower alone keeps 2 m: {closest} with {v2}");
@@ -258,7 +285,7 @@ mod tests {
         beacons.by_id[2] = Some(Beacon { position: Vec2::new(5.0, 0.0), velocity: Vec2::ZERO, sent_s: 0.0, leads: false, turning: true });
         let me = Avoider { id: 1, me: Mover { position: Vec2::ZERO, velocity: Vec2::new(2.0, 0.0) }, leads: false, swarms: &swarms };
         let mut planes = Vec::new();
-        agent_planes(me, &[2], &beacons, 0.0, 0.1, &swarm, &mut planes);
+        agent_planes(me, &[2], &heard(&beacons), 0.1, &swarm, &mut planes);
         let tau = agent_horizon_s(&swarm);
         let still = Mover { position: Vec2::new(5.0, 0.0), velocity: Vec2::ZERO };
         let whole = half_plane(me.me, still, swarm.min_separation, tau, 0.1, 1.0);
@@ -270,9 +297,16 @@ mod tests {
         // Not turning, it would be left half of the move.
         beacons.by_id[2].as_mut().unwrap().turning = false;
         let mut shared = Vec::new();
-        agent_planes(me, &[2], &beacons, 0.0, 0.1, &swarm, &mut shared);
+        agent_planes(me, &[2], &heard(&beacons), 0.1, &swarm, &mut shared);
         let half = super::super::orca::solve(&shared, 0, swarm.max_speed, Vec2::new(2.0, 0.0));
         assert!(closest_approach(Vec2::ZERO, half, Vec2::new(5.0, 0.0), Vec2::ZERO, tau) < swarm.min_separation - 0.1, "{half}");
+    }
+
+    /// The beacons as heard at t = 0.
+    fn heard(beacons: &Beacons) -> Vec<Heard> {
+        let mut out = Vec::new();
+        Heard::table(beacons, 0.0, &mut out);
+        out
     }
 
     /// The closest two constant-velocity discs come within `tau_s`, m.

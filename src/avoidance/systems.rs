@@ -361,7 +361,6 @@ pub(crate) fn steer_agents(
     destinations: Res<Destinations>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
-    beacons: Res<crate::comms::Beacons>,
     neighbours: Res<super::neighbours::AgentNeighbours>,
     mut agents: Query<(
         &AgentId,
@@ -465,15 +464,15 @@ pub(crate) fn steer_agents(
             let list = neighbours.of(id.0);
             let max_turn = swarm.max_turn_rate * clock.dt_s as f32;
             let first_try = super::orca::within_speed(preferred, swarm.max_speed);
-            let first_turn = (by_velocity && settings.skip_clear_neighbours && !list.is_empty())
-                .then(|| Turn::towards(pose.heading, heading_of(first_try, plan.heading), max_turn));
+            let first_heading = (by_velocity && settings.skip_clear_neighbours && !list.is_empty()).then(|| heading_of(first_try, plan.heading));
+            let first_turn = first_heading.map(|heading| Turn::towards(pose.heading, heading, max_turn));
             let clear = first_turn.and_then(|turn| {
                 let off = |v: Vec2| v.distance(flown.0);
                 let slack = turn.flown(first_try).map_or(off(first_try), |f| off(first_try).max(off(f))) + SLACK_ROUND_OFF_M_S;
-                super::neighbours::all_clear(me, list, &beacons, clock.t_s, &swarm, slack).filter(|&n| n > 0)
+                super::neighbours::all_clear(me, list, &neighbours.heard, &swarm, slack).filter(|&n| n > 0)
             });
             let neighbour_planes = |planes: &mut Vec<_>| {
-                super::neighbours::agent_planes(me, list, &beacons, clock.t_s, clock.dt_s as f32, &swarm, planes);
+                super::neighbours::agent_planes(me, list, &neighbours.heard, clock.dt_s as f32, &swarm, planes);
             };
             if by_velocity && clear.is_none() {
                 neighbour_planes(planes);
@@ -503,7 +502,10 @@ pub(crate) fn steer_agents(
                     Some(behind) => super::orca::solve(planes, hard, swarm.max_speed, behind),
                     None => v,
                 };
-                let heading = heading_of(v, plan.heading);
+                let heading = match first_heading {
+                    Some(heading) if v == first_try => heading,
+                    _ => heading_of(v, plan.heading),
+                };
                 // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
                 let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
                 // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and

@@ -77,6 +77,27 @@ pub fn batching() -> bevy_ecs::batching::BatchingStrategy {
     bevy_ecs::batching::BatchingStrategy::new().min_batch_size(MIN_BATCH).batches_per_thread(BATCHES_PER_THREAD)
 }
 
+/// How many contiguous chunks a loop split by hand ([`map_ranges`]) is cut into: as many as a
+/// parallel loop's batches (one without threads).
+pub fn chunks() -> usize {
+    THREADS.get().map_or(1, |&t| if t > 1 { t * BATCHES_PER_THREAD } else { 1 })
+}
+
+/// `f(item)` for each item (a range of a loop split by hand, with its own output buffer), on
+/// every thread of the compute pool (in place with one item), the results in the order of
+/// `items`, so they do not depend on the threads.
+pub fn map_each<I: Send, T: Send + 'static>(items: Vec<I>, f: impl Fn(I) -> T + Sync) -> Vec<T> {
+    if items.len() <= 1 {
+        return items.into_iter().map(f).collect();
+    }
+    let f = &f;
+    bevy_tasks::ComputeTaskPool::get().scope(|scope| {
+        for item in items {
+            scope.spawn(async move { f(item) });
+        }
+    })
+}
+
 /// The plain loop of [`for_each_init!`]: `f(&mut state, item)` for every item, in order.
 pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl FnMut(&mut S, I)) {
     for item in items {

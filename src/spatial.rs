@@ -10,7 +10,7 @@ use glam::Vec2;
 /// (Avoid), so the grid is walked once per tick.
 #[derive(Resource, Debug, Default)]
 pub struct NeighbourPairs {
-    pub pairs: Vec<(u32, u32, Vec2)>,
+    pub pairs: Pairs,
     /// Every pair whose squared distance is at most this is listed, m².
     pub complete_m2: f32,
     /// One more than the largest agent id.
@@ -23,8 +23,37 @@ pub struct NeighbourPairs {
 impl NeighbourPairs {
     /// The pairs, if they are those of the poses of tick `tick` and hold every pair closer than
     /// `radius_m`.
-    pub fn complete_for(&self, tick: u64, radius_m: f32) -> Option<&[(u32, u32, Vec2)]> {
+    pub fn complete_for(&self, tick: u64, radius_m: f32) -> Option<&Pairs> {
         (self.for_tick == Some(tick) && radius_m * radius_m <= self.complete_m2).then_some(&self.pairs)
+    }
+}
+
+/// A list of pairs `(id_a, id_b, p_a − p_b)` kept as the consecutive parts that threads
+/// filled (one part on one thread); each part's buffer is kept from tick to tick.
+#[derive(Debug, Default)]
+pub struct Pairs {
+    parts: Vec<Vec<(u32, u32, Vec2)>>,
+}
+
+impl Pairs {
+    /// Every pair, part after part.
+    pub fn iter(&self) -> impl Iterator<Item = &(u32, u32, Vec2)> + Clone {
+        self.parts.iter().flatten()
+    }
+
+    pub fn len(&self) -> usize {
+        self.parts.iter().map(Vec::len).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// `parts` empty parts, their buffers kept.
+    fn cleared(&mut self, parts: usize) -> &mut [Vec<(u32, u32, Vec2)>] {
+        self.parts.resize_with(parts, Vec::new);
+        self.parts.iter_mut().for_each(Vec::clear);
+        &mut self.parts
     }
 }
 
@@ -53,46 +82,118 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut
     if w * h > 8 * agents.len() as i64 + 4096 {
         return sorted_cells(agents, cell_m, &mut f);
     }
-    // Dense grid: cell (x, y) is number x·h + y, so (x, y + 1) is the next number and
-    // (x + 1, y + dy) is h + dy further. A counting sort puts agents in cell order (input
-    // order within a cell) in linear time.
-    let (w, h) = (w as usize, h as usize);
-    let number = |c: (i32, i32)| (c.0 - lo.0) as usize * h + (c.1 - lo.1) as usize;
-    let mut start = vec![0u32; w * h + 1];
-    for &c in &cells {
-        start[number(c) + 1] += 1;
-    }
-    for k in 1..start.len() {
-        start[k] += start[k - 1];
-    }
-    // The agents themselves in cell order, so each cell's are contiguous in memory.
-    let mut filled = start.clone();
-    let mut sorted = vec![(0u32, Vec2::ZERO); agents.len()];
-    for (&agent, &c) in agents.iter().zip(&cells) {
-        let n = number(c);
-        sorted[filled[n] as usize] = agent;
-        filled[n] += 1;
-    }
-    // Cell n's agents and those of the cell above it, (x, y + 1) = n + 1, are one run of
-    // `sorted`; so are the three cells to the right, (x + 1, y − 1 ..= y + 1).
-    let run = |from: usize, to: usize| &sorted[start[from] as usize..start[to] as usize];
-    for n in 0..w * h {
-        let (first, last) = (start[n] as usize, start[n + 1] as usize);
-        if first == last {
-            continue;
+    DenseGrid::new(agents, &cells, lo, (w as usize, h as usize)).walk(0..(w * h) as usize, &mut f);
+}
+
+/// Agents in cell order over a dense grid of `w × h` cells: cell (x, y) is number x·h + y, so
+/// (x, y + 1) is the next number and (x + 1, y + dy) is h + dy further.
+struct DenseGrid {
+    /// Cell n's agents are `sorted[start[n] .. start[n + 1]]`.
+    start: Vec<u32>,
+    sorted: Vec<(u32, Vec2)>,
+    w: usize,
+    h: usize,
+}
+
+impl DenseGrid {
+    /// A counting sort puts agents in cell order (input order within a cell) in linear time.
+    fn new(agents: &[(u32, Vec2)], cells: &[(i32, i32)], lo: (i32, i32), (w, h): (usize, usize)) -> Self {
+        let number = |c: (i32, i32)| (c.0 - lo.0) as usize * h + (c.1 - lo.1) as usize;
+        let mut start = vec![0u32; w * h + 1];
+        for &c in cells {
+            start[number(c) + 1] += 1;
         }
-        let (x, y) = (n / h, n % h);
-        let here_and_up = run(n, if y + 1 < h { n + 2 } else { n + 1 });
-        let right = if x + 1 < w { run((x + 1) * h + y.saturating_sub(1), (x + 1) * h + (y + 2).min(h)) } else { &[] };
-        for (k, &(id, p)) in sorted[first..last].iter().enumerate() {
-            for &(other, q) in &here_and_up[k + 1..] {
-                f(id, other, p - q);
+        for k in 1..start.len() {
+            start[k] += start[k - 1];
+        }
+        // The agents themselves in cell order, so each cell's are contiguous in memory.
+        let mut filled = start.clone();
+        let mut sorted = vec![(0u32, Vec2::ZERO); agents.len()];
+        for (&agent, &c) in agents.iter().zip(cells) {
+            let n = number(c);
+            sorted[filled[n] as usize] = agent;
+            filled[n] += 1;
+        }
+        Self { start, sorted, w, h }
+    }
+
+    /// `f(id_a, id_b, p_a − p_b)` for every pair whose first agent is in one of `cells`, in cell
+    /// order: with `0..w·h`, every pair closer than a cell, each once.
+    fn walk(&self, cells: std::ops::Range<usize>, f: &mut impl FnMut(u32, u32, Vec2)) {
+        let (start, sorted, w, h) = (&self.start, &self.sorted, self.w, self.h);
+        // Cell n's agents and those of the cell above it, (x, y + 1) = n + 1, are one run of
+        // `sorted`; so are the three cells to the right, (x + 1, y − 1 ..= y + 1).
+        let run = |from: usize, to: usize| &sorted[start[from] as usize..start[to] as usize];
+        for n in cells {
+            let (first, last) = (start[n] as usize, start[n + 1] as usize);
+            if first == last {
+                continue;
             }
-            for &(other, q) in right {
-                f(id, other, p - q);
+            let (x, y) = (n / h, n % h);
+            let here_and_up = run(n, if y + 1 < h { n + 2 } else { n + 1 });
+            let right = if x + 1 < w { run((x + 1) * h + y.saturating_sub(1), (x + 1) * h + (y + 2).min(h)) } else { &[] };
+            for (k, &(id, p)) in sorted[first..last].iter().enumerate() {
+                for &(other, q) in &here_and_up[k + 1..] {
+                    f(id, other, p - q);
+                }
+                for &(other, q) in right {
+                    f(id, other, p - q);
+                }
             }
         }
     }
+
+    /// The cells cut into `chunks` contiguous ranges holding about as many agents each.
+    fn chunks(&self, chunks: usize) -> Vec<std::ops::Range<usize>> {
+        let cells = self.w * self.h;
+        let per = self.sorted.len().div_ceil(chunks.max(1)).max(1) as u32;
+        let mut ranges = Vec::with_capacity(chunks);
+        let mut from = 0;
+        for k in 1..chunks {
+            // The first cell whose agents start at or after k shares.
+            let to = self.start[..cells].partition_point(|&s| s < k as u32 * per).max(from);
+            ranges.push(from..to);
+            from = to;
+        }
+        ranges.push(from..cells);
+        ranges
+    }
+}
+
+/// The pairs `for_each_near_pair` gives (`(id_a, id_b, p_a − p_b)`) for which `keep(delta)`
+/// holds, in the same order, into `out`. Over a dense grid of many agents the cells are walked
+/// in contiguous chunks on every thread of the compute pool, each into its own part of `out`
+/// in cell order, so the pairs are the same on any number of threads.
+pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, keep: impl Fn(Vec2) -> bool + Sync, out: &mut Pairs) {
+    let serial = |out: &mut Pairs| {
+        let part = &mut out.cleared(1)[0];
+        for_each_near_pair(agents, cell_m, |a, b, delta| {
+            if keep(delta) {
+                part.push((a, b, delta));
+            }
+        })
+    };
+    if agents.len() <= SMALL_SWARM || !crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS) {
+        return serial(out);
+    }
+    let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
+    let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| cell_of(p)).collect();
+    let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+    let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+    let (w, h) = (i64::from(hi.0) - i64::from(lo.0) + 1, i64::from(hi.1) - i64::from(lo.1) + 1);
+    if w * h > 8 * agents.len() as i64 + 4096 {
+        return serial(out);
+    }
+    let grid = DenseGrid::new(agents, &cells, lo, (w as usize, h as usize));
+    let ranges = grid.chunks(crate::parallel::chunks());
+    let parts = out.cleared(ranges.len());
+    crate::parallel::map_each(ranges.into_iter().zip(parts.iter_mut()).collect(), |(cells, part)| {
+        grid.walk(cells, &mut |a, b, delta| {
+            if keep(delta) {
+                part.push((a, b, delta));
+            }
+        });
+    });
 }
 
 /// The sweep over sorted cells, for agents spread too thinly for a dense grid.
@@ -172,6 +273,38 @@ mod tests {
         let (fast, slow) = pairs_found(&agents);
         assert!(slow.len() > 100, "the test needs close pairs");
         assert_eq!(fast, slow);
+    }
+
+    /// The dense grid walked in contiguous chunks (as `near_pairs` does on several threads) gives
+    /// the same pairs in the same order as one walk over every cell, for any number of chunks.
+    #[test]
+    fn chunks_of_cells_join_into_the_whole_walk() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let agents: Vec<(u32, Vec2)> = (0..900).map(|i| (i, Vec2::new(rng.random_range(-80.0..80.0), rng.random_range(-30.0..50.0)))).collect();
+        let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| ((p.x / 10.0).floor() as i32, (p.y / 10.0).floor() as i32)).collect();
+        let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+        let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+        let (w, h) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
+        let grid = DenseGrid::new(&agents, &cells, lo, (w, h));
+        let mut whole = Vec::new();
+        grid.walk(0..w * h, &mut |a, b, d| whole.push((a, b, d)));
+        let mut serial = Vec::new();
+        for_each_near_pair(&agents, 10.0, |a, b, d| serial.push((a, b, d)));
+        assert_eq!(whole, serial);
+        assert!(whole.len() > 1000, "the test needs pairs: {}", whole.len());
+        for chunks in [1, 2, 3, 8, 64, 5000] {
+            let ranges = grid.chunks(chunks);
+            assert_eq!(ranges.len(), chunks);
+            assert!(ranges.windows(2).all(|r| r[0].end == r[1].start) && ranges[0].start == 0 && ranges[chunks - 1].end == w * h);
+            let mut joined = Vec::new();
+            for r in ranges {
+                grid.walk(r, &mut |a, b, d| joined.push((a, b, d)));
+            }
+            assert_eq!(joined, whole, "{chunks} chunks");
+        }
+        // Each of a few chunks holds about its share of the agents.
+        let shares: Vec<u32> = grid.chunks(4).iter().map(|r| grid.start[r.end] - grid.start[r.start]).collect();
+        assert!(shares.iter().all(|&n| n > 150 && n < 300), "{shares:?}");
     }
 
     #[test]

@@ -5,7 +5,7 @@ use bevy_ecs::prelude::*;
 
 use super::{METRIC_RADIUS_M, ObstacleContact, SafetyLedger};
 use crate::agent::{AgentId, Pose, SwarmParams};
-use crate::spatial::{NeighbourPairs, SEPARATION_CELL_M, SMALL_SWARM, for_each_near_pair};
+use crate::spatial::{NeighbourPairs, SEPARATION_CELL_M, SMALL_SWARM};
 use crate::time::SimClock;
 
 /// The smallest grid cell, m: below it the cells outnumber the agents of any real formation.
@@ -38,15 +38,10 @@ pub(crate) fn find_neighbour_pairs(
     let avoid_m2 = if avoid <= SEPARATION_CELL_M || small { avoid * avoid } else { 0.0 };
     let reach_m2 = metric_reach_m2(&ledger, agents_xy.len()).max(4.0 * touch * touch).max(push_m2).max(avoid_m2);
     let near = &mut *near;
-    near.pairs.clear();
     // A crowd denser than the cell needs walks only the cells its reach needs: the grid finds
     // every pair closer than its cell.
     let cell_m = reach_m2.sqrt().clamp(MIN_CELL_M, SEPARATION_CELL_M);
-    for_each_near_pair(&agents_xy, cell_m, |a, b, delta| {
-        if delta.length_squared() <= reach_m2 {
-            near.pairs.push((a, b, delta));
-        }
-    });
+    crate::spatial::near_pairs(&agents_xy, cell_m, |delta| delta.length_squared() <= reach_m2, &mut near.pairs);
     near.complete_m2 = if small { reach_m2 } else { reach_m2.min(cell_m * cell_m) };
     near.ids = agents_xy.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
     near.agents = agents_xy.len();

@@ -36,6 +36,11 @@ pub struct Pairs {
 }
 
 impl Pairs {
+    /// The parts, in order: looping over each part's slice is the fastest way through.
+    pub fn parts(&self) -> &[Vec<(u32, u32, Vec2)>] {
+        &self.parts
+    }
+
     /// Every pair, part after part.
     pub fn iter(&self) -> impl Iterator<Item = &(u32, u32, Vec2)> + Clone {
         self.parts.iter().flatten()

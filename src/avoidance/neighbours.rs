@@ -78,17 +78,18 @@ impl AgentNeighbours {
         &self.ids[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
-    /// Rebuilds the rows from pairs `(a, b)` among ids below `ids`; `pairs` is walked twice (to
-    /// count, then to place), so it is taken as a function that yields them afresh.
-    fn fill<I: Iterator<Item = (u32, u32)>>(&mut self, ids: usize, pairs: impl Fn() -> I) {
+    /// Rebuilds the rows from the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts,
+    /// walked part after part) that are at most `sqrt(reach_m2)` apart.
+    fn fill(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32) {
+        // Walked twice, to count and then to place.
         self.start.clear();
         self.start.resize(ids + 1, 0);
         let mut count = 0;
-        for (a, b) in pairs() {
+        for_each_within(parts, reach_m2, |a, b| {
             self.start[a as usize + 1] += 1;
             self.start[b as usize + 1] += 1;
             count += 1;
-        }
+        });
         for k in 1..self.start.len() {
             self.start[k] += self.start[k - 1];
         }
@@ -97,15 +98,27 @@ impl AgentNeighbours {
         // `start[id]` is row `id`'s cursor while placing, so it ends at the row's end (the next
         // row's start); moved up by one row afterwards. Within a row, neighbours come in the
         // pairs' order: fixed by positions and ids alone.
-        for (a, b) in pairs() {
+        for_each_within(parts, reach_m2, |a, b| {
             for (me, other) in [(a, b), (b, a)] {
                 let cursor = &mut self.start[me as usize];
                 self.ids[*cursor as usize] = other;
                 *cursor += 1;
             }
-        }
+        });
         self.start.copy_within(..ids, 1);
         self.start[0] = 0;
+    }
+}
+
+/// `f(a, b)` for each pair `(a, b, p_a − p_b)` of `parts` at most `sqrt(reach_m2)` apart, in
+/// order: plain loops over each part's slice.
+fn for_each_within(parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, mut f: impl FnMut(u32, u32)) {
+    for part in parts {
+        for &(a, b, delta) in part {
+            if delta.length_squared() <= reach_m2 {
+                f(a, b);
+            }
+        }
     }
 }
 
@@ -127,17 +140,17 @@ pub(crate) fn list_agent_neighbours(
     let reach = agent_reach_m(&swarm);
     let reach2 = reach * reach;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, reach)) {
-        neighbours.fill(near.ids, || pairs.iter().filter(|p| p.2.length_squared() <= reach2).map(|p| (p.0, p.1)));
+        neighbours.fill(near.ids, pairs.parts(), reach2);
         return;
     }
     let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
     let mut within = Vec::new();
     for_each_near_pair(&positions, SEPARATION_CELL_M.max(reach), |a, b, delta| {
         if delta.length_squared() <= reach2 {
-            within.push((a, b));
+            within.push((a, b, delta));
         }
     });
-    neighbours.fill(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, || within.iter().copied());
+    neighbours.fill(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, &[within], reach2);
 }
 
 /// Who an agent is, for the half-planes of its neighbours.
@@ -196,11 +209,11 @@ pub fn agent_planes(a: Avoider, list: &[u32], heard: &[Heard], dt_s: f32, swarm:
 /// Velocities that are clear so give the same solution with these planes as without them, so
 /// the common case (a formation in cruise, nobody on a collision course) needs no plane.
 pub fn all_clear(a: Avoider, list: &[u32], heard: &[Heard], swarm: &SwarmParams, slack: f32) -> Option<usize> {
-    let tau = agent_horizon_s(swarm);
+    let bound = super::orca::ClearBound::new(a.me, swarm.min_separation, agent_horizon_s(swarm), slack);
     let mut count = 0;
     each_neighbour(a, list, heard, swarm, |other, responsibility| {
         count += 1;
-        super::orca::clear_within(a.me, other, swarm.min_separation, tau, responsibility, slack)
+        bound.holds(other, responsibility)
     })
     .then_some(count)
 }
@@ -217,7 +230,7 @@ mod tests {
     #[test]
     fn rows_list_each_pair_both_ways_in_pair_order() {
         let mut n = AgentNeighbours::default();
-        n.fill(5, || [(1, 2), (3, 1), (2, 4)].into_iter());
+        n.fill(5, &[[(1, 2), (3, 1), (2, 4)].map(|(a, b)| (a, b, Vec2::ZERO)).to_vec()], 1.0);
         assert_eq!(n.of(1), &[2, 3]);
         assert_eq!(n.of(2), &[1, 4]);
         assert_eq!(n.of(3), &[1]);

@@ -136,16 +136,47 @@ pub fn within_speed(v: Vec2, max_speed: f32) -> Vec2 {
 /// distance towards it. False (undecided) for agents closer than `radius_m`; a margin of 1 mm/s
 /// covers round-off, so a true answer holds for the plane as computed.
 pub fn clear_within(me: Mover, other: Mover, radius_m: f32, tau_s: f32, responsibility: f32, slack: f32) -> bool {
-    let p = other.position - me.position;
-    let dist2 = p.length_squared();
-    if dist2 <= radius_m * radius_m {
-        return false;
+    ClearBound::new(me, radius_m, tau_s, slack).holds(other, responsibility)
+}
+
+/// [`clear_within`] for one agent against many neighbours: the bound for the two shares of the
+/// move neighbours come with (half, all) worked out once, not once per neighbour.
+#[derive(Debug, Clone, Copy)]
+pub struct ClearBound {
+    me: Mover,
+    radius_m: f32,
+    tau_s: f32,
+    slack: f32,
+    /// `r + (slack + margin) τ / ρ` for ρ = 1/2 and ρ = 1, m.
+    half: f32,
+    whole: f32,
+}
+
+impl ClearBound {
+    pub fn new(me: Mover, radius_m: f32, tau_s: f32, slack: f32) -> Self {
+        let k = |responsibility: f32| radius_m + (slack + CLEAR_MARGIN) * tau_s / responsibility;
+        Self { me, radius_m, tau_s, slack, half: k(0.5), whole: k(1.0) }
     }
-    // ρ ((d − r)/τ − v·p/d) ≥ s, times τd: d² − τ v·p ≥ d (r + sτ/ρ), squared (no root, no
-    // division in the loop).
-    let lhs = dist2 - tau_s * (me.velocity - other.velocity).dot(p);
-    let k = radius_m + (slack + CLEAR_MARGIN) * tau_s / responsibility;
-    lhs > 0.0 && lhs * lhs >= dist2 * k * k
+
+    /// Whether `other` is certainly clear with `responsibility` (the same answer as
+    /// [`clear_within`]).
+    #[inline]
+    pub fn holds(&self, other: Mover, responsibility: f32) -> bool {
+        let p = other.position - self.me.position;
+        let dist2 = p.length_squared();
+        if dist2 <= self.radius_m * self.radius_m {
+            return false;
+        }
+        // ρ ((d − r)/τ − v·p/d) ≥ s, times τd: d² − τ v·p ≥ d (r + sτ/ρ), squared (no root, no
+        // division per neighbour).
+        let lhs = dist2 - self.tau_s * (self.me.velocity - other.velocity).dot(p);
+        let k = match responsibility {
+            0.5 => self.half,
+            1.0 => self.whole,
+            _ => self.radius_m + (self.slack + CLEAR_MARGIN) * self.tau_s / responsibility,
+        };
+        lhs > 0.0 && lhs * lhs >= dist2 * k * k
+    }
 }
 
 /// Round-off margin of [`clear_within`], m/s.
@@ -226,7 +257,7 @@ mod tests {
         for _ in 0..20_000 {
             let r = rng.random_range(0.5f32..4.0);
             let tau = rng.random_range(0.5f32..3.0);
-            let rho = if rng.random_bool(0.5) { 0.5 } else { 1.0 };
+            let rho = [0.5, 1.0, 0.7][rng.random_range(0..3usize)];
             let slack = rng.random_range(0.0f32..0.5);
             let at = |rng: &mut rand_chacha::ChaCha8Rng, span: f32| Vec2::new(rng.random_range(-span..span), rng.random_range(-span..span));
             let me = Mover { position: at(&mut rng, 10.0), velocity: at(&mut rng, 2.5) };

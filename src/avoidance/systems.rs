@@ -119,9 +119,11 @@ pub(crate) fn push_apart(
     let r2 = swarm.min_separation * swarm.min_separation;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, swarm.min_separation)) {
         push.reset(near.ids);
-        for &(a, b, delta) in pairs.iter() {
-            if delta.length_squared() < r2 {
-                push.add(a, b, delta, &swarm);
+        for part in pairs.parts() {
+            for &(a, b, delta) in part {
+                if delta.length_squared() < r2 {
+                    push.add(a, b, delta, &swarm);
+                }
             }
         }
         return;

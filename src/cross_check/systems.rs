@@ -47,6 +47,10 @@ pub fn reply_deltas(reply: &TranslationReply, leader: &Pose, scan: &Detections, 
     let frame = believed.moved_to(reply.ranged_position);
     for item in reply.items_in(believed) {
         let Some(now) = scan.list.iter().find(|d| d.track == item.track) else { continue };
+        // Only the crop's tracks (the paper's field of view) are checked: a mover seen by the
+        // motion watch alone is already flagged moving in the report. Checking those as well
+        // raised the sensor energy of S1–S3 by 20–31% (`ecoswarm reproduce`, 2026-12-18): every
+        // watch-seen mover then sets Set-Dynamic on its own.
         let Some(track) = tracks.list.iter().find(|t| t.id == item.track) else { continue };
         // (edge, clipped, is the nearest point): the nearest point slides along the surface from
         // scan to scan, so only its distance from the surface is compared.

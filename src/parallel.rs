@@ -77,6 +77,11 @@ pub fn batching() -> bevy_ecs::batching::BatchingStrategy {
     bevy_ecs::batching::BatchingStrategy::new().min_batch_size(MIN_BATCH).batches_per_thread(BATCHES_PER_THREAD)
 }
 
+/// The thread count in force (1 before [`init`]).
+pub fn threads() -> usize {
+    THREADS.get().copied().unwrap_or(1).max(1)
+}
+
 /// How many contiguous chunks a loop split by hand ([`map_ranges`]) is cut into: as many as a
 /// parallel loop's batches (one without threads).
 pub fn chunks() -> usize {
@@ -87,11 +92,12 @@ pub fn chunks() -> usize {
 /// every thread of the compute pool (in place with one item), the results in the order of
 /// `items`, so they do not depend on the threads.
 pub fn map_each<I: Send, T: Send + 'static>(items: Vec<I>, f: impl Fn(I) -> T + Sync) -> Vec<T> {
-    if items.len() <= 1 {
+    // One item, or no pool (before `init`): in place.
+    let Some(pool) = bevy_tasks::ComputeTaskPool::try_get().filter(|_| items.len() > 1) else {
         return items.into_iter().map(f).collect();
-    }
+    };
     let f = &f;
-    bevy_tasks::ComputeTaskPool::get().scope(|scope| {
+    pool.scope(|scope| {
         for item in items {
             scope.spawn(async move { f(item) });
         }

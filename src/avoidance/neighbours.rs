@@ -79,31 +79,67 @@ impl AgentNeighbours {
     }
 
     /// Rebuilds the rows from the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts,
-    /// walked part after part) that are at most `sqrt(reach_m2)` apart.
+    /// walked part after part) that are at most `sqrt(reach_m2)` apart. With threads, each
+    /// thread fills the rows of its own range of ids (walking every pair, writing only its
+    /// rows), so each row is filled in the pairs' order whatever the threads.
     fn fill(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32) {
-        // Walked twice, to count and then to place.
+        let shares = if crate::parallel::is_parallel(ids, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
+        self.fill_in_shares(ids, parts, reach_m2, shares);
+    }
+
+    /// [`Self::fill`] with the ids cut into `shares` ranges (one loop each, on the pool's threads).
+    fn fill_in_shares(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
+        let shares = shares.clamp(1, ids.max(1));
+        let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
+        // Walked twice, to count and then to place: `start[id + 1]` counts row `id`.
         self.start.clear();
         self.start.resize(ids + 1, 0);
-        let mut count = 0;
-        for_each_within(parts, reach_m2, |a, b| {
-            self.start[a as usize + 1] += 1;
-            self.start[b as usize + 1] += 1;
-            count += 1;
+        let mut counts: Vec<(usize, &mut [u32])> = Vec::with_capacity(shares);
+        let mut rest = &mut self.start[1..];
+        for k in 0..shares {
+            let (mine, after) = rest.split_at_mut(bounds[k + 1] - bounds[k]);
+            counts.push((bounds[k], mine));
+            rest = after;
+        }
+        crate::parallel::map_each(counts, |(first, rows)| {
+            let mut count = |id: u32| {
+                if let Some(n) = (id as usize).checked_sub(first).and_then(|k| rows.get_mut(k)) {
+                    *n += 1;
+                }
+            };
+            for_each_within(parts, reach_m2, |a, b| {
+                count(a);
+                count(b);
+            });
         });
         for k in 1..self.start.len() {
             self.start[k] += self.start[k - 1];
         }
         self.ids.clear();
-        self.ids.resize(count * 2, 0);
+        self.ids.resize(self.start[ids] as usize, 0);
         // `start[id]` is row `id`'s cursor while placing, so it ends at the row's end (the next
         // row's start); moved up by one row afterwards. Within a row, neighbours come in the
         // pairs' order: fixed by positions and ids alone.
-        for_each_within(parts, reach_m2, |a, b| {
-            for (me, other) in [(a, b), (b, a)] {
-                let cursor = &mut self.start[me as usize];
-                self.ids[*cursor as usize] = other;
-                *cursor += 1;
-            }
+        let ends: Vec<usize> = bounds.iter().map(|&id| self.start[id] as usize).collect();
+        let mut places: Vec<(usize, &mut [u32], usize, &mut [u32])> = Vec::with_capacity(shares);
+        let (mut cursors, mut slots) = (&mut self.start[..ids], &mut self.ids[..]);
+        for k in 0..shares {
+            let (mine, after) = cursors.split_at_mut(bounds[k + 1] - bounds[k]);
+            let (my_slots, later) = slots.split_at_mut(ends[k + 1] - ends[k]);
+            places.push((bounds[k], mine, ends[k], my_slots));
+            (cursors, slots) = (after, later);
+        }
+        crate::parallel::map_each(places, |(first, cursors, base, slots)| {
+            let mut place = |me: u32, other: u32| {
+                if let Some(cursor) = (me as usize).checked_sub(first).and_then(|k| cursors.get_mut(k)) {
+                    slots[*cursor as usize - base] = other;
+                    *cursor += 1;
+                }
+            };
+            for_each_within(parts, reach_m2, |a, b| {
+                place(a, b);
+                place(b, a);
+            });
         });
         self.start.copy_within(..ids, 1);
         self.start[0] = 0;
@@ -225,6 +261,28 @@ mod tests {
 
     fn params() -> SwarmParams {
         super::super::test_swarm(2.0)
+    }
+
+    /// Rows filled by several threads, each its own range of ids, are the rows one loop fills.
+    #[test]
+    fn rows_filled_in_shares_are_the_rows_of_one_loop() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let agents: Vec<(u32, Vec2)> =
+            (0..900).map(|i| (2 * (899 - i) + 1, Vec2::new(rng.random_range(-80.0..80.0), rng.random_range(-40.0..40.0)))).collect();
+        let mut pairs = (Vec::new(), Vec::new());
+        crate::spatial::for_each_near_pair(&agents, 10.0, |a, b, d| if a % 3 == 0 { pairs.0.push((a, b, d)) } else { pairs.1.push((a, b, d)) });
+        let parts = [pairs.0, pairs.1];
+        let ids = 2 * 900 + 3;
+        let mut one = AgentNeighbours::default();
+        one.fill_in_shares(ids, &parts, 7.0 * 7.0, 1);
+        let listed: usize = (0..ids as u32).map(|id| one.of(id).len()).sum();
+        assert!(listed > 2000, "the test needs neighbours: {listed}");
+        for shares in [2, 3, 7] {
+            let mut split = AgentNeighbours::default();
+            split.fill_in_shares(ids, &parts, 7.0 * 7.0, shares);
+            assert_eq!((&split.start, &split.ids), (&one.start, &one.ids), "{shares} shares");
+        }
     }
 
     #[test]

@@ -102,8 +102,9 @@ impl AgentNeighbours {
             rest = after;
         }
         crate::parallel::map_each(counts, |(first, rows)| {
+            // Ids below `first` wrap round to far beyond the rows: one comparison per end.
             let mut count = |id: u32| {
-                if let Some(n) = (id as usize).checked_sub(first).and_then(|k| rows.get_mut(k)) {
+                if let Some(n) = rows.get_mut((id as usize).wrapping_sub(first)) {
                     *n += 1;
                 }
             };
@@ -131,7 +132,7 @@ impl AgentNeighbours {
         }
         crate::parallel::map_each(places, |(first, cursors, base, slots)| {
             let mut place = |me: u32, other: u32| {
-                if let Some(cursor) = (me as usize).checked_sub(first).and_then(|k| cursors.get_mut(k)) {
+                if let Some(cursor) = cursors.get_mut((me as usize).wrapping_sub(first)) {
                     slots[*cursor as usize - base] = other;
                     *cursor += 1;
                 }

@@ -79,15 +79,10 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut
         }
         return;
     }
-    let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
-    let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| cell_of(p)).collect();
-    let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
-    let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
-    let (w, h) = (i64::from(hi.0) - i64::from(lo.0) + 1, i64::from(hi.1) - i64::from(lo.1) + 1);
-    if w * h > 8 * agents.len() as i64 + 4096 {
-        return sorted_cells(agents, cell_m, &mut f);
+    match DenseGrid::over(agents, cell_m) {
+        Some(grid) => grid.walk(0..grid.w * grid.h, &mut f),
+        None => sorted_cells(agents, cell_m, &mut f),
     }
-    DenseGrid::new(agents, &cells, lo, (w as usize, h as usize)).walk(0..(w * h) as usize, &mut f);
 }
 
 /// Agents in cell order over a dense grid of `w × h` cells: cell (x, y) is number x·h + y, so
@@ -101,6 +96,17 @@ struct DenseGrid {
 }
 
 impl DenseGrid {
+    /// The grid of `cell_m` cells over `agents`; `None` when they are spread too thinly for
+    /// one (more than 8 cells per agent, plus 4,096).
+    fn over(agents: &[(u32, Vec2)], cell_m: f32) -> Option<Self> {
+        let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
+        let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| cell_of(p)).collect();
+        let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+        let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+        let (w, h) = (i64::from(hi.0) - i64::from(lo.0) + 1, i64::from(hi.1) - i64::from(lo.1) + 1);
+        (w * h <= 8 * agents.len() as i64 + 4096).then(|| Self::new(agents, &cells, lo, (w as usize, h as usize)))
+    }
+
     /// A counting sort puts agents in cell order (input order within a cell) in linear time.
     fn new(agents: &[(u32, Vec2)], cells: &[(i32, i32)], lo: (i32, i32), (w, h): (usize, usize)) -> Self {
         let number = |c: (i32, i32)| (c.0 - lo.0) as usize * h + (c.1 - lo.1) as usize;
@@ -181,15 +187,7 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, keep: impl Fn(Vec2) -> bo
     if agents.len() <= SMALL_SWARM || !crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS) {
         return serial(out);
     }
-    let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
-    let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| cell_of(p)).collect();
-    let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
-    let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
-    let (w, h) = (i64::from(hi.0) - i64::from(lo.0) + 1, i64::from(hi.1) - i64::from(lo.1) + 1);
-    if w * h > 8 * agents.len() as i64 + 4096 {
-        return serial(out);
-    }
-    let grid = DenseGrid::new(agents, &cells, lo, (w as usize, h as usize));
+    let Some(grid) = DenseGrid::over(agents, cell_m) else { return serial(out) };
     let ranges = grid.chunks(crate::parallel::chunks());
     let parts = out.cleared(ranges.len());
     crate::parallel::map_each(ranges.into_iter().zip(parts.iter_mut()).collect(), |(cells, part)| {
@@ -286,11 +284,8 @@ mod tests {
     fn chunks_of_cells_join_into_the_whole_walk() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let agents: Vec<(u32, Vec2)> = (0..900).map(|i| (i, Vec2::new(rng.random_range(-80.0..80.0), rng.random_range(-30.0..50.0)))).collect();
-        let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| ((p.x / 10.0).floor() as i32, (p.y / 10.0).floor() as i32)).collect();
-        let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
-        let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
-        let (w, h) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
-        let grid = DenseGrid::new(&agents, &cells, lo, (w, h));
+        let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
+        let (w, h) = (grid.w, grid.h);
         let mut whole = Vec::new();
         grid.walk(0..w * h, &mut |a, b, d| whole.push((a, b, d)));
         let mut serial = Vec::new();

@@ -82,7 +82,7 @@ pub fn threads() -> usize {
     THREADS.get().copied().unwrap_or(1).max(1)
 }
 
-/// How many contiguous chunks a loop split by hand ([`map_ranges`]) is cut into: as many as a
+/// How many contiguous chunks a loop split by hand ([`map_each`]) is cut into: as many as a
 /// parallel loop's batches (one without threads).
 pub fn chunks() -> usize {
     THREADS.get().map_or(1, |&t| if t > 1 { t * BATCHES_PER_THREAD } else { 1 })

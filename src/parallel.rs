@@ -85,7 +85,10 @@ pub fn threads() -> usize {
 /// How many contiguous chunks a loop split by hand ([`map_each`]) is cut into: as many as a
 /// parallel loop's batches (one without threads).
 pub fn chunks() -> usize {
-    THREADS.get().map_or(1, |&t| if t > 1 { t * BATCHES_PER_THREAD } else { 1 })
+    match threads() {
+        1 => 1,
+        t => t * BATCHES_PER_THREAD,
+    }
 }
 
 /// `f(item)` for each item (a range of a loop split by hand, with its own output buffer), on

@@ -46,14 +46,6 @@ impl Pairs {
         self.parts.iter().flatten()
     }
 
-    pub fn len(&self) -> usize {
-        self.parts.iter().map(Vec::len).sum()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// `parts` empty parts, their buffers kept.
     fn cleared(&mut self, parts: usize) -> &mut [Vec<(u32, u32, Vec2)>] {
         self.parts.resize_with(parts, Vec::new);

@@ -150,7 +150,7 @@ pub(crate) fn measure_safety(
     let metric_m2 = neighbours::metric_reach_m2(&ledger, near.agents);
     let contact_m2 = 4.0 * touch * touch;
     let mut closest_m2 = f32::INFINITY;
-    for &(a, b, delta) in near.pairs.parts().iter().flat_map(|part| part.iter()) {
+    for &(a, b, delta) in near.pairs.iter() {
         let d2 = delta.length_squared();
         if d2 <= metric_m2 {
             closest_m2 = closest_m2.min(d2);

@@ -174,7 +174,10 @@ struct MemoEntry {
 const MEMO_ENTRIES: usize = 8;
 
 impl BeliefMemo {
-    /// [`advance_belief`], or the result of a follower that came from the same.
+    /// [`advance_belief`], or the result of a follower that came from the same; `None` when
+    /// the result is the belief itself (the same shared copies). A follower then keeps its
+    /// handles: swapping a handle for itself costs two atomic updates of a reference count
+    /// that every follower holding that belief updates, on whichever core it runs.
     fn advance(
         &mut self,
         memory: &MapMemory,
@@ -182,11 +185,12 @@ impl BeliefMemo {
         report: &ScanReport,
         mapping: bool,
         t_s: f64,
-    ) -> (ObstacleMap, ObstacleMotion) {
+    ) -> Option<(ObstacleMap, ObstacleMotion)> {
         let address = std::ptr::from_ref(report) as usize;
         let same = |e: &&MemoEntry| e.report == address && e.mapping == mapping && e.from.0.shares(belief.0) && e.from.1.shares(belief.1);
+        let unchanged = |to: &(ObstacleMap, ObstacleMotion)| to.0.shares(belief.0) && to.1.shares(belief.1);
         if let Some(e) = self.entries.iter().find(same) {
-            return e.to.clone();
+            return (!unchanged(&e.to)).then(|| e.to.clone());
         }
         let to = advance_belief(memory, belief, report, mapping, t_s);
         let entry = MemoEntry { from: (belief.0.clone(), belief.1.clone()), report: address, mapping, to: to.clone() };
@@ -196,7 +200,7 @@ impl BeliefMemo {
             self.entries[self.next] = entry;
             self.next = (self.next + 1) % MEMO_ENTRIES;
         }
-        to
+        (!unchanged(&to)).then_some(to)
     }
 }
 
@@ -250,7 +254,9 @@ pub(crate) fn translate_detections(
         translated.heard = relays.then(|| b.report.clone());
         translated.count = report.detections.len() as u32;
         let mapping = !sensors.get(devices.sensor).is_ok_and(|(s, f)| scanning(s, f));
-        (*map, *motion) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s);
+        if let Some(advanced) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s) {
+            (*map, *motion) = advanced;
+        }
     });
 }
 
@@ -351,5 +357,34 @@ mod tests {
         assert!((memory.memory_s - 190.0 / 1.5).abs() < 1e-3, "{}", memory.memory_s);
         s.avoidance.memory_s = 300.0;
         assert_eq!(MapMemory::new(&s, 100.0).memory_s, 300.0, "the scenario's memory is the least");
+    }
+
+    /// A report with nothing in it leaves a belief as it was: the memo says so (`None`), on a
+    /// miss and on a hit, and the follower keeps its shared copies. A report with a detection
+    /// gives a new belief, shared by the next follower that came from the same.
+    #[test]
+    fn an_unchanged_belief_is_not_handed_back() {
+        let memory = MapMemory { memory_s: 60.0, moving_memory_s: 5.0, closing_memory_s: 60.0, closing_margin_m: 5.0, shadow_depth_m: 2.0 };
+        let (map, motion) = (ObstacleMap::default(), ObstacleMotion::default());
+        let empty = ScanReport::default();
+        let mut memo = BeliefMemo::default();
+        assert!(memo.advance(&memory, (&map, &motion), &empty, true, 1.0).is_none(), "miss");
+        assert!(memo.advance(&memory, (&map, &motion), &empty, true, 1.0).is_none(), "hit");
+        let detection = crate::sensing::Detection {
+            right: crate::sensing::Edge { range_m: 20.0, bearing_rad: -0.1 },
+            nearest: crate::sensing::Edge { range_m: 19.0, bearing_rad: 0.0 },
+            left: crate::sensing::Edge { range_m: 20.0, bearing_rad: 0.1 },
+            points: 5,
+            right_clipped: false,
+            left_clipped: false,
+            track: 1,
+            moving: false,
+        };
+        let world = [Vec2::new(20.0, -2.0), Vec2::new(19.0, 0.0), Vec2::new(20.0, 2.0)];
+        let seen = ScanReport { detections: vec![detection], world: vec![world], ..Default::default() };
+        let first = memo.advance(&memory, (&map, &motion), &seen, true, 1.0).expect("a new belief");
+        assert_eq!(first.0.obstacles.len(), 1);
+        let second = memo.advance(&memory, (&map, &motion), &seen, true, 1.0).expect("the same new belief");
+        assert!(second.0.shares(&first.0) && second.1.shares(&first.1));
     }
 }

@@ -99,6 +99,33 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Mission life: a patrol flown under each leadership rule and each sensing policy until the
+    /// first battery is empty (--to-the-end: every battery); writes endurance.csv and
+    /// endurance.json (mission life, handovers, energy by component, the rotation model line).
+    Endurance {
+        /// The patrol (default: the bundled endurance/patrol_v3).
+        scenario: Option<PathBuf>,
+        /// A leadership rule to fly, as the scenario writes it (repeat for several; default:
+        /// Fixed, RotateBelow(90), RotateEvery(600), RotateBelowRelative(5)).
+        #[arg(long, value_parser = cli::endurance::parse_leadership)]
+        leadership: Vec<ecoswarm::scenario::Leadership>,
+        /// Count propulsion (on: the bundled multirotor profile unless the scenario's has it;
+        /// off: not counted). Default: as the scenario's hardware profile says.
+        #[arg(long, value_parser = ["on", "off"])]
+        propulsion: Option<String>,
+        /// Fly until every battery is empty (the loss of the swarm), not only the first.
+        #[arg(long)]
+        to_the_end: bool,
+        /// Runs flown at once.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long, default_value = "runs/endurance")]
+        out: PathBuf,
+        #[arg(long)]
+        quiet: bool,
+        #[arg(long)]
+        force: bool,
+    },
     /// The crossing suite (scenarios/crossing/: movers crossing, meeting and overtaking each
     /// follower of a V3, a V5 and a line) under every policy; prints the table, writes crossing.csv.
     Crossing {
@@ -220,6 +247,10 @@ fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliErro
         }
         Command::Depth { scenario, branching, max_depth, out, quiet, force } => {
             cli::depth::run(cli::depth::DepthArgs { scenario, branching, max_depth, out, quiet, force }, ctx)
+        }
+        Command::Endurance { scenario, leadership, propulsion, to_the_end, jobs, out, quiet, force } => {
+            let propulsion = propulsion.map(|p| p == "on");
+            cli::endurance::run(cli::endurance::EnduranceArgs { scenario, leadership, propulsion, to_the_end, jobs, out, quiet, force }, ctx)
         }
         Command::Crossing { out, write_scenarios, quiet, force } => {
             cli::crossing::run(cli::crossing::CrossingArgs { out, write_scenarios, quiet, force }, ctx)

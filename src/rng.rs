@@ -18,6 +18,13 @@ pub enum Purpose {
     BurstState = 4,
     /// Extra delay of a message, by its send tick.
     Jitter = 5,
+    /// A leadership handover's messages (`mode::handover`), by the tick each was sent: the
+    /// offer and the go to the candidate, its acknowledgement and its first broadcasts as
+    /// leader to the old leader.
+    HandoverOffer = 6,
+    HandoverAck = 7,
+    HandoverGo = 8,
+    HandoverHeard = 9,
 }
 
 /// Words of randomness reserved for one agent, purpose and tick (2^24 = 16 M).

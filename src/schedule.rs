@@ -10,8 +10,8 @@
 //! 3. `Broadcast`  leaders publish pose + detections; the medium delivers to inboxes
 //! 4. `Translate`  followers turn leader-frame detections into their own frame; maps updated
 //! 5. `CrossCheck` leaders check last tick's follower replies; Set-Dynamic; followers reply
-//! 6. `Adapt`      leader timeout → self-leader; a lost leader's followers elect one; mode and
-//!    sensor per policy; memory for sensors switched on (`AdaptSystems`, chained here)
+//! 6. `Adapt`      leader timeout → self-leader; a lost leader's followers elect one; a rotating
+//!    leadership's handover; mode and sensor per policy; memory for sensors switched on (`AdaptSystems`, chained here)
 //! 7. `Avoid`      guidance to slot or destination, then Algorithm 7 on each agent's map
 //! 8. `Move`       turn-rate and speed limits, integrate poses
 //! 9. `Account`    energy per component, battery, clearance, separation, collisions, deviation
@@ -35,7 +35,7 @@ pub enum SimSystems {
     Translate,
     /// `cross_check_replies`, `flag_dynamic_environment`, `send_translation_replies` (Algorithm 1, lines 8–13).
     CrossCheck,
-    /// [`AdaptSystems`]: `take_set_dynamic`, `update_leader_links`, `elect_new_leaders`, `apply_sensing_policy`, `fit_sensor_memory`.
+    /// [`AdaptSystems`]: `take_set_dynamic`, `update_leader_links`, `elect_new_leaders`, `hand_over_leadership`, `apply_sensing_policy`, `fit_sensor_memory`.
     Adapt,
     /// `push_apart`, `steer_agents`.
     Avoid,
@@ -84,6 +84,8 @@ pub enum AdaptSystems {
     Links,
     /// `elect_new_leaders`: a lost leader's followers elect a successor once all have timed out.
     Election,
+    /// `hand_over_leadership`: a rotating leadership's handshake (`mode/handover.rs`).
+    Handover,
     /// `apply_sensing_policy`: mode and sensor state per policy (Algorithms 2 and 6).
     Policy,
     /// `fit_sensor_memory`: a sensor switched on gets its memory, after every switch.
@@ -118,8 +120,11 @@ fn configured(mut schedule: Schedule) -> Schedule {
     schedule.configure_sets(
         (ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Faults, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script),
     );
-    schedule
-        .configure_sets((AdaptSystems::Links, AdaptSystems::Election, AdaptSystems::Policy, AdaptSystems::Memory).chain().in_set(SimSystems::Adapt));
+    schedule.configure_sets(
+        (AdaptSystems::Links, AdaptSystems::Election, AdaptSystems::Handover, AdaptSystems::Policy, AdaptSystems::Memory)
+            .chain()
+            .in_set(SimSystems::Adapt),
+    );
     schedule
 }
 

@@ -135,7 +135,8 @@ impl Simulation {
         self.ticks_run += 1;
     }
 
-    /// Runs to the end of the mission, or until a numerical failure.
+    /// Runs to the end of the mission (its `duration_s`, or its `until`), or until a numerical
+    /// failure.
     pub fn run(&mut self) -> RunEnd {
         self.run_until(|_| false)
     }
@@ -180,6 +181,10 @@ impl Simulation {
             after_tick(&mut self.world)?;
             if let Some((tick, agent)) = self.world.resource::<PoseFault>().first {
                 return Ok(RunEnd::NumericalFailure { tick, agent: agent.0 });
+            }
+            // The scenario's `until` (batteries that ran out) ends the mission early.
+            if self.world.resource::<crate::energy::Batteries>().over() {
+                break;
             }
         }
         Ok(RunEnd::Completed)

@@ -11,8 +11,11 @@ use ecoswarm::prelude::*;
 /// every value of summary.json was checked equal to the run before within that rounding, and
 /// agents.csv and events.jsonl byte for byte. Re-pinned in issue 14 for neighbour beacons (radio
 /// energy), agent–agent avoidance and static obstacles as velocity limits when giving way.
-const GOLDEN_SUMMARY: &str = "dc11c13ff3bcf36baa4cd743a2aef6178ab5cf570108f59250b7650726e5933c";
-const GOLDEN_AGENTS: &str = "083ce4803d3b7cc5c6c688daee417834673f18d7a4726546515dd9138f82d162";
+/// Re-pinned in issue 16 for what was added, not changed: agents.csv's `battery_pct` column and
+/// summary.json's `propulsion` energies, `battery_empty_s` and `mission` (every other value,
+/// every other column and events.jsonl checked equal to the run before, here and on S2 and S3).
+const GOLDEN_SUMMARY: &str = "83c3a88d9495487b1486c849a483f1c2f7f1d05684b20abbc6e2cfb2ff79d72f";
+const GOLDEN_AGENTS: &str = "6eb4ef2af9c3130107253571ffed7440c37b94aaf4bc3183cb31b40bec2863e4";
 
 fn outputs() -> RunOutputs {
     let loaded = common::load_static();
@@ -46,14 +49,15 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 /// summary's `agent_collisions`; and again when a follower's tracker came to use what it was told
 /// moves (a box sliding along its visible face) and crossers came to be passed behind; and again
 /// when an agent in the lane of a mover from behind came to leave it; and again when a mover seen
-/// by the motion watch came to be mapped with its tracked velocity (it was mapped as still).
-const GOLDEN_S2: &str = "31fb48489a0fafbb6adaa4b98a805d6eb6c572c544456ef09df234331c3eee21";
+/// by the motion watch came to be mapped with its tracked velocity (it was mapped as still); and
+/// in issue 16 for the added battery column and summary fields alone (as `GOLDEN_SUMMARY`).
+const GOLDEN_S2: &str = "4263ccb34b613868d47cf803cd249d132242097e9f9b6d9e922e22e56413fc43";
 /// The same under `avoidance.moving: Headings` with beacons off: the earlier model, whose bytes
 /// differed from those pinned before velocity obstacles only by the summary's `agent_collisions`,
 /// until the tracker came to use what the follower was told moves (re-pinned then: the sensing
 /// changed, not the avoidance), and when a mover seen by the motion watch came to be mapped with
-/// its tracked velocity.
-const GOLDEN_S2_HEADINGS: &str = "29b50d803d774571c157ba0f3fe10a03cf4311d8c37fb204714ed12b4f38fada";
+/// its tracked velocity; and in issue 16 for the added battery column and summary fields alone.
+const GOLDEN_S2_HEADINGS: &str = "7cdd0f078d8ad149650e179ce6d88872d643c8968f0b72494eb8675f1f7d0238";
 
 #[test]
 fn dynamic_s2_under_the_heading_only_model_is_pinned_by_its_own_golden_hash() {

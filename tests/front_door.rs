@@ -75,7 +75,7 @@ fn an_installed_binary_works_outside_the_source_tree() {
     let out = run(&["validate", "nope.ron"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("known: paper") && err.contains("looked in the profiles built into ecoswarm"), "{err}");
+    assert!(err.contains("known: multirotor, paper") && err.contains("looked in the profiles built into ecoswarm"), "{err}");
     let out = run(&["--assets", home.path().to_str().unwrap(), "validate", "paper/static"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);

@@ -23,7 +23,7 @@ const STAGES: [&[&str]; 10] = [
     &["broadcast_leader_state", "deliver_broadcasts", "send_beacons"],
     &["translate_detections", "map_own_detections", "forget_stale_obstacles"],
     &["cross_check_replies", "check_beaconed_positions", "flag_dynamic_environment", "send_translation_replies"],
-    &["take_set_dynamic", "update_leader_links", "elect_new_leaders", "apply_sensing_policy", "fit_sensor_memory"],
+    &["take_set_dynamic", "update_leader_links", "elect_new_leaders", "hand_over_leadership", "apply_sensing_policy", "fit_sensor_memory"],
     &["push_apart", "list_agent_neighbours", "steer_agents"],
     &["integrate_poses"],
     &["account_energy", "find_neighbour_pairs", "measure_safety", "track_deviation", "measure_latency"],

@@ -79,7 +79,7 @@ fn every_tree_follower_hears_its_parent_and_reaches_the_slot_of_a_moving_swarm()
         let rec = rec.unwrap();
         let t: f64 = rec[0].parse().unwrap();
         if t > 20.0 && &rec[1] != "1" {
-            let err: f32 = rec[8].parse().unwrap();
+            let err: f32 = rec[9].parse().unwrap();
             assert!(err < 1.0, "agent {} {} m from its slot at {t} s", &rec[1], err);
         }
     }

@@ -91,7 +91,7 @@ fn unknown_hardware_profile_names_the_field() {
     std::fs::write(&path, mutated("hardware: \"paper\",", "hardware: \"paperr\",")).unwrap();
     let e = load(&path, &common::assets()).expect_err("unknown profile");
     assert_eq!(e.field(), Some("hardware"), "{e}");
-    assert!(e.to_string().contains("paperr") && e.to_string().contains("known: paper"), "{e}");
+    assert!(e.to_string().contains("paperr") && e.to_string().contains("known: multirotor, paper"), "{e}");
 }
 
 #[test]

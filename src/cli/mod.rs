@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod crossing;
 pub mod depth;
+pub mod endurance;
 pub mod output;
 pub mod progress;
 pub mod reproduce;

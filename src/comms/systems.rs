@@ -42,7 +42,8 @@ pub(crate) fn broadcast_leader_state(
 ) {
     let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
     for (entity, id, role, pose, vel, devices, health, translated, heard, recent) in &mut broadcasters {
-        if channel.is_silent(*id, clock.t_s) {
+        // A lost agent's radio is silent (an `AgentLoss` is a silence too; a landed one is not).
+        if channel.is_silent(*id, clock.t_s) || health.is_lost() {
             continue;
         }
         let report = match (role, translated) {

@@ -238,7 +238,9 @@ pub(crate) fn send_translation_replies(
     // per run of siblings.
     let mut parent = crate::formation::SiblingRun::default();
     for (entity, id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
-        if translated.tick != Some(clock.tick) || translated.count == 0 || link.is_silent(*id, clock.t_s) {
+        // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
+        // battery ran out, is silent too) sends nothing.
+        if translated.tick != Some(clock.tick) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
             continue;
         }
         let checker = parent.get(slot.leader, || {

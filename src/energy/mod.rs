@@ -1,40 +1,74 @@
-//! Energy per agent and per component: sensor (power × on-time), compute (active while the
-//! agent processes its own sensor data, idle otherwise), radio (TX airtime × TX power, RX power
-//! the rest of the time), and the battery they drain. Propulsion is not modelled (nor is it in
-//! the paper). Time is counted in whole ticks, so the ledgers add no rounding.
+//! Energy per agent and per component: sensor (power × on-time), compute (by role: the leader
+//! role's board at its draw; a follower's active while it processes its own sensor data, idle
+//! otherwise), radio (TX airtime × TX power, RX power the rest of the time), propulsion (optional:
+//! `propulsion.rs`, the rotary-wing model of Zeng, Xu and Zhang 2019) and the battery they
+//! drain. Sensing, compute and radio time is counted in whole ticks, so those ledgers add no
+//! rounding; propulsion, which depends on the speed flown, is summed in joules. An agent whose
+//! battery is empty lands (`BatteryEmpty`, applied by `faults::apply_faults`); a lost agent
+//! draws nothing more.
+
+mod battery;
+mod propulsion;
+
+pub use battery::{Batteries, BatteryEmpty, Until, UntilBatteryEmpty};
+pub use propulsion::PropulsionModel;
 
 use bevy_ecs::prelude::*;
 
-use crate::agent::Devices;
+use crate::agent::{AgentId, Devices, Velocity};
 use crate::comms::RadioLedger;
+use crate::faults::Health;
 use crate::mode::Mode;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::SensorState;
 use crate::time::SimClock;
 
-/// Ticks spent in each power state, per agent. Written by `account_energy` (Account).
+/// Ticks spent in each power state, per agent, and propulsion energy. Written by
+/// `account_energy` (Account).
 #[derive(Component, Debug, Clone, Default)]
 pub struct EnergyLedger {
+    /// Ticks the agent has been up (a lost agent's ledger stops).
     pub ticks: u64,
     pub sensor_on_ticks: u64,
+    /// Ticks its computer processed its own sensor data (every tick in the leader role).
     pub compute_active_ticks: u64,
+    /// The part of `compute_active_ticks` in the leader role.
+    pub leading_ticks: u64,
     pub high_conscious_ticks: u64,
+    /// Propulsion energy so far, J (0 without a propulsion model).
+    pub propulsion_j: f64,
 }
 
 /// An agent's power draws, shared by every agent built the same (copy-on-write). Written by
 /// `spawn` from the hardware profile.
 pub type PowerProfile = crate::shared::Shared<PowerParams>;
 
-/// An agent's power draws.
+/// An agent's power draws. Compute follows the role: whoever leads draws `leader_compute_w`
+/// (the leader role always processes its sensor data), a follower `compute_active_w` or
+/// `compute_idle_w`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PowerParams {
     pub sensor_w: f64,
+    /// The leader role's computer, W.
+    pub leader_compute_w: f64,
+    /// The follower role's computer while it processes its own sensor data, and otherwise, W.
     pub compute_active_w: f64,
     pub compute_idle_w: f64,
     pub radio_tx_w: f64,
     pub radio_rx_w: f64,
     /// Battery capacity, mWh.
     pub battery_mwh: f64,
+    /// Propulsion power as a function of airspeed; `None`: not counted (the paper).
+    pub propulsion: Option<PropulsionModel>,
+}
+
+impl PowerParams {
+    /// The most an agent can draw in one tick, W, at `speed_m_s` at most.
+    fn most_w(&self, max_speed_m_s: f64) -> f64 {
+        let compute = self.leader_compute_w.max(self.compute_active_w).max(self.compute_idle_w);
+        let propulsion = self.propulsion.map_or(0.0, |p| p.most_w(max_speed_m_s));
+        self.sensor_w + compute + self.radio_tx_w.max(self.radio_rx_w) + propulsion
+    }
 }
 
 /// Energy used so far, mWh, by component.
@@ -46,6 +80,9 @@ pub struct EnergyMwh {
     pub compute: f64,
     #[serde(serialize_with = "crate::telemetry::round::mwh")]
     pub radio: f64,
+    /// 0 unless the hardware profile has a propulsion model.
+    #[serde(serialize_with = "crate::telemetry::round::mwh")]
+    pub propulsion: f64,
     #[serde(serialize_with = "crate::telemetry::round::mwh")]
     pub total: f64,
 }
@@ -53,7 +90,13 @@ pub struct EnergyMwh {
 impl std::ops::Add for EnergyMwh {
     type Output = EnergyMwh;
     fn add(self, o: EnergyMwh) -> EnergyMwh {
-        EnergyMwh { sensor: self.sensor + o.sensor, compute: self.compute + o.compute, radio: self.radio + o.radio, total: self.total + o.total }
+        EnergyMwh {
+            sensor: self.sensor + o.sensor,
+            compute: self.compute + o.compute,
+            radio: self.radio + o.radio,
+            propulsion: self.propulsion + o.propulsion,
+            total: self.total + o.total,
+        }
     }
 }
 
@@ -66,24 +109,59 @@ impl EnergyLedger {
         let t = self.ticks as f64 * dt_s;
         let sensor = power.sensor_w * self.sensor_on_ticks as f64 * dt_s / J_PER_MWH;
         let active = self.compute_active_ticks as f64 * dt_s;
-        let compute = (power.compute_active_w * active + power.compute_idle_w * (t - active)) / J_PER_MWH;
+        let leading = self.leading_ticks as f64 * dt_s;
+        let compute =
+            (power.leader_compute_w * leading + power.compute_active_w * (active - leading) + power.compute_idle_w * (t - active)) / J_PER_MWH;
         let tx = tx_airtime_s.min(t);
         let radio = (power.radio_tx_w * tx + power.radio_rx_w * (t - tx)) / J_PER_MWH;
-        EnergyMwh { sensor, compute, radio, total: sensor + compute + radio }
+        let propulsion = self.propulsion_j / J_PER_MWH;
+        EnergyMwh { sensor, compute, radio, propulsion, total: sensor + compute + radio + propulsion }
     }
 }
 
-/// Counts this tick into each agent's ledger: sensor on, compute active (sensor on or not
-/// following), high-conscious.
-pub(crate) fn account_energy(mut agents: Query<(&Mode, &Devices, &mut EnergyLedger)>, sensors: Query<&SensorState>) {
-    // Each agent writes only its own ledger (integer counts): the same on any number of threads.
-    crate::parallel::for_each!(mut agents, |(mode, devices, mut ledger)| {
+/// Counts this tick into the ledger of each agent that is up: sensor on, compute active (sensor
+/// on, leading or high-conscious), leading, high-conscious, and the propulsion power of the
+/// speed it flew; then tells of each battery that this tick emptied (`BatteryEmpty`, in id
+/// order).
+#[allow(clippy::type_complexity)]
+pub(crate) fn account_energy(
+    clock: Res<SimClock>,
+    swarm: Res<crate::agent::SwarmParams>,
+    mut agents: Query<(&AgentId, &Mode, &Devices, &Health, &Velocity, &PowerProfile, &mut EnergyLedger)>,
+    sensors: Query<&SensorState>,
+    radios: Query<&RadioLedger>,
+    mut batteries: ResMut<Batteries>,
+    mut emptied: MessageWriter<BatteryEmpty>,
+) {
+    let (dt_s, max_speed) = (clock.dt_s, f64::from(swarm.max_speed));
+    let empty = crate::parallel::Reports::default();
+    // Each agent writes only its own ledger (integer counts; its own propulsion sum): the same
+    // on any number of threads.
+    crate::parallel::for_each!(mut agents, |(id, mode, devices, health, velocity, power, mut ledger)| {
+        if health.is_lost() {
+            return;
+        }
         let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
+        let leading = *mode == Mode::Leader;
         ledger.ticks += 1;
         ledger.sensor_on_ticks += u64::from(sensor_on);
-        ledger.compute_active_ticks += u64::from(sensor_on || *mode == Mode::Leader || mode.is_high_conscious());
+        ledger.compute_active_ticks += u64::from(sensor_on || leading || mode.is_high_conscious());
+        ledger.leading_ticks += u64::from(leading);
         ledger.high_conscious_ticks += u64::from(mode.is_high_conscious());
+        if let Some(model) = power.propulsion {
+            ledger.propulsion_j += model.power_w(f64::from(velocity.0.length())) * dt_s;
+        }
+        // Nothing drawn at the most it could have been yet fills the battery: no exact sum.
+        if ledger.ticks as f64 * dt_s * power.most_w(max_speed) / J_PER_MWH < power.battery_mwh {
+            return;
+        }
+        if agent_energy(&clock, &ledger, power, radios.get(devices.radio).ok()).total >= power.battery_mwh {
+            empty.push(BatteryEmpty { agent: *id });
+        }
     });
+    let empty = empty.sorted_by_key(|e| e.agent);
+    batteries.emptied.extend(empty.iter().map(|e| (e.agent, clock.t_s)));
+    emptied.write_batch(empty);
 }
 
 /// An agent's energy so far from the world (used by telemetry and the summary).
@@ -91,11 +169,18 @@ pub fn agent_energy(clock: &SimClock, ledger: &EnergyLedger, power: &PowerParams
     ledger.energy(power, clock.dt_s, radio.map_or(0.0, |r| r.tx_airtime_s))
 }
 
+/// An agent's battery left, per cent of its capacity (0 when empty).
+pub fn battery_left_pct(energy: &EnergyMwh, power: &PowerParams) -> f64 {
+    (100.0 * (1.0 - energy.total / power.battery_mwh)).max(0.0)
+}
+
 /// Energy bookkeeping, in the Account stage.
 pub struct EnergyPlugin;
 
 impl SimPlugin for EnergyPlugin {
-    fn build(&self, _world: &mut World, stages: &mut crate::schedule::Stages) {
+    fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
+        bevy_ecs::message::MessageRegistry::register_message::<BatteryEmpty>(world);
+        world.init_resource::<Batteries>();
         stages.add(SimSystems::Account, account_energy);
     }
 }
@@ -107,12 +192,27 @@ mod tests {
 
     #[test]
     fn paper_sensor_energy_for_450_s_at_8_w_is_1000_mwh() {
-        let p = PowerParams { sensor_w: 8.0, compute_active_w: 2.4, compute_idle_w: 1.4, radio_tx_w: 0.71, radio_rx_w: 0.182, battery_mwh: 45_000.0 };
-        let l = EnergyLedger { ticks: 4500, sensor_on_ticks: 4500, compute_active_ticks: 0, high_conscious_ticks: 0 };
+        let p = PowerParams {
+            sensor_w: 8.0,
+            leader_compute_w: 4.5,
+            compute_active_w: 2.4,
+            compute_idle_w: 1.4,
+            radio_tx_w: 0.71,
+            radio_rx_w: 0.182,
+            battery_mwh: 45_000.0,
+            propulsion: None,
+        };
+        let l = EnergyLedger { ticks: 4500, sensor_on_ticks: 4500, ..Default::default() };
         let e = l.energy(&p, 0.1, 0.0);
         assert!((e.sensor - 1000.0).abs() < 1e-9);
         assert!((e.compute - 1.4 * 450.0 / 3.6).abs() < 1e-9);
         assert!((e.radio - 0.182 * 450.0 / 3.6).abs() < 1e-9);
+        // Compute follows the role: 100 s leading at 4.5 W, 50 s sensing as a follower at
+        // 2.4 W, the other 300 s idle at 1.4 W.
+        let l = EnergyLedger { ticks: 4500, compute_active_ticks: 1500, leading_ticks: 1000, ..Default::default() };
+        let e = l.energy(&p, 0.1, 0.0);
+        assert!((e.compute - (4.5 * 100.0 + 2.4 * 50.0 + 1.4 * 300.0) / 3.6).abs() < 1e-9, "{e:?}");
+        assert!((e.total - (e.sensor + e.compute + e.radio + e.propulsion)).abs() < 1e-12);
     }
 
     #[test]

@@ -6,6 +6,8 @@
 //!   it translates, replies and keeps its slot with the wrong position (the leader ranges the
 //!   true one, which is how the cross-check finds it).
 //! - `SensorFailure`: the sensor cannot be turned on for a while.
+//! - An empty battery (`energy::BatteryEmpty`, told by Account the tick before): the agent
+//!   lands, as a lost agent stops.
 //!
 //! Faults never switch a sensor themselves: `apply_faults` marks it failed (`SensorFault`), every
 //! reader before Adapt asks [`crate::sensing::scanning`], and `apply_sensing_policy` switches it
@@ -61,13 +63,17 @@ pub(crate) fn apply_faults(
     plan: Res<FaultPlan>,
     mut agents: Query<(&AgentId, &Devices, &mut Health)>,
     mut sensors: Query<&mut SensorFault>,
+    mut emptied: MessageReader<crate::energy::BatteryEmpty>,
 ) {
-    if plan.agent_losses.is_empty() && plan.gps_drifts.is_empty() && plan.sensor_failures.is_empty() {
+    // Batteries that ran out in last tick's Account, in id order.
+    let empty: Vec<AgentId> = emptied.read().map(|e| e.agent).collect();
+    if plan.agent_losses.is_empty() && plan.gps_drifts.is_empty() && plan.sensor_failures.is_empty() && empty.is_empty() {
         return;
     }
     let t = clock.t_s;
     for (id, devices, mut health) in &mut agents {
-        let lost = plan.agent_losses.iter().filter(|(a, _)| a == id).map(|&(_, at)| at).find(|&at| t >= at - 1e-9);
+        let landed = empty.binary_search(id).is_ok().then_some(t);
+        let lost = plan.agent_losses.iter().filter(|(a, _)| a == id).map(|&(_, at)| at).find(|&at| t >= at - 1e-9).or(landed);
         if health.lost_since_s.is_none() && lost.is_some() {
             health.lost_since_s = lost;
         }

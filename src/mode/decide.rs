@@ -27,6 +27,8 @@ pub struct Situation {
     pub mismatched: bool,
     /// Its path ahead crosses space no leader has seen free.
     pub unseen_ahead: bool,
+    /// It was offered the lead and is taking over (`handover.rs`): its sensor is on.
+    pub taking_over: bool,
     /// A moving obstacle it follows is within sensor range.
     pub moving_in_range: bool,
     /// Quiet since (high-conscious with nothing moving in view), s.
@@ -98,7 +100,7 @@ pub fn decide(s: &Situation, sensor_busy: impl FnOnce() -> bool) -> Decision {
             },
         }
     };
-    Decision { mode, sensor_on: mode != Mode::LowConscious && !s.sensor_failed, dynamic, quiet_since_s }
+    Decision { mode, sensor_on: (mode != Mode::LowConscious || s.taking_over) && !s.sensor_failed, dynamic, quiet_since_s }
 }
 
 #[cfg(test)]
@@ -118,6 +120,7 @@ mod tests {
             threatened: false,
             mismatched: false,
             unseen_ahead: false,
+            taking_over: false,
             moving_in_range: false,
             quiet_since_s: None,
             t_s: 10.0,

@@ -3,10 +3,14 @@
 
 pub mod decide;
 mod elect;
+mod handover;
+mod leadership;
 mod set_dynamic;
 mod systems;
 pub mod threat;
 
+pub use handover::{Handover, Handovers};
+pub use leadership::{Rotation, due as handover_due};
 pub use set_dynamic::{Dynamic, DynamicDeclared};
 pub use systems::{AdaptState, ModeParams, ModePlugin};
 

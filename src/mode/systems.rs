@@ -48,15 +48,19 @@ pub struct AdaptState {
 }
 
 /// `Lead_is_Alive`: heard within `timeout_s` (Algorithm 5, lines 2 and 9). A follower that has
-/// never heard its leader counts from the start of the mission.
+/// never heard its leader counts from the start of the mission, an old leader from when it stood
+/// down.
 pub(crate) fn update_leader_links(
     clock: Res<SimClock>,
     params: Res<ModeParams>,
+    handovers: Res<super::Handovers>,
     inboxes: Query<&Inbox>,
-    mut links: Query<(&Devices, &mut LeaderLink)>,
+    mut links: Query<(Entity, &Devices, &mut LeaderLink)>,
 ) {
-    for (devices, mut link) in &mut links {
-        let last = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard_s).unwrap_or(0.0);
+    for (entity, devices, mut link) in &mut links {
+        let heard = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard_s).unwrap_or(0.0);
+        // An old leader that stood down counts from then (a handover, `handover.rs`).
+        let last = handovers.stood_down_s(entity).map_or(heard, |t| heard.max(t));
         let alive = clock.t_s - last <= params.timeout_s + 1e-9;
         if link.alive != alive {
             link.alive = alive;
@@ -127,6 +131,7 @@ pub(crate) fn apply_sensing_policy(
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
     coverage: Res<Coverage>,
+    handovers: Res<super::Handovers>,
     mut followers: Query<(
         &AgentId,
         &Pose,
@@ -195,6 +200,7 @@ pub(crate) fn apply_sensing_policy(
             threatened,
             mismatched,
             unseen_ahead,
+            taking_over: handovers.is_taking_over(*id),
             // Only a follower in a dynamic environment asks (Algorithm 6, line 12).
             moving_in_range: dynamic.on && motion.tracks.iter().any(|m| m.moving && m.position.distance(pose.position) <= range),
             quiet_since_s: adapt.quiet_since_s,
@@ -239,7 +245,10 @@ impl SimPlugin for ModePlugin {
         bevy_ecs::message::MessageRegistry::register_message::<SensorSwitched>(world);
         bevy_ecs::message::MessageRegistry::register_message::<super::DynamicDeclared>(world);
         stages.add_adapt(AdaptSystems::Links, (super::set_dynamic::take_set_dynamic, update_leader_links).chain());
+        bevy_ecs::message::MessageRegistry::register_message::<super::Handover>(world);
+        world.init_resource::<super::Handovers>();
         stages.add_adapt(AdaptSystems::Election, super::elect::elect_new_leaders);
+        stages.add_adapt(AdaptSystems::Handover, super::handover::hand_over_leadership);
         stages.add_adapt(AdaptSystems::Policy, apply_sensing_policy);
     }
 }

@@ -6,7 +6,8 @@
 use std::path::{Component, Path, PathBuf};
 
 /// `(profile name, RON text)` of every bundled hardware profile.
-pub const HARDWARE: &[(&str, &str)] = &[("paper", include_str!("../../assets/hardware/paper.ron"))];
+pub const HARDWARE: &[(&str, &str)] =
+    &[("multirotor", include_str!("../../assets/hardware/multirotor.ron")), ("paper", include_str!("../../assets/hardware/paper.ron"))];
 
 /// `(path in the repository, RON text)` of every bundled scenario and sweep file, sorted by
 /// path (listed by `build.rs`: every `.ron` under `scenarios/`).

@@ -12,6 +12,10 @@ pub struct HardwareProfile {
     pub follower_compute: ComputeProfile,
     pub radio: RadioProfile,
     pub battery: BatteryProfile,
+    /// Propulsion power by airspeed; absent: not counted (the paper counts sensing, compute and
+    /// radio only).
+    #[serde(default)]
+    pub propulsion: Option<PropulsionProfile>,
 }
 
 /// A ranging sensor (paper: Velodyne Puck LITE).
@@ -64,5 +68,48 @@ impl BatteryProfile {
     /// Stored energy when full, mWh.
     pub fn capacity_mwh(&self) -> f64 {
         self.capacity_mah * self.voltage_v
+    }
+}
+
+/// A multirotor's propulsion power as a function of airspeed (Zeng, Xu and Zhang 2019, eq. 12:
+/// blade profile, induced and parasite terms); `energy::PropulsionModel` evaluates it.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PropulsionProfile {
+    /// Where the figures come from, and the airframe assumed.
+    pub source: String,
+    /// All-up mass, kg (documentation: the induced terms below are worked out from it).
+    pub mass_kg: f64,
+    /// Blade profile power in hover P0, W.
+    pub blade_profile_w: f64,
+    /// Induced power in hover Pi, W.
+    pub induced_w: f64,
+    /// Rotor blade tip speed U_tip, m/s.
+    pub tip_speed_m_s: f64,
+    /// Mean rotor induced velocity in hover v0, m/s.
+    pub induced_velocity_m_s: f64,
+    /// Fuselage drag ratio d0.
+    pub fuselage_drag_ratio: f64,
+    /// Rotor solidity s.
+    pub rotor_solidity: f64,
+    /// Air density ρ, kg/m³.
+    pub air_density_kg_m3: f64,
+    /// Rotor disc area A, m².
+    pub rotor_disc_area_m2: f64,
+}
+
+impl PropulsionProfile {
+    /// The model of these figures.
+    pub fn model(&self) -> crate::energy::PropulsionModel {
+        crate::energy::PropulsionModel {
+            blade_profile_w: self.blade_profile_w,
+            induced_w: self.induced_w,
+            tip_speed_m_s: self.tip_speed_m_s,
+            induced_velocity_m_s: self.induced_velocity_m_s,
+            fuselage_drag_ratio: self.fuselage_drag_ratio,
+            rotor_solidity: self.rotor_solidity,
+            air_density_kg_m3: self.air_density_kg_m3,
+            rotor_disc_area_m2: self.rotor_disc_area_m2,
+        }
     }
 }

@@ -13,7 +13,7 @@ mod validate;
 
 pub use bundled::{Assets, SCENARIOS as BUNDLED_SCENARIOS};
 pub use error::{FieldProblem, ScenarioError};
-pub use hardware::{BatteryProfile, ComputeProfile, HardwareProfile, LidarProfile, RadioProfile};
+pub use hardware::{BatteryProfile, ComputeProfile, HardwareProfile, LidarProfile, PropulsionProfile, RadioProfile};
 pub use locate::locate;
 pub use ranges::SwarmRanges;
 pub use schema::*;
@@ -126,6 +126,17 @@ pub fn load_bundled(name: &str, assets: &Assets) -> Result<LoadedScenario, Scena
     load_text(PathBuf::from(path), src, assets)
 }
 
+/// The hardware profile `name` from `assets`, parsed and checked; `None` if there is no such
+/// profile.
+pub fn load_profile(name: &str, assets: &Assets) -> Option<Result<HardwareProfile, ScenarioError>> {
+    let read = assets.hardware(name)?;
+    Some(read.map_err(|source| ScenarioError::Io { file: PathBuf::from(name), source }).and_then(|(path, src)| {
+        let hardware: HardwareProfile = parse(&path, &src, &ron_options())?;
+        validate::validate_hardware(&hardware).map_err(|p| invalid(&path, &src, p))?;
+        Ok(hardware)
+    }))
+}
+
 fn load_text(path: PathBuf, src: &str, assets: &Assets) -> Result<LoadedScenario, ScenarioError> {
     let src = src.to_string();
     let scenario = parse_scenario(&path, &src)?;
@@ -142,7 +153,7 @@ fn load_text(path: PathBuf, src: &str, assets: &Assets) -> Result<LoadedScenario
         ));
     };
     let (profile_path, profile_src) = profile.map_err(|source| ScenarioError::Io { file: path.clone(), source })?;
-    let hardware: HardwareProfile = parse(&profile_path, &profile_src, &ron::Options::default())?;
+    let hardware: HardwareProfile = parse(&profile_path, &profile_src, &ron_options())?;
     validate::validate_hardware(&hardware).map_err(|p| invalid(&profile_path, &profile_src, p))?;
     validate::validate_links(&scenario, hardware.radio.range_m).map_err(|p| invalid(&path, &src, p))?;
     Ok(LoadedScenario { path, scenario, hardware })

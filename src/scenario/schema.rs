@@ -50,7 +50,23 @@ pub struct Scenario {
     #[serde(default)]
     pub faults: Vec<FaultSpec>,
     /// Destination waypoints; entry k becomes the destination at `t_s`. The first must be at 0.
+    /// Give either this or `route`.
+    #[serde(default)]
     pub destination: Vec<Waypoint>,
+    /// A route instead of a timed destination: the leader flies to each point in turn, the next
+    /// as soon as it is within its arrival radius of one (every swarm without a `destination`
+    /// of its own flies it).
+    #[serde(default)]
+    pub route: Vec<Point>,
+    /// Fly the route round and round (a patrol): after its last point, its first again.
+    #[serde(default, rename = "loop")]
+    pub route_loops: bool,
+    /// What ends the mission before `duration_s`, which stays its longest.
+    #[serde(default)]
+    pub until: Until,
+    /// Who leads, and when the role changes hands (beyond the paper: its future work).
+    #[serde(default)]
+    pub leadership: Leadership,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
     #[serde(default)]
@@ -384,6 +400,40 @@ impl Default for ModeSpec {
     fn default() -> Self {
         Self { timeout_s: 2.0, release_s: 1.0, sense_unseen_path: true }
     }
+}
+
+/// What ends a mission before its `duration_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+pub enum Until {
+    /// `duration_s` alone.
+    #[default]
+    Duration,
+    /// When the first battery, half of them or all of them are empty.
+    BatteryEmpty(UntilBatteryEmpty),
+}
+
+/// Whose empty battery ends the mission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum UntilBatteryEmpty {
+    First,
+    Half,
+    All,
+}
+
+/// When a swarm's leader hands its role to a follower (`leadership/`): by a radio handshake,
+/// to the root's follower with the most battery left.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
+pub enum Leadership {
+    /// The paper: the leader leads until it is lost.
+    #[default]
+    Fixed,
+    /// When the leader's battery falls below this per cent of its capacity (and, after each
+    /// handover, below the per cent it had then minus this again, so the role goes round).
+    RotateBelow(f64),
+    /// Every this many seconds.
+    RotateEvery(f64),
+    /// When the leader has this many per cent (of capacity) less left than the best follower.
+    RotateBelowRelative(f64),
 }
 
 /// A destination waypoint that takes effect at `t_s`.

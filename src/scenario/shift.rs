@@ -4,13 +4,16 @@ use super::Scenario;
 
 impl Scenario {
     /// Widens the arena by `dx_m` (m, ≥ 0) on its west side: every position in the world (swarm
-    /// starts, destinations, obstacles and their paths) moves east by `dx_m`, so the mission is
+    /// starts, destinations, routes, obstacles and their paths) moves east by `dx_m`, so the mission is
     /// the same relative to the swarm.
     pub fn widen_west(&mut self, dx_m: f32) {
         self.arena.width_m += dx_m;
         self.swarm.start.x += dx_m;
         for w in &mut self.destination {
             w.x += dx_m;
+        }
+        for p in &mut self.route {
+            p.x += dx_m;
         }
         for more in &mut self.more_swarms {
             more.start.x += dx_m;

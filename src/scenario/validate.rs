@@ -258,7 +258,23 @@ fn validate_obstacles(s: &Scenario) -> Check {
 }
 
 fn validate_destinations(s: &Scenario) -> Check {
-    validate_waypoints(s, "destination", &s.destination)?;
+    if s.route.is_empty() {
+        if s.route_loops {
+            return Err(FieldProblem::new("loop", "needs a route to loop"));
+        }
+        validate_waypoints(s, "destination", &s.destination)?;
+    } else {
+        if !s.destination.is_empty() {
+            return Err(FieldProblem::new("route", "give either a destination or a route, not both"));
+        }
+        if s.route_loops && s.route.len() < 2 {
+            return Err(FieldProblem::new("route", "a route that loops needs at least two points"));
+        }
+        for (k, p) in s.route.iter().enumerate() {
+            validate_place(s, &format!("route[{k}]"), Vec2::new(p.x, p.y))?;
+        }
+    }
+    validate_leadership(s)?;
     for (k, more) in s.more_swarms.iter().enumerate() {
         if let Some(own) = &more.destination {
             validate_waypoints(s, &format!("more_swarms[{k}].destination"), own)?;
@@ -283,15 +299,40 @@ fn validate_waypoints(s: &Scenario, field: &str, waypoints: &[super::Waypoint]) 
         if k > 0 && w.t_s <= waypoints[k - 1].t_s {
             return Err(FieldProblem::new(f("t_s"), "destination times must increase"));
         }
-        let p = Vec2::new(w.x, w.y);
-        inside_arena(&format!("{field}[{k}]"), p, s)?;
-        for (i, o) in s.obstacles.iter().enumerate() {
-            if o.path.is_empty() && obstacle_distance(o, p) <= s.swarm.arrival_radius_m {
-                return Err(FieldProblem::new(format!("{field}[{k}]"), format!("lies inside obstacle {}", i + 1)));
-            }
+        validate_place(s, &format!("{field}[{k}]"), Vec2::new(w.x, w.y))?;
+    }
+    Ok(())
+}
+
+/// A point to fly to (`field`): finite, in the arena, and farther than the arrival radius from
+/// every static obstacle.
+fn validate_place(s: &Scenario, field: &str, p: Vec2) -> Check {
+    finite(&format!("{field}.x"), p.x.into())?;
+    finite(&format!("{field}.y"), p.y.into())?;
+    inside_arena(field, p, s)?;
+    for (i, o) in s.obstacles.iter().enumerate() {
+        if o.path.is_empty() && obstacle_distance(o, p) <= s.swarm.arrival_radius_m {
+            return Err(FieldProblem::new(field, format!("lies inside obstacle {}", i + 1)));
         }
     }
     Ok(())
+}
+
+/// The leadership rule's figure: a share strictly between 0 and 100 per cent, or a positive time.
+fn validate_leadership(s: &Scenario) -> Check {
+    use super::Leadership;
+    let share = |pct: f64| {
+        if pct.is_finite() && pct > 0.0 && pct < 100.0 {
+            Ok(())
+        } else {
+            Err(FieldProblem::new("leadership", format!("the per cent must be between 0 and 100 (got {pct})")))
+        }
+    };
+    match s.leadership {
+        Leadership::Fixed => Ok(()),
+        Leadership::RotateBelow(pct) | Leadership::RotateBelowRelative(pct) => share(pct),
+        Leadership::RotateEvery(t) => positive("leadership", t),
+    }
 }
 
 /// Distance from `p` to obstacle `o` at its start pose, m (0 inside).
@@ -390,7 +431,27 @@ pub fn validate_hardware(h: &HardwareProfile) -> Check {
         return Err(FieldProblem::new("radio.frame_payload_bytes", "must be at least 1"));
     }
     positive("battery.capacity_mah", h.battery.capacity_mah)?;
-    positive("battery.voltage_v", h.battery.voltage_v)
+    positive("battery.voltage_v", h.battery.voltage_v)?;
+    if let Some(p) = &h.propulsion {
+        for (name, value) in [
+            ("mass_kg", p.mass_kg),
+            ("tip_speed_m_s", p.tip_speed_m_s),
+            ("induced_velocity_m_s", p.induced_velocity_m_s),
+            ("air_density_kg_m3", p.air_density_kg_m3),
+            ("rotor_disc_area_m2", p.rotor_disc_area_m2),
+        ] {
+            positive(&format!("propulsion.{name}"), value)?;
+        }
+        for (name, value) in [
+            ("blade_profile_w", p.blade_profile_w),
+            ("induced_w", p.induced_w),
+            ("fuselage_drag_ratio", p.fuselage_drag_ratio),
+            ("rotor_solidity", p.rotor_solidity),
+        ] {
+            non_negative(&format!("propulsion.{name}"), value)?;
+        }
+    }
+    Ok(())
 }
 
 /// Every follower's slot within radio range of the agent it follows (the leader, or its parent

@@ -56,6 +56,8 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     world.insert_resource(crate::avoidance::SeparationPush { swarms: ranges.clone(), ..Default::default() });
     world.insert_resource(crate::metrics::LatencyLedger { swarms: ranges.clone(), ..Default::default() });
     world.insert_resource(destinations);
+    world.insert_resource(crate::energy::Batteries { until: s.until, agents: s.agent_count(), emptied: Vec::new() });
+    world.insert_resource(crate::mode::Handovers::new(s));
     world.insert_resource(Airwaves::new((s.radio.hop_latency_s * tps).round() as u32, (s.radio.hop_jitter_s * tps).round() as u32));
     world.insert_resource(AvoidSettings {
         horizon_m: s.avoidance.horizon_m,
@@ -107,17 +109,18 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
             (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default(), Health::default()),
         )
     };
-    let leader_power = PowerParams {
+    // Compute power follows the role (`PowerParams`): every agent carries the same profile.
+    let power = PowerProfile::new(PowerParams {
         sensor_w: hw.lidar.power_w,
-        compute_active_w: hw.leader_compute.active_w,
-        compute_idle_w: hw.leader_compute.idle_w,
+        leader_compute_w: hw.leader_compute.active_w,
+        compute_active_w: hw.follower_compute.active_w,
+        compute_idle_w: hw.follower_compute.idle_w,
         radio_tx_w: hw.radio.tx_w,
         radio_rx_w: hw.radio.rx_w,
         battery_mwh,
-    };
-    let follower_power = PowerParams { compute_active_w: hw.follower_compute.active_w, compute_idle_w: hw.follower_compute.idle_w, ..leader_power };
-    // One copy of each device's parameters, shared by every agent built the same.
-    let (leader_power, follower_power) = (PowerProfile::new(leader_power), PowerProfile::new(follower_power));
+        propulsion: hw.propulsion.as_ref().map(crate::scenario::PropulsionProfile::model),
+    });
+    let (leader_power, follower_power) = (power.clone(), power);
 
     let always_on = policy == Policy::AlwaysOn;
     // Every swarm's devices in two batches (leaders', followers'), so each table is reserved once.

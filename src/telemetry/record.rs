@@ -31,8 +31,17 @@ pub struct AgentRow {
     pub sensor_on: bool,
     /// Energy used so far, all components, mWh.
     pub energy_mwh: f64,
+    /// Battery left, per cent of its capacity.
+    pub battery_pct: f32,
     /// Distance from the formation slot (followers; empty for the leader), m.
     pub slot_error_m: Option<f32>,
+}
+
+impl AgentRow {
+    /// The row with its energy and battery state of charge.
+    fn with_energy(self, energy: &crate::energy::EnergyMwh, power: &crate::energy::PowerParams) -> Self {
+        Self { energy_mwh: energy.total, battery_pct: crate::energy::battery_left_pct(energy, power) as f32, ..self }
+    }
 }
 
 fn mode_name<S: serde::Serializer>(mode: &Mode, s: S) -> Result<S::Ok, S::Error> {
@@ -70,6 +79,20 @@ pub enum EventKind {
         agent: u32,
         other_agent: Option<u32>,
     },
+    /// The agent's battery ran out: it lands.
+    BatteryEmpty {
+        agent: u32,
+    },
+    /// `agent` took over leading its swarm from `from` (a handover, `leadership`).
+    LeadershipHandedOver {
+        agent: u32,
+        from: u32,
+    },
+    /// A handover offered by `agent` (the leader) to `candidate` failed; `agent` leads on.
+    HandoverFailed {
+        agent: u32,
+        candidate: u32,
+    },
     DestinationMoved {
         /// Swarm number, from 1 (the scenario's `swarm`).
         swarm: u32,
@@ -95,7 +118,10 @@ impl EventKind {
             | EventKind::AvoidanceCleared { agent }
             | EventKind::DeviationEnded { agent, .. }
             | EventKind::Collision { agent, .. }
-            | EventKind::DynamicSet { agent, .. } => *agent,
+            | EventKind::DynamicSet { agent, .. }
+            | EventKind::BatteryEmpty { agent }
+            | EventKind::LeadershipHandedOver { agent, .. }
+            | EventKind::HandoverFailed { agent, .. } => *agent,
             EventKind::DestinationMoved { .. } => 0,
         }
     }
@@ -136,16 +162,20 @@ pub(crate) fn record_rows(
     let recorder = &mut *recorder;
     let first = recorder.rows.len();
     recorder.rows.reserve_exact(agents.iter().len());
-    recorder.rows.extend(agents.iter().map(|(id, pose, mode, devices, ledger, power, reference)| AgentRow {
-        t_s,
-        agent: id.0,
-        x_m: pose.position.x,
-        y_m: pose.position.y,
-        heading_rad: pose.heading,
-        mode: *mode,
-        sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
-        energy_mwh: agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total,
-        slot_error_m: reference.map(|r| pose.position.distance(r.position)),
+    recorder.rows.extend(agents.iter().map(|(id, pose, mode, devices, ledger, power, reference)| {
+        AgentRow {
+            t_s,
+            agent: id.0,
+            x_m: pose.position.x,
+            y_m: pose.position.y,
+            heading_rad: pose.heading,
+            mode: *mode,
+            sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
+            energy_mwh: 0.0,
+            battery_pct: 0.0,
+            slot_error_m: reference.map(|r| pose.position.distance(r.position)),
+        }
+        .with_energy(&agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()), power)
     }));
     // Agent ids are unique, so an unstable sort gives the one order.
     recorder.rows[first..].sort_unstable_by_key(|r| r.agent);
@@ -175,6 +205,8 @@ pub(crate) fn record_events(
     mut collisions: MessageReader<Collision>,
     mut destinations: MessageReader<DestinationMoved>,
     mut dynamics: MessageReader<DynamicDeclared>,
+    mut batteries: MessageReader<crate::energy::BatteryEmpty>,
+    mut handovers: MessageReader<crate::mode::Handover>,
 ) {
     let mut events: Vec<EventKind> = Vec::new();
     events.extend(destinations.read().map(|m| EventKind::DestinationMoved { swarm: m.swarm, x_m: m.to.x, y_m: m.to.y }));
@@ -195,6 +227,11 @@ pub(crate) fn record_events(
         DynamicReason::Mismatch { delta_c_m, delta_a_rad } => {
             EventKind::DynamicSet { agent: m.agent.0, reason: "mismatch", delta_c_m: Some(delta_c_m), delta_a_deg: Some(delta_a_rad.to_degrees()) }
         }
+    }));
+    events.extend(batteries.read().map(|m| EventKind::BatteryEmpty { agent: m.agent.0 }));
+    events.extend(handovers.read().map(|m| match *m {
+        crate::mode::Handover::Completed { from, to } => EventKind::LeadershipHandedOver { agent: to.0, from: from.0 },
+        crate::mode::Handover::Failed { leader, candidate } => EventKind::HandoverFailed { agent: leader.0, candidate: candidate.0 },
     }));
     events.sort_by_key(EventKind::sort_key);
     recorder.events.extend(events.into_iter().map(|kind| EventRow { t_s: clock.t_s, kind }));
@@ -227,9 +264,10 @@ mod tests {
             mode: Mode::HighConscious,
             sensor_on: true,
             energy_mwh: 3.0,
+            battery_pct: 99.5,
             slot_error_m: None,
         };
         let text = String::from_utf8(crate::telemetry::csv_bytes([&row]).unwrap()).unwrap();
-        assert_eq!(text.lines().nth(1), Some("0.5,2,1.0,2.0,0.0,high,true,3.0,"), "{text}");
+        assert_eq!(text.lines().nth(1), Some("0.5,2,1.0,2.0,0.0,high,true,3.0,99.5,"), "{text}");
     }
 }

@@ -19,6 +19,14 @@ pub fn seconds<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_f64(to(*x, 6))
 }
 
+/// Seconds or null, to the µs.
+pub fn seconds_or_null<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    match x {
+        Some(v) => s.serialize_some(&to(*v, 6)),
+        None => s.serialize_none(),
+    }
+}
+
 /// mWh, to the µWh.
 pub fn mwh<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_f64(to(*x, 3))

@@ -39,6 +39,9 @@ pub struct AgentSummary {
     pub energy_mwh: EnergyMwh,
     #[serde(serialize_with = "super::round::pct")]
     pub battery_left_pct: f64,
+    /// When its battery ran out (it landed), s; null: it did not.
+    #[serde(serialize_with = "super::round::seconds_or_null")]
+    pub battery_empty_s: Option<f64>,
     pub messages_sent: u64,
     pub messages_heard: u64,
     /// Messages in range lost to the channel.
@@ -100,6 +103,8 @@ pub struct Summary {
     pub leader_distance_to_destination_m: f32,
     /// All agents together.
     pub energy_mwh: EnergyMwh,
+    /// Batteries and leadership over the mission.
+    pub mission: MissionLife,
     /// By depth, from 1 (the root leader's own followers).
     pub latency_by_depth: Vec<DepthLatency>,
     /// Each swarm, in swarm order (one unless the scenario has `more_swarms`).
@@ -112,6 +117,21 @@ pub struct Summary {
     /// `AGENTS_LISTED_MAX` agents; always in `agents_summary.csv`).
     #[serde(skip_serializing_if = "too_many_to_list")]
     pub agents: Vec<AgentSummary>,
+}
+
+/// Mission life: what ended the mission, batteries that ran out, leadership handovers.
+#[derive(Debug, Clone, Serialize)]
+pub struct MissionLife {
+    /// `duration` (its `duration_s`, or stopped before it: see `complete`), or `battery_empty`
+    /// (its `until`).
+    pub ended_by: &'static str,
+    /// When the first battery ran out, s (null: none did).
+    #[serde(serialize_with = "super::round::seconds_or_null")]
+    pub first_battery_empty_s: Option<f64>,
+    pub batteries_empty: u64,
+    /// Leadership handovers completed, and offered but failed (the leader led on).
+    pub handovers: u64,
+    pub handovers_failed: u64,
 }
 
 /// Most agents `summary.json` lists one by one (about 0.6 MB of JSON); beyond, they are in
@@ -143,9 +163,14 @@ pub struct AgentSummaryRow {
     #[serde(serialize_with = "super::round::mwh")]
     pub radio_mwh: f64,
     #[serde(serialize_with = "super::round::mwh")]
+    pub propulsion_mwh: f64,
+    #[serde(serialize_with = "super::round::mwh")]
     pub total_mwh: f64,
     #[serde(serialize_with = "super::round::pct")]
     pub battery_left_pct: f64,
+    /// When its battery ran out (it landed), s; null: it did not.
+    #[serde(serialize_with = "super::round::seconds_or_null")]
+    pub battery_empty_s: Option<f64>,
     pub messages_sent: u64,
     pub messages_heard: u64,
     pub messages_lost: u64,
@@ -174,8 +199,10 @@ impl Summary {
             sensor_mwh: a.energy_mwh.sensor,
             compute_mwh: a.energy_mwh.compute,
             radio_mwh: a.energy_mwh.radio,
+            propulsion_mwh: a.energy_mwh.propulsion,
             total_mwh: a.energy_mwh.total,
             battery_left_pct: a.battery_left_pct,
+            battery_empty_s: a.battery_empty_s,
             messages_sent: a.messages_sent,
             messages_heard: a.messages_heard,
             messages_lost: a.messages_lost,
@@ -230,6 +257,8 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     let safety = world.resource::<SafetyLedger>().clone();
     let latency = world.resource::<LatencyLedger>().clone();
     let destinations = world.resource::<Destinations>().clone();
+    let batteries = world.resource::<crate::energy::Batteries>().clone();
+    let handovers = world.resource::<crate::mode::Handovers>().counts();
     let mut swarms: Vec<SwarmSummary> = (0..destinations.by_swarm.len())
         .map(|k| SwarmSummary {
             swarm: k as u32 + 1,
@@ -282,7 +311,8 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
             max_deviation_m: dev.max_deviation_m,
             avoidance_episodes: dev.episodes,
             energy_mwh: energy,
-            battery_left_pct: 100.0 * (1.0 - energy.total / power.battery_mwh),
+            battery_left_pct: crate::energy::battery_left_pct(&energy, &power),
+            battery_empty_s: batteries.of(id),
             messages_sent: radio.as_ref().map_or(0, |r| r.messages_sent),
             messages_heard: radio.as_ref().map_or(0, |r| r.messages_heard),
             messages_lost: radio.as_ref().map_or(0, |r| r.messages_lost),
@@ -307,7 +337,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         scenario: info.scenario,
         seed: info.seed,
         policy: info.policy.name(),
-        complete: ticks_run == clock.total_ticks,
+        complete: ticks_run == clock.total_ticks || batteries.over(),
         stopped: None,
         ticks: ticks_run,
         dt_s: clock.dt_s,
@@ -322,6 +352,13 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         reached_destination: swarms.iter().all(|w| w.reached_destination),
         leader_distance_to_destination_m: first.leader_distance_to_destination_m.unwrap_or(f32::INFINITY),
         energy_mwh: energy,
+        mission: MissionLife {
+            ended_by: if batteries.over() { "battery_empty" } else { "duration" },
+            first_battery_empty_s: batteries.first_s(),
+            batteries_empty: batteries.emptied.len() as u64,
+            handovers: handovers.0,
+            handovers_failed: handovers.1,
+        },
         latency_by_depth: depth_latencies(&latency.merged()),
         swarms,
         agents_file: (agents.len() > AGENTS_LISTED_MAX).then_some("agents_summary.csv"),

@@ -156,6 +156,7 @@ mod tests {
                 mode: if k == 0 { Mode::Leader } else { Mode::LowConscious },
                 sensor_on: k == 0,
                 energy_mwh: 1.25 * f64::from(k),
+                battery_pct: 100.0 - k as f32,
                 slot_error_m: (k > 0).then_some(0.5),
             })
             .collect()

@@ -101,7 +101,8 @@ enum Command {
     },
     /// Mission life: a patrol flown under each leadership rule and each sensing policy until the
     /// first battery is empty (--to-the-end: every battery); writes endurance.csv and
-    /// endurance.json (mission life, handovers, energy by component, the rotation model line).
+    /// endurance.json (mission life, handovers, energy by component, the rotation model line) and
+    /// the pictures battery.png and mission_life.png (with SVGs).
     Endurance {
         /// The patrol (default: the bundled endurance/patrol_v3).
         scenario: Option<PathBuf>,

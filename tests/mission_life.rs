@@ -204,3 +204,25 @@ fn propulsion_counts_the_power_of_the_speed_flown() {
     assert!(leader.energy_mwh.propulsion > 10.0 * leader.energy_mwh.sensor);
     assert!((summary.energy_mwh.total - summary.agents.iter().map(|a| a.energy_mwh.total).sum::<f64>()).abs() < 1e-6);
 }
+
+/// The endurance experiment on the patrol with a battery that lasts a fixed leader about 2000 s:
+/// rotation lengthens mission life about as the model line says (N agents sharing the leader's
+/// load), on any number of jobs.
+#[test]
+fn rotation_lengthens_mission_life_as_the_model_line_says() {
+    let mut loaded = common::load_path("scenarios/endurance/patrol_v3.ron");
+    loaded.hardware.battery.capacity_mah = 12.7 * 2000.0 / 3.6 / loaded.hardware.battery.voltage_v;
+    let rules = [Leadership::Fixed, Leadership::RotateBelowRelative(5.0)];
+    let report = ecoswarm::experiments::endurance(&loaded, &rules, &[Policy::Adaptive], false, 2, ecoswarm::experiments::Stop::never());
+    assert!(report.complete && report.rows.len() == 2, "{:?}", report.not_done);
+    let (fixed, rotating) = (&report.rows[0], &report.rows[1]);
+    assert_eq!((fixed.leadership.as_str(), rotating.leadership.as_str()), ("Fixed", "RotateBelowRelative(5)"));
+    let fixed_life = fixed.first_empty_s.unwrap();
+    assert!((1950.0..2050.0).contains(&fixed_life), "{fixed_life}");
+    assert!(rotating.handovers >= 3 && rotating.collisions == 0, "{rotating:?}");
+    let model = &report.models[0];
+    assert!(model.measured_ratio > 1.8, "{model:?}");
+    assert!(model.difference_pct.abs() < 10.0, "{model:?}");
+    let again = ecoswarm::experiments::endurance(&loaded, &rules, &[Policy::Adaptive], false, 1, ecoswarm::experiments::Stop::never());
+    assert_eq!(serde_json::to_string(&again).unwrap(), serde_json::to_string(&report).unwrap(), "rows do not depend on jobs");
+}

@@ -63,7 +63,9 @@ pub fn run(args: EnduranceArgs, ctx: &Context) -> Result<(), CliError> {
     json_bytes.push(b'\n');
     ecoswarm::telemetry::write_files(&args.out, &[("endurance.csv", &csv_bytes), ("endurance.json", &json_bytes)])
         .map_err(|e| CliError::failure(format!("{}: {e}", args.out.display())))?;
-    let written = vec!["endurance.csv".to_string(), "endurance.json".to_string()];
+    let mut written = vec!["endurance.csv".to_string(), "endurance.json".to_string()];
+    let pictures = ecoswarm::plots::plot_endurance(&args.out, &report).map_err(|e| CliError::failure(e.to_string()))?;
+    written.extend(pictures.iter().filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())));
     folder.remove_stale(&written)?;
     if !args.quiet {
         say!(

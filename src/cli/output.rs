@@ -43,7 +43,8 @@ pub const CROSSING: Owned = Owned { files: &["crossing.csv"], dirs: &[] };
 /// `ecoswarm depth`.
 pub const DEPTH: Owned = Owned { files: &["depth.csv", "depth.json"], dirs: &[] };
 /// `ecoswarm endurance`.
-pub const ENDURANCE: Owned = Owned { files: &["endurance.csv", "endurance.json"], dirs: &[] };
+pub const ENDURANCE: Owned =
+    Owned { files: &["endurance.csv", "endurance.json", "battery.png", "battery.svg", "mission_life.png", "mission_life.svg"], dirs: &[] };
 
 /// A folder a command has claimed.
 pub struct OutputFolder {

@@ -1,7 +1,8 @@
 //! A rotating leadership's handover (beyond the paper: its future work), a radio handshake and
 //! never a teleport. In `AdaptSystems::Handover`, once per tick and swarm:
 //!
-//! 1. When the rule (`leadership.rs`) says so, the leader offers the role to its own follower
+//! 1. When the rule (`leadership.rs`) says so and its formation is settled (every follower of
+//!    its own within `SETTLED_M` of its slot), the leader offers the role to its own follower
 //!    with the most battery left (ties: lowest id).
 //! 2. The candidate, on the offer, switches its sensor on (`taking_over`, which
 //!    `apply_sensing_policy` answers) and acknowledges.
@@ -43,6 +44,11 @@ pub const RETRY_TICKS: u64 = 5;
 pub const MAX_TRIES: u32 = 5;
 /// After a failed handover the leader offers again no sooner than this, s.
 pub const RETRY_AFTER_FAILURE_S: f64 = 10.0;
+/// A leader offers the role only while every one of its own followers is within this of its
+/// slot, m: not in a turn, nor while the formation re-forms (the old leader flies from the
+/// front to the candidate's old slot, past the new leader; handing over in a corner of a patrol
+/// gave a contact between the two).
+pub const SETTLED_M: f32 = 3.0;
 
 /// A handover ended. Written by `hand_over_leadership`.
 #[derive(Message, Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,6 +144,7 @@ type Agent<'a> = (
     Option<&'a mut FormationSlot>,
     Option<&'a LeaderLink>,
     Has<Broadcaster>,
+    Option<&'a Reference>,
 );
 
 /// The state of one swarm this tick: its leader, and its leader's followers that could take
@@ -268,7 +275,8 @@ pub(crate) fn hand_over_leadership(
 
 /// Each swarm's leader (the lowest-id leader not lost) and its own follower with the most
 /// battery left (ties: lowest id) among those that hear it and follow, with the battery each has
-/// left (per cent).
+/// left (per cent); no follower while any of the leader's own is farther than `SETTLED_M` from
+/// its slot.
 fn standings(
     clock: &SimClock,
     agents: &Query<Agent>,
@@ -287,10 +295,17 @@ fn standings(
         }
     }
     let mut best: Vec<Option<(Party, f64)>> = vec![None; swarms];
-    for (entity, id, health, _, _, devices, ledger, power, _, mode, slot, link, _) in agents.iter() {
+    let mut settled = vec![true; swarms];
+    for (entity, id, health, pose, _, devices, ledger, power, _, mode, slot, link, _, reference) in agents.iter() {
         let k = ranges.of(id.0);
         let (Some(slot), Some((leader, _))) = (slot, leaders[k]) else { continue };
-        if slot.leader != leader.entity || health.is_lost() || !link.is_some_and(|l| l.alive) || *mode == Mode::SelfLeader {
+        if slot.leader != leader.entity || health.is_lost() {
+            continue;
+        }
+        if reference.is_none_or(|r| r.position.distance(pose.position) > SETTLED_M) {
+            settled[k] = false;
+        }
+        if !link.is_some_and(|l| l.alive) || *mode == Mode::SelfLeader {
             continue;
         }
         let left = pct(devices, ledger, power);
@@ -298,7 +313,12 @@ fn standings(
             best[k] = Some((Party { entity, id: *id }, left));
         }
     }
-    leaders.into_iter().zip(best).map(|(leader, best)| leader.map(|leader| Standing { leader, best })).collect()
+    leaders
+        .into_iter()
+        .zip(best)
+        .zip(settled)
+        .map(|((leader, best), settled)| leader.map(|leader| Standing { leader, best: best.filter(|_| settled) }))
+        .collect()
 }
 
 /// The candidate takes the lead, as an elected successor to the root does: it leads, broadcasts
@@ -310,7 +330,7 @@ fn promote(
     tick: u64,
     mode_changes: &mut MessageWriter<ModeChanged>,
 ) -> Option<Promotion> {
-    let (entity, id, _, _, _, _, _, _, mut role, mut mode, slot, _, relayed) = agents.get_mut(candidate.entity).ok()?;
+    let (entity, id, _, _, _, _, _, _, mut role, mut mode, slot, _, relayed, _) = agents.get_mut(candidate.entity).ok()?;
     let slot = *slot?;
     *role = Role::Leader;
     mode_changes.write(ModeChanged { agent: *id, from: *mode, to: Mode::Leader });
@@ -331,14 +351,14 @@ fn stand_down(
 ) {
     let moves: Vec<(Entity, Entity)> = agents
         .iter()
-        .filter_map(|(e, .., slot, _, _)| match slot {
+        .filter_map(|(e, .., slot, _, _, _)| match slot {
             Some(s) if s.leader == leader.entity && e != candidate.entity => Some((e, candidate.entity)),
             Some(s) if s.leader == candidate.entity => Some((e, leader.entity)),
             _ => None,
         })
         .collect();
     for (follower, to) in moves {
-        if let Ok((.., Some(mut slot), _, _)) = agents.get_mut(follower) {
+        if let Ok((.., Some(mut slot), _, _, _)) = agents.get_mut(follower) {
             slot.leader = to;
         }
     }

@@ -1,12 +1,14 @@
 //! Pictures of runs, like the paper's: trajectories with obstacles and the stretches where a
 //! sensor was on (Figures 5 and 6), each agent's distance to its nearest neighbour (Figure 7),
 //! energy per agent and component (Figure 8), and for `reproduce` the Figure 8 bars beside the
-//! paper's and Figure 9. Each is written as PNG and SVG with plotters, text in the bundled
+//! paper's and Figure 9, and for `endurance` battery over time and mission life. Each is written as PNG and SVG with plotters, text in the bundled
 //! DejaVu Sans (`assets/fonts/`, compiled in), so no system font is needed.
 
+mod endurance;
 mod reproduce;
 mod run;
 
+pub use endurance::plot_endurance;
 pub use reproduce::{plot_figure8, plot_figure9};
 pub use run::{RunPlotData, outline, outline_at_origin, plot_run};
 

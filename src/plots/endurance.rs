@@ -96,9 +96,18 @@ impl Figure for MissionLife<'_> {
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..rules.len() as f64, 0.0..top)
             .map_err(err)?;
-        chart.configure_mesh().disable_x_mesh().y_desc("mission life (h)").x_labels(0).y_label_formatter(&|y| format!("{y:.1}")).draw().map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .y_desc("mission life (h)")
+            .x_labels(0)
+            .y_label_formatter(&|y| format!("{y:.1}"))
+            .draw()
+            .map_err(err)?;
         // Each rule named under its own group of bars.
-        chart.draw_series(rules.iter().enumerate().map(|(k, rule)| Text::new(rule.to_string(), (k as f64 + 0.08, top * 0.97), ("sans-serif", 15)))).map_err(err)?;
+        chart
+            .draw_series(rules.iter().enumerate().map(|(k, rule)| Text::new(rule.to_string(), (k as f64 + 0.08, top * 0.97), ("sans-serif", 15))))
+            .map_err(err)?;
         let width = 0.8 / policies.len().max(1) as f64;
         for (p, policy) in policies.iter().enumerate() {
             let colour = agent_colour(p);

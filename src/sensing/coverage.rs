@@ -23,7 +23,8 @@ pub const COVERAGE_RAY_STRIDE: usize = 5;
 #[derive(Resource, Debug, Clone, Default)]
 pub struct Coverage {
     cols: usize,
-    rows: usize,
+    /// The grid's far edges, m: `cols` and `rows` cells from the origin.
+    far: Vec2,
     swarms: SwarmRanges,
     /// Bits of one swarm's grid, in 64-bit words.
     words: usize,
@@ -37,7 +38,8 @@ impl Coverage {
         let cols = (width_m / COVERAGE_CELL_M).ceil().max(1.0) as usize;
         let rows = (height_m / COVERAGE_CELL_M).ceil().max(1.0) as usize;
         let words = (cols * rows).div_ceil(64);
-        Self { cols, rows, seen: vec![0; words * swarms.count()], swarms, words }
+        let far = Vec2::new(cols as f32 * COVERAGE_CELL_M, rows as f32 * COVERAGE_CELL_M);
+        Self { cols, far, seen: vec![0; words * swarms.count()], swarms, words }
     }
 
     /// First bit of the grid of agent `id`'s swarm.
@@ -53,11 +55,14 @@ impl Coverage {
     }
 
     fn cell(&self, p: Vec2) -> Option<usize> {
-        if !(p.x >= 0.0 && p.y >= 0.0) {
+        // Inside the grid, tested in metres (for p ≥ 0, ⌊p / cell⌋ < cols exactly when
+        // p < cols · cell: the cell is a power of two), so the casts are of values in range
+        // (a cast to usize of any f32 cost half of a patrol's instructions).
+        if !(p.x >= 0.0 && p.y >= 0.0 && p.x < self.far.x && p.y < self.far.y) {
             return None;
         }
-        let (c, r) = ((p.x / COVERAGE_CELL_M) as usize, (p.y / COVERAGE_CELL_M) as usize);
-        (c < self.cols && r < self.rows).then_some(r * self.cols + c)
+        let (c, r) = ((p.x / COVERAGE_CELL_M) as u32 as usize, (p.y / COVERAGE_CELL_M) as u32 as usize);
+        Some(r * self.cols + c)
     }
 
     /// Marks the cells along a ray of agent `id`'s sensor from `origin` at world angle `angle`,

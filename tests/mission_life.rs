@@ -101,7 +101,7 @@ fn a_patrol_loops() {
 fn rotating(loss: f32, every_s: f64) -> LoadedScenario {
     let mut loaded = common::load_path("scenarios/endurance/patrol_v3.ron");
     loaded.scenario.until = Until::Duration;
-    loaded.scenario.duration_s = 400.0;
+    loaded.scenario.duration_s = 1200.0;
     loaded.scenario.leadership = Leadership::RotateEvery(every_s);
     loaded.scenario.radio.loss_probability = loss;
     loaded

@@ -107,6 +107,17 @@ pub fn run(args: EnduranceArgs, ctx: &Context) -> Result<(), CliError> {
                 m.difference_pct
             );
         }
+        for v in &report.savings {
+            let pct = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:+.1}%"));
+            say!(
+                "{}: adaptive against always-on saves {:.1}% of all energy ({:.1}% of sensor energy); mission life {} to the first empty battery, {} to the loss of the swarm",
+                v.leadership,
+                v.total_saved_pct,
+                v.sensor_saved_pct,
+                pct(v.life_gained_pct),
+                pct(v.swarm_life_gained_pct)
+            );
+        }
         say!("{}", output::wrote(&args.out, &written));
     }
     if report.complete {

@@ -55,6 +55,23 @@ pub struct RotationModel {
     pub difference_pct: f64,
 }
 
+/// What adaptive sensing saves against always-on under one leadership rule, as a share of all
+/// the energy always-on drew (and of its sensor energy): with propulsion counted, the figure a
+/// drone engineer asks for.
+#[derive(Debug, Clone, Serialize)]
+pub struct Saving {
+    pub leadership: String,
+    /// `1 − adaptive total / always-on total`, %.
+    pub total_saved_pct: f64,
+    /// `1 − adaptive sensor / always-on sensor`, %.
+    pub sensor_saved_pct: f64,
+    /// Mission life to the first empty battery, adaptive against always-on: `adaptive /
+    /// always-on − 1`, %.
+    pub life_gained_pct: Option<f64>,
+    /// The same to the loss of the swarm (flown `--to-the-end`), %.
+    pub swarm_life_gained_pct: Option<f64>,
+}
+
 /// The experiment's rows and model lines, and whether every run asked for was flown.
 #[derive(Debug, Clone, Serialize)]
 pub struct EnduranceReport {
@@ -63,6 +80,7 @@ pub struct EnduranceReport {
     pub not_done: Vec<String>,
     pub rows: Vec<EnduranceRow>,
     pub models: Vec<RotationModel>,
+    pub savings: Vec<Saving>,
     /// (leadership, time s, battery left % by agent) of the adaptive runs, one sample every
     /// recorded tick, for the battery picture.
     #[serde(skip)]
@@ -118,7 +136,8 @@ pub fn endurance(
     let battery_traces = results.iter().filter(|r| r.1.policy == Policy::Adaptive.name()).map(|r| (r.1.leadership.clone(), r.2.clone())).collect();
     let rows: Vec<EnduranceRow> = results.into_iter().map(|r| r.1).collect();
     let models = models(&rows, base.scenario.agent_count() as u32, base.hardware.battery.capacity_mwh());
-    EnduranceReport { complete: not_done.is_empty(), not_done, rows, models, battery_traces }
+    let savings = savings(&rows);
+    EnduranceReport { complete: not_done.is_empty(), not_done, rows, models, savings, battery_traces }
 }
 
 /// One run; `None` if stopped.
@@ -192,4 +211,23 @@ fn models(rows: &[EnduranceRow], agents: u32, capacity_mwh: f64) -> Vec<Rotation
         }
     }
     out
+}
+
+/// Adaptive against always-on under each rule flown with both.
+fn savings(rows: &[EnduranceRow]) -> Vec<Saving> {
+    let gained = |a: Option<f64>, b: Option<f64>| a.zip(b).filter(|(_, b)| *b > 0.0).map(|(a, b)| 100.0 * (a / b - 1.0));
+    rows.iter()
+        .filter(|r| r.policy == Policy::AlwaysOn.name())
+        .filter_map(|always| {
+            let adaptive = rows.iter().find(|r| r.policy == Policy::Adaptive.name() && r.leadership == always.leadership)?;
+            let share = |a: f64, b: f64| if b > 0.0 { 100.0 * (1.0 - a / b) } else { 0.0 };
+            Some(Saving {
+                leadership: always.leadership.clone(),
+                total_saved_pct: share(adaptive.total_mwh, always.total_mwh),
+                sensor_saved_pct: share(adaptive.sensor_mwh, always.sensor_mwh),
+                life_gained_pct: gained(adaptive.first_empty_s, always.first_empty_s),
+                swarm_life_gained_pct: gained(adaptive.swarm_lost_s, always.swarm_lost_s),
+            })
+        })
+        .collect()
 }

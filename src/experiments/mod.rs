@@ -13,7 +13,7 @@ mod stress;
 pub use crossing::{Approach, CrossingRow, fly_suite, load_case, suite};
 pub use crowd::{crowd_paper_world, split_into_swarms};
 pub use depth::{DepthReport, DepthRow, depth_sweep};
-pub use endurance::{DEFAULT_LEADERSHIPS, EnduranceReport, EnduranceRow, RotationModel, endurance, leadership_name};
+pub use endurance::{DEFAULT_LEADERSHIPS, EnduranceReport, EnduranceRow, RotationModel, Saving, endurance, leadership_name};
 pub use fig9::{Fig9Row, SPEED_FACTORS, figure9};
 pub use reproduce::{CaseResult, PaperCase, Reproduction, paper_cases, reproduce, reproduce_csv, run_case};
 pub use stress::{FieldInfo, POLICIES, PolicyTotals, StressReport, StressRow, random_field, stress};

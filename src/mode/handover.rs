@@ -1,9 +1,10 @@
 //! A rotating leadership's handover (beyond the paper: its future work), a radio handshake and
 //! never a teleport. In `AdaptSystems::Handover`, once per tick and swarm:
 //!
-//! 1. When the rule (`leadership.rs`) says so and its formation is settled (every follower of
-//!    its own within `SETTLED_M` of its slot), the leader offers the role to its own follower
-//!    with the most battery left (ties: lowest id).
+//! 1. When the rule (`leadership.rs`) says so, its formation is settled (every follower of its
+//!    own within `SETTLED_M` of its slot) and its destination is far enough for the old leader
+//!    to rejoin before the turn (`rejoin_reach_m`), the leader offers the role to its own
+//!    follower with the most battery left (ties: lowest id).
 //! 2. The candidate, on the offer, switches its sensor on (`taking_over`, which
 //!    `apply_sensing_policy` answers) and acknowledges.
 //! 3. The leader, on the acknowledgement, sends the go; the candidate, on the go, becomes the
@@ -45,9 +46,7 @@ pub const MAX_TRIES: u32 = 5;
 /// After a failed handover the leader offers again no sooner than this, s.
 pub const RETRY_AFTER_FAILURE_S: f64 = 10.0;
 /// A leader offers the role only while every one of its own followers is within this of its
-/// slot, m: not in a turn, nor while the formation re-forms (the old leader flies from the
-/// front to the candidate's old slot, past the new leader; handing over in a corner of a patrol
-/// gave a contact between the two).
+/// slot, m: not in a turn, nor while the formation re-forms after a handover.
 pub const SETTLED_M: f32 = 3.0;
 
 /// A handover ended. Written by `hand_over_leadership`.
@@ -154,6 +153,17 @@ struct Standing {
     best: Option<(Party, f64)>,
 }
 
+/// How far the formation flies while an old leader rejoins, m: from the front to the
+/// candidate's old slot under it, twice the candidate's offset `offset_m`, at what its top speed
+/// has over the cruise speed. A leader nearer its destination than this does not offer the role:
+/// the new leader would turn for the destination while the old one is still crossing the
+/// formation, and fly into it (it holds its course through its own followers). Handing over in a
+/// patrol's corner gave such a contact. Infinite without a speed margin.
+pub fn rejoin_reach_m(offset_m: f32, cruise_m_s: f32, max_m_s: f32) -> f32 {
+    let margin = max_m_s - cruise_m_s;
+    if margin <= 0.0 { f32::INFINITY } else { cruise_m_s * 2.0 * offset_m / margin }
+}
+
 /// Runs every swarm's handover one tick on (see the module's steps).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn hand_over_leadership(
@@ -162,6 +172,7 @@ pub(crate) fn hand_over_leadership(
     channel: Res<Channel>,
     air: Res<Airwaves>,
     destinations: Res<crate::script::Destinations>,
+    swarm: Res<crate::agent::SwarmParams>,
     mut handovers: ResMut<Handovers>,
     mut agents: Query<Agent>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
@@ -173,7 +184,7 @@ pub(crate) fn hand_over_leadership(
     }
     let (tick, t_s) = (clock.tick, clock.t_s);
     let hop = u64::from(air.latency_ticks).max(1);
-    let standings = standings(&clock, &agents, &radios, &destinations.swarms, handovers.by_swarm.len());
+    let standings = standings(&clock, &swarm, &destinations, &agents, &radios, handovers.by_swarm.len());
     let rule = handovers.rule;
     for (k, standing) in standings.into_iter().enumerate() {
         let (mut rotation, step) = handovers.by_swarm[k];
@@ -276,25 +287,31 @@ pub(crate) fn hand_over_leadership(
 /// Each swarm's leader (the lowest-id leader not lost) and its own follower with the most
 /// battery left (ties: lowest id) among those that hear it and follow, with the battery each has
 /// left (per cent); no follower while any of the leader's own is farther than `SETTLED_M` from
-/// its slot.
+/// its slot, or while the leader is within the best follower's `rejoin_reach_m` of its
+/// destination.
 fn standings(
     clock: &SimClock,
+    swarm: &crate::agent::SwarmParams,
+    destinations: &crate::script::Destinations,
     agents: &Query<Agent>,
     radios: &Query<(&Radio, &mut RadioLedger)>,
-    ranges: &crate::agent::SwarmRanges,
     swarms: usize,
 ) -> Vec<Option<Standing>> {
+    let ranges = &destinations.swarms;
     let pct = |devices: &Devices, ledger: &EnergyLedger, power: &PowerProfile| {
         battery_left_pct(&agent_energy(clock, ledger, power, radios.get(devices.radio).ok().map(|r| r.1)), power)
     };
     let mut leaders: Vec<Option<(Party, f64)>> = vec![None; swarms];
-    for (entity, id, health, _, _, devices, ledger, power, role, ..) in agents.iter() {
+    // Each leader's distance from its destination, m.
+    let mut to_go = vec![0.0f32; swarms];
+    for (entity, id, health, pose, _, devices, ledger, power, role, ..) in agents.iter() {
         let k = ranges.of(id.0);
         if *role == Role::Leader && !health.is_lost() && leaders[k].is_none_or(|(p, _)| *id < p.id) {
             leaders[k] = Some((Party { entity, id: *id }, pct(devices, ledger, power)));
+            to_go[k] = pose.position.distance(destinations.of(*id).current);
         }
     }
-    let mut best: Vec<Option<(Party, f64)>> = vec![None; swarms];
+    let mut best: Vec<Option<(Party, f64, f32)>> = vec![None; swarms];
     let mut settled = vec![true; swarms];
     for (entity, id, health, pose, _, devices, ledger, power, _, mode, slot, link, _, reference) in agents.iter() {
         let k = ranges.of(id.0);
@@ -309,15 +326,16 @@ fn standings(
             continue;
         }
         let left = pct(devices, ledger, power);
-        if best[k].is_none_or(|(b, most)| left > most || (left == most && *id < b.id)) {
-            best[k] = Some((Party { entity, id: *id }, left));
+        if best[k].is_none_or(|(b, most, _)| left > most || (left == most && *id < b.id)) {
+            best[k] = Some((Party { entity, id: *id }, left, slot.offset.length()));
         }
     }
-    leaders
-        .into_iter()
-        .zip(best)
-        .zip(settled)
-        .map(|((leader, best), settled)| leader.map(|leader| Standing { leader, best: best.filter(|_| settled) }))
+    let clear_of_turns = |k: usize, offset_m: f32| to_go[k] > rejoin_reach_m(offset_m, swarm.cruise_speed, swarm.max_speed);
+    (0..swarms)
+        .map(|k| {
+            let best = best[k].filter(|&(_, _, offset)| settled[k] && clear_of_turns(k, offset)).map(|(p, left, _)| (p, left));
+            leaders[k].map(|leader| Standing { leader, best })
+        })
         .collect()
 }
 
@@ -390,5 +408,18 @@ fn stand_down(
         e.insert(RelayedRecently::default());
     } else {
         e.remove::<Broadcaster>();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_old_leader_rejoins_over_twice_the_offset_at_the_speed_margin() {
+        // The paper's V: 28.3 m offsets, cruise 1.5 m/s, top 2.25 m/s: 113 m flown meanwhile.
+        let reach = rejoin_reach_m(20.0 * std::f32::consts::SQRT_2, 1.5, 2.25);
+        assert!((reach - 113.1).abs() < 0.1, "{reach}");
+        assert!(rejoin_reach_m(10.0, 1.5, 1.5).is_infinite());
     }
 }

@@ -110,7 +110,7 @@ pub fn run(args: EnduranceArgs, ctx: &Context) -> Result<(), CliError> {
         for v in &report.savings {
             let pct = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:+.1}%"));
             say!(
-                "{}: adaptive against always-on saves {:.1}% of all energy ({:.1}% of sensor energy); mission life {} to the first empty battery, {} to the loss of the swarm",
+                "{}: adaptive against always-on draws {:.1}% less mean power ({:.1}% less sensor power); mission life {} to the first empty battery, {} to the loss of the swarm",
                 v.leadership,
                 v.total_saved_pct,
                 v.sensor_saved_pct,
@@ -143,6 +143,7 @@ fn csv_rows(rows: &[ecoswarm::experiments::EnduranceRow]) -> Result<Vec<u8>, csv
         "swarm_lost_s",
         "handovers",
         "handovers_failed",
+        "duration_s",
         "sensor_mwh",
         "compute_mwh",
         "radio_mwh",
@@ -163,6 +164,7 @@ fn csv_rows(rows: &[ecoswarm::experiments::EnduranceRow]) -> Result<Vec<u8>, csv
             opt(r.swarm_lost_s),
             r.handovers.to_string(),
             r.handovers_failed.to_string(),
+            r.duration_s.to_string(),
             r.sensor_mwh.to_string(),
             r.compute_mwh.to_string(),
             r.radio_mwh.to_string(),

@@ -25,6 +25,8 @@ pub struct EnduranceRow {
     pub swarm_lost_s: Option<f64>,
     pub handovers: u64,
     pub handovers_failed: u64,
+    /// How long the run flew, s (to its `until`).
+    pub duration_s: f64,
     pub sensor_mwh: f64,
     pub compute_mwh: f64,
     pub radio_mwh: f64,
@@ -55,15 +57,15 @@ pub struct RotationModel {
     pub difference_pct: f64,
 }
 
-/// What adaptive sensing saves against always-on under one leadership rule, as a share of all
-/// the energy always-on drew (and of its sensor energy): with propulsion counted, the figure a
-/// drone engineer asks for.
+/// What adaptive sensing saves against always-on under one leadership rule, in mean power (the
+/// runs last different times): of all power, and of sensor power. With propulsion counted, the
+/// first is the figure a drone engineer asks for.
 #[derive(Debug, Clone, Serialize)]
 pub struct Saving {
     pub leadership: String,
-    /// `1 − adaptive total / always-on total`, %.
+    /// `1 − adaptive mean power / always-on mean power`, all components, %.
     pub total_saved_pct: f64,
-    /// `1 − adaptive sensor / always-on sensor`, %.
+    /// The same for the sensors alone, %.
     pub sensor_saved_pct: f64,
     /// Mission life to the first empty battery, adaptive against always-on: `adaptive /
     /// always-on − 1`, %.
@@ -113,14 +115,18 @@ pub fn endurance(
     stop: Stop,
 ) -> EnduranceReport {
     let plans: Vec<(Leadership, Policy)> = leaderships.iter().flat_map(|&l| policies.iter().map(move |&p| (l, p))).collect();
+    // The longest first (rotating rules fly longer than a fixed leader), so that the last run
+    // to end does not start late; the rows keep the plan's order.
+    let mut order: Vec<usize> = (0..plans.len()).collect();
+    order.sort_by_key(|&k| plans[k].0 == Leadership::Fixed);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results: std::sync::Mutex<Vec<(usize, EnduranceRow, Vec<(f64, Vec<f32>)>)>> = std::sync::Mutex::new(Vec::new());
     std::thread::scope(|scope| {
         for _ in 0..jobs.clamp(1, plans.len().max(1)) {
             scope.spawn(|| {
                 loop {
-                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(&(leadership, policy)) = plans.get(k) else { break };
+                    let Some(&k) = order.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) else { break };
+                    let (leadership, policy) = plans[k];
                     if let Some((row, trace)) = fly(base, leadership, policy, to_the_end, stop) {
                         results.lock().expect("no run panics while holding the lock").push((k, row, trace));
                     }
@@ -172,6 +178,7 @@ fn fly(base: &LoadedScenario, leadership: Leadership, policy: Policy, to_the_end
         swarm_lost_s: (to_the_end && s.mission.ended_by == "battery_empty").then_some(s.duration_s),
         handovers: s.mission.handovers,
         handovers_failed: s.mission.handovers_failed,
+        duration_s: s.duration_s,
         sensor_mwh: e.sensor,
         compute_mwh: e.compute,
         radio_mwh: e.radio,
@@ -220,7 +227,11 @@ fn savings(rows: &[EnduranceRow]) -> Vec<Saving> {
         .filter(|r| r.policy == Policy::AlwaysOn.name())
         .filter_map(|always| {
             let adaptive = rows.iter().find(|r| r.policy == Policy::Adaptive.name() && r.leadership == always.leadership)?;
-            let share = |a: f64, b: f64| if b > 0.0 { 100.0 * (1.0 - a / b) } else { 0.0 };
+            // Of mean power: energy over each run's own length.
+            let share = |a: f64, b: f64| {
+                let (a, b) = (a / adaptive.duration_s.max(1e-9), b / always.duration_s.max(1e-9));
+                if b > 0.0 { 100.0 * (1.0 - a / b) } else { 0.0 }
+            };
             Some(Saving {
                 leadership: always.leadership.clone(),
                 total_saved_pct: share(adaptive.total_mwh, always.total_mwh),

@@ -45,7 +45,14 @@ impl Figure for Battery<'_> {
                 .y_label_area_size(50)
                 .build_cartesian_2d(0.0..t_max, 0.0..100.0)
                 .map_err(err)?;
-            chart.configure_mesh().x_desc("time (h)").y_desc("battery left (%)").x_label_formatter(&|x| format!("{x:.1}")).draw().map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("time (h)")
+                .y_desc("battery left (%)")
+                .x_label_formatter(&|x| tick(*x))
+                .y_label_formatter(&|y| tick(*y))
+                .draw()
+                .map_err(err)?;
             let agents = trace.first().map_or(0, |s| s.1.len());
             for k in 0..agents {
                 let colour = agent_colour(k);
@@ -88,7 +95,8 @@ impl Figure for MissionLife<'_> {
             }
         }
         let life_h = |r: &crate::experiments::EnduranceRow| r.first_empty_s.unwrap_or(0.0) / 3600.0;
-        let top = rows.iter().map(life_h).fold(0.1, f64::max) * 1.2;
+        // Room above the bars for each group's name and the legend.
+        let top = rows.iter().map(life_h).fold(0.1, f64::max) * 1.35;
         let mut chart = ChartBuilder::on(root)
             .caption("mission life to the first empty battery", ("sans-serif", 22))
             .margin(12)
@@ -131,4 +139,9 @@ impl Figure for MissionLife<'_> {
             .map_err(err)?;
         Ok(())
     }
+}
+
+/// A tick label without spurious decimals: `3`, not `3.0`; `2.5` stays.
+fn tick(x: f64) -> String {
+    if (x - x.round()).abs() < 1e-9 { format!("{x:.0}") } else { format!("{x:.1}") }
 }

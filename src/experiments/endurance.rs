@@ -124,8 +124,7 @@ pub fn endurance(
     std::thread::scope(|scope| {
         for _ in 0..jobs.clamp(1, plans.len().max(1)) {
             scope.spawn(|| {
-                loop {
-                    let Some(&k) = order.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) else { break };
+                while let Some(&k) = order.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) {
                     let (leadership, policy) = plans[k];
                     if let Some((row, trace)) = fly(base, leadership, policy, to_the_end, stop) {
                         results.lock().expect("no run panics while holding the lock").push((k, row, trace));

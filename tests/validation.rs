@@ -69,6 +69,14 @@ fn zero_duration_is_rejected() {
 }
 
 #[test]
+fn a_mission_longer_than_the_ledgers_count_is_rejected() {
+    // 5·10^8 s at 10 ticks a second: beyond the 2^32 − 1 ticks the energy ledgers count.
+    let e = invalid(&mutated("duration_s: 450.0,", "duration_s: 500000000.0,"));
+    assert_eq!(e.field(), Some("duration_s"), "{e}");
+    assert!(e.to_string().contains("4294967295"), "{e}");
+}
+
+#[test]
 fn obstacle_on_an_agent_at_start_is_rejected() {
     // Agent 3 starts at (20, 230).
     let src = mutated("at: (x: 200.0, y: 226.0)", "at: (x: 22.0, y: 231.0)");

@@ -24,17 +24,18 @@ use crate::sensing::SensorState;
 use crate::time::SimClock;
 
 /// Ticks spent in each power state, per agent, and propulsion energy. Written by
-/// `account_energy` (Account).
+/// `account_energy` (Account). Tick counts are 32-bit (32 B a row with the propulsion sum):
+/// validation keeps a mission within `u32::MAX` ticks.
 #[derive(Component, Debug, Clone, Default)]
 pub struct EnergyLedger {
     /// Ticks the agent has been up (a lost agent's ledger stops).
-    pub ticks: u64,
-    pub sensor_on_ticks: u64,
+    pub ticks: u32,
+    pub sensor_on_ticks: u32,
     /// Ticks its computer processed its own sensor data (every tick in the leader role).
-    pub compute_active_ticks: u64,
+    pub compute_active_ticks: u32,
     /// The part of `compute_active_ticks` in the leader role.
-    pub leading_ticks: u64,
-    pub high_conscious_ticks: u64,
+    pub leading_ticks: u32,
+    pub high_conscious_ticks: u32,
     /// Propulsion energy so far, J (0 without a propulsion model).
     pub propulsion_j: f64,
 }
@@ -106,10 +107,10 @@ const J_PER_MWH: f64 = 3.6;
 impl EnergyLedger {
     /// Energy so far, given the step `dt_s` and the radio's total TX airtime.
     pub fn energy(&self, power: &PowerParams, dt_s: f64, tx_airtime_s: f64) -> EnergyMwh {
-        let t = self.ticks as f64 * dt_s;
-        let sensor = power.sensor_w * self.sensor_on_ticks as f64 * dt_s / J_PER_MWH;
-        let active = self.compute_active_ticks as f64 * dt_s;
-        let leading = self.leading_ticks as f64 * dt_s;
+        let t = f64::from(self.ticks) * dt_s;
+        let sensor = power.sensor_w * f64::from(self.sensor_on_ticks) * dt_s / J_PER_MWH;
+        let active = f64::from(self.compute_active_ticks) * dt_s;
+        let leading = f64::from(self.leading_ticks) * dt_s;
         let compute =
             (power.leader_compute_w * leading + power.compute_active_w * (active - leading) + power.compute_idle_w * (t - active)) / J_PER_MWH;
         let tx = tx_airtime_s.min(t);
@@ -144,15 +145,15 @@ pub(crate) fn account_energy(
         let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
         let leading = *mode == Mode::Leader;
         ledger.ticks += 1;
-        ledger.sensor_on_ticks += u64::from(sensor_on);
-        ledger.compute_active_ticks += u64::from(sensor_on || leading || mode.is_high_conscious());
-        ledger.leading_ticks += u64::from(leading);
-        ledger.high_conscious_ticks += u64::from(mode.is_high_conscious());
+        ledger.sensor_on_ticks += u32::from(sensor_on);
+        ledger.compute_active_ticks += u32::from(sensor_on || leading || mode.is_high_conscious());
+        ledger.leading_ticks += u32::from(leading);
+        ledger.high_conscious_ticks += u32::from(mode.is_high_conscious());
         if let Some(model) = power.propulsion {
             ledger.propulsion_j += model.power_w(f64::from(velocity.0.length())) * dt_s;
         }
         // Nothing drawn at the most it could have been yet fills the battery: no exact sum.
-        if ledger.ticks as f64 * dt_s * power.most_w(max_speed) / J_PER_MWH < power.battery_mwh {
+        if f64::from(ledger.ticks) * dt_s * power.most_w(max_speed) / J_PER_MWH < power.battery_mwh {
             return;
         }
         if agent_energy(&clock, &ledger, power, radios.get(devices.radio).ok()).total >= power.battery_mwh {
@@ -213,6 +214,11 @@ mod tests {
         let e = l.energy(&p, 0.1, 0.0);
         assert!((e.compute - (4.5 * 100.0 + 2.4 * 50.0 + 1.4 * 300.0) / 3.6).abs() < 1e-9, "{e:?}");
         assert!((e.total - (e.sensor + e.compute + e.radio + e.propulsion)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_ledger_row_is_32_bytes() {
+        assert_eq!(std::mem::size_of::<EnergyLedger>(), 32);
     }
 
     #[test]

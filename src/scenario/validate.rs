@@ -49,8 +49,16 @@ pub fn validate(s: &Scenario) -> Check {
         return Err(FieldProblem::new("ticks_per_second", format!("must be 1 to 1000 (got {})", s.ticks_per_second)));
     }
     positive("duration_s", s.duration_s)?;
-    if (s.duration_s * f64::from(s.ticks_per_second)).round() < 1.0 {
+    let ticks = (s.duration_s * f64::from(s.ticks_per_second)).round();
+    if ticks < 1.0 {
         return Err(FieldProblem::new("duration_s", "is shorter than one tick"));
+    }
+    // The energy ledgers count ticks in 32 bits.
+    if ticks > f64::from(u32::MAX) {
+        return Err(FieldProblem::new(
+            "duration_s",
+            format!("is {ticks} ticks at {} per second, more than the {} a mission may last", s.ticks_per_second, u32::MAX),
+        ));
     }
     positive("arena.width_m", s.arena.width_m.into())?;
     positive("arena.height_m", s.arena.height_m.into())?;

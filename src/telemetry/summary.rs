@@ -294,7 +294,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     for (id, role, pose, devices, ledger, power, dev, lost) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();
         let energy = agent_energy(&clock, &ledger, &power, radio.as_ref());
-        let sensor_on_s = ledger.sensor_on_ticks as f64 / f64::from(clock.ticks_per_second);
+        let sensor_on_s = f64::from(ledger.sensor_on_ticks) / f64::from(clock.ticks_per_second);
         let k = destinations.swarms.of(id.0);
         let swarm = &mut swarms[k];
         // A swarm's leader at the end: the lowest-id leader not lost (its first agent unless elected).
@@ -306,7 +306,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
             id: id.0,
             role: role.name(),
             sensor_on_s,
-            high_conscious_s: ledger.high_conscious_ticks as f64 / f64::from(clock.ticks_per_second),
+            high_conscious_s: f64::from(ledger.high_conscious_ticks) / f64::from(clock.ticks_per_second),
             deviated: dev.deviated,
             max_deviation_m: dev.max_deviation_m,
             avoidance_episodes: dev.episodes,

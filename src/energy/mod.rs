@@ -61,14 +61,17 @@ pub struct PowerParams {
     pub battery_mwh: f64,
     /// Propulsion power as a function of airspeed; `None`: not counted (the paper).
     pub propulsion: Option<PropulsionModel>,
+    /// The most the agent can draw, W (`with_peak`): until that much could have emptied the
+    /// battery, `account_energy` does not sum its energy.
+    pub peak_w: f64,
 }
 
 impl PowerParams {
-    /// The most an agent can draw in one tick, W, at `speed_m_s` at most.
-    fn most_w(&self, max_speed_m_s: f64) -> f64 {
+    /// These draws with `peak_w` set for an agent flying at most `max_speed_m_s`.
+    pub fn with_peak(self, max_speed_m_s: f64) -> Self {
         let compute = self.leader_compute_w.max(self.compute_active_w).max(self.compute_idle_w);
         let propulsion = self.propulsion.map_or(0.0, |p| p.most_w(max_speed_m_s));
-        self.sensor_w + compute + self.radio_tx_w.max(self.radio_rx_w) + propulsion
+        Self { peak_w: self.sensor_w + compute + self.radio_tx_w.max(self.radio_rx_w) + propulsion, ..self }
     }
 }
 
@@ -127,14 +130,13 @@ impl EnergyLedger {
 #[allow(clippy::type_complexity)]
 pub(crate) fn account_energy(
     clock: Res<SimClock>,
-    swarm: Res<crate::agent::SwarmParams>,
     mut agents: Query<(&AgentId, &Mode, &Devices, &Health, &Velocity, &PowerProfile, &mut EnergyLedger)>,
     sensors: Query<&SensorState>,
     radios: Query<&RadioLedger>,
     mut batteries: ResMut<Batteries>,
     mut emptied: MessageWriter<BatteryEmpty>,
 ) {
-    let (dt_s, max_speed) = (clock.dt_s, f64::from(swarm.max_speed));
+    let dt_s = clock.dt_s;
     let empty = crate::parallel::Reports::default();
     // Each agent writes only its own ledger (integer counts; its own propulsion sum): the same
     // on any number of threads.
@@ -153,7 +155,7 @@ pub(crate) fn account_energy(
             ledger.propulsion_j += model.power_w(f64::from(velocity.0.length())) * dt_s;
         }
         // Nothing drawn at the most it could have been yet fills the battery: no exact sum.
-        if f64::from(ledger.ticks) * dt_s * power.most_w(max_speed) / J_PER_MWH < power.battery_mwh {
+        if f64::from(ledger.ticks) * dt_s * power.peak_w / J_PER_MWH < power.battery_mwh {
             return;
         }
         if agent_energy(&clock, &ledger, power, radios.get(devices.radio).ok()).total >= power.battery_mwh {
@@ -202,7 +204,10 @@ mod tests {
             radio_rx_w: 0.182,
             battery_mwh: 45_000.0,
             propulsion: None,
-        };
+            peak_w: 0.0,
+        }
+        .with_peak(2.25);
+        assert!((p.peak_w - (8.0 + 4.5 + 0.71)).abs() < 1e-12);
         let l = EnergyLedger { ticks: 4500, sensor_on_ticks: 4500, ..Default::default() };
         let e = l.energy(&p, 0.1, 0.0);
         assert!((e.sensor - 1000.0).abs() < 1e-9);

@@ -93,8 +93,8 @@ pub struct Handovers {
     by_swarm: Vec<(Rotation, Step)>,
     /// Candidates whose sensor is on for a handover (read by `apply_sensing_policy`).
     taking_over: Vec<AgentId>,
-    /// Old leaders and when they stood down: their link to the new leader counts from then
-    /// (read by `update_leader_links`).
+    /// Old leaders and when they stood down, within the last `timeout_s`: their link to the new
+    /// leader counts from then (read by `update_leader_links`).
     stood_down: Vec<(Entity, f64)>,
     completed: u64,
     failed: u64,
@@ -173,6 +173,7 @@ pub(crate) fn hand_over_leadership(
     air: Res<Airwaves>,
     destinations: Res<crate::script::Destinations>,
     swarm: Res<crate::agent::SwarmParams>,
+    params: Res<super::ModeParams>,
     mut handovers: ResMut<Handovers>,
     mut agents: Query<Agent>,
     mut radios: Query<(&Radio, &mut RadioLedger)>,
@@ -184,7 +185,15 @@ pub(crate) fn hand_over_leadership(
     }
     let (tick, t_s) = (clock.tick, clock.t_s);
     let hop = u64::from(air.latency_ticks).max(1);
-    let standings = standings(&clock, &swarm, &destinations, &agents, &radios, handovers.by_swarm.len());
+    // A stand-down older than the timeout can no longer keep a link alive: forgotten.
+    handovers.stood_down.retain(|&(_, at)| t_s - at <= params.timeout_s + 1e-9);
+    // Only a swarm that may offer now needs its standing (two passes over the agents).
+    let may_offer = handovers.by_swarm.iter().any(|(_, step)| matches!(step, Step::Idle { not_before_s } if t_s >= not_before_s - 1e-9));
+    let standings = if may_offer {
+        standings(&clock, &swarm, &destinations, &agents, &radios, handovers.by_swarm.len())
+    } else {
+        (0..handovers.by_swarm.len()).map(|_| None).collect()
+    };
     let rule = handovers.rule;
     for (k, standing) in standings.into_iter().enumerate() {
         let (mut rotation, step) = handovers.by_swarm[k];
@@ -192,7 +201,7 @@ pub(crate) fn hand_over_leadership(
         // A message from `from` to `to` sent at `sent`: heard unless the sender is silenced or
         // the channel loses it (one draw per message, keyed by receiver and send tick).
         let heard = |from: Party, to: Party, sent: u64, purpose: Purpose| {
-            !channel.is_silent(from.id, clock.time_after(sent) - clock.dt_s) && !channel.lost(to.id, sent, purpose, false)
+            !channel.is_silent(from.id, sent as f64 / f64::from(clock.ticks_per_second)) && !channel.lost(to.id, sent, purpose, false)
         };
         let mut send = |from: Party| {
             if let Ok(devices) = agents.get(from.entity).map(|a| *a.5)
@@ -267,18 +276,20 @@ pub(crate) fn hand_over_leadership(
                     rotation.since_s = t_s;
                     ended.write(Handover::Completed { from: leader.id, to: candidate.id });
                     handovers.completed += 1;
-                    handovers.taking_over.retain(|&c| c != candidate.id);
                     Step::Idle { not_before_s: t_s }
                 } else {
                     step
                 }
             }
         };
-        // A handshake that ended without the candidate leading failed.
+        // However a handshake ended, its candidate no longer takes over; one that ended without
+        // the candidate leading failed.
+        if let (Step::Offered { candidate, .. } | Step::Going { candidate, .. }, Step::Idle { .. }) = (step, next) {
+            handovers.taking_over.retain(|&c| c != candidate.id);
+        }
         if let (Step::Offered { leader, candidate, .. } | Step::Going { leader, candidate, promoted: None, .. }, Step::Idle { .. }) = (step, next) {
             ended.write(Handover::Failed { leader: leader.id, candidate: candidate.id });
             handovers.failed += 1;
-            handovers.taking_over.retain(|&c| c != candidate.id);
         }
         handovers.by_swarm[k] = (rotation, next);
     }

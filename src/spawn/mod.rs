@@ -110,16 +110,20 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         )
     };
     // Compute power follows the role (`PowerParams`): every agent carries the same profile.
-    let power = PowerProfile::new(PowerParams {
-        sensor_w: hw.lidar.power_w,
-        leader_compute_w: hw.leader_compute.active_w,
-        compute_active_w: hw.follower_compute.active_w,
-        compute_idle_w: hw.follower_compute.idle_w,
-        radio_tx_w: hw.radio.tx_w,
-        radio_rx_w: hw.radio.rx_w,
-        battery_mwh,
-        propulsion: hw.propulsion.as_ref().map(crate::scenario::PropulsionProfile::model),
-    });
+    let power = PowerProfile::new(
+        PowerParams {
+            sensor_w: hw.lidar.power_w,
+            leader_compute_w: hw.leader_compute.active_w,
+            compute_active_w: hw.follower_compute.active_w,
+            compute_idle_w: hw.follower_compute.idle_w,
+            radio_tx_w: hw.radio.tx_w,
+            radio_rx_w: hw.radio.rx_w,
+            battery_mwh,
+            propulsion: hw.propulsion.as_ref().map(crate::scenario::PropulsionProfile::model),
+            peak_w: 0.0,
+        }
+        .with_peak(f64::from(swarm.max_speed)),
+    );
     let (leader_power, follower_power) = (power.clone(), power);
 
     let always_on = policy == Policy::AlwaysOn;

@@ -86,6 +86,9 @@ pub enum AdaptSystems {
     Election,
     /// `hand_over_leadership`: a rotating leadership's handshake (`mode/handover.rs`).
     Handover,
+    /// `observe_followers`: every follower's observation, for a policy chosen from outside
+    /// (only in a run stepped in halves, `Stages::halves`).
+    Observe,
     /// `apply_sensing_policy`: mode and sensor state per policy (Algorithms 2 and 6).
     Policy,
     /// `fit_sensor_memory`: a sensor switched on gets its memory, after every switch.
@@ -105,13 +108,31 @@ pub trait SimPlugin {
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct StageTick(pub SimSystems);
 
-/// Where plugins put their systems: one schedule with the stages chained (a normal run), or
-/// one schedule per stage run in `SimSystems::ORDER` (to time each stage). Both hold the same
+/// Label of the first and the second half of a tick stepped in halves.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct HalfTick(pub u8);
+
+/// Where plugins put their systems: one schedule with the stages chained (a normal run), one
+/// schedule per stage run in `SimSystems::ORDER` (to time each stage), or two halves split
+/// before `AdaptSystems::Policy` (a policy chosen from outside between them). All hold the same
 /// systems in the same order.
 pub enum Stages {
     // One run builds one `Stages`, so the size difference of the variants costs nothing.
     Combined(Box<Schedule>),
     Split(Vec<(SimSystems, Schedule)>),
+    /// Up to and with `AdaptSystems::Observe`, then the rest.
+    Halves(Box<[Schedule; 2]>),
+}
+
+/// The half of a tick stepped in halves that holds `stage` (`Adapt` is in both).
+fn half_of(stage: SimSystems) -> usize {
+    let at = |s| SimSystems::ORDER.iter().position(|&o| o == s).expect("every stage is in ORDER");
+    usize::from(at(stage) > at(SimSystems::Adapt))
+}
+
+/// The half that holds a sub-stage of `Adapt`.
+fn half_of_adapt(sub: AdaptSystems) -> usize {
+    usize::from(matches!(sub, AdaptSystems::Policy | AdaptSystems::Memory))
 }
 
 fn configured(mut schedule: Schedule) -> Schedule {
@@ -121,7 +142,7 @@ fn configured(mut schedule: Schedule) -> Schedule {
         (ScriptSystems::Clock, ScriptSystems::Timeline, ScriptSystems::Faults, ScriptSystems::Obstacles).chain().in_set(SimSystems::Script),
     );
     schedule.configure_sets(
-        (AdaptSystems::Links, AdaptSystems::Election, AdaptSystems::Handover, AdaptSystems::Policy, AdaptSystems::Memory)
+        (AdaptSystems::Links, AdaptSystems::Election, AdaptSystems::Handover, AdaptSystems::Observe, AdaptSystems::Policy, AdaptSystems::Memory)
             .chain()
             .in_set(SimSystems::Adapt),
     );
@@ -142,10 +163,34 @@ impl Stages {
         Stages::Split(SimSystems::ORDER.iter().map(|&s| (s, configured(Schedule::new(StageTick(s))))).collect())
     }
 
+    /// Two schedules, the tick split before the policy's decisions (`Simulation::begin_tick`,
+    /// `end_tick`); each chains its stages.
+    pub fn halves() -> Self {
+        let [a, b, c, d, e, f, g, h, i, j] = SimSystems::ORDER;
+        let mut first = configured(Schedule::new(HalfTick(0)));
+        first.configure_sets((a, b, c, d, e, f).chain());
+        let mut second = configured(Schedule::new(HalfTick(1)));
+        second.configure_sets((f, g, h, i, j).chain());
+        Stages::Halves(Box::new([first, second]))
+    }
+
     fn schedule_of(&mut self, stage: SimSystems) -> &mut Schedule {
         match self {
             Stages::Combined(s) => s,
             Stages::Split(v) => &mut v.iter_mut().find(|(s, _)| *s == stage).expect("every stage has a schedule").1,
+            Stages::Halves(h) => {
+                assert!(stage != SimSystems::Adapt, "Adapt's systems go into its sub-stages (add_adapt)");
+                &mut h[half_of(stage)]
+            }
+        }
+    }
+
+    /// Every schedule, in the order they run.
+    pub fn schedules_mut(&mut self) -> Vec<&mut Schedule> {
+        match self {
+            Stages::Combined(s) => vec![&mut **s],
+            Stages::Split(v) => v.iter_mut().map(|(_, s)| s).collect(),
+            Stages::Halves(h) => h.iter_mut().collect(),
         }
     }
 
@@ -161,6 +206,10 @@ impl Stages {
 
     /// Puts `systems` in a sub-stage of `Adapt`.
     pub fn add_adapt<M>(&mut self, sub: AdaptSystems, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
-        self.schedule_of(SimSystems::Adapt).add_systems(systems.in_set(sub));
+        let schedule = match self {
+            Stages::Halves(h) => &mut h[half_of_adapt(sub)],
+            other => other.schedule_of(SimSystems::Adapt),
+        };
+        schedule.add_systems(systems.in_set(sub));
     }
 }

@@ -3,8 +3,10 @@
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::Schedule;
 
+use std::sync::Arc;
+
 use crate::kinematics::PoseFault;
-use crate::policy::Policy;
+use crate::policy::{Policy, SensingPolicy, SensingRule};
 use crate::scenario::LoadedScenario;
 use crate::schedule::{SimSystems, Stages};
 use crate::telemetry::{Recorder, RunOutputs, Summary, summarize};
@@ -40,10 +42,88 @@ pub struct RunStatus {
 }
 
 /// One simulation run.
+///
+/// ```
+/// use ecoswarm::prelude::*;
+///
+/// let loaded = ecoswarm::scenario::load_bundled("paper/dynamic_s1", &Assets::Bundled).unwrap();
+/// let mut sim = Simulation::builder(&loaded).policy(Policy::Adaptive).seed(7).build();
+/// sim.run();
+/// let summary = sim.summary();
+/// assert_eq!((summary.policy.as_str(), summary.collisions), ("adaptive", 0));
+/// ```
 pub struct Simulation {
     pub world: World,
     stages: Stages,
     ticks_run: u64,
+    /// The first half of this tick has run (`begin_tick`), not yet the second.
+    half_run: bool,
+}
+
+/// How a [`Simulation`] is set up: its policy (the file's by default), seed (the file's),
+/// and how its tick is stepped.
+pub struct SimulationBuilder<'a> {
+    loaded: &'a LoadedScenario,
+    rule: SensingRule,
+    seed: u64,
+    stepping: Stepping,
+}
+
+/// How a run's tick is stepped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stepping {
+    Whole,
+    ByStage,
+    InHalves,
+}
+
+impl SimulationBuilder<'_> {
+    /// Runs under `policy`: a built-in [`Policy`] or a user's own [`SensingPolicy`].
+    pub fn policy(self, policy: impl SensingPolicy) -> Self {
+        self.shared_policy(Arc::new(policy))
+    }
+
+    /// Runs under a policy the caller keeps a handle to (an [`crate::policy::ExternalSensing`]
+    /// whose choices it sets).
+    pub fn shared_policy(mut self, policy: Arc<dyn SensingPolicy>) -> Self {
+        self.rule = SensingRule(policy);
+        self
+    }
+
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// One schedule per stage, so that each can be timed ([`Simulation::step_stages`]); the
+    /// results are the same bytes.
+    pub fn timed_stages(mut self) -> Self {
+        self.stepping = Stepping::ByStage;
+        self
+    }
+
+    /// The tick stepped in halves, [`Simulation::begin_tick`] then [`Simulation::end_tick`]:
+    /// between them every follower's [`crate::policy::Observation`] is in the world's
+    /// `Observations` and an outside policy's choices can be set. The results of a whole tick
+    /// are the same bytes.
+    pub fn stepped_in_halves(mut self) -> Self {
+        self.stepping = Stepping::InHalves;
+        self
+    }
+
+    pub fn build(self) -> Simulation {
+        init_threads(1);
+        let stages = match self.stepping {
+            Stepping::Whole => Stages::combined(),
+            Stepping::ByStage => Stages::split(),
+            Stepping::InHalves => Stages::halves(),
+        };
+        let mut sim = Simulation::with_stages(self.loaded, self.rule, self.seed, stages);
+        if self.stepping == Stepping::InHalves {
+            sim.world.init_resource::<crate::policy::Observations>();
+        }
+        sim
+    }
 }
 
 /// Every stage's plugin into `stages`, for `world` (resources are registered).
@@ -58,7 +138,7 @@ pub fn build_stages(world: &mut World, mut stages: Stages) -> Stages {
 pub fn build_schedule(world: &mut World) -> Schedule {
     match build_stages(world, Stages::combined()) {
         Stages::Combined(s) => *s,
-        Stages::Split(_) => unreachable!("combined() builds one schedule"),
+        Stages::Split(_) | Stages::Halves(_) => unreachable!("combined() builds one schedule"),
     }
 }
 
@@ -75,29 +155,37 @@ fn initialize(schedule: &mut Schedule, world: &mut World) {
 }
 
 impl Simulation {
+    /// A run of `loaded` set up step by step; by default under the file's policy and seed.
+    pub fn builder(loaded: &LoadedScenario) -> SimulationBuilder<'_> {
+        SimulationBuilder { loaded, rule: loaded.scenario.policy.into(), seed: loaded.scenario.seed, stepping: Stepping::Whole }
+    }
+
     /// A run of `loaded` under `policy` (default: the file's) and `seed` (default: the file's).
     pub fn new(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> Self {
-        init_threads(1);
-        Self::with_stages(loaded, policy, seed, Stages::combined())
+        Self::defaults(loaded, policy, seed).build()
     }
 
     /// As [`new`](Self::new), with one schedule per stage so that each can be timed
     /// ([`step_stages`](Self::step_stages)); the results are the same bytes.
     pub fn new_split(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> Self {
-        init_threads(1);
-        Self::with_stages(loaded, policy, seed, Stages::split())
+        Self::defaults(loaded, policy, seed).timed_stages().build()
     }
 
-    fn with_stages(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>, stages: Stages) -> Self {
+    fn defaults(loaded: &LoadedScenario, policy: Option<Policy>, seed: Option<u64>) -> SimulationBuilder<'_> {
+        let builder = Self::builder(loaded).policy(policy.unwrap_or(loaded.scenario.policy));
+        match seed {
+            Some(seed) => builder.seed(seed),
+            None => builder,
+        }
+    }
+
+    fn with_stages(loaded: &LoadedScenario, rule: SensingRule, seed: u64, stages: Stages) -> Self {
         let mut world = World::new();
         world.init_resource::<RunStatus>();
         let mut stages = build_stages(&mut world, stages);
-        crate::spawn::populate(&mut world, loaded, policy.unwrap_or(loaded.scenario.policy), seed.unwrap_or(loaded.scenario.seed));
-        match &mut stages {
-            Stages::Combined(s) => initialize(s, &mut world),
-            Stages::Split(v) => v.iter_mut().for_each(|(_, s)| initialize(s, &mut world)),
-        }
-        Self { world, stages, ticks_run: 0 }
+        crate::spawn::populate(&mut world, loaded, rule, seed);
+        stages.schedules_mut().into_iter().for_each(|s| initialize(s, &mut world));
+        Self { world, stages, ticks_run: 0, half_run: false }
     }
 
     /// Ticks in the mission.
@@ -118,6 +206,13 @@ impl Simulation {
     /// Runs one tick, calling `around(stage, false)` before and `around(stage, true)` after
     /// each stage when the stages are split (once for the whole tick, as `Script`, otherwise).
     pub fn step_stages(&mut self, mut around: impl FnMut(SimSystems, bool)) {
+        if matches!(self.stages, Stages::Halves(_)) {
+            around(SimSystems::Script, false);
+            self.begin_tick();
+            self.end_tick();
+            around(SimSystems::Script, true);
+            return;
+        }
         match &mut self.stages {
             Stages::Combined(s) => {
                 around(SimSystems::Script, false);
@@ -131,8 +226,36 @@ impl Simulation {
                     around(*stage, true);
                 }
             }
+            Stages::Halves(_) => unreachable!("stepped above"),
         }
         self.ticks_run += 1;
+    }
+
+    /// Runs the first half of a tick, up to the followers' decisions (a run built
+    /// [`stepped_in_halves`](SimulationBuilder::stepped_in_halves)): their observations are
+    /// then in the world's `Observations`. Does nothing if the half has run already.
+    pub fn begin_tick(&mut self) {
+        let Stages::Halves(h) = &mut self.stages else { panic!("begin_tick needs a run stepped in halves") };
+        if !self.half_run {
+            h[0].run(&mut self.world);
+            self.half_run = true;
+        }
+    }
+
+    /// Runs the rest of the tick (its first half too if `begin_tick` was not called).
+    pub fn end_tick(&mut self) {
+        self.begin_tick();
+        let Stages::Halves(h) = &mut self.stages else { unreachable!("begin_tick checked") };
+        h[1].run(&mut self.world);
+        self.half_run = false;
+        self.ticks_run += 1;
+    }
+
+    /// Whether the mission is over: its last tick run, its `until` met, or a numerical failure.
+    pub fn finished(&self) -> bool {
+        self.ticks_run >= self.total_ticks()
+            || self.world.resource::<crate::energy::Batteries>().over()
+            || self.world.resource::<PoseFault>().first.is_some()
     }
 
     /// Runs to the end of the mission (its `duration_s`, or its `until`), or until a numerical

@@ -23,19 +23,24 @@ const STAGES: [&[&str]; 10] = [
     &["broadcast_leader_state", "deliver_broadcasts", "send_beacons"],
     &["translate_detections", "map_own_detections", "forget_stale_obstacles"],
     &["cross_check_replies", "check_beaconed_positions", "flag_dynamic_environment", "send_translation_replies"],
-    &["take_set_dynamic", "update_leader_links", "elect_new_leaders", "hand_over_leadership", "apply_sensing_policy", "fit_sensor_memory"],
+    &[
+        "take_set_dynamic",
+        "update_leader_links",
+        "elect_new_leaders",
+        "hand_over_leadership",
+        "observe_followers",
+        "apply_sensing_policy",
+        "fit_sensor_memory",
+    ],
     &["push_apart", "list_agent_neighbours", "steer_agents"],
     &["integrate_poses"],
     &["account_energy", "find_neighbour_pairs", "measure_safety", "track_deviation", "measure_latency"],
     &["record_rows", "record_events"],
 ];
 
-#[test]
-fn the_tick_runs_every_system_once_stage_after_stage_in_the_declared_order() {
-    let mut world = World::new();
-    let mut schedule = build_schedule(&mut world);
-    schedule.initialize(&mut world).unwrap();
-    let ran: Vec<String> = schedule
+/// The systems of an initialized schedule, in the order they run, by their short names.
+fn system_names(schedule: &Schedule) -> Vec<String> {
+    schedule
         .systems()
         .unwrap()
         .map(|(_, s)| {
@@ -45,7 +50,35 @@ fn the_tick_runs_every_system_once_stage_after_stage_in_the_declared_order() {
         })
         // bevy's own sync points, where commands are applied.
         .filter(|n| n != "apply_deferred")
-        .collect();
+        .collect()
+}
+
+#[test]
+fn a_tick_stepped_in_halves_runs_the_same_systems_in_the_same_order_split_before_the_decisions() {
+    let mut world = World::new();
+    let mut whole = build_schedule(&mut world);
+    whole.initialize(&mut world).unwrap();
+    let mut halves = ecoswarm::sim::build_stages(&mut world, ecoswarm::schedule::Stages::halves());
+    let mut names = Vec::new();
+    for schedule in halves.schedules_mut() {
+        schedule.initialize(&mut world).unwrap();
+        names.push(system_names(schedule));
+    }
+    assert_eq!(names.len(), 2);
+    // Account's energy ledger and its metrics chain are independent: their order is not declared.
+    let declared = |v: Vec<String>| v.into_iter().filter(|n| n != "account_energy").collect::<Vec<_>>();
+    assert_eq!(declared(names.concat()), declared(system_names(&whole)));
+    assert!(names[1].iter().any(|n| n == "account_energy"));
+    assert_eq!(names[0].last().map(String::as_str), Some("observe_followers"));
+    assert_eq!(names[1].first().map(String::as_str), Some("apply_sensing_policy"));
+}
+
+#[test]
+fn the_tick_runs_every_system_once_stage_after_stage_in_the_declared_order() {
+    let mut world = World::new();
+    let mut schedule = build_schedule(&mut world);
+    schedule.initialize(&mut world).unwrap();
+    let ran = system_names(&schedule);
     let expected: Vec<&str> = STAGES.iter().flat_map(|s| s.iter().copied()).collect();
     let mut sorted_ran: Vec<&str> = ran.iter().map(String::as_str).collect();
     let mut sorted_expected = expected.clone();

@@ -129,12 +129,9 @@ pub struct SetDynamic {
 }
 
 impl CrossCheckParams {
-    /// The scenario's thresholds; the cross-check runs only under the adaptive policy.
-    pub fn new(s: &crate::scenario::Scenario, policy: crate::policy::Policy) -> Self {
-        CrossCheckParams {
-            enabled: policy == crate::policy::Policy::Adaptive,
-            threshold_c_m: s.cross_check.threshold_c_m,
-            threshold_a_rad: s.cross_check.threshold_a_deg.to_radians(),
-        }
+    /// The scenario's thresholds; the cross-check runs only where the policy asks for it
+    /// (`SensingPolicy::cross_checks`: the adaptive policy of the built-ins).
+    pub fn new(s: &crate::scenario::Scenario, enabled: bool) -> Self {
+        CrossCheckParams { enabled, threshold_c_m: s.cross_check.threshold_c_m, threshold_a_rad: s.cross_check.threshold_a_deg.to_radians() }
     }
 }

@@ -95,7 +95,7 @@ pub fn run_case(case: &PaperCase, scenarios_dir: Option<&Path>, assets: &Assets,
     Ok(Some(CaseResult {
         case: case.case,
         scenario: s.scenario.clone(),
-        policy: s.policy,
+        policy: case.policy.name(),
         paper_mwh: case.paper_mwh,
         sensor_mwh: s.energy_mwh.sensor,
         difference_pct: (s.energy_mwh.sensor - case.paper_mwh) / case.paper_mwh * 100.0,

@@ -5,18 +5,18 @@ use bevy_ecs::prelude::*;
 use super::{Dynamic, LeaderLink, Mode, ModeChanged, SensorSwitched, decide, threat};
 use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::AvoidSettings;
-use crate::comms::Inbox;
+use crate::comms::{Inbox, RadioLedger};
+use crate::energy::{EnergyLedger, PowerProfile};
 use crate::faults::SensorFault;
-use crate::frames::{ObstacleMap, ObstacleMotion, TranslatedDetections};
-use crate::policy::Policy;
+use crate::frames::{ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
+use crate::policy::{FollowerView, Memory, Observation, Observations, SensingRule};
 use crate::schedule::{AdaptSystems, SimPlugin};
 use crate::sensing::{COVERAGE_CELL_M, Coverage, RangingSensor, SensorState, Tracks, WatchTracks};
 use crate::time::SimClock;
 
-/// Policy and fail-safe parameters. Inserted by `spawn`.
+/// The sensing rule's and fail-safes' parameters. Inserted by `spawn`.
 #[derive(Resource, Debug, Clone, Copy)]
 pub struct ModeParams {
-    pub policy: Policy,
     /// Algorithm 5's `Timeout`, s.
     pub timeout_s: f64,
     /// Quiet time before a high-conscious follower turns its sensor off, s.
@@ -26,14 +26,9 @@ pub struct ModeParams {
 }
 
 impl ModeParams {
-    /// The scenario's `mode` section under `policy`.
-    pub fn new(s: &crate::scenario::Scenario, policy: Policy) -> Self {
-        ModeParams {
-            policy,
-            timeout_s: f64::from(s.mode.timeout_s),
-            release_s: f64::from(s.mode.release_s),
-            sense_unseen_path: s.mode.sense_unseen_path,
-        }
+    /// The scenario's `mode` section.
+    pub fn new(s: &crate::scenario::Scenario) -> Self {
+        ModeParams { timeout_s: f64::from(s.mode.timeout_s), release_s: f64::from(s.mode.release_s), sense_unseen_path: s.mode.sense_unseen_path }
     }
 }
 
@@ -108,7 +103,170 @@ fn reports_busy(motion: &ObstacleMotion, pose: &Pose, velocity: glam::Vec2, rang
     })
 }
 
-/// Sets each follower's mode and sensor from the policy:
+/// A follower's components the view is built from (`FollowerQuery`'s read part).
+struct FollowerParts<'a> {
+    id: AgentId,
+    pose: &'a Pose,
+    velocity: glam::Vec2,
+    link_alive: bool,
+    translated: &'a TranslatedDetections,
+    motion: &'a ObstacleMotion,
+    map: &'a ObstacleMap,
+    slot: glam::Vec2,
+    ledger: &'a EnergyLedger,
+    power: &'a PowerProfile,
+    radio: Option<(&'a Inbox, &'a RadioLedger)>,
+    mode: Mode,
+    memory: Memory,
+    mismatch_s: Option<f64>,
+}
+
+/// Its sensor's.
+struct SensorParts<'a> {
+    on: bool,
+    failed: bool,
+    range_m: f32,
+    tracks: Option<&'a Tracks>,
+    watch: Option<&'a WatchTracks>,
+}
+
+/// The run's resources the view is built from.
+#[derive(bevy_ecs::system::SystemParam)]
+pub(crate) struct ViewContext<'w> {
+    clock: Res<'w, SimClock>,
+    params: Res<'w, ModeParams>,
+    swarm: Res<'w, SwarmParams>,
+    settings: Res<'w, AvoidSettings>,
+    coverage: Res<'w, Coverage>,
+    handovers: Res<'w, super::Handovers>,
+}
+
+impl ViewContext<'_> {
+    /// `f(view, memory, fail-safes)` for one follower: what it knows this tick (the threat
+    /// test, the cross-check's verdict, the unseen path ahead) worked out from its components.
+    fn with_view<R>(&self, p: &FollowerParts<'_>, sensor: &SensorParts<'_>, f: impl FnOnce(&FollowerView<'_>, Memory, decide::FailSafe) -> R) -> R {
+        let (clock, params, swarm) = (&*self.clock, &*self.params, &*self.swarm);
+        let (pose, velocity, range) = (p.pose, p.velocity, sensor.range_m);
+        let dynamic = p.memory.dynamic;
+        // A follower whose translation the cross-check found wrong (its own localisation, say)
+        // cannot trust the leader's coordinates: it senses for itself while that lasts.
+        let mismatched = p.mismatch_s.is_some_and(|t| clock.t_s - t < params.release_s + 1e-9);
+        // Beyond the paper: a path ahead through space no leader has seen free (hidden behind a
+        // nearer obstacle, or never in range) may hold what no translated edge shows.
+        let unseen_ahead = params.sense_unseen_path && {
+            let course = if velocity.length() > 0.1 { velocity.to_angle() } else { pose.heading };
+            !self
+                .coverage
+                .path_seen(p.id.0, pose.position, course, self.settings.horizon_m, 0.25 * swarm.safe_distance, |q| p.map.covers(q, COVERAGE_CELL_M))
+        };
+        // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
+        // approach is a threat at a distance to impact within the sensor's range.
+        let threatened = dynamic
+            && p.motion.tracks.iter().filter(|m| m.moving).any(|m| {
+                m.velocity
+                    .and_then(|v| threat::threat(pose.position, velocity, m.predicted(clock.t_s), v, m.radius, swarm.safe_distance))
+                    .is_some_and(|t| t.d_imp_m < range)
+            });
+        let busy = || {
+            sensor.tracks.is_some_and(|t| own_sensor_busy(t, pose, velocity, range, swarm.safe_distance, clock.t_s))
+                || sensor.watch.is_some_and(|w| own_sensor_busy(&w.0, pose, velocity, range, swarm.safe_distance, clock.t_s))
+                || reports_busy(p.motion, pose, velocity, range, swarm.safe_distance, clock.t_s)
+        };
+        let battery = || {
+            let energy = crate::energy::agent_energy(clock, p.ledger, p.power, p.radio.map(|r| r.1));
+            crate::energy::battery_left_pct(&energy, p.power)
+        };
+        let heard = || p.radio.and_then(|r| r.0.last_heard_s);
+        let view = FollowerView {
+            agent: p.id.0,
+            t_s: clock.t_s,
+            mode: p.mode,
+            sensor_on: sensor.on,
+            position: pose.position,
+            heading: pose.heading,
+            velocity,
+            slot: p.slot,
+            map: p.map,
+            motion: p.motion,
+            translated_count: p.translated.count,
+            any_reported_moving: p.translated.any_moving,
+            threatened,
+            mismatched,
+            unseen_ahead,
+            // Only a follower in a dynamic environment asks (Algorithm 6, line 12).
+            moving_in_range: dynamic && p.motion.tracks.iter().any(|m| m.moving && m.position.distance(pose.position) <= range),
+            sensor_range_m: range,
+            safe_distance_m: swarm.safe_distance,
+            release_s: params.release_s,
+            busy: &busy,
+            battery: &battery,
+            heard: &heard,
+        };
+        let safe = decide::FailSafe { link_alive: p.link_alive, sensor_failed: sensor.failed, taking_over: self.handovers.is_taking_over(p.id) };
+        f(&view, p.memory, safe)
+    }
+}
+
+/// The follower components `apply_sensing_policy` and `observe_followers` read.
+type FollowerRead = (
+    &'static AgentId,
+    &'static Pose,
+    &'static Velocity,
+    &'static LeaderLink,
+    &'static Devices,
+    &'static TranslatedDetections,
+    &'static ObstacleMotion,
+    &'static ObstacleMap,
+    &'static Reference,
+    &'static EnergyLedger,
+    &'static PowerProfile,
+);
+
+#[allow(clippy::type_complexity)]
+fn parts<'a>(
+    item: (
+        &'a AgentId,
+        &'a Pose,
+        &'a Velocity,
+        &'a LeaderLink,
+        &'a Devices,
+        &'a TranslatedDetections,
+        &'a ObstacleMotion,
+        &'a ObstacleMap,
+        &'a Reference,
+        &'a EnergyLedger,
+        &'a PowerProfile,
+    ),
+    radio: Option<(&'a Inbox, &'a RadioLedger)>,
+    dynamic: &Dynamic,
+    adapt: &AdaptState,
+    mode: Mode,
+) -> FollowerParts<'a> {
+    let (id, pose, velocity, link, _, translated, motion, map, reference, ledger, power) = item;
+    FollowerParts {
+        id: *id,
+        pose,
+        velocity: velocity.0,
+        link_alive: link.alive,
+        translated,
+        motion,
+        map,
+        slot: reference.position,
+        ledger,
+        power,
+        radio,
+        mode,
+        memory: Memory { dynamic: dynamic.on, quiet_since_s: adapt.quiet_since_s },
+        mismatch_s: adapt.mismatch_s,
+    }
+}
+
+fn sensor_parts<'a>(item: (&'a SensorState, &'a SensorFault, &'a RangingSensor, Option<&'a Tracks>, Option<&'a WatchTracks>)) -> SensorParts<'a> {
+    let (state, fault, ranging, tracks, watch) = item;
+    SensorParts { on: state.on, failed: fault.failed, range_m: ranging.range_m, tracks, watch }
+}
+
+/// Sets each follower's mode and sensor from the run's policy (`SensingRule`):
 /// - `always-on`: sensor on, high-conscious, all mission;
 /// - `leader-triggered` (paper ref. [17]): sensor on while the leader's latest broadcast
 ///   carries any detection (an obstacle within range in its ±30° field of view);
@@ -117,7 +275,8 @@ fn reports_busy(motion: &ObstacleMotion, pose: &Pose, velocity: glam::Vec2, rang
 ///   distance to impact is within its sensor's range turns the sensor on (high-conscious). A
 ///   high-conscious follower whose own sensor has seen no moving (or new) obstacle in range for
 ///   `release_s` clears `Dynamic`, turns the sensor off and follows again. A low-conscious
-///   follower clears `Dynamic` when no moving obstacle it follows is in range.
+///   follower clears `Dynamic` when no moving obstacle it follows is in range;
+/// - a user's own [`crate::policy::SensingPolicy`].
 ///
 /// Under every policy a dead leader link makes the follower its own leader with its sensor on
 /// (Algorithm 5, lines 8–11), and a link that comes back returns it to following (lines 3–6).
@@ -126,27 +285,12 @@ fn reports_busy(motion: &ObstacleMotion, pose: &Pose, velocity: glam::Vec2, rang
 /// (`Role`) are requests it answers here.
 #[allow(clippy::type_complexity)]
 pub(crate) fn apply_sensing_policy(
-    clock: Res<SimClock>,
-    params: Res<ModeParams>,
-    swarm: Res<SwarmParams>,
-    settings: Res<AvoidSettings>,
-    coverage: Res<Coverage>,
-    handovers: Res<super::Handovers>,
-    mut followers: Query<(
-        &AgentId,
-        &Pose,
-        &Velocity,
-        &LeaderLink,
-        &Devices,
-        &TranslatedDetections,
-        &ObstacleMotion,
-        &ObstacleMap,
-        &mut Dynamic,
-        &mut AdaptState,
-        &mut Mode,
-    )>,
+    ctx: ViewContext,
+    rule: Res<SensingRule>,
+    mut followers: Query<(FollowerRead, &mut Dynamic, &mut AdaptState, &mut Mode)>,
     leaders: Query<(&AgentId, &Role, &Devices), Without<LeaderLink>>,
     mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
+    radios: Query<(&Inbox, &RadioLedger)>,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
@@ -163,68 +307,31 @@ pub(crate) fn apply_sensing_policy(
             switches.write(SensorSwitched { agent: *id, on: sensor.on });
         }
     }
+    let policy: &dyn crate::policy::SensingPolicy = &*rule.0;
     // Each follower writes only its own components; the sensor switches (its sensor is another
     // entity) and the messages are taken afterwards in agent-id order, so the result is the same
     // on any number of threads.
     let mode_reports = crate::parallel::Reports::default();
     let switch_reports = crate::parallel::Reports::default();
-    crate::parallel::for_each!(mut followers, |(id, pose, velocity, link, devices, translated, motion, map, mut dynamic, mut adapt, mut mode)| {
-        let Ok((sensor, fault, ranging, tracks, watch)) = sensors.get(devices.sensor) else { return };
-        let range = ranging.range_m;
-        // A follower whose translation the cross-check found wrong (its own localisation, say)
-        // cannot trust the leader's coordinates: it senses for itself while that lasts.
-        let mismatched = adapt.mismatch_s.is_some_and(|t| clock.t_s - t < params.release_s + 1e-9);
-        // Beyond the paper: a path ahead through space no leader has seen free (hidden behind a
-        // nearer obstacle, or never in range) may hold what no translated edge shows.
-        let unseen_ahead = params.sense_unseen_path && {
-            let course = if velocity.0.length() > 0.1 { velocity.0.to_angle() } else { pose.heading };
-            !coverage.path_seen(id.0, pose.position, course, settings.horizon_m, 0.25 * swarm.safe_distance, |p| map.covers(p, COVERAGE_CELL_M))
-        };
-        // Algorithm 6, lines 3–5, on what the leader reported: a moving obstacle whose closest
-        // approach is a threat at a distance to impact within the sensor's range.
-        let threatened = dynamic.on
-            && motion.tracks.iter().filter(|m| m.moving).any(|m| {
-                m.velocity
-                    .and_then(|v| threat::threat(pose.position, velocity.0, m.predicted(clock.t_s), v, m.radius, swarm.safe_distance))
-                    .is_some_and(|t| t.d_imp_m < range)
-            });
-        let situation = decide::Situation {
-            policy: params.policy,
-            mode: *mode,
-            sensor_on: sensor.on,
-            link_alive: link.alive,
-            sensor_failed: fault.failed,
-            translated_count: translated.count,
-            any_reported_moving: translated.any_moving,
-            dynamic: dynamic.on,
-            threatened,
-            mismatched,
-            unseen_ahead,
-            taking_over: handovers.is_taking_over(*id),
-            // Only a follower in a dynamic environment asks (Algorithm 6, line 12).
-            moving_in_range: dynamic.on && motion.tracks.iter().any(|m| m.moving && m.position.distance(pose.position) <= range),
-            quiet_since_s: adapt.quiet_since_s,
-            t_s: clock.t_s,
-            release_s: params.release_s,
-        };
-        let decision = decide::decide(&situation, || {
-            tracks.is_some_and(|t| own_sensor_busy(t, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
-                || watch.is_some_and(|w| own_sensor_busy(&w.0, pose, velocity.0, range, swarm.safe_distance, clock.t_s))
-                || reports_busy(motion, pose, velocity.0, range, swarm.safe_distance, clock.t_s)
-        });
-        if adapt.quiet_since_s != decision.quiet_since_s {
-            adapt.quiet_since_s = decision.quiet_since_s;
+    crate::parallel::for_each!(mut followers, |(read, mut dynamic, mut adapt, mut mode)| {
+        let devices = *read.4;
+        let Ok(sensor) = sensors.get(devices.sensor) else { return };
+        let sensor = sensor_parts(sensor);
+        let follower = parts(read, radios.get(devices.radio).ok(), &dynamic, &adapt, *mode);
+        let decision = ctx.with_view(&follower, &sensor, |view, memory, safe| decide::decide(policy, view, memory, safe));
+        if adapt.quiet_since_s != decision.memory.quiet_since_s {
+            adapt.quiet_since_s = decision.memory.quiet_since_s;
         }
-        if dynamic.on != decision.dynamic {
-            dynamic.on = decision.dynamic;
+        if dynamic.on != decision.memory.dynamic {
+            dynamic.on = decision.memory.dynamic;
         }
         let next = decision.mode;
         if *mode != next {
-            mode_reports.push(ModeChanged { agent: *id, from: *mode, to: next });
+            mode_reports.push(ModeChanged { agent: follower.id, from: *mode, to: next });
             *mode = next;
         }
         if sensor.on != decision.sensor_on {
-            switch_reports.push((SensorSwitched { agent: *id, on: decision.sensor_on }, devices.sensor));
+            switch_reports.push((SensorSwitched { agent: follower.id, on: decision.sensor_on }, devices.sensor));
         }
     });
     mode_changes.write_batch(mode_reports.sorted_by_key(|m| m.agent));
@@ -234,6 +341,26 @@ pub(crate) fn apply_sensing_policy(
         }
         switches.write(switch);
     }
+}
+
+/// Every follower's observation before the decisions, in agent-id order, for a policy chosen
+/// from outside (runs only where `Observations` exists: a run stepped in halves).
+pub(crate) fn observe_followers(
+    ctx: ViewContext,
+    mut observations: ResMut<Observations>,
+    followers: Query<(FollowerRead, &Dynamic, &AdaptState, &Mode)>,
+    sensors: Query<(&SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
+    radios: Query<(&Inbox, &RadioLedger)>,
+) {
+    observations.rows.clear();
+    for (read, dynamic, adapt, mode) in &followers {
+        let devices = *read.4;
+        let Ok(sensor) = sensors.get(devices.sensor) else { continue };
+        let follower = parts(read, radios.get(devices.radio).ok(), dynamic, adapt, *mode);
+        let row = ctx.with_view(&follower, &sensor_parts(sensor), |view, memory, safe| Observation::of(view, memory, safe.link_alive));
+        observations.rows.push(row);
+    }
+    observations.rows.sort_by_key(|o| o.agent);
 }
 
 /// Mode and sensor switching, in the Adapt stage.
@@ -249,6 +376,7 @@ impl SimPlugin for ModePlugin {
         world.init_resource::<super::Handovers>();
         stages.add_adapt(AdaptSystems::Election, super::elect::elect_new_leaders);
         stages.add_adapt(AdaptSystems::Handover, super::handover::hand_over_leadership);
+        stages.add_adapt(AdaptSystems::Observe, observe_followers.run_if(resource_exists::<Observations>));
         stages.add_adapt(AdaptSystems::Policy, apply_sensing_policy);
     }
 }

@@ -108,7 +108,7 @@ pub fn replay_html(loaded: &LoadedScenario, recorder: &Recorder, summary: &Summa
     let margin = 30.0;
     let data = ReplayData {
         name: &s.name,
-        policy: summary.policy,
+        policy: &summary.policy,
         bounds: [lo.x - margin, lo.y - margin, hi.x + margin, hi.y + margin],
         sensor_range_m: s.sensor.range_m.unwrap_or(loaded.hardware.lidar.range_m),
         fov_half_rad: s.sensor.fov_half_deg.to_radians(),

@@ -17,7 +17,7 @@ use crate::geometry::rotate;
 use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
 use crate::mode::{AdaptState, Dynamic, LeaderLink, Mode, ModeParams};
 use crate::obstacles::{Appears, ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
-use crate::policy::Policy;
+use crate::policy::SensingRule;
 use crate::scenario::LoadedScenario;
 use crate::script::Destinations;
 use crate::sensing::{Detections, RangingParams, RangingSensor, SensorState, Tracks, WatchTracks};
@@ -29,8 +29,9 @@ pub fn total_ticks(loaded: &LoadedScenario) -> u64 {
     (loaded.scenario.duration_s * f64::from(loaded.scenario.ticks_per_second)).round() as u64
 }
 
-/// Inserts the run's resources and spawns every entity. `policy` and `seed` override the file.
-pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed: u64) {
+/// Inserts the run's resources and spawns every entity, under the sensing policy `rule` and
+/// `seed` (which override the file's).
+pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, seed: u64) {
     let s = &loaded.scenario;
     let hw = &loaded.hardware;
     let swarm = SwarmParams::from(s);
@@ -48,7 +49,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
         crate::sensing::Coverage::default()
     });
     world.insert_resource(crate::sensing::RunSeed(seed));
-    world.insert_resource(CrossCheckParams::new(s, policy));
+    world.insert_resource(CrossCheckParams::new(s, rule.0.cross_checks()));
     let tps = s.ticks_per_second as f32;
     world.insert_resource(Channel::new(s, seed));
     world.insert_resource(crate::comms::Beacons::new(s));
@@ -67,8 +68,8 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     });
     world.insert_resource(MapMemory::new(s, sensor.range_m));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
-    world.insert_resource(ModeParams::new(s, policy));
-    world.insert_resource(RunInfo { scenario: s.name.clone(), seed, policy, arrival_radius_m: s.swarm.arrival_radius_m });
+    world.insert_resource(ModeParams::new(s));
+    world.insert_resource(RunInfo { scenario: s.name.clone(), seed, policy: rule.name().to_string(), arrival_radius_m: s.swarm.arrival_radius_m });
     world.insert_resource(Recorder { every_ticks: s.output.record_every_ticks, ..Default::default() });
 
     let battery_mwh = hw.battery.capacity_mwh();
@@ -126,7 +127,8 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, policy: Policy, seed
     );
     let (leader_power, follower_power) = (power.clone(), power);
 
-    let always_on = policy == Policy::AlwaysOn;
+    let always_on = rule.0.senses_from_start();
+    world.insert_resource(rule);
     // Every swarm's devices in two batches (leaders', followers'), so each table is reserved once.
     let leader_devices = spawn_devices(world, swarms.len(), true);
     let all_follower_devices = spawn_devices(world, swarms.iter().map(|l| l.followers()).sum(), always_on);

@@ -8,7 +8,6 @@ use crate::comms::RadioLedger;
 use crate::energy::{EnergyLedger, EnergyMwh, PowerProfile, agent_energy};
 use crate::faults::Health;
 use crate::metrics::{DeviationLedger, LatencyLedger, SafetyLedger};
-use crate::policy::Policy;
 use crate::script::Destinations;
 use crate::time::SimClock;
 
@@ -17,7 +16,8 @@ use crate::time::SimClock;
 pub struct RunInfo {
     pub scenario: String,
     pub seed: u64,
-    pub policy: Policy,
+    /// The sensing policy's name.
+    pub policy: String,
     pub arrival_radius_m: f32,
 }
 
@@ -70,7 +70,7 @@ pub struct DepthLatency {
 pub struct Summary {
     pub scenario: String,
     pub seed: u64,
-    pub policy: &'static str,
+    pub policy: String,
     /// False if the run stopped before its last tick.
     pub complete: bool,
     /// Why it stopped early ("interrupted", or the numerical failure), null when complete.
@@ -336,7 +336,7 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
     Summary {
         scenario: info.scenario,
         seed: info.seed,
-        policy: info.policy.name(),
+        policy: info.policy.clone(),
         complete: ticks_run == clock.total_ticks || batteries.over(),
         stopped: None,
         ticks: ticks_run,

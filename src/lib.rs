@@ -3,6 +3,25 @@
 //! Adaptive Consciousness", Remote Sensing 13(6):1059, 2021.
 //!
 //! The tick order lives in [`schedule`]; see ARCHITECTURE.md for the map of the code.
+//!
+//! A run, and its output files, from a scenario bundled with the crate:
+//!
+//! ```
+//! use ecoswarm::prelude::*;
+//!
+//! let loaded = ecoswarm::scenario::load_bundled("paper/static", &Assets::Bundled)?;
+//! let mut sim = Simulation::new(&loaded, Some(Policy::Adaptive), None);
+//! sim.run();
+//! let summary = sim.summary();
+//! // In a static field only the leader senses (8 W for 450 s is 1000 mWh).
+//! assert!((summary.energy_mwh.sensor - 1000.0).abs() < 0.5);
+//! let dir = tempfile::tempdir().unwrap();
+//! write_outputs(dir.path(), &sim.outputs()?)?;
+//! assert!(dir.path().join("summary.json").exists());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! A policy of one's own is a [`policy::SensingPolicy`], handed to [`sim::Simulation::builder`].
 
 pub mod agent;
 pub mod avoidance;

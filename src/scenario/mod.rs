@@ -107,7 +107,17 @@ pub fn read_scenario_text(path: &Path) -> Result<(PathBuf, String), ScenarioErro
 }
 
 /// Reads a scenario file (from disk, or bundled: `read_scenario_text`) and the hardware profile
-/// it names from `assets`.
+/// it names from `assets`. A bad file is an error that names the file, line, column and field:
+///
+/// ```
+/// use ecoswarm::scenario::{Assets, load};
+///
+/// let dir = tempfile::tempdir().unwrap();
+/// let file = dir.path().join("bad.ron");
+/// std::fs::write(&file, "Scenario(name: \"x\", duration_s: -1.0)").unwrap();
+/// let message = load(&file, &Assets::Bundled).unwrap_err().to_string();
+/// assert!(message.contains("bad.ron:1:"), "{message}");
+/// ```
 pub fn load(path: &Path, assets: &Assets) -> Result<LoadedScenario, ScenarioError> {
     let (path, src) = read_scenario_text(path)?;
     load_text(path, &src, assets)

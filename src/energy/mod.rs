@@ -105,7 +105,7 @@ impl std::ops::Add for EnergyMwh {
 }
 
 /// Joules (W·s) to mWh.
-const J_PER_MWH: f64 = 3.6;
+pub(crate) const J_PER_MWH: f64 = 3.6;
 
 impl EnergyLedger {
     /// Energy so far, given the step `dt_s` and the radio's total TX airtime.

@@ -42,6 +42,13 @@ pub struct SafetyLedger {
     agent_contacts: Vec<(u32, u32)>,
 }
 
+impl SafetyLedger {
+    /// Agent pairs (ids, lower first) in contact on the last tick measured, sorted.
+    pub fn agent_contacts(&self) -> &[(u32, u32)] {
+        &self.agent_contacts
+    }
+}
+
 /// Whether an agent touched an obstacle last tick, and whether it was in a near miss. Written by
 /// `measure_safety`.
 #[derive(Component, Debug, Clone, Copy, Default)]

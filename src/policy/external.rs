@@ -134,3 +134,59 @@ impl Observation {
 pub struct Observations {
     pub rows: Vec<Observation>,
 }
+
+/// What one follower did and met in the tick just run, for an environment's reward.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    pub agent: u32,
+    /// Its sensor was on this tick, and the energy it drew, mWh.
+    pub sensor_on: bool,
+    pub sensor_mwh: f64,
+    /// Touching an obstacle, or another agent (body radius), this tick.
+    pub obstacle_contact: bool,
+    pub agent_contact: bool,
+    /// Within `safe_distance/2` of an obstacle surface without touching it, this tick.
+    pub near_miss: bool,
+    /// Within `safe_distance` of an obstacle surface with its sensor off, this tick.
+    pub danger_sensor_off: bool,
+    /// Lost (battery empty, or a scripted loss): it flies no more.
+    pub lost: bool,
+}
+
+/// Every follower's outcome of the tick just run, in agent-id order (ground truth, from the
+/// Account stage's safety pass and the obstacles' true shapes).
+pub fn outcomes(world: &mut World) -> Vec<Outcome> {
+    use crate::agent::{AgentId, Devices, Pose, SwarmParams};
+    use crate::energy::PowerProfile;
+    use crate::faults::Health;
+    use crate::metrics::{ObstacleContact, SafetyLedger};
+    use crate::mode::LeaderLink;
+    use crate::obstacles::ObstacleIndex;
+    use crate::sensing::SensorState;
+
+    let dt_s = world.resource::<crate::time::SimClock>().dt_s;
+    let safe_m = world.resource::<SwarmParams>().safe_distance;
+    let mut in_contact: Vec<u32> = world.resource::<SafetyLedger>().agent_contacts().iter().flat_map(|&(a, b)| [a, b]).collect();
+    in_contact.sort_unstable();
+    let mut followers = world.query_filtered::<(&AgentId, &Pose, &Devices, &ObstacleContact, &Health, &PowerProfile), With<LeaderLink>>();
+    let index = world.resource::<ObstacleIndex>();
+    let mut out: Vec<Outcome> = followers
+        .iter(world)
+        .map(|(id, pose, devices, contact, health, power)| {
+            let sensor_on = world.get::<SensorState>(devices.sensor).is_some_and(|s| s.on);
+            let close = index.clearance(pose.position, safe_m).is_some_and(|c| c < safe_m);
+            Outcome {
+                agent: id.0,
+                sensor_on,
+                sensor_mwh: if sensor_on { power.sensor_w * dt_s / crate::energy::J_PER_MWH } else { 0.0 },
+                obstacle_contact: contact.0,
+                agent_contact: in_contact.binary_search(&id.0).is_ok(),
+                near_miss: contact.1,
+                danger_sensor_off: close && !sensor_on,
+                lost: health.is_lost(),
+            }
+        })
+        .collect();
+    out.sort_by_key(|o| o.agent);
+    out
+}

@@ -19,7 +19,7 @@ mod external;
 mod view;
 
 pub use builtin::Policy;
-pub use external::{EXTERNAL_POLICY_NAME, ExternalSensing, OBSERVATION_LEN, OBSERVED_OBSTACLES, Observation, Observations};
+pub use external::{EXTERNAL_POLICY_NAME, ExternalSensing, OBSERVATION_LEN, OBSERVED_OBSTACLES, Observation, Observations, Outcome, outcomes};
 pub use view::{FollowerView, Memory};
 
 /// A follower's choice for this tick.

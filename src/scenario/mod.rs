@@ -11,7 +11,7 @@ mod shift;
 mod syntax;
 mod validate;
 
-pub use bundled::{Assets, SCENARIOS as BUNDLED_SCENARIOS};
+pub use bundled::{Assets, SCENARIOS as BUNDLED_SCENARIOS, scenario_names};
 pub use error::{FieldProblem, ScenarioError};
 pub use hardware::{BatteryProfile, ComputeProfile, HardwareProfile, LidarProfile, PropulsionProfile, RadioProfile};
 pub use locate::locate;

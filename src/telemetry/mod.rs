@@ -2,6 +2,7 @@
 //! them atomically. Telemetry only reads the simulation.
 
 mod record;
+pub mod columns;
 pub mod round;
 mod summary;
 mod write;

@@ -131,3 +131,11 @@ fn a_follower_chosen_to_sense_every_tick_senses_the_whole_mission() {
     assert!((on(2) - on(1)).abs() <= 0.1 + 1e-9, "follower 2 {} s, leader {} s", on(2), on(1));
     assert!(on(3) < 0.5 * on(1), "follower 3 on {} s: the paper's rule, not chosen", on(3));
 }
+
+#[test]
+fn a_run_stepped_in_halves_gives_the_bytes_of_whole_ticks() {
+    let loaded = common::load_paper("dynamic_s3.ron");
+    let whole = outputs(Simulation::new(&loaded, Some(Policy::Adaptive), None));
+    let halves = outputs(Simulation::builder(&loaded).policy(Policy::Adaptive).stepped_in_halves().build());
+    assert_eq!(halves, whole);
+}

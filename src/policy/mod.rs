@@ -16,10 +16,12 @@ use bevy_ecs::prelude::*;
 
 mod builtin;
 mod external;
+mod kind;
 mod view;
 
-pub use builtin::Policy;
+pub use builtin::adaptive;
 pub use external::{EXTERNAL_POLICY_NAME, ExternalSensing, OBSERVATION_LEN, OBSERVED_OBSTACLES, Observation, Observations, Outcome, outcomes};
+pub use kind::Policy;
 pub use view::{FollowerView, Memory};
 
 /// A follower's choice for this tick.

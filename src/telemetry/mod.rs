@@ -1,8 +1,8 @@
 //! Recording: per-tick agent rows (decimated), events, and the end-of-run summary; writing
 //! them atomically. Telemetry only reads the simulation.
 
-mod record;
 pub mod columns;
+mod record;
 pub mod round;
 mod summary;
 mod write;

@@ -23,8 +23,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     println!("{:>3}  {:<60} {:>10} {:>10}", "run", "parameters", "sensor mWh", "collisions");
     for run in plan(&spec) {
-        let row = run_one(&base, &run, Stop::never())?.expect("nothing stops it");
-        println!("{:>3}  {:<60} {:>10.1} {:>10}", row.run, row.parameters, row.sensor_mwh, row.collisions);
+        let row = run_one(&base, &run, Stop::never(), None)?.expect("nothing stops it");
+        let values: Vec<String> = run.values.iter().map(|(path, v)| format!("{path}={v}")).collect();
+        println!("{:>3}  {:<60} {:>10.1} {:>10}", row.run, values.join(" "), row.sensor_mwh, row.collisions);
     }
     Ok(())
 }

@@ -170,6 +170,10 @@ enum Command {
         /// Simulations at once (default: the machine's cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Keep each run's own outputs (summary.json, agents.csv, events.jsonl,
+        /// agents_summary.csv) in OUT/runs/<run>/.
+        #[arg(long)]
+        keep_runs: bool,
         #[arg(long)]
         quiet: bool,
     },
@@ -259,7 +263,9 @@ fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliErro
         Command::Stress { runs, seed, scenario, out, quiet, force } => {
             cli::stress::run(cli::stress::StressArgs { runs, seed, scenario, out, quiet, force }, ctx)
         }
-        Command::Sweep { sweep, out, shard, jobs, quiet } => cli::sweep::run(cli::sweep::SweepArgs { sweep, out, shard, jobs, quiet }, ctx),
+        Command::Sweep { sweep, out, shard, jobs, keep_runs, quiet } => {
+            cli::sweep::run(cli::sweep::SweepArgs { sweep, out, shard, jobs, keep_runs, quiet }, ctx)
+        }
         Command::Merge { out, shards, allow_partial, quiet } => cli::sweep::merge(&out, &shards, allow_partial, quiet),
         Command::Reproduce { out, scenarios, quiet, force } => {
             cli::reproduce::run(cli::reproduce::ReproduceArgs { out, scenarios, quiet, force }, ctx)

@@ -28,6 +28,20 @@ fn eight_runs_give_eight_rows_and_a_rerun_flies_only_the_missing_one() {
     let lines: Vec<&str> = full.lines().collect();
     assert_eq!(lines.len(), 1 + 8, "{full}");
     assert!(lines[1..].iter().enumerate().all(|(k, l)| l.starts_with(&format!("{k},"))), "rows in run order");
+    // One column per swept parameter (a swept policy is the policy column), and what each run
+    // was: the hash of the scenario it flew and the ecoswarm version.
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(header[..3], ["run", "radio.loss_probability", "seed"], "{}", lines[0]);
+    assert_eq!(header[header.len() - 2..], ["scenario_hash", "ecoswarm_version"]);
+    let cells = |k: usize| lines[k].split(',').collect::<Vec<_>>();
+    let version = env!("CARGO_PKG_VERSION");
+    assert!((1..=8).all(|k| cells(k)[header.len() - 1] == version), "{full}");
+    // Runs 0 and 4 differ only in the policy: the same scenario flown; runs 0 and 1 in the seed.
+    let hash = |k: usize| cells(k)[header.len() - 2].to_string();
+    assert_eq!(hash(1), hash(5));
+    assert_ne!(hash(1), hash(2));
+    assert_eq!((cells(1)[1], cells(1)[2], cells(1)[3]), ("0", "1", "adaptive"));
+    assert_eq!((cells(8)[1], cells(8)[2], cells(8)[3]), ("0.3", "2", "always-on"));
     // The two policies' sensor energy: always-on is every sensor for 450 s.
     assert!(lines.iter().filter(|l| l.contains(",always-on,")).all(|l| l.contains(",3000,") || l.contains(",3000.0,")), "{full}");
     // Drop run 5 and sweep again: only it is flown, and the table is as before.
@@ -50,6 +64,60 @@ fn two_shards_merged_equal_the_unsharded_sweep() {
     ecoswarm(&["merge", merged.to_str().unwrap(), a.to_str().unwrap(), b.to_str().unwrap()]);
     let unsharded = std::fs::read(all.join("results.csv")).unwrap();
     assert_eq!(std::fs::read(merged.join("results.csv")).unwrap(), unsharded);
+}
+
+#[test]
+fn keep_runs_keeps_each_runs_own_outputs_and_they_agree_with_its_row() {
+    let dir = tempfile::tempdir().unwrap();
+    sweep(dir.path(), &["--keep-runs"]);
+    let results = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    for (k, line) in results.lines().skip(1).enumerate() {
+        let run = dir.path().join("runs").join(k.to_string());
+        for file in ["summary.json", "agents.csv", "events.jsonl", "agents_summary.csv"] {
+            assert!(run.join(file).is_file(), "{}", run.join(file).display());
+        }
+        let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(run.join("summary.json")).unwrap()).unwrap();
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(summary["policy"], cells[3]);
+        assert_eq!(summary["seed"].to_string(), cells[2]);
+        let sensor: f64 = cells[7].parse().unwrap();
+        assert!((summary["energy_mwh"]["sensor"].as_f64().unwrap() - sensor).abs() < 1e-3, "{line}");
+    }
+}
+
+#[test]
+fn merge_refuses_shards_of_another_sweep_file_or_version() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    sweep(&a, &["--shard", "0/2"]);
+    // The same sweep with one value changed is another sweep.
+    let other = dir.path().join("other.ron");
+    let text = std::fs::read_to_string(common::scenario("scenarios/sweeps/loss_policy.ron")).unwrap();
+    std::fs::write(&other, text.replace("[0.0, 0.3]", "[0.0, 0.4]").replace("../paper/", &format!("{}/scenarios/paper/", common::repo().display())))
+        .unwrap();
+    ecoswarm(&["sweep", other.to_str().unwrap(), "--out", b.to_str().unwrap(), "--shard", "1/2"]);
+    let out = Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+        .args(["merge", dir.path().join("m").to_str().unwrap(), a.to_str().unwrap(), b.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("is another sweep than"), "{err}");
+    assert!(!dir.path().join("m").join("results.csv").exists());
+    // A shard of the same sweep made by another ecoswarm version.
+    let c = dir.path().join("c");
+    sweep(&c, &["--shard", "1/2"]);
+    let manifest = std::fs::read_to_string(c.join("sweep.json")).unwrap();
+    let version = format!("\"ecoswarm_version\": \"{}\"", env!("CARGO_PKG_VERSION"));
+    assert!(manifest.contains(&version), "{manifest}");
+    std::fs::write(c.join("sweep.json"), manifest.replace(&version, "\"ecoswarm_version\": \"0.0.1\"")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+        .args(["merge", dir.path().join("m").to_str().unwrap(), a.to_str().unwrap(), c.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("of ecoswarm 0.0.1 is another sweep than"), "{err}");
 }
 
 #[test]

@@ -10,6 +10,7 @@ pub struct SweepArgs {
     pub out: PathBuf,
     pub shard: Option<(usize, usize)>,
     pub jobs: Option<usize>,
+    pub keep_runs: bool,
     pub quiet: bool,
 }
 
@@ -30,7 +31,7 @@ pub fn run(args: SweepArgs, ctx: &Context) -> Result<(), CliError> {
     let manifest = ecoswarm::sweep::SweepManifest::new(&sweep, total, args.shard);
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let bar = super::progress::bar(runs.len() as u64, "sweep", args.quiet);
-    let result = ecoswarm::sweep::run_sweep(&sweep.base, &manifest, &runs, &args.out, jobs, super::stop(), |done, todo| {
+    let result = ecoswarm::sweep::run_sweep(&sweep.base, &manifest, &runs, &args.out, jobs, args.keep_runs, super::stop(), |done, todo| {
         bar.set_length(todo as u64);
         bar.set_position(done as u64);
     });

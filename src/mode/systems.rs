@@ -115,7 +115,8 @@ struct FollowerParts<'a> {
     slot: glam::Vec2,
     ledger: &'a EnergyLedger,
     power: &'a PowerProfile,
-    radio: Option<(&'a Inbox, &'a RadioLedger)>,
+    /// Its radio (read only if the policy asks for the battery or the link's age).
+    radio: Entity,
     mode: Mode,
     memory: Memory,
     mismatch_s: Option<f64>,
@@ -144,7 +145,13 @@ pub(crate) struct ViewContext<'w> {
 impl ViewContext<'_> {
     /// `f(view, memory, fail-safes)` for one follower: what it knows this tick (the threat
     /// test, the cross-check's verdict, the unseen path ahead) worked out from its components.
-    fn with_view<R>(&self, p: &FollowerParts<'_>, sensor: &SensorParts<'_>, f: impl FnOnce(&FollowerView<'_>, Memory, decide::FailSafe) -> R) -> R {
+    fn with_view<R>(
+        &self,
+        p: &FollowerParts<'_>,
+        sensor: &SensorParts<'_>,
+        radios: &RadioQuery,
+        f: impl FnOnce(&FollowerView<'_>, Memory, decide::FailSafe) -> R,
+    ) -> R {
         let (clock, params, swarm) = (&*self.clock, &*self.params, &*self.swarm);
         let (pose, velocity, range) = (p.pose, p.velocity, sensor.range_m);
         let dynamic = p.memory.dynamic;
@@ -173,10 +180,10 @@ impl ViewContext<'_> {
                 || reports_busy(p.motion, pose, velocity, range, swarm.safe_distance, clock.t_s)
         };
         let battery = || {
-            let energy = crate::energy::agent_energy(clock, p.ledger, p.power, p.radio.map(|r| r.1));
+            let energy = crate::energy::agent_energy(clock, p.ledger, p.power, radios.get(p.radio).ok().map(|r| r.1));
             crate::energy::battery_left_pct(&energy, p.power)
         };
-        let heard = || p.radio.and_then(|r| r.0.last_heard_s);
+        let heard = || radios.get(p.radio).ok().and_then(|r| r.0.last_heard_s);
         let view = FollowerView {
             agent: p.id.0,
             t_s: clock.t_s,
@@ -206,6 +213,9 @@ impl ViewContext<'_> {
         f(&view, p.memory, safe)
     }
 }
+
+/// Radios: what a follower last heard, and its airtime.
+type RadioQuery<'w, 's> = Query<'w, 's, (&'static Inbox, &'static RadioLedger)>;
 
 /// The follower components `apply_sensing_policy` and `observe_followers` read.
 type FollowerRead = (
@@ -237,12 +247,11 @@ fn parts<'a>(
         &'a EnergyLedger,
         &'a PowerProfile,
     ),
-    radio: Option<(&'a Inbox, &'a RadioLedger)>,
     dynamic: &Dynamic,
     adapt: &AdaptState,
     mode: Mode,
 ) -> FollowerParts<'a> {
-    let (id, pose, velocity, link, _, translated, motion, map, reference, ledger, power) = item;
+    let (id, pose, velocity, link, devices, translated, motion, map, reference, ledger, power) = item;
     FollowerParts {
         id: *id,
         pose,
@@ -254,7 +263,7 @@ fn parts<'a>(
         slot: reference.position,
         ledger,
         power,
-        radio,
+        radio: devices.radio,
         mode,
         memory: Memory { dynamic: dynamic.on, quiet_since_s: adapt.quiet_since_s },
         mismatch_s: adapt.mismatch_s,
@@ -290,7 +299,7 @@ pub(crate) fn apply_sensing_policy(
     mut followers: Query<(FollowerRead, &mut Dynamic, &mut AdaptState, &mut Mode)>,
     leaders: Query<(&AgentId, &Role, &Devices), Without<LeaderLink>>,
     mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
-    radios: Query<(&Inbox, &RadioLedger)>,
+    radios: RadioQuery,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
 ) {
@@ -317,8 +326,8 @@ pub(crate) fn apply_sensing_policy(
         let devices = *read.4;
         let Ok(sensor) = sensors.get(devices.sensor) else { return };
         let sensor = sensor_parts(sensor);
-        let follower = parts(read, radios.get(devices.radio).ok(), &dynamic, &adapt, *mode);
-        let decision = ctx.with_view(&follower, &sensor, |view, memory, safe| decide::decide(policy, view, memory, safe));
+        let follower = parts(read, &dynamic, &adapt, *mode);
+        let decision = ctx.with_view(&follower, &sensor, &radios, |view, memory, safe| decide::decide(policy, view, memory, safe));
         if adapt.quiet_since_s != decision.memory.quiet_since_s {
             adapt.quiet_since_s = decision.memory.quiet_since_s;
         }
@@ -350,14 +359,14 @@ pub(crate) fn observe_followers(
     mut observations: ResMut<Observations>,
     followers: Query<(FollowerRead, &Dynamic, &AdaptState, &Mode)>,
     sensors: Query<(&SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
-    radios: Query<(&Inbox, &RadioLedger)>,
+    radios: RadioQuery,
 ) {
     observations.rows.clear();
     for (read, dynamic, adapt, mode) in &followers {
         let devices = *read.4;
         let Ok(sensor) = sensors.get(devices.sensor) else { continue };
-        let follower = parts(read, radios.get(devices.radio).ok(), dynamic, adapt, *mode);
-        let row = ctx.with_view(&follower, &sensor_parts(sensor), |view, memory, safe| Observation::of(view, memory, safe.link_alive));
+        let follower = parts(read, dynamic, adapt, *mode);
+        let row = ctx.with_view(&follower, &sensor_parts(sensor), &radios, |view, memory, safe| Observation::of(view, memory, safe.link_alive));
         observations.rows.push(row);
     }
     observations.rows.sort_by_key(|o| o.agent);

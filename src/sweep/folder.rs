@@ -30,7 +30,7 @@ impl SweepManifest {
         let text = serde_json::to_string(&(&sweep.spec, &sweep.base.scenario, &sweep.base.hardware)).unwrap_or_default();
         SweepManifest {
             sweep: sweep.spec.name.clone(),
-            fingerprint: format!("{:016x}", fnv1a(text.as_bytes())),
+            fingerprint: super::fingerprint(text.as_bytes()),
             ecoswarm_version: env!("CARGO_PKG_VERSION").to_string(),
             total_runs,
             shard,
@@ -83,10 +83,6 @@ fn describe(m: &SweepManifest) -> String {
 
 fn shard_name(shard: Option<(usize, usize)>) -> String {
     shard.map_or("all".into(), |(i, n)| format!("{i}/{n}"))
-}
-
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// What a merge found and wrote (`merge.json`).

@@ -19,9 +19,8 @@ use std::path::Path;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
 
-use crate::experiments::{Stop, run_unless_stopped};
+use crate::experiments::Stop;
 use crate::policy::Policy;
 use crate::scenario::{LoadedScenario, Scenario, validate};
 
@@ -101,12 +100,14 @@ fn field_at<'a>(value: &'a mut serde_json::Value, path: &str) -> Result<&'a mut 
     Ok(slot)
 }
 
-/// One `results.csv` row.
-#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+/// One `results.csv` row: the run, one column per swept parameter, what it gave, and what it
+/// was (the hash of the scenario it flew, the ecoswarm version).
+#[derive(Debug, Clone, PartialEq)]
 pub struct ResultRow {
     pub run: usize,
-    /// `path=value` of each parameter, `;`-separated.
-    pub parameters: String,
+    /// Each swept parameter's value as the sweep wrote it, by path, in the sweep's order; a swept
+    /// `policy` is the `policy` column.
+    pub parameters: Vec<(String, String)>,
     pub policy: String,
     pub collisions: u64,
     pub near_misses: u64,
@@ -115,15 +116,104 @@ pub struct ResultRow {
     pub total_mwh: f64,
     pub reached_destination: bool,
     pub min_clearance_m: Option<f32>,
+    /// FNV-1a 64 of the run's scenario and hardware profile as flown (its parameters applied).
+    pub scenario_hash: String,
+    pub ecoswarm_version: String,
 }
 
-/// Flies one planned run; `Ok(None)` if `stop` ended it first.
-pub fn run_one(base: &LoadedScenario, run: &RunPlan, stop: Stop) -> Result<Option<ResultRow>, String> {
+/// `results.csv`'s columns after the parameters.
+const FIGURE_COLUMNS: [&str; 10] = [
+    "policy",
+    "collisions",
+    "near_misses",
+    "danger_sensor_off_s",
+    "sensor_mwh",
+    "total_mwh",
+    "reached_destination",
+    "min_clearance_m",
+    "scenario_hash",
+    "ecoswarm_version",
+];
+
+impl ResultRow {
+    fn header(&self) -> Vec<String> {
+        std::iter::once("run".to_string()).chain(self.parameters.iter().map(|p| p.0.clone())).chain(FIGURE_COLUMNS.map(String::from)).collect()
+    }
+
+    fn record(&self) -> Vec<String> {
+        let mut r = vec![self.run.to_string()];
+        r.extend(self.parameters.iter().map(|p| p.1.clone()));
+        r.extend([
+            self.policy.clone(),
+            self.collisions.to_string(),
+            self.near_misses.to_string(),
+            self.danger_sensor_off_s.to_string(),
+            self.sensor_mwh.to_string(),
+            self.total_mwh.to_string(),
+            self.reached_destination.to_string(),
+            self.min_clearance_m.map_or(String::new(), |m| m.to_string()),
+            self.scenario_hash.clone(),
+            self.ecoswarm_version.clone(),
+        ]);
+        r
+    }
+
+    /// A row of a `results.csv` whose `header` names the parameters between `run` and `policy`.
+    fn parse(header: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String> {
+        let at = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| format!("no {name} column"));
+        let field = |name: &str| -> Result<&str, String> { record.get(at(name)?).ok_or_else(|| format!("a row has no {name}")) };
+        fn num<T: std::str::FromStr>(name: &str, v: &str) -> Result<T, String> {
+            v.parse().map_err(|_| format!("{name}: {v:?} is not a number"))
+        }
+        let policy_at = at("policy")?;
+        if at("run")? != 0 || header.len() != policy_at + FIGURE_COLUMNS.len() {
+            return Err(format!("columns {:?} are not run, the parameters, then {}", header.iter().collect::<Vec<_>>(), FIGURE_COLUMNS.join(", ")));
+        }
+        let parameters = (1..policy_at).map(|k| (header[k].to_string(), record.get(k).unwrap_or_default().to_string())).collect();
+        let clearance = field("min_clearance_m")?;
+        Ok(ResultRow {
+            run: num("run", field("run")?)?,
+            parameters,
+            policy: field("policy")?.to_string(),
+            collisions: num("collisions", field("collisions")?)?,
+            near_misses: num("near_misses", field("near_misses")?)?,
+            danger_sensor_off_s: num("danger_sensor_off_s", field("danger_sensor_off_s")?)?,
+            sensor_mwh: num("sensor_mwh", field("sensor_mwh")?)?,
+            total_mwh: num("total_mwh", field("total_mwh")?)?,
+            reached_destination: field("reached_destination")? == "true",
+            min_clearance_m: if clearance.is_empty() { None } else { Some(num("min_clearance_m", clearance)?) },
+            scenario_hash: field("scenario_hash")?.to_string(),
+            ecoswarm_version: field("ecoswarm_version")?.to_string(),
+        })
+    }
+}
+
+/// FNV-1a 64 of `bytes`, as 16 hex digits.
+pub(crate) fn fingerprint(bytes: &[u8]) -> String {
+    format!("{:016x}", bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)))
+}
+
+/// Flies one planned run; `Ok(None)` if `stop` ended it first. With `keep`, the run's own
+/// output files go to `keep/<run>/`.
+pub fn run_one(base: &LoadedScenario, run: &RunPlan, stop: Stop, keep: Option<&Path>) -> Result<Option<ResultRow>, String> {
     let (loaded, policy) = apply(base, run)?;
-    let Some(s) = run_unless_stopped(&loaded, policy, stop) else { return Ok(None) };
+    if stop.requested() {
+        return Ok(None);
+    }
+    let mut sim = crate::sim::Simulation::new(&loaded, Some(policy), None);
+    if sim.run_until(|_| stop.requested()) == crate::sim::RunEnd::Interrupted {
+        return Ok(None);
+    }
+    let s = sim.summary();
+    if let Some(dir) = keep {
+        let dir = dir.join(run.run.to_string());
+        let outputs = sim.outputs().map_err(|e| e.to_string())?;
+        crate::telemetry::write_outputs(&dir, &outputs).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let flown = serde_json::to_string(&(&loaded.scenario, &loaded.hardware)).map_err(|e| e.to_string())?;
     Ok(Some(ResultRow {
         run: run.run,
-        parameters: run.values.iter().map(|(p, v)| format!("{p}={v}")).collect::<Vec<_>>().join(";"),
+        parameters: run.values.iter().filter(|(p, _)| p != "policy").map(|(p, v)| (p.clone(), v.to_string())).collect(),
         policy: policy.name().into(),
         collisions: s.collisions,
         near_misses: s.near_misses,
@@ -132,6 +222,8 @@ pub fn run_one(base: &LoadedScenario, run: &RunPlan, stop: Stop) -> Result<Optio
         total_mwh: s.energy_mwh.total,
         reached_destination: s.reached_destination,
         min_clearance_m: s.min_clearance_m,
+        scenario_hash: fingerprint(flown.as_bytes()),
+        ecoswarm_version: env!("CARGO_PKG_VERSION").to_string(),
     }))
 }
 
@@ -142,16 +234,28 @@ pub fn read_results(path: &Path) -> Result<BTreeMap<usize, ResultRow>, String> {
     }
     let mut rows = BTreeMap::new();
     let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    for row in reader.deserialize::<ResultRow>() {
-        let row = row.map_err(|e| format!("{}: {e}", path.display()))?;
+    let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.clone();
+    for (k, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| format!("{}: {e}", path.display()))?;
+        let row = ResultRow::parse(&header, &record).map_err(|e| format!("{}: row {}: {e}", path.display(), k + 1))?;
         rows.insert(row.run, row);
     }
     Ok(rows)
 }
 
-/// Writes `rows` (in run order) to `dir/results.csv` atomically.
+/// Writes `rows` (in run order) to `dir/results.csv` atomically (a header alone when there are
+/// none: the parameters' columns come from the rows).
 pub fn write_results(dir: &Path, rows: &BTreeMap<usize, ResultRow>) -> Result<(), String> {
-    let bytes = crate::telemetry::csv_bytes(rows.values()).map_err(|e| e.to_string())?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| e.to_string();
+    match rows.values().next() {
+        Some(first) => w.write_record(first.header()).map_err(io)?,
+        None => w.write_record(std::iter::once("run").chain(FIGURE_COLUMNS)).map_err(io)?,
+    }
+    for row in rows.values() {
+        w.write_record(row.record()).map_err(io)?;
+    }
+    let bytes = w.into_inner().map_err(|e| e.to_string())?;
     crate::telemetry::write_files(dir, &[("results.csv", &bytes)]).map_err(|e| format!("{}: {e}", dir.display()))
 }
 
@@ -166,7 +270,8 @@ pub struct SweepProgress {
     pub not_done: usize,
 }
 
-/// Runs every planned run not yet in `dir/results.csv` on `jobs` threads, adding each row as
+/// Runs every planned run not yet in `dir/results.csv` on `jobs` threads (with `keep_runs`,
+/// each run's own output files in `dir/runs/<run>/`), adding each row as
 /// it finishes (the file is rewritten atomically, in run order, after every run). The folder's
 /// `sweep.json` (`manifest`) is written first, or checked on a resume. Calls
 /// `progress(done, todo)`. A `stop` ends it between ticks: the runs under way are dropped and
@@ -177,10 +282,12 @@ pub fn run_sweep(
     runs: &[RunPlan],
     dir: &Path,
     jobs: usize,
+    keep_runs: bool,
     stop: Stop,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<SweepProgress, String> {
     manifest.claim(dir)?;
+    let keep = keep_runs.then(|| dir.join("runs"));
     let mut rows = read_results(&dir.join("results.csv"))?;
     let todo: Vec<&RunPlan> = runs.iter().filter(|r| !rows.contains_key(&r.run)).collect();
     for r in &todo {
@@ -193,12 +300,12 @@ pub fn run_sweep(
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1).min(todo.len().max(1)) {
             let tx = tx.clone();
-            let (todo, next) = (&todo, &next);
+            let (todo, next, keep) = (&todo, &next, keep.as_deref());
             scope.spawn(move || {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(run) = todo.get(k) else { break };
-                    if stop.requested() || tx.send(run_one(base, run, stop)).is_err() {
+                    if stop.requested() || tx.send(run_one(base, run, stop, keep)).is_err() {
                         break;
                     }
                 }

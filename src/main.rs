@@ -42,6 +42,9 @@ enum Command {
         /// Keep an agents.csv row every N ticks, overriding the file's.
         #[arg(long)]
         record_every: Option<u32>,
+        /// How the per-tick rows are written: agents.csv, or agents.parquet (the same columns and types).
+        #[arg(long, value_parser = ["csv", "parquet"], default_value = "csv")]
+        rows: String,
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
@@ -233,9 +236,10 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliError> {
     match command {
-        Command::Run { scenario, out, policy, seed, record_every, quiet, plots, replay, force } => {
+        Command::Run { scenario, out, policy, seed, record_every, rows, quiet, plots, replay, force } => {
             let policy = policy.as_deref().and_then(Policy::from_name);
-            cli::run::run(cli::run::RunArgs { scenario, out, policy, seed, record_every, quiet, plots, replay, force }, ctx)
+            let rows = if rows == "parquet" { ecoswarm::telemetry::RowFormat::Parquet } else { ecoswarm::telemetry::RowFormat::Csv };
+            cli::run::run(cli::run::RunArgs { scenario, out, policy, seed, record_every, rows, quiet, plots, replay, force }, ctx)
         }
         Command::Validate { scenario } => cli::validate::run(&scenario, ctx),
         Command::Bench { followers, formation, ticks, policy, rays, swarms, compare_argos } => {

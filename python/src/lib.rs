@@ -97,6 +97,8 @@ fn columns_of(py: Python<'_>, rows: &[ecoswarm::telemetry::AgentRow]) -> PyResul
             let (dtype, data) = match c.values {
                 ColumnValues::F64(v) => ("<f8", bytes(le_bytes(&v, f64::to_le_bytes))),
                 ColumnValues::F32(v) => ("<f4", bytes(le_bytes(&v, f32::to_le_bytes))),
+                // Missing (a leader's slot error) is NaN.
+                ColumnValues::OptF32(v) => ("<f4", bytes(v.into_iter().flat_map(|x| x.unwrap_or(f32::NAN).to_le_bytes()).collect())),
                 ColumnValues::U32(v) => ("<u4", bytes(le_bytes(&v, u32::to_le_bytes))),
                 ColumnValues::Bool(v) => ("?", bytes(v.into_iter().map(u8::from).collect())),
                 ColumnValues::Text(v) => ("U", v.into_pyobject(py)?.into_any().unbind()),

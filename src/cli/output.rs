@@ -17,6 +17,7 @@ pub const RUN: Owned = Owned {
     files: &[
         "summary.json",
         "agents.csv",
+        "agents.parquet",
         "events.jsonl",
         "agents_summary.csv",
         "replay.html",

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use ecoswarm::prelude::*;
 use ecoswarm::sim::RunEnd;
-use ecoswarm::telemetry::{AgentRow, Recorder, RowSpool};
+use ecoswarm::telemetry::{AgentRow, Recorder, RowFormat, RowSpool};
 
 use super::output::{self, OutputFolder};
 use super::{CliError, Context, say};
@@ -17,6 +17,8 @@ pub struct RunArgs {
     pub policy: Option<Policy>,
     pub seed: Option<u64>,
     pub record_every: Option<u32>,
+    /// `agents.csv` or `agents.parquet`.
+    pub rows: RowFormat,
     pub quiet: bool,
     pub plots: bool,
     pub replay: bool,
@@ -45,7 +47,9 @@ pub fn run(args: RunArgs, ctx: &Context) -> Result<(), CliError> {
     let bar = super::progress::bar(sim.total_ticks(), "ticks", args.quiet);
     // agents.csv goes to disk as the run goes; rows stay in memory only for the pictures and
     // the replay, which draw from them.
-    let mut spool = RowSpool::create(&out).map_err(|e| CliError::failure(format!("cannot write {}: {e}", out.display())))?;
+    let rows_file = args.rows.file_name();
+    let mut spool =
+        RowSpool::create_as(&out, args.rows).map_err(|e| CliError::failure(format!("cannot write {}/{rows_file}: {e}", out.display())))?;
     let mut kept: Vec<AgentRow> = Vec::new();
     let keep = args.plots || args.replay;
     let stop = super::stop();
@@ -65,7 +69,7 @@ pub fn run(args: RunArgs, ctx: &Context) -> Result<(), CliError> {
     );
     bar.finish_and_clear();
     let end =
-        end.and_then(|end| spool.finish().map(|_| end)).map_err(|e| CliError::failure(format!("cannot write {}/agents.csv: {e}", out.display())))?;
+        end.and_then(|end| spool.finish().map(|_| end)).map_err(|e| CliError::failure(format!("cannot write {}/{rows_file}: {e}", out.display())))?;
     let summary = sim.summary();
     let recorder = &mut *sim.world.resource_mut::<Recorder>();
     recorder.rows = kept;
@@ -73,7 +77,7 @@ pub fn run(args: RunArgs, ctx: &Context) -> Result<(), CliError> {
         ecoswarm::telemetry::end_of_run_files(&summary, &recorder.events).map_err(|e| CliError::failure(format!("cannot serialise outputs: {e}")))?;
     let named: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (*n, b.as_slice())).collect();
     ecoswarm::telemetry::write_files(&out, &named).map_err(|e| CliError::failure(format!("cannot write {}: {e}", out.display())))?;
-    let mut written: Vec<String> = vec!["agents.csv".into()];
+    let mut written: Vec<String> = vec![rows_file.into()];
     written.extend(files.iter().map(|(n, _)| n.to_string()));
     let recorder = sim.world.resource::<Recorder>();
     if args.plots {

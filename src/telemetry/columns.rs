@@ -7,8 +7,9 @@ use super::AgentRow;
 #[derive(Debug, Clone, PartialEq)]
 pub enum ColumnValues {
     F64(Vec<f64>),
-    /// `f32`; a missing value (`slot_error_m` of a leader) is NaN.
     F32(Vec<f32>),
+    /// `f32` or missing (`slot_error_m` of a leader: empty in the CSV).
+    OptF32(Vec<Option<f32>>),
     U32(Vec<u32>),
     Bool(Vec<bool>),
     /// Names (`mode`).
@@ -38,7 +39,7 @@ pub fn agent_columns(rows: &[AgentRow]) -> Vec<Column> {
         col("sensor_on", ColumnValues::Bool(rows.iter().map(|r| r.sensor_on).collect())),
         col("energy_mwh", ColumnValues::F64(rows.iter().map(|r| r.energy_mwh).collect())),
         col("battery_pct", f32s(|r| r.battery_pct)),
-        col("slot_error_m", f32s(|r| r.slot_error_m.unwrap_or(f32::NAN))),
+        col("slot_error_m", ColumnValues::OptF32(rows.iter().map(|r| r.slot_error_m).collect())),
     ]
 }
 
@@ -72,7 +73,6 @@ mod tests {
         assert_eq!(columns[1].values, ColumnValues::U32(vec![1, 2]));
         assert_eq!(columns[5].values, ColumnValues::Text(vec!["low"; 2]));
         assert_eq!(columns[6].values, ColumnValues::Bool(vec![true, false]));
-        let ColumnValues::F32(slot) = &columns[9].values else { panic!("slot_error_m is f32") };
-        assert!(slot[0].is_nan() && slot[1] == 0.5);
+        assert_eq!(columns[9].values, ColumnValues::OptF32(vec![None, Some(0.5)]));
     }
 }

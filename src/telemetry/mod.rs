@@ -2,6 +2,8 @@
 //! them atomically. Telemetry only reads the simulation.
 
 pub mod columns;
+#[cfg(feature = "parquet")]
+pub mod parquet;
 mod record;
 pub mod round;
 mod summary;
@@ -9,4 +11,4 @@ mod write;
 
 pub use record::{AgentRow, EventKind, EventRow, Recorder, TelemetryPlugin};
 pub use summary::{AGENTS_LISTED_MAX, AgentSummary, AgentSummaryRow, DepthLatency, RunInfo, Summary, SwarmSummary, summarize};
-pub use write::{RowSpool, RunOutputs, csv_bytes, end_of_run_files, events_jsonl, summary_json, write_files, write_outputs};
+pub use write::{RowFormat, RowSpool, RunOutputs, csv_bytes, end_of_run_files, events_jsonl, summary_json, write_files, write_outputs};

@@ -84,14 +84,38 @@ pub fn write_files(dir: &Path, files: &[(&str, &[u8])]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// `agents.csv` written while the run goes, so a long run of a large swarm never holds its
-/// rows in memory: rows are appended to a hidden file beside `agents.csv` and renamed into place
-/// by `finish`. The bytes are those `csv_bytes` gives for the same rows. Dropped unfinished (an
-/// error), the hidden file is removed: no partial output.
+/// How `agents.*` is written: CSV, or Parquet (the cargo feature `parquet`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RowFormat {
+    #[default]
+    Csv,
+    Parquet,
+}
+
+impl RowFormat {
+    /// The file's name in a run's folder.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            RowFormat::Csv => "agents.csv",
+            RowFormat::Parquet => "agents.parquet",
+        }
+    }
+}
+
+/// `agents.csv` (or `agents.parquet`) written while the run goes, so a long run of a large swarm
+/// never holds its rows in memory: rows are appended to a hidden file beside it and renamed into
+/// place by `finish`. The CSV's bytes are those `csv_bytes` gives for the same rows. Dropped
+/// unfinished (an error), the hidden file is removed: no partial output.
 pub struct RowSpool {
-    csv: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    sink: Sink,
     tmp: HiddenFile,
     dest: std::path::PathBuf,
+}
+
+enum Sink {
+    Csv(csv::Writer<std::io::BufWriter<std::fs::File>>),
+    #[cfg(feature = "parquet")]
+    Parquet(Box<super::parquet::ParquetRows>),
 }
 
 /// A file removed when dropped, unless it was renamed into place.
@@ -108,28 +132,49 @@ impl Drop for HiddenFile {
 impl RowSpool {
     /// Starts `dir/agents.csv` (the folder is created if needed).
     pub fn create(dir: &Path) -> std::io::Result<Self> {
+        Self::create_as(dir, RowFormat::Csv)
+    }
+
+    /// Starts `dir/agents.csv` or `dir/agents.parquet`. Parquet in a build without the
+    /// `parquet` feature is an error.
+    pub fn create_as(dir: &Path, format: RowFormat) -> std::io::Result<Self> {
         std::fs::create_dir_all(dir)?;
-        let tmp = dir.join(".agents.csv.tmp");
+        let name = format.file_name();
+        let tmp = dir.join(format!(".{name}.tmp"));
         let file = std::fs::File::create(&tmp)?;
-        Ok(Self {
-            csv: csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 20, file)),
-            tmp: HiddenFile(Some(tmp)),
-            dest: dir.join("agents.csv"),
-        })
+        let hidden = HiddenFile(Some(tmp));
+        let sink = match format {
+            RowFormat::Csv => Sink::Csv(csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 20, file))),
+            #[cfg(feature = "parquet")]
+            RowFormat::Parquet => Sink::Parquet(Box::new(super::parquet::ParquetRows::new(file)?)),
+            #[cfg(not(feature = "parquet"))]
+            RowFormat::Parquet => return Err(std::io::Error::other("this ecoswarm was built without the `parquet` feature")),
+        };
+        Ok(Self { sink, tmp: hidden, dest: dir.join(name) })
     }
 
     /// Appends rows.
     pub fn write(&mut self, rows: &[super::AgentRow]) -> std::io::Result<()> {
-        for row in rows {
-            self.csv.serialize(row).map_err(std::io::Error::other)?;
+        match &mut self.sink {
+            Sink::Csv(csv) => {
+                for row in rows {
+                    csv.serialize(row).map_err(std::io::Error::other)?;
+                }
+                Ok(())
+            }
+            #[cfg(feature = "parquet")]
+            Sink::Parquet(p) => p.write(rows),
         }
-        Ok(())
     }
 
     /// Flushes, syncs and renames the file into place.
     pub fn finish(self) -> std::io::Result<()> {
-        let Self { csv, mut tmp, dest } = self;
-        let file = csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?.into_inner().map_err(|e| e.into_error())?;
+        let Self { sink, mut tmp, dest } = self;
+        let file = match sink {
+            Sink::Csv(csv) => csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?.into_inner().map_err(|e| e.into_error())?,
+            #[cfg(feature = "parquet")]
+            Sink::Parquet(p) => p.finish()?,
+        };
         file.sync_all()?;
         if let Some(path) = &tmp.0 {
             std::fs::rename(path, &dest)?;

@@ -97,9 +97,39 @@ fn the_replay_page_plays_in_a_headless_browser() {
     for k in 0..3 {
         assert!(x(&s1, k) > x(&s0, k) + 100.0, "agent {} moved on the canvas: {} → {}", k + 1, x(&s0, k), x(&s1, k));
     }
+    // The world fits the canvas: it fills it along one axis and is centred along both.
+    let v = |s: &serde_json::Value, key: &str, k: usize| s[key][k].as_f64().unwrap();
+    let (w, h) = (v(&s0, "canvas", 0), v(&s0, "canvas", 1));
+    let [x0, y0, x1, y1] = [0, 1, 2, 3].map(|k| v(&s0, "world_px", k));
+    assert!((x1 - x0) / w > 0.9 || (y1 - y0) / h > 0.9, "the world {x0},{y0}–{x1},{y1} does not fill the {w}×{h} canvas");
+    assert!((x0 - (w - x1)).abs() <= 2.0 && (y0 - (h - y1)).abs() <= 2.0, "the world {x0},{y0}–{x1},{y1} is not centred in {w}×{h}");
+    assert!(s0["scale_bar_m"].as_f64().unwrap() >= 10.0, "{s0}");
+    // Pointing at agent 2 shows its id.
+    let (ax, ay) = (s1["agents"][1][1].as_f64().unwrap(), s1["agents"][1][2].as_f64().unwrap());
+    let (dom, _) = headless(&page, &["--dump-dom"], &format!("#frame=300&hover={},{}", ax.round(), ay.round()));
+    assert_eq!(page_state(&dom)["hovered"], 2, "{}", page_state(&dom));
+    // "#autoplay" plays it: the clock has advanced.
+    let (dom, _) = headless(&page, &["--dump-dom"], "#autoplay");
+    let played = page_state(&dom);
+    assert!(played["t_s"].as_f64().unwrap() > 1.0 && played["playing"] == true, "{played}");
     let shot = dir.path().join("replay.png");
     headless(&page, &["--window-size=1040,900", &format!("--screenshot={}", shot.display())], "#frame=300");
     let (colours, size) = png_colours(&shot);
     assert_eq!(size, (1040, 900));
     assert!(colours > 20, "the screenshot is blank ({colours} colours)");
+    // In the picture, what is drawn (obstacles, trails, agents, the destination) spans most of
+    // the canvas's width: the world is not squeezed into a corner.
+    let img = image::open(&shot).unwrap().to_rgb8();
+    let drawn: Vec<u32> = img
+        .enumerate_pixels()
+        .filter(|(_, y, _)| *y > 120 && *y < 120 + h as u32)
+        .filter(|(_, _, p)| {
+            let [r, g, b] = p.0;
+            let grey = r.abs_diff(g) < 12 && g.abs_diff(b) < 12;
+            !grey || r < 200
+        })
+        .map(|(x, _, _)| x)
+        .collect();
+    let (min, max) = (drawn.iter().min().copied().unwrap_or(0), drawn.iter().max().copied().unwrap_or(0));
+    assert!(f64::from(max - min) > 0.6 * w, "drawn pixels span x {min}–{max} of a {w} px canvas");
 }

@@ -1,7 +1,9 @@
-//! `replay.html`: one self-contained page (no network) that plays a run on a canvas — agents
-//! with headings and mode colours, sensor cones while on, obstacles (moving ones with their
-//! paths), broadcast links, a timeline slider, play/pause and speed, the energy counters. The
-//! run's recorded rows are embedded as JSON in the page (`page.html`).
+//! `replay.html`: one self-contained page (no network) that plays a run on a canvas fitted to
+//! the world — agents with headings, mode colours and fading trails, their ids on hover, sensor
+//! cones while on, obstacles (moving ones with their paths), broadcast links, the destination
+//! (and route), a scale bar, a timeline slider, play/pause and speed (`#autoplay` plays on
+//! load, `#frame=N` opens at frame N), the energy counters. The run's recorded rows are embedded
+//! as JSON in the page (`page.html`).
 
 use glam::Vec2;
 use serde::Serialize;
@@ -48,6 +50,10 @@ struct ReplayData<'a> {
     /// Per time, per agent: x m, y m, heading rad, mode index, sensor on (0/1), energy mWh.
     frames: Vec<Vec<Option<[f64; 6]>>>,
     obstacles: Vec<ReplayObstacle>,
+    /// Each swarm's timed destination: (t s from which it holds, x m, y m).
+    destinations: Vec<Vec<[f64; 3]>>,
+    /// The route's points, m (empty: none).
+    route: Vec<[f32; 2]>,
 }
 
 /// The page for a finished run.
@@ -56,6 +62,9 @@ pub fn replay_html(loaded: &LoadedScenario, recorder: &Recorder, summary: &Summa
     let shown = usize::try_from(s.agent_count()).unwrap_or(usize::MAX).min(MAX_AGENTS_REPLAYED);
     // Agent k (0-based: id k + 1) and the index of the agent it follows, swarm by swarm.
     let mut agents: Vec<ReplayAgent> = Vec::with_capacity(shown);
+    let destinations: Vec<Vec<[f64; 3]>> =
+        s.swarms().iter().map(|swarm| swarm.destination.iter().map(|w| [w.t_s, f64::from(w.x), f64::from(w.y)]).collect()).collect();
+    let route: Vec<[f32; 2]> = s.route.iter().map(|p| [p.x, p.y]).collect();
     for swarm in s.swarms() {
         let first = swarm.first_id as usize - 1;
         if first >= shown {
@@ -102,6 +111,10 @@ pub fn replay_html(loaded: &LoadedScenario, recorder: &Recorder, summary: &Summa
             }
         })
         .collect();
+    for p in destinations.iter().flatten().map(|w| Vec2::new(w[1] as f32, w[2] as f32)).chain(route.iter().map(|p| Vec2::new(p[0], p[1]))) {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
     if lo.x > hi.x {
         (lo, hi) = (Vec2::ZERO, Vec2::new(s.arena.width_m, s.arena.height_m));
     }
@@ -117,6 +130,8 @@ pub fn replay_html(loaded: &LoadedScenario, recorder: &Recorder, summary: &Summa
         times,
         frames,
         obstacles,
+        destinations,
+        route,
     };
     // Inside a <script> element no "</" may appear.
     let json = serde_json::to_string(&data).unwrap_or_else(|_| "{}".into()).replace("</", "<\\/");

@@ -202,8 +202,15 @@ fn cli_reproduce_writes_the_figure_8_table_and_figure_9() {
     assert_eq!(csv.lines().count(), 7);
     let fig9 = std::fs::read_to_string(dir.path().join("fig9.csv")).unwrap();
     assert!(fig9.starts_with("kind,agents_high,avg_high_s,sensor_mwh,label"));
-    // Model lines for A = 1, 2, 3, 5 (21 points each), the paper's 3 points, and 15 runs.
-    assert_eq!(fig9.lines().count(), 1 + 4 * 21 + 3 + 15);
+    // Model lines (21 points each) for A = 1, 2, 3, 5 and every other A that occurs (the paper's
+    // S3 has A = 4), the paper's 3 points, and 15 runs.
+    let a_of = |l: &&str| l.split(',').nth(1).unwrap().parse::<u32>().unwrap();
+    let mut lines_a: Vec<u32> = fig9.lines().skip(1).filter(|l| l.starts_with("model,")).map(|l| a_of(&l)).collect();
+    lines_a.dedup();
+    let occurring: std::collections::BTreeSet<u32> =
+        fig9.lines().skip(1).filter(|l| !l.starts_with("model,")).map(|l| a_of(&l)).filter(|&a| a > 0).collect();
+    assert!(occurring.iter().all(|a| lines_a.contains(a)) && lines_a.contains(&4), "lines {lines_a:?}, occurring {occurring:?}");
+    assert_eq!(fig9.lines().count(), 1 + lines_a.len() * 21 + 3 + 15);
     // Every run lies on its model line: sensor energy = 1000 + A · 8 W · t̄ / 3.6.
     for line in fig9.lines().filter(|l| l.starts_with("run,")) {
         let f: Vec<&str> = line.split(',').collect();
@@ -211,9 +218,10 @@ fn cli_reproduce_writes_the_figure_8_table_and_figure_9() {
         assert!((e - (1000.0 + a * 8.0 * t / 3.6)).abs() < 1e-6, "{line}");
     }
     // Figures 8 and 9 as PNG and SVG, with their series.
-    for (name, series) in
-        [("fig8", vec!["ecoswarm", "paper", "adaptive-static", "dynamic-s3"]), ("fig9", vec!["model A=1", "model A=5", "paper S1", "ecoswarm runs"])]
-    {
+    for (name, series) in [
+        ("fig8", vec!["ecoswarm", "paper", "adaptive-static", "dynamic-s3"]),
+        ("fig9", vec!["model A=1", "model A=4", "model A=5", "paper S1", "ecoswarm runs"]),
+    ] {
         let png = std::fs::read(dir.path().join(format!("{name}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
         let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap();

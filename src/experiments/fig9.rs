@@ -29,7 +29,8 @@ pub struct Fig9Row {
 /// Obstacle speed factors the runs sweep.
 pub const SPEED_FACTORS: [f64; 5] = [0.75, 0.9, 1.0, 1.2, 1.5];
 
-/// Model lines for A = 1, 2, 3, 5, the paper's points, and one run per scenario and factor, from
+/// Model lines (A = 1, 2, 3, 5 and every other A that occurs), the paper's points, and one run per
+/// scenario and factor, from
 /// `scenarios_dir` (bundled when `None`); `Ok(None)` if `stop` ended it.
 pub fn figure9(
     scenarios_dir: Option<&Path>,
@@ -38,19 +39,6 @@ pub fn figure9(
     mut progress: impl FnMut(&Fig9Row),
 ) -> Result<Option<Vec<Fig9Row>>, ScenarioError> {
     let mut rows = Vec::new();
-    let sensor_w = 8.0;
-    for a in [1u32, 2, 3, 5] {
-        for step in 0..=20 {
-            let t = f64::from(step) * 5.0;
-            rows.push(Fig9Row {
-                kind: "model",
-                agents_high: a,
-                avg_high_s: t,
-                sensor_mwh: 1000.0 + f64::from(a) * sensor_w * t / 3.6,
-                label: format!("A={a}"),
-            });
-        }
-    }
     for (a, t, e, label) in [(1, 37.0, 1083.0, "S1"), (2, 52.5, 1234.0, "S2"), (4, 56.75, 1506.0, "S3")] {
         rows.push(Fig9Row { kind: "paper", agents_high: a, avg_high_s: t, sensor_mwh: e, label: label.into() });
     }
@@ -77,5 +65,15 @@ pub fn figure9(
             rows.push(row);
         }
     }
-    Ok(Some(rows))
+    // A model line for A = 1, 2, 3, 5 and for every other A that a paper case or a run has.
+    let mut lines: Vec<u32> = [1, 2, 3, 5].into_iter().chain(rows.iter().map(|r| r.agents_high)).filter(|&a| a > 0).collect();
+    lines.sort_unstable();
+    lines.dedup();
+    let model = lines.into_iter().flat_map(|a| (0..=20).map(move |step| model_point(a, f64::from(step) * 5.0)));
+    Ok(Some(model.chain(rows).collect()))
+}
+
+/// The paper's model: the leader's 1000 mWh and `a` followers' sensors (8 W) on for `t_s` each.
+fn model_point(a: u32, t_s: f64) -> Fig9Row {
+    Fig9Row { kind: "model", agents_high: a, avg_high_s: t_s, sensor_mwh: 1000.0 + f64::from(a) * 8.0 * t_s / 3.6, label: format!("A={a}") }
 }

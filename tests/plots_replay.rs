@@ -42,6 +42,40 @@ fn run_plots_are_valid_png_and_svg_with_their_series() {
             assert!(svg.contains(s), "{name}.svg has no {s:?}");
         }
     }
+    // The energy plot labels each bar group under its own centre, with its agent's id.
+    let svg = std::fs::read_to_string(dir.path().join("energy.svg")).unwrap();
+    let attr = |tag: &str, name: &str| -> f64 {
+        let tag = format!(" {tag}");
+        let at = tag.find(&format!(" {name}=\"")).unwrap_or_else(|| panic!("no {name} in {tag}")) + name.len() + 3;
+        tag[at..at + tag[at..].find('"').unwrap()].parse().unwrap()
+    };
+    let mut groups: Vec<(f64, f64)> = Vec::new();
+    for colour in ["#D62728", "#1F77B4", "#2CA02C"] {
+        let mut bars: Vec<(f64, f64)> = svg
+            .split("<rect ")
+            .skip(1)
+            .filter(|t| t.contains(&format!("fill=\"{colour}\"")) && !t.contains("stroke=\"#000000\""))
+            .map(|t| (attr(t, "x"), attr(t, "x") + attr(t, "width")))
+            .filter(|b| b.1 - b.0 > 20.0)
+            .collect();
+        bars.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!(bars.len(), 3, "{colour} bars: {bars:?}");
+        if groups.is_empty() {
+            groups = bars;
+        } else {
+            groups.iter_mut().zip(bars).for_each(|(g, b)| *g = (g.0.min(b.0), g.1.max(b.1)));
+        }
+    }
+    let labels: Vec<(String, f64)> = svg
+        .split("<text ")
+        .skip(1)
+        .map(|t| (t[t.find('>').unwrap() + 1..t.find("</text>").unwrap()].trim().to_string(), attr(t, "x")))
+        .filter(|(text, _)| ["1", "2", "3"].contains(&text.as_str()))
+        .collect();
+    assert_eq!(labels.iter().map(|l| l.0.as_str()).collect::<Vec<_>>(), ["1", "2", "3"], "{labels:?}");
+    for ((_, x), (lo, hi)) in labels.iter().zip(&groups) {
+        assert!((x - (lo + hi) / 2.0).abs() <= 3.0, "label at {x} for the group {lo}–{hi}");
+    }
     // Three agents' paths, and the obstacles as polygons.
     let svg = std::fs::read_to_string(dir.path().join("trajectories.svg")).unwrap();
     assert!(svg.matches("<polyline").count() >= 3 + 2, "paths and moving-obstacle traces");

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec2;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{Figure, MAX_AGENTS_PLOTTED, PlotError, agent_colour, err, write_png_and_svg};
 use crate::geometry::rotate;
@@ -193,6 +194,11 @@ impl Figure for Separation<'_> {
     }
 }
 
+/// Most agent ids under the energy plot's groups (beyond, every k-th group is labelled).
+const GROUP_LABELS_MAX: usize = 30;
+/// Where a group's three bars (0.15 + 3 × 0.23 wide) are centred in its unit of the x axis.
+const GROUP_CENTRE: f64 = 0.15 + 1.5 * 0.23 - 0.005;
+
 /// Figure 8 for one run: energy per agent, by component.
 struct Energy<'a>(&'a RunPlotData<'a>);
 
@@ -215,10 +221,18 @@ impl Figure for Energy<'_> {
             .disable_x_mesh()
             .x_desc("agent")
             .y_desc("energy (mWh)")
-            .x_labels(agents.len().min(20))
-            .x_label_formatter(&|x| agents.get(x.floor() as usize).map_or(String::new(), |a| a.id.to_string()))
+            // Each group's id is drawn under its own centre below (the axis's own labels fall
+            // on round numbers, between groups).
+            .x_labels(0)
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .draw()
             .map_err(err)?;
+        let every = agents.len().div_ceil(GROUP_LABELS_MAX).max(1);
+        let label = TextStyle::from(("sans-serif", 14).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+        for (k, a) in agents.iter().enumerate().filter(|(k, _)| k % every == 0) {
+            let (x, y) = chart.backend_coord(&(k as f64 + GROUP_CENTRE, 0.0));
+            root.draw(&Text::new(a.id.to_string(), (x, y + 6), label.clone())).map_err(err)?;
+        }
         let components: [(&str, RGBColor, fn(&crate::energy::EnergyMwh) -> f64); 3] = [
             ("sensor", RGBColor(214, 39, 40), |e| e.sensor),
             ("compute", RGBColor(31, 119, 180), |e| e.compute),

@@ -113,7 +113,7 @@ pub struct RowSpool {
 }
 
 enum Sink {
-    Csv(csv::Writer<std::io::BufWriter<std::fs::File>>),
+    Csv(Box<csv::Writer<std::io::BufWriter<std::fs::File>>>),
     #[cfg(feature = "parquet")]
     Parquet(Box<super::parquet::ParquetRows>),
 }
@@ -144,7 +144,7 @@ impl RowSpool {
         let file = std::fs::File::create(&tmp)?;
         let hidden = HiddenFile(Some(tmp));
         let sink = match format {
-            RowFormat::Csv => Sink::Csv(csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 20, file))),
+            RowFormat::Csv => Sink::Csv(Box::new(csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 20, file)))),
             #[cfg(feature = "parquet")]
             RowFormat::Parquet => Sink::Parquet(Box::new(super::parquet::ParquetRows::new(file)?)),
             #[cfg(not(feature = "parquet"))]
@@ -171,7 +171,7 @@ impl RowSpool {
     pub fn finish(self) -> std::io::Result<()> {
         let Self { sink, mut tmp, dest } = self;
         let file = match sink {
-            Sink::Csv(csv) => csv.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?.into_inner().map_err(|e| e.into_error())?,
+            Sink::Csv(csv) => (*csv).into_inner().map_err(|e| std::io::Error::other(e.to_string()))?.into_inner().map_err(|e| e.into_error())?,
             #[cfg(feature = "parquet")]
             Sink::Parquet(p) => p.finish()?,
         };

@@ -96,14 +96,19 @@ fn merge_refuses_shards_of_another_sweep_file_or_version() {
     std::fs::write(&other, text.replace("[0.0, 0.3]", "[0.0, 0.4]").replace("../paper/", &format!("{}/scenarios/paper/", common::repo().display())))
         .unwrap();
     ecoswarm(&["sweep", other.to_str().unwrap(), "--out", b.to_str().unwrap(), "--shard", "1/2"]);
-    let out = Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
-        .args(["merge", dir.path().join("m").to_str().unwrap(), a.to_str().unwrap(), b.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    // A refused merge exits 2 with its reason and writes nothing.
+    let refused = |second: &Path| {
+        let out = Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+            .args(["merge", dir.path().join("m").to_str().unwrap(), a.to_str().unwrap(), second.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(!dir.path().join("m").join("results.csv").exists());
+        err
+    };
+    let err = refused(&b);
     assert!(err.contains("is another sweep than"), "{err}");
-    assert!(!dir.path().join("m").join("results.csv").exists());
     // A shard of the same sweep made by another ecoswarm version.
     let c = dir.path().join("c");
     sweep(&c, &["--shard", "1/2"]);
@@ -111,12 +116,7 @@ fn merge_refuses_shards_of_another_sweep_file_or_version() {
     let version = format!("\"ecoswarm_version\": \"{}\"", env!("CARGO_PKG_VERSION"));
     assert!(manifest.contains(&version), "{manifest}");
     std::fs::write(c.join("sweep.json"), manifest.replace(&version, "\"ecoswarm_version\": \"0.0.1\"")).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
-        .args(["merge", dir.path().join("m").to_str().unwrap(), a.to_str().unwrap(), c.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(&c);
     assert!(err.contains("of ecoswarm 0.0.1 is another sweep than"), "{err}");
 }
 

@@ -120,9 +120,9 @@ fn run_native(
 ) -> PyResult<(String, Vec<(&'static str, &'static str, Py<PyAny>)>, String)> {
     let policy = policy.map(policy_named).transpose()?;
     let mut sim = Simulation::new(&scenario.loaded, policy, seed);
-    if let ecoswarm::sim::RunEnd::NumericalFailure { .. } = sim.run() {
-        // The summary says so in `stopped`; the rows so far are returned.
-    }
+    // A numerical failure ends the run early: the summary says so in `stopped`, and the rows so
+    // far are returned.
+    sim.run();
     finished_run(py, &mut sim)
 }
 

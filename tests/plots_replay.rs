@@ -54,6 +54,7 @@ fn run_plots_are_valid_png_and_svg_with_their_series() {
         let mut bars: Vec<(f64, f64)> = svg
             .split("<rect ")
             .skip(1)
+            .map(|t| &t[..t.find('>').unwrap()])
             .filter(|t| t.contains(&format!("fill=\"{colour}\"")) && !t.contains("stroke=\"#000000\""))
             .map(|t| (attr(t, "x"), attr(t, "x") + attr(t, "width")))
             .filter(|b| b.1 - b.0 > 20.0)
@@ -76,6 +77,22 @@ fn run_plots_are_valid_png_and_svg_with_their_series() {
     for ((_, x), (lo, hi)) in labels.iter().zip(&groups) {
         assert!((x - (lo + hi) / 2.0).abs() <= 3.0, "label at {x} for the group {lo}–{hi}");
     }
+    // Its legend (the bordered box) lies above every bar.
+    let legend_bottom = svg
+        .split("<rect ")
+        .skip(1)
+        .map(|t| &t[..t.find('>').unwrap()])
+        .filter(|t| t.contains("stroke=\"#000000\""))
+        .map(|t| attr(t, "y") + attr(t, "height"))
+        .fold(f64::NAN, f64::max);
+    let bars_top = svg
+        .split("<rect ")
+        .skip(1)
+        .map(|t| &t[..t.find('>').unwrap()])
+        .filter(|t| ["#D62728", "#1F77B4", "#2CA02C"].iter().any(|c| t.contains(&format!("fill=\"{c}\""))) && attr(t, "width") > 20.0)
+        .map(|t| attr(t, "y"))
+        .fold(f64::INFINITY, f64::min);
+    assert!(legend_bottom < bars_top, "the legend (bottom at y {legend_bottom}) covers a bar (top at y {bars_top})");
     // Three agents' paths, and the obstacles as polygons.
     let svg = std::fs::read_to_string(dir.path().join("trajectories.svg")).unwrap();
     assert!(svg.matches("<polyline").count() >= 3 + 2, "paths and moving-obstacle traces");

@@ -207,7 +207,8 @@ impl Figure for Energy<'_> {
         let d = self.0;
         root.fill(&WHITE).map_err(err)?;
         let agents: Vec<_> = d.summary.agents.iter().take(MAX_AGENTS_PLOTTED).collect();
-        let top = agents.iter().map(|a| a.energy_mwh.sensor.max(a.energy_mwh.compute).max(a.energy_mwh.radio)).fold(1.0, f64::max) * 1.15;
+        // Headroom above the tallest bar holds the legend (upper right), so it covers no bar.
+        let top = agents.iter().map(|a| a.energy_mwh.sensor.max(a.energy_mwh.compute).max(a.energy_mwh.radio)).fold(1.0, f64::max) * 1.3;
         let n = agents.len().max(1) as f64;
         let mut chart = ChartBuilder::on(root)
             .caption(format!("{}: energy per agent ({})", d.scenario.scenario.name, d.summary.policy), ("sans-serif", 22))
@@ -249,7 +250,13 @@ impl Figure for Energy<'_> {
                 .label(*name)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled()));
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
         Ok(())
     }
 }

@@ -44,11 +44,7 @@ fn run_plots_are_valid_png_and_svg_with_their_series() {
     }
     // The energy plot labels each bar group under its own centre, with its agent's id.
     let svg = std::fs::read_to_string(dir.path().join("energy.svg")).unwrap();
-    let attr = |tag: &str, name: &str| -> f64 {
-        let tag = format!(" {tag}");
-        let at = tag.find(&format!(" {name}=\"")).unwrap_or_else(|| panic!("no {name} in {tag}")) + name.len() + 3;
-        tag[at..at + tag[at..].find('"').unwrap()].parse().unwrap()
-    };
+    let attr = |tag: &str, name: &str| -> f64 { common::svg::attr(tag, name).unwrap_or_else(|| panic!("no {name} in {tag}")) };
     let mut groups: Vec<(f64, f64)> = Vec::new();
     for colour in ["#D62728", "#1F77B4", "#2CA02C"] {
         let mut bars: Vec<(f64, f64)> = svg
@@ -77,26 +73,68 @@ fn run_plots_are_valid_png_and_svg_with_their_series() {
     for ((_, x), (lo, hi)) in labels.iter().zip(&groups) {
         assert!((x - (lo + hi) / 2.0).abs() <= 3.0, "label at {x} for the group {lo}–{hi}");
     }
-    // Its legend (the bordered box) lies above every bar.
-    let legend_bottom = svg
-        .split("<rect ")
-        .skip(1)
-        .map(|t| &t[..t.find('>').unwrap()])
-        .filter(|t| t.contains("stroke=\"#000000\""))
-        .map(|t| attr(t, "y") + attr(t, "height"))
-        .fold(f64::NAN, f64::max);
-    let bars_top = svg
-        .split("<rect ")
-        .skip(1)
-        .map(|t| &t[..t.find('>').unwrap()])
-        .filter(|t| ["#D62728", "#1F77B4", "#2CA02C"].iter().any(|c| t.contains(&format!("fill=\"{c}\""))) && attr(t, "width") > 20.0)
-        .map(|t| attr(t, "y"))
-        .fold(f64::INFINITY, f64::min);
-    assert!(legend_bottom < bars_top, "the legend (bottom at y {legend_bottom}) covers a bar (top at y {bars_top})");
-    // Three agents' paths, and the obstacles as polygons.
+    // No legend covers data: every shape but its own swatches lies left of it.
+    for name in ["trajectories", "separation", "energy"] {
+        common::svg::assert_legend_clear(name, &std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap());
+    }
     let svg = std::fs::read_to_string(dir.path().join("trajectories.svg")).unwrap();
+    let (legend_x, ..) = common::svg::legend_box(&svg);
+    let outside = |kind: &str| -> Vec<&str> {
+        common::svg::tags(&svg, kind)
+            .into_iter()
+            .filter(|t| common::svg::attr(t, "cx").or(common::svg::attr(t, "x1")).is_some_and(|x| x < legend_x))
+            .collect()
+    };
+    // Three agents' paths, the obstacles as polygons, a start ring per agent and the
+    // destination's cross (two strokes 3 px wide).
     assert!(svg.matches("<polyline").count() >= 3 + 2, "paths and moving-obstacle traces");
     assert!(svg.contains("<polygon"), "obstacles");
+    assert_eq!(outside("circle").len(), 3, "one start marker per agent");
+    assert_eq!(outside("line").into_iter().filter(|t| t.contains("stroke-width=\"3\"")).count(), 2, "the destination's cross");
+    // The separation plot draws agent k wider than agent k + 1, so a line lying on another
+    // still shows round it.
+    let svg = std::fs::read_to_string(dir.path().join("separation.svg")).unwrap();
+    // (plotters may split one series into several polylines: one width per colour, in order.)
+    let mut widths: Vec<(&str, f64)> = Vec::new();
+    for t in common::svg::tags(&svg, "polyline") {
+        let Some(colour) = ["#1F77B4", "#FF7F0E", "#2CA02C"].into_iter().find(|c| t.contains(&format!("stroke=\"{c}\""))) else { continue };
+        let long = t.split("points=\"").nth(1).is_some_and(|p| p.split_whitespace().count() > 2);
+        if long && !widths.iter().any(|w| w.0 == colour) {
+            widths.push((colour, common::svg::attr(t, "stroke-width").unwrap()));
+        }
+    }
+    let widths: Vec<f64> = widths.into_iter().map(|w| w.1).collect();
+    assert_eq!(widths.len(), 3, "one line per agent: {widths:?}");
+    assert!(widths.windows(2).all(|w| w[0] > w[1]), "widths {widths:?}");
+}
+
+#[test]
+fn more_than_ten_agents_are_drawn_by_swarm_and_role() {
+    let dir = tempfile::tempdir().unwrap();
+    let status = Command::new(env!("CARGO_BIN_EXE_ecoswarm"))
+        .args(["run", common::scenario("scenarios/scale/two_swarms.ron").to_str().unwrap(), "--quiet", "--plots", "--out"])
+        .arg(dir.path())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    for name in ["trajectories", "separation"] {
+        let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap();
+        common::svg::assert_legend_clear(name, &svg);
+        // 21 agents in a quadtree (1 + 4 sub-leaders + 16), 9 in a V.
+        for group in ["swarm 1 leader", "swarm 1 sub-leaders (4)", "swarm 1 followers (16)", "swarm 2 leader", "swarm 2 followers (8)"] {
+            assert!(svg.contains(group), "{name}.svg has no {group:?}");
+        }
+        assert!(!svg.contains("agent 11"), "{name}.svg lists agents one by one");
+    }
+    let svg = std::fs::read_to_string(dir.path().join("trajectories.svg")).unwrap();
+    let (legend_x, ..) = common::svg::legend_box(&svg);
+    let starts = common::svg::tags(&svg, "circle").into_iter().filter(|t| common::svg::attr(t, "cx").is_some_and(|x| x < legend_x)).count();
+    assert_eq!(starts, 30, "a start marker per agent");
+    assert_eq!(
+        common::svg::tags(&svg, "line").into_iter().filter(|t| t.contains("stroke-width=\"3\"")).count(),
+        2 * 2 + 2,
+        "two destinations' crosses and the legend's"
+    );
 }
 
 fn chromium() -> Option<PathBuf> {

@@ -228,7 +228,19 @@ fn cli_reproduce_writes_the_figure_8_table_and_figure_9() {
         for s in series {
             assert!(svg.contains(s), "{name}.svg has no {s:?}");
         }
+        common::svg::assert_legend_clear(name, &svg);
     }
+    // Figure 9 draws a line (more than two points) in its own colour for every A in fig9.csv.
+    let svg = std::fs::read_to_string(dir.path().join("fig9.svg")).unwrap();
+    let mut colours: Vec<&str> = common::svg::tags(&svg, "polyline")
+        .into_iter()
+        .filter(|t| t.split("points=\"").nth(1).is_some_and(|p| p.split_whitespace().count() > 2))
+        .filter(|t| !t.contains("stroke=\"#000000\""))
+        .filter_map(|t| t.split("stroke=\"").nth(1).map(|c| &c[..7]))
+        .collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert_eq!(colours.len(), lines_a.len(), "model lines {colours:?} for A in {lines_a:?}");
 }
 
 #[test]

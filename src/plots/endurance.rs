@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PlotError, agent_colour, err, write_png_and_svg};
+use super::legend::{LegendEntry, Swatch, legend_column};
+use super::{Figure, PlotError, err, nested_width, series_colour, tick, write_png_and_svg};
 use crate::experiments::EnduranceReport;
 
 /// Writes `battery` and `mission_life` (PNG and SVG) into `dir`; nothing for a report without
@@ -36,7 +37,11 @@ impl Figure for Battery<'_> {
         let rotating = self.0.battery_traces.iter().find(|t| t.0 != "Fixed");
         let panels: Vec<_> = [fixed, rotating].into_iter().flatten().collect();
         let t_max = panels.iter().flat_map(|p| p.1.last().map(|s| s.0)).fold(1.0, f64::max) / 3600.0;
-        let areas = root.split_evenly((1, panels.len().max(1)));
+        let agents = panels.iter().flat_map(|p| p.1.first().map(|s| s.1.len())).max().unwrap_or(0);
+        // One legend for both panels: the same agents fly in each.
+        let legend: Vec<LegendEntry> = legend_lines(agents);
+        let area = legend_column(root, &legend)?;
+        let areas = area.split_evenly((1, panels.len().max(1)));
         for (area, (name, trace)) in areas.iter().zip(&panels) {
             let mut chart = ChartBuilder::on(area)
                 .caption(format!("battery left, {name} leadership (adaptive)"), ("sans-serif", 18))
@@ -53,22 +58,16 @@ impl Figure for Battery<'_> {
                 .y_label_formatter(&|y| tick(*y))
                 .draw()
                 .map_err(err)?;
-            let agents = trace.first().map_or(0, |s| s.1.len());
-            for k in 0..agents {
-                let colour = agent_colour(k);
+            let drawn = trace.first().map_or(0, |s| s.1.len());
+            for k in 0..drawn {
+                let colour = series_colour(k, agents);
                 chart
-                    .draw_series(LineSeries::new(trace.iter().map(|(t, pct)| (t / 3600.0, f64::from(pct[k]))), colour.stroke_width(2)))
-                    .map_err(err)?
-                    .label(format!("agent {}", k + 1))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+                    .draw_series(LineSeries::new(
+                        trace.iter().map(|(t, pct)| (t / 3600.0, f64::from(pct[k]))),
+                        colour.stroke_width(nested_width(k, agents)),
+                    ))
+                    .map_err(err)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
         }
         Ok(())
     }
@@ -95,53 +94,46 @@ impl Figure for MissionLife<'_> {
             }
         }
         let life_h = |r: &crate::experiments::EnduranceRow| r.first_empty_s.unwrap_or(0.0) / 3600.0;
-        // Room above the bars for each group's name and the legend.
-        let top = rows.iter().map(life_h).fold(0.1, f64::max) * 1.35;
-        let mut chart = ChartBuilder::on(root)
-            .caption("mission life to the first empty battery", ("sans-serif", 22))
+        // Room above the bars for each group's name.
+        let top = rows.iter().map(life_h).fold(0.1, f64::max) * 1.15;
+        let legend: Vec<LegendEntry> = policies
+            .iter()
+            .enumerate()
+            .map(|(p, policy)| LegendEntry::new(*policy, Swatch::Square(series_colour(p, policies.len()).into())))
+            .collect();
+        let area = super::titled(root, "mission life to the first empty battery")?;
+        let area = legend_column(&area, &legend)?;
+        let mut chart = ChartBuilder::on(&area)
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..rules.len() as f64, 0.0..top)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .y_desc("mission life (h)")
-            .x_labels(0)
-            .y_label_formatter(&|y| format!("{y:.1}"))
-            .draw()
-            .map_err(err)?;
+        chart.configure_mesh().disable_x_mesh().y_desc("mission life (h)").x_labels(0).y_label_formatter(&|y| tick(*y)).draw().map_err(err)?;
         // Each rule named under its own group of bars.
         chart
             .draw_series(rules.iter().enumerate().map(|(k, rule)| Text::new(rule.to_string(), (k as f64 + 0.08, top * 0.97), ("sans-serif", 15))))
             .map_err(err)?;
         let width = 0.8 / policies.len().max(1) as f64;
         for (p, policy) in policies.iter().enumerate() {
-            let colour = agent_colour(p);
+            let colour = series_colour(p, policies.len());
             let bars = rows.iter().filter(|r| r.policy == *policy).filter_map(|r| {
                 let k = rules.iter().position(|rule| *rule == r.leadership)?;
                 let x = k as f64 + 0.1 + width * p as f64;
                 Some(Rectangle::new([(x, 0.0), (x + width * 0.9, life_h(r))], colour.filled()))
             });
-            chart
-                .draw_series(bars)
-                .map_err(err)?
-                .label(policy.to_string())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled()));
+            chart.draw_series(bars).map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
         Ok(())
     }
 }
 
-/// A tick label without spurious decimals: `3`, not `3.0`; `2.5` stays.
-fn tick(x: f64) -> String {
-    if (x - x.round()).abs() < 1e-9 { format!("{x:.0}") } else { format!("{x:.1}") }
+/// The battery plot's legend: each agent up to ten; beyond, the ramp's two ends.
+fn legend_lines(agents: usize) -> Vec<LegendEntry> {
+    let line = |k: usize| LegendEntry::new(format!("agent {}", k + 1), Swatch::Line(series_colour(k, agents).into(), nested_width(k, agents).min(6)));
+    if agents <= super::INDIVIDUAL_MAX {
+        (0..agents).map(line).collect()
+    } else {
+        vec![line(0), LegendEntry::new("… in id order …", Swatch::Line(series_colour(agents / 2, agents).into(), 2)), line(agents - 1)]
+    }
 }

@@ -4,7 +4,9 @@
 //! paper's and Figure 9, and for `endurance` battery over time and mission life. Each is written as PNG and SVG with plotters, text in the bundled
 //! DejaVu Sans (`assets/fonts/`, compiled in), so no system font is needed.
 
+mod cast;
 mod endurance;
+mod legend;
 mod reproduce;
 mod run;
 
@@ -28,22 +30,16 @@ fn register_font() {
     });
 }
 
-/// Agents drawn at most in a run's plots (the lowest ids).
-pub const MAX_AGENTS_PLOTTED: usize = 40;
+pub use cast::{INDIVIDUAL_MAX, series_colour};
 
-/// The colour of agent `k` (0 = the leader).
-pub fn agent_colour(k: usize) -> RGBColor {
-    const COLOURS: [RGBColor; 8] = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(23, 190, 207),
-        RGBColor(188, 189, 34),
-    ];
-    COLOURS[k % COLOURS.len()]
+/// A tick label without spurious decimals: `3`, not `3.0`; `2.5` and `0.25` stay as they are.
+pub fn tick(x: f64) -> String {
+    let scale = x.abs().max(1.0);
+    if (x - x.round()).abs() < 1e-6 * scale {
+        return format!("{:.0}", x.round());
+    }
+    let text = format!("{x:.3}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// A plot failed to draw or write.
@@ -88,7 +84,37 @@ pub fn write_png_and_svg(dir: &Path, name: &str, figure: &impl Figure) -> Result
     Ok(vec![png, svg])
 }
 
+/// Line width of series `k` of `n`, px: up to ten, the first widest, so a line lying on another
+/// still shows round it; beyond ten, all 1 px.
+pub fn nested_width(k: usize, n: usize) -> u32 {
+    if n > INDIVIDUAL_MAX {
+        return 1;
+    }
+    let step = if n <= 4 { 2 } else { 1 };
+    2 + step * n.saturating_sub(1 + k) as u32
+}
+
+/// `area` with `caption` across its top, in the plots' caption font; the rest is returned.
+fn titled<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, caption: &str) -> Result<DrawingArea<DB, Shift>, String> {
+    area.titled(caption, ("sans-serif", 22)).map_err(err)
+}
+
 /// Plotters' error as text.
 fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn tick_labels_carry_no_spurious_decimals() {
+        assert_eq!(tick(3.0), "3");
+        assert_eq!(tick(-20.0), "-20");
+        assert_eq!(tick(1500.0000001), "1500");
+        assert_eq!(tick(2.5), "2.5");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(0.1 + 0.2), "0.3");
+    }
 }

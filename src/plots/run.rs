@@ -7,7 +7,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{Figure, MAX_AGENTS_PLOTTED, PlotError, agent_colour, err, write_png_and_svg};
+use super::cast::{Cast, StartRole, cast};
+use super::legend::{LegendEntry, Swatch, legend_column};
+use super::{Figure, PlotError, err, nested_width, tick, titled, write_png_and_svg};
 use crate::geometry::rotate;
 use crate::scenario::{LoadedScenario, ObstacleSpec, ShapeSpec};
 use crate::telemetry::{AgentRow, Summary};
@@ -47,56 +49,86 @@ pub fn outline_at_origin(o: &ObstacleSpec) -> Vec<(f32, f32)> {
     outline(o, Vec2::ZERO)
 }
 
-/// Rows of the plotted agents, by agent (ids ascending, at most `MAX_AGENTS_PLOTTED`).
-fn tracks(rows: &[AgentRow]) -> Vec<(u32, Vec<&AgentRow>)> {
-    let mut ids: Vec<u32> = rows.iter().map(|r| r.agent).collect();
-    ids.sort_unstable();
-    ids.dedup();
-    ids.truncate(MAX_AGENTS_PLOTTED);
-    ids.iter().map(|&id| (id, rows.iter().filter(|r| r.agent == id).collect())).collect()
+/// Agents drawn in the trajectory and separation plots, at most.
+const DRAWN_MAX: usize = 120;
+/// Agents given a bar group in the energy plot, at most.
+const BARS_MAX: usize = 40;
+
+/// Each drawn actor's rows, in the cast's order: one pass over the rows.
+fn tracks<'r>(cast: &Cast, rows: &'r [AgentRow]) -> Vec<Vec<&'r AgentRow>> {
+    let mut tracks = vec![Vec::new(); cast.actors.len()];
+    for r in rows {
+        if let Ok(k) = cast.actors.binary_search_by_key(&r.agent, |a| a.id) {
+            tracks[k].push(r);
+        }
+    }
+    tracks
 }
 
-/// Figures 5 and 6: paths, obstacles (moving ones with their traces), sensor-on stretches.
+/// The colour of sensor-on stretches.
+fn sensor_band() -> RGBAColor {
+    RGBColor(255, 160, 0).mix(0.45)
+}
+
+/// Figures 5 and 6: paths, obstacles (moving ones with their traces), sensor-on stretches,
+/// where each agent started and where its swarm was sent.
 struct Trajectories<'a>(&'a RunPlotData<'a>);
 
 impl Figure for Trajectories<'_> {
     fn size(&self) -> (u32, u32) {
-        (1100, 800)
+        (1200, 800)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let d = self.0;
         root.fill(&WHITE).map_err(err)?;
         let s = &d.scenario.scenario;
-        let mut xs: Vec<f32> = d.rows.iter().map(|r| r.x_m).collect();
-        let mut ys: Vec<f32> = d.rows.iter().map(|r| r.y_m).collect();
+        let cast = cast(s, DRAWN_MAX);
+        let tracks = tracks(&cast, d.rows);
+        let destinations: Vec<Vec2> = destinations(s);
+        let mut xs: Vec<f32> = tracks.iter().flatten().map(|r| r.x_m).collect();
+        let mut ys: Vec<f32> = tracks.iter().flatten().map(|r| r.y_m).collect();
         for o in &s.obstacles {
             for w in o.path.iter().map(|w| Vec2::new(w.x, w.y)).chain(std::iter::once(Vec2::new(o.at.x, o.at.y))) {
                 xs.push(w.x);
                 ys.push(w.y);
             }
         }
-        let (x0, x1) = xs.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        let (y0, y1) = ys.iter().fold((f32::MAX, f32::MIN), |(a, b), &y| (a.min(y), b.max(y)));
-        let pad = 20.0;
-        // Equal scales on both axes (about 1020 × 700 px of plotting area): widen the narrower range.
-        let (mut x0, mut x1, mut y0, mut y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-        let aspect = 1020.0 / 700.0;
-        if (x1 - x0) / (y1 - y0) < aspect {
-            let grow = ((y1 - y0) * aspect - (x1 - x0)) / 2.0;
-            (x0, x1) = (x0 - grow, x1 + grow);
-        } else {
-            let grow = ((x1 - x0) / aspect - (y1 - y0)) / 2.0;
-            (y0, y1) = (y0 - grow, y1 + grow);
+        xs.extend(destinations.iter().map(|p| p.x));
+        ys.extend(destinations.iter().map(|p| p.y));
+        let mut legend = cast.legend(2);
+        legend.push(LegendEntry::new("sensor on", Swatch::Line(sensor_band(), 7)));
+        legend.push(LegendEntry::new("start", Swatch::Ring(RGBColor(60, 60, 60))));
+        if !destinations.is_empty() {
+            legend.push(LegendEntry::new("destination", Swatch::Cross(BLACK)));
         }
-        let mut chart = ChartBuilder::on(root)
-            .caption(format!("{}: trajectories ({}), sensor on highlighted", s.name, d.summary.policy), ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
+        if s.obstacles.iter().any(|o| o.path.is_empty()) {
+            legend.push(LegendEntry::new("obstacle", Swatch::Square(RGBColor(150, 150, 150).into())));
+        }
+        if s.obstacles.iter().any(|o| !o.path.is_empty()) {
+            legend.push(LegendEntry::new("mover, first and last", Swatch::Square(RGBColor(190, 190, 190).mix(0.7))));
+        }
+        let area = titled(root, &format!("{}: trajectories ({}){}", s.name, d.summary.policy, cast.drawn_note()))?;
+        let area = legend_column(&area, &legend)?;
+        let (x_label_px, y_label_px, margin_px) = (40, 60, 12);
+        let (w, h) = area.dim_in_pixel();
+        let aspect = f64::from(w.saturating_sub(y_label_px + 2 * margin_px).max(1)) / f64::from(h.saturating_sub(x_label_px + 2 * margin_px).max(1));
+        let (x0, x1, y0, y1) = equal_scales(&xs, &ys, 20.0, aspect as f32);
+        let mut chart = ChartBuilder::on(&area)
+            .margin(margin_px)
+            .x_label_area_size(x_label_px)
+            .y_label_area_size(y_label_px)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
-        chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").light_line_style(WHITE.mix(0.0)).draw().map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .x_label_formatter(&|v| tick(f64::from(*v)))
+            .y_label_formatter(&|v| tick(f64::from(*v)))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(err)?;
         for o in &s.obstacles {
             if o.path.is_empty() {
                 chart
@@ -111,8 +143,9 @@ impl Figure for Trajectories<'_> {
                 }
             }
         }
-        for (k, (id, rows)) in tracks(d.rows).iter().enumerate() {
-            let colour = agent_colour(k);
+        let order = cast.in_drawing_order();
+        for actor in &order {
+            let rows = &tracks[cast.actors.iter().position(|a| a.id == actor.id).unwrap_or(0)];
             // Sensor-on stretches: a wide translucent band under the path.
             let mut stretch: Vec<(f32, f32)> = Vec::new();
             let mut bands: Vec<Vec<(f32, f32)>> = Vec::new();
@@ -124,78 +157,146 @@ impl Figure for Trajectories<'_> {
                 }
             }
             bands.push(stretch);
-            chart
-                .draw_series(bands.into_iter().filter(|b| b.len() > 1).map(|b| PathElement::new(b, RGBColor(255, 160, 0).mix(0.45).stroke_width(7))))
-                .map_err(err)?;
-            let path: Vec<(f32, f32)> = rows.iter().map(|r| (r.x_m, r.y_m)).collect();
-            chart
-                .draw_series(std::iter::once(PathElement::new(path, colour.stroke_width(2))))
-                .map_err(err)?
-                .label(format!("agent {id}"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+            chart.draw_series(bands.into_iter().filter(|b| b.len() > 1).map(|b| PathElement::new(b, sensor_band().stroke_width(7)))).map_err(err)?;
         }
-        chart
-            .draw_series(std::iter::once(PathElement::new(vec![(x0, y0), (x0, y0)], RGBColor(255, 160, 0).mix(0.45).stroke_width(7))))
-            .map_err(err)?
-            .label("sensor on")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(255, 160, 0).mix(0.45).stroke_width(7)));
-        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
+        for actor in &order {
+            let rows = &tracks[cast.actors.iter().position(|a| a.id == actor.id).unwrap_or(0)];
+            let width = if cast.individual || actor.role != StartRole::Follower { 2 } else { 1 };
+            let path: Vec<(f32, f32)> = rows.iter().map(|r| (r.x_m, r.y_m)).collect();
+            chart.draw_series(std::iter::once(PathElement::new(path, actor.colour.stroke_width(width)))).map_err(err)?;
+            if let Some(first) = rows.first() {
+                chart.draw_series(std::iter::once(Circle::new((first.x_m, first.y_m), 4, actor.colour.stroke_width(2)))).map_err(err)?;
+            }
+        }
+        chart.draw_series(destinations.iter().map(|p| Cross::new((p.x, p.y), 7, BLACK.stroke_width(3)))).map_err(err)?;
         Ok(())
     }
 }
 
-/// Figure 7: each agent's distance to its nearest neighbour over time.
+/// Drawing layer of a group in the separation plot (lower first).
+fn group_layer(role: StartRole) -> u8 {
+    match role {
+        StartRole::SubLeader => 0,
+        StartRole::Leader => 1,
+        StartRole::Follower => 2,
+    }
+}
+
+/// Every swarm's destination points: its timed waypoints, or its route.
+fn destinations(s: &crate::scenario::Scenario) -> Vec<Vec2> {
+    let mut points: Vec<Vec2> = s.swarms().iter().flat_map(|w| w.destination.iter().map(|p| Vec2::new(p.x, p.y))).collect();
+    points.extend(s.route.iter().map(|p| Vec2::new(p.x, p.y)));
+    points.dedup();
+    points
+}
+
+/// The range of `xs` × `ys` padded by `pad` m and widened along one axis so a metre is as long
+/// on both for a plot `aspect` (width / height) wide.
+fn equal_scales(xs: &[f32], ys: &[f32], pad: f32, aspect: f32) -> (f32, f32, f32, f32) {
+    let (x0, x1) = xs.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let (y0, y1) = ys.iter().fold((f32::MAX, f32::MIN), |(a, b), &y| (a.min(y), b.max(y)));
+    let (x0, x1, y0, y1) = if x0 > x1 { (-1.0, 1.0, -1.0, 1.0) } else { (x0, x1, y0, y1) };
+    let (mut x0, mut x1, mut y0, mut y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    if (x1 - x0) / (y1 - y0) < aspect {
+        let grow = ((y1 - y0) * aspect - (x1 - x0)) / 2.0;
+        (x0, x1) = (x0 - grow, x1 + grow);
+    } else {
+        let grow = ((x1 - x0) / aspect - (y1 - y0)) / 2.0;
+        (y0, y1) = (y0 - grow, y1 + grow);
+    }
+    (x0, x1, y0, y1)
+}
+
+/// Figure 7: each agent's distance to its nearest neighbour over time, with the contact
+/// distance (two body radii) dashed.
 struct Separation<'a>(&'a RunPlotData<'a>);
 
 impl Figure for Separation<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1100, 700)
+    }
+
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let d = self.0;
         root.fill(&WHITE).map_err(err)?;
+        let s = &d.scenario.scenario;
+        let cast = cast(s, DRAWN_MAX);
         // Rows come a tick at a time, in agent order.
-        let mut by_time: Vec<(f64, Vec<&AgentRow>)> = Vec::new();
-        for r in d.rows {
-            match by_time.last_mut() {
-                Some((t, list)) if *t == r.t_s => list.push(r),
-                _ => by_time.push((r.t_s, vec![r])),
+        let mut by_time: Vec<(f64, &[AgentRow])> = Vec::new();
+        let mut begin = 0;
+        for (k, r) in d.rows.iter().enumerate() {
+            if r.t_s != d.rows[begin].t_s {
+                by_time.push((d.rows[begin].t_s, &d.rows[begin..k]));
+                begin = k;
             }
         }
-        let plotted: Vec<u32> = tracks(d.rows).iter().map(|(id, _)| *id).collect();
-        let mut series: Vec<Vec<(f64, f32)>> = vec![Vec::new(); plotted.len()];
+        if begin < d.rows.len() {
+            by_time.push((d.rows[begin].t_s, &d.rows[begin..]));
+        }
+        let mut series: Vec<Vec<(f64, f32)>> = vec![Vec::new(); cast.actors.len()];
         for (t, list) in &by_time {
-            for (k, id) in plotted.iter().enumerate() {
-                let Some(me) = list.iter().find(|r| r.agent == *id) else { continue };
+            for me in list.iter() {
+                let Ok(k) = cast.actors.binary_search_by_key(&me.agent, |a| a.id) else { continue };
                 let p = Vec2::new(me.x_m, me.y_m);
-                let nearest = list.iter().filter(|r| r.agent != *id).map(|r| p.distance(Vec2::new(r.x_m, r.y_m))).fold(f32::INFINITY, f32::min);
+                let nearest = list.iter().filter(|r| r.agent != me.agent).map(|r| p.distance(Vec2::new(r.x_m, r.y_m))).fold(f32::INFINITY, f32::min);
                 if nearest.is_finite() {
                     series[k].push((*t, nearest));
                 }
             }
         }
+        let contact_m = 2.0 * s.swarm.body_radius_m;
         let t_max = by_time.last().map_or(1.0, |(t, _)| *t).max(1.0);
-        let d_max = series.iter().flatten().map(|p| p.1).fold(1.0f32, f32::max) * 1.1;
-        let mut chart = ChartBuilder::on(root)
-            .caption(format!("{}: distance to the nearest agent", d.scenario.scenario.name), ("sans-serif", 22))
+        let d_max = series.iter().flatten().map(|p| p.1).fold(contact_m, f32::max).max(1.0) * 1.08;
+        // One agent each: the first drawn widest, so a line that lies on another still shows
+        // as a border round it. By group: thin lines, followers under the rest.
+        let width = |k: usize| nested_width(k, cast.actors.len());
+        let mut legend = if cast.individual {
+            cast.actors
+                .iter()
+                .enumerate()
+                .map(|(k, a)| LegendEntry::new(format!("agent {}", a.id), Swatch::Line(a.colour.into(), width(k).min(6))))
+                .collect()
+        } else {
+            cast.legend(2)
+        };
+        legend.push(LegendEntry::new(format!("contact ({} m)", tick(f64::from(contact_m))), Swatch::Dashed(BLACK)));
+        let area = titled(root, &format!("{}: distance to the nearest agent{}", s.name, cast.drawn_note()))?;
+        let area = legend_column(&area, &legend)?;
+        let mut chart = ChartBuilder::on(&area)
             .margin(12)
             .x_label_area_size(40)
-            .y_label_area_size(50)
+            .y_label_area_size(60)
             .build_cartesian_2d(0.0..t_max, 0.0f32..d_max)
             .map_err(err)?;
-        chart.configure_mesh().x_desc("time (s)").y_desc("distance (m)").draw().map_err(err)?;
-        for (k, (id, points)) in plotted.iter().zip(series).enumerate() {
-            let colour = agent_colour(k);
-            chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                .map_err(err)?
-                .label(format!("agent {id}"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("distance (m)")
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(f64::from(*v)))
+            .draw()
+            .map_err(err)?;
+        // By group: sub-leaders widest, then leaders, then followers thin and translucent on
+        // top, so the few stay visible where the many lie on them.
+        let mut order: Vec<usize> = (0..cast.actors.len()).collect();
+        if !cast.individual {
+            order.sort_by_key(|&k| (group_layer(cast.actors[k].role), cast.actors[k].id));
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(err)?;
+        for k in order {
+            let actor = &cast.actors[k];
+            let (colour, width) = match (cast.individual, actor.role) {
+                (true, _) => (actor.colour.into(), width(k)),
+                (false, StartRole::SubLeader) => (actor.colour.into(), 5),
+                (false, StartRole::Leader) => (actor.colour.into(), 3),
+                (false, StartRole::Follower) => (actor.colour.mix(0.6), 1),
+            };
+            chart.draw_series(LineSeries::new(series[k].iter().copied(), colour.stroke_width(width))).map_err(err)?;
+        }
+        chart.draw_series(DashedLineSeries::new([(0.0, contact_m), (t_max, contact_m)], 8, 6, BLACK.stroke_width(1))).map_err(err)?;
         Ok(())
     }
 }
 
-/// Most agent ids under the energy plot's groups (beyond, every k-th group is labelled).
-const GROUP_LABELS_MAX: usize = 30;
 /// Where a group's three bars (0.15 + 3 × 0.23 wide) are centred in its unit of the x axis.
 const GROUP_CENTRE: f64 = 0.15 + 1.5 * 0.23 - 0.005;
 
@@ -206,17 +307,20 @@ impl Figure for Energy<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let d = self.0;
         root.fill(&WHITE).map_err(err)?;
-        let agents: Vec<_> = d.summary.agents.iter().take(MAX_AGENTS_PLOTTED).collect();
-        // Headroom above the tallest bar holds the legend (upper right), so it covers no bar.
-        let top = agents.iter().map(|a| a.energy_mwh.sensor.max(a.energy_mwh.compute).max(a.energy_mwh.radio)).fold(1.0, f64::max) * 1.3;
+        let cast = cast(&d.scenario.scenario, BARS_MAX);
+        let agents: Vec<_> = d.summary.agents.iter().filter(|a| cast.actor(a.id).is_some()).collect();
+        let top = agents.iter().map(|a| a.energy_mwh.sensor.max(a.energy_mwh.compute).max(a.energy_mwh.radio)).fold(1.0, f64::max) * 1.05;
         let n = agents.len().max(1) as f64;
-        let mut chart = ChartBuilder::on(root)
-            .caption(format!("{}: energy per agent ({})", d.scenario.scenario.name, d.summary.policy), ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..n, 0.0..top)
-            .map_err(err)?;
+        let components: [(&str, RGBColor, fn(&crate::energy::EnergyMwh) -> f64); 3] = [
+            ("sensor", RGBColor(214, 39, 40), |e| e.sensor),
+            ("compute", RGBColor(31, 119, 180), |e| e.compute),
+            ("radio", RGBColor(44, 160, 44), |e| e.radio),
+        ];
+        let legend: Vec<LegendEntry> = components.iter().map(|(name, colour, _)| LegendEntry::new(*name, Swatch::Square((*colour).into()))).collect();
+        let area = titled(root, &format!("{}: energy per agent ({}){}", d.scenario.scenario.name, d.summary.policy, cast.drawn_note()))?;
+        let area = legend_column(&area, &legend)?;
+        let mut chart =
+            ChartBuilder::on(&area).margin(12).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(0.0..n, 0.0..top).map_err(err)?;
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -225,38 +329,28 @@ impl Figure for Energy<'_> {
             // Each group's id is drawn under its own centre below (the axis's own labels fall
             // on round numbers, between groups).
             .x_labels(0)
-            .y_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| tick(*v))
             .draw()
             .map_err(err)?;
-        let every = agents.len().div_ceil(GROUP_LABELS_MAX).max(1);
+        // Labels as wide as the widest id (under 8 px a digit) plus a gap; beyond what fits,
+        // every k-th group is labelled.
+        let group_px = f64::from(chart.plotting_area().dim_in_pixel().0) / n;
+        let label_px = agents.iter().map(|a| a.id.to_string().len()).max().unwrap_or(1) as f64 * 8.0 + 8.0;
+        let every = ((label_px / group_px).ceil() as usize).max(1);
         let label = TextStyle::from(("sans-serif", 14).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
         for (k, a) in agents.iter().enumerate().filter(|(k, _)| k % every == 0) {
             let (x, y) = chart.backend_coord(&(k as f64 + GROUP_CENTRE, 0.0));
             root.draw(&Text::new(a.id.to_string(), (x, y + 6), label.clone())).map_err(err)?;
         }
-        let components: [(&str, RGBColor, fn(&crate::energy::EnergyMwh) -> f64); 3] = [
-            ("sensor", RGBColor(214, 39, 40), |e| e.sensor),
-            ("compute", RGBColor(31, 119, 180), |e| e.compute),
-            ("radio", RGBColor(44, 160, 44), |e| e.radio),
-        ];
-        for (c, (name, colour, value)) in components.iter().enumerate() {
+        for (c, (_, colour, value)) in components.iter().enumerate() {
             let colour = *colour;
             chart
                 .draw_series(agents.iter().enumerate().map(|(k, a)| {
                     let x = k as f64 + 0.15 + 0.23 * c as f64;
                     Rectangle::new([(x, 0.0), (x + 0.22, value(&a.energy_mwh))], colour.filled())
                 }))
-                .map_err(err)?
-                .label(*name)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled()));
+                .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
         Ok(())
     }
 }

@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+pub mod svg;
+
 use ecoswarm::prelude::*;
 
 pub fn repo() -> &'static Path {

@@ -60,6 +60,13 @@ enum Command {
     },
     /// Check a scenario or sweep file: exit 0, or exit 2 with file:line:col: field: message.
     Validate { scenario: PathBuf },
+    /// Print the scenario file reference (every field: type, unit, default, allowed range) as
+    /// Markdown, as in docs/scenario.md.
+    Schema {
+        /// Print the JSON Schema instead.
+        #[arg(long)]
+        json: bool,
+    },
     /// Time the static paper world with many followers; print one JSON line.
     Bench {
         /// Followers (besides the leader).
@@ -242,6 +249,15 @@ fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliErro
             cli::run::run(cli::run::RunArgs { scenario, out, policy, seed, record_every, rows, quiet, plots, replay, force }, ctx)
         }
         Command::Validate { scenario } => cli::validate::run(&scenario, ctx),
+        Command::Schema { json } => {
+            let text = if json {
+                serde_json::to_string_pretty(&ecoswarm::scenario::reference::json_schema()).map_err(CliError::failure)? + "\n"
+            } else {
+                ecoswarm::scenario::reference::markdown()
+            };
+            print!("{text}");
+            Ok(())
+        }
         Command::Bench { followers, formation, ticks, policy, rays, swarms, compare_argos } => {
             let policy = Policy::from_name(&policy).unwrap_or_default();
             let args = if compare_argos {

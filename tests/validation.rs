@@ -327,3 +327,33 @@ fn a_slot_beyond_radio_range_is_refused_naming_the_agent() {
     std::fs::write(&file, longer).unwrap();
     ecoswarm::scenario::load(&file, &common::assets()).expect("a 120 m radio reaches every slot");
 }
+
+#[test]
+fn the_scenario_reference_in_docs_is_the_one_the_schema_gives() {
+    let on_disk = std::fs::read_to_string(common::repo().join("docs/scenario.md")).unwrap();
+    let generated = ecoswarm::scenario::reference::markdown();
+    assert!(
+        on_disk == generated,
+        "docs/scenario.md is not what the schema gives: run `cargo run --release -- schema > docs/scenario.md`\n\
+         first difference at line {}",
+        on_disk
+            .lines()
+            .zip(generated.lines())
+            .position(|(a, b)| a != b)
+            .map_or(on_disk.lines().count().min(generated.lines().count()) + 1, |k| k + 1)
+    );
+    // `ecoswarm schema` prints it; `--json` the JSON Schema with every section.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ecoswarm")).arg("schema").output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), generated);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ecoswarm")).args(["schema", "--json"]).output().unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["title"], "Scenario");
+    for section in ["SwarmSpec", "RadioSpec", "FormationSpec", "ShapeSpec", "FaultSpec", "Leadership"] {
+        assert!(json["$defs"].get(section).is_some(), "no {section} in the JSON Schema");
+        assert!(generated.contains(&format!("\n## {section}\n")), "no {section} section in the reference");
+    }
+    // A field's row: type, unit, default and range.
+    assert!(generated.contains("| `cruise_speed_m_s` | number | m/s | required | > 0 |"), "cruise speed row");
+    assert!(generated.contains("| `ticks_per_second` | integer | — | `10` | 1 to 1000 |"), "ticks row");
+}

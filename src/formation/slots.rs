@@ -6,21 +6,46 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Formation shapes; offsets are in the leader's frame (x forward, y left), m.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 pub enum FormationSpec {
     /// A V behind the leader: rank r sits `r·back_m` behind and `r·lateral_m` to the side,
     /// even followers (2, 4, …) on the left, odd ones (3, 5, …) on the right.
-    V { back_m: f32, lateral_m: f32 },
+    V {
+        /// Distance back per rank, m.
+        #[schemars(range(min = 0))]
+        back_m: f32,
+        /// Distance to the side per rank, m.
+        #[schemars(extend("exclusiveMinimum" = 0))]
+        lateral_m: f32,
+    },
     /// A line abreast through the leader, followers alternating left and right.
-    Line { spacing_m: f32 },
+    Line {
+        /// Distance between neighbours, m.
+        #[schemars(extend("exclusiveMinimum" = 0))]
+        spacing_m: f32,
+    },
     /// Rows of `columns` behind the leader, `spacing_m` apart, all following the leader.
-    Grid { spacing_m: f32, columns: u32 },
+    Grid {
+        /// Distance between rows and between columns, m.
+        #[schemars(extend("exclusiveMinimum" = 0))]
+        spacing_m: f32,
+        /// Followers per row.
+        #[schemars(range(min = 1))]
+        columns: u32,
+    },
     /// A tree: agent 1 is the root, each agent leads up to `branching` followers (breadth-first
     /// order), and coordinates are relayed hop by hop, one tick per hop. Each agent sits at the
     /// front centre of its square region, its followers at the front centres of the sub-cells
     /// behind it (a quadtree for branching 4), so nobody flies ahead of the leader; the smallest
     /// cells are `spacing_m` wide. Slots are laid out along the root's heading.
-    Tree { branching: u32, spacing_m: f32 },
+    Tree {
+        /// Followers of each agent.
+        #[schemars(range(min = 2, max = 64))]
+        branching: u32,
+        /// Width of the smallest cells, m.
+        #[schemars(extend("exclusiveMinimum" = 0))]
+        spacing_m: f32,
+    },
 }
 
 /// One follower's slot: whom it follows (0 = the leader, k = the k-th follower) and where.

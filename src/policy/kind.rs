@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Who keeps a ranging sensor on. The leader's sensor is on under every policy.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, schemars::JsonSchema)]
 pub enum Policy {
     /// Every sensor on for the whole mission.
     AlwaysOn,

@@ -6,6 +6,7 @@ mod error;
 mod hardware;
 mod locate;
 mod ranges;
+pub mod reference;
 mod schema;
 mod shift;
 mod syntax;

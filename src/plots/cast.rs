@@ -165,15 +165,16 @@ impl Cast {
         order
     }
 
-    /// One legend line per agent, or per swarm and role with how many are drawn of how many.
-    pub fn legend(&self, width_px: u32) -> Vec<LegendEntry> {
+    /// One legend line per agent, or per swarm and role with how many are drawn; lines
+    /// `width_px(role)` wide, as drawn.
+    pub fn legend(&self, width_px: impl Fn(StartRole) -> u32) -> Vec<LegendEntry> {
         if self.individual {
             return self
                 .actors
                 .iter()
                 .map(|a| {
                     let role = if a.role == StartRole::Leader { " (leader)" } else { "" };
-                    LegendEntry::new(format!("agent {}{role}", a.id), Swatch::Line(a.colour.into(), width_px))
+                    LegendEntry::new(format!("agent {}{role}", a.id), Swatch::Line(a.colour.into(), width_px(a.role)))
                 })
                 .collect();
         }
@@ -191,7 +192,7 @@ impl Cast {
             .map(|(swarm, role, colour, n)| {
                 let whose = if swarms > 1 { format!("swarm {} ", swarm + 1) } else { String::new() };
                 let count = if role == StartRole::Leader { String::new() } else { format!(" ({n})") };
-                LegendEntry::new(format!("{whose}{}{count}", role.plural()), Swatch::Line(colour.into(), width_px))
+                LegendEntry::new(format!("{whose}{}{count}", role.plural()), Swatch::Line(colour.into(), width_px(role)))
             })
             .collect()
     }

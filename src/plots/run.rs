@@ -96,7 +96,8 @@ impl Figure for Trajectories<'_> {
         }
         xs.extend(destinations.iter().map(|p| p.x));
         ys.extend(destinations.iter().map(|p| p.y));
-        let mut legend = cast.legend(2);
+        let path_width = |role: StartRole| if cast.individual || role != StartRole::Follower { 2 } else { 1 };
+        let mut legend = cast.legend(path_width);
         legend.push(LegendEntry::new("sensor on", Swatch::Line(sensor_band(), 7)));
         legend.push(LegendEntry::new("start", Swatch::Ring(RGBColor(60, 60, 60))));
         if !destinations.is_empty() {
@@ -161,7 +162,7 @@ impl Figure for Trajectories<'_> {
         }
         for actor in &order {
             let rows = &tracks[cast.actors.iter().position(|a| a.id == actor.id).unwrap_or(0)];
-            let width = if cast.individual || actor.role != StartRole::Follower { 2 } else { 1 };
+            let width = path_width(actor.role);
             let path: Vec<(f32, f32)> = rows.iter().map(|r| (r.x_m, r.y_m)).collect();
             chart.draw_series(std::iter::once(PathElement::new(path, actor.colour.stroke_width(width)))).map_err(err)?;
             if let Some(first) = rows.first() {
@@ -170,6 +171,15 @@ impl Figure for Trajectories<'_> {
         }
         chart.draw_series(destinations.iter().map(|p| Cross::new((p.x, p.y), 7, BLACK.stroke_width(3)))).map_err(err)?;
         Ok(())
+    }
+}
+
+/// Line width of a group in the separation plot, px: the lower layers wider.
+fn group_width(role: StartRole) -> u32 {
+    match role {
+        StartRole::SubLeader => 5,
+        StartRole::Leader => 3,
+        StartRole::Follower => 1,
     }
 }
 
@@ -257,7 +267,7 @@ impl Figure for Separation<'_> {
                 .map(|(k, a)| LegendEntry::new(format!("agent {}", a.id), Swatch::Line(a.colour.into(), width(k).min(6))))
                 .collect()
         } else {
-            cast.legend(2)
+            cast.legend(group_width)
         };
         legend.push(LegendEntry::new(format!("contact ({} m)", tick(f64::from(contact_m))), Swatch::Dashed(BLACK)));
         let area = titled(root, &format!("{}: distance to the nearest agent{}", s.name, cast.drawn_note()))?;
@@ -286,9 +296,8 @@ impl Figure for Separation<'_> {
             let actor = &cast.actors[k];
             let (colour, width) = match (cast.individual, actor.role) {
                 (true, _) => (actor.colour.into(), width(k)),
-                (false, StartRole::SubLeader) => (actor.colour.into(), 5),
-                (false, StartRole::Leader) => (actor.colour.into(), 3),
-                (false, StartRole::Follower) => (actor.colour.mix(0.6), 1),
+                (false, StartRole::Follower) => (actor.colour.mix(0.6), group_width(actor.role)),
+                (false, role) => (actor.colour.into(), group_width(role)),
             };
             chart.draw_series(LineSeries::new(series[k].iter().copied(), colour.stroke_width(width))).map_err(err)?;
         }

@@ -1,15 +1,21 @@
-//! The scenario reference (`ecoswarm schema`, `docs/scenario.md`): the schema's JSON Schema, as
-//! schemars derives it from the types of `schema.rs` (their doc comments, serde names and
-//! defaults, and the ranges written beside fields), rendered as Markdown: one section per type,
-//! one table row per field with its type, unit, default and allowed range.
+//! The scenario reference (`ecoswarm schema`, `docs/scenario.md`): the JSON Schemas of the
+//! scenario file and of the hardware profile, as schemars derives them from the types of
+//! `schema.rs` and `hardware.rs` (their doc comments, serde names and defaults, and the ranges
+//! written beside fields), rendered as Markdown: one section per type, one table row per field
+//! with its type, unit, default and allowed range.
 
 use serde_json::{Map, Value};
 
-use super::Scenario;
+use super::{HardwareProfile, Scenario};
 
 /// The scenario file's JSON Schema (draft 2020-12).
 pub fn json_schema() -> Value {
     serde_json::to_value(schemars::schema_for!(Scenario)).unwrap_or(Value::Null)
+}
+
+/// The hardware profile's JSON Schema (draft 2020-12).
+pub fn hardware_json_schema() -> Value {
+    serde_json::to_value(schemars::schema_for!(HardwareProfile)).unwrap_or(Value::Null)
 }
 
 /// What the reference says before its sections.
@@ -34,16 +40,36 @@ least `cruise_speed_m_s`; a fault's `to_s` is not before its `from_s` and its ag
 a swarm has a `destination` or the scenario a `route`; polygons are convex; no agent starts
 inside an obstacle or on another agent, and every slot fits in the arena; every radio link of
 a tree is within radio range; the destination is not inside an obstacle.
+
+The hardware profile a scenario names (`hardware: \"paper\"`) is a second file, described after
+the scenario's sections: [HardwareProfile](#hardwareprofile).
 ";
 
-/// The reference as Markdown.
+/// What the hardware part says before its sections.
+const HARDWARE_PREAMBLE: &str = "
+# Hardware profile reference
+
+A profile is one RON file, `assets/hardware/<name>.ron` (or in the folder `--assets DIR`
+names), holding what each device an agent carries draws; the bundled ones are `paper` (the
+paper's devices) and `multirotor` (with propulsion). A scenario's `sensor` and `radio` sections
+may override the LiDAR's and the radio's range.
+";
+
+/// The reference as Markdown: the scenario file, then the hardware profile.
 pub fn markdown() -> String {
-    let schema = json_schema();
-    let defs = schema.get("$defs").and_then(Value::as_object).cloned().unwrap_or_default();
     let mut out = String::from(PREAMBLE);
+    out.push_str(&sections("Scenario", &json_schema()));
+    out.push_str(HARDWARE_PREAMBLE);
+    out.push_str(&sections("HardwareProfile", &hardware_json_schema()));
+    out
+}
+
+/// The root type's section, then every type it refers to, in the order met.
+fn sections(root: &str, schema: &Value) -> String {
+    let defs = schema.get("$defs").and_then(Value::as_object).cloned().unwrap_or_default();
     let mut order: Vec<String> = Vec::new();
-    referenced(&schema, &defs, &mut order);
-    out.push_str(&section("Scenario", &schema));
+    referenced(schema, &defs, &mut order);
+    let mut out = section(root, schema);
     for name in &order {
         if let Some(def) = defs.get(name) {
             out.push_str(&section(name, def));
@@ -184,8 +210,23 @@ fn type_name(p: &Value) -> String {
 }
 
 /// Units a field's name may end in, and how they are written.
-const SUFFIXES: [(&str, &str); 8] =
-    [("_m_s", "m/s"), ("_deg_s", "deg/s"), ("_per_s", "1/s"), ("_deg", "deg"), ("_m", "m"), ("_s", "s"), ("_pct", "%"), ("_w", "W")];
+const SUFFIXES: [(&str, &str); 15] = [
+    ("_m_s", "m/s"),
+    ("_deg_s", "deg/s"),
+    ("_per_s", "1/s"),
+    ("_kg_m3", "kg/m³"),
+    ("_deg", "deg"),
+    ("_m2", "m²"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_pct", "%"),
+    ("_w", "W"),
+    ("_v", "V"),
+    ("_bps", "bit/s"),
+    ("_mah", "mAh"),
+    ("_kg", "kg"),
+    ("_bytes", "bytes"),
+];
 
 /// The unit a field's name ends in, else the one its doc comment ends with (`…, m.`), or `—`.
 fn unit(field: &str, description: Option<&str>) -> &'static str {

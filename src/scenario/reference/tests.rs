@@ -20,7 +20,12 @@ fn objects(schema: &Value) -> Vec<(String, Value)> {
 
 #[test]
 fn every_field_and_type_is_described() {
-    let schema = json_schema();
+    every_field_is_described(&json_schema());
+    every_field_is_described(&hardware_json_schema());
+}
+
+fn every_field_is_described(schema: &Value) {
+    let schema = schema.clone();
     let defs = schema["$defs"].as_object().unwrap();
     for (name, def) in defs {
         assert!(description(def).is_some(), "type {name} has no doc comment");
@@ -52,6 +57,8 @@ fn numbers_and_bounds_read_as_written() {
     assert_eq!(unit("cruise_speed_m_s", None), "m/s");
     assert_eq!(unit("max_turn_rate_deg_s", None), "deg/s");
     assert_eq!(unit("x", Some("Position along x, m.")), "m");
+    assert_eq!(unit("air_density_kg_m3", None), "kg/m³");
+    assert_eq!(unit("capacity_mah", None), "mAh");
     assert_eq!(unit("record_every_ticks", Some("One row every this many ticks.")), "—");
 }
 
@@ -96,6 +103,31 @@ fn every_stated_bound_is_enforced_by_validation() {
         "obstacles[0].shape.radius_m",
         "swarm.agents",
     ] {
+        assert!(checked.iter().any(|c| c == field), "{field} not probed: {checked:?}");
+    }
+}
+
+/// The same for the hardware profile: the bundled `multirotor` (it has every section).
+#[test]
+fn every_stated_hardware_bound_is_enforced_by_validation() {
+    let text = crate::scenario::bundled::HARDWARE.iter().find(|(name, _)| *name == "multirotor").unwrap().1;
+    let profile: HardwareProfile = crate::scenario::ron_options().from_str(text).unwrap();
+    let value = serde_json::to_value(&profile).unwrap();
+    let schema = hardware_json_schema();
+    let mut probes = Vec::new();
+    collect_bounds(&schema, &schema, &value, String::new(), &mut probes);
+    let mut checked = Vec::new();
+    for (path, pointer, outside) in probes {
+        let mut bad = value.clone();
+        let slot = bad.pointer_mut(&pointer).unwrap_or_else(|| panic!("{pointer}"));
+        *slot = if slot.is_u64() || slot.is_i64() { serde_json::json!(outside as i64) } else { serde_json::json!(outside) };
+        let Ok(parsed) = serde_json::from_value::<HardwareProfile>(bad) else { continue };
+        let problem = crate::scenario::validate::validate_hardware(&parsed).expect_err(&format!("{path} = {outside} passes validation"));
+        assert_eq!(problem.field, path, "{path} = {outside}: {}", problem.message);
+        checked.push(path);
+    }
+    assert!(checked.len() >= 20, "only {} bounds checked: {checked:?}", checked.len());
+    for field in ["lidar.power_w", "radio.frame_payload_bytes", "propulsion.rotor_disc_area_m2", "follower_compute.idle_w"] {
         assert!(checked.iter().any(|c| c == field), "{field} not probed: {checked:?}");
     }
 }

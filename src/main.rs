@@ -60,8 +60,8 @@ enum Command {
     },
     /// Check a scenario or sweep file: exit 0, or exit 2 with file:line:col: field: message.
     Validate { scenario: PathBuf },
-    /// Print the scenario file reference (every field: type, unit, default, allowed range) as
-    /// Markdown, as in docs/scenario.md.
+    /// Print the reference of scenario files, hardware profiles and sweep files (every field:
+    /// type, unit, default, allowed range) as Markdown, as in docs/scenario.md.
     Schema {
         /// Print the JSON Schema instead.
         #[arg(long)]
@@ -253,7 +253,7 @@ fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliErro
             let text = if json {
                 serde_json::to_string_pretty(&ecoswarm::scenario::reference::json_schema()).map_err(CliError::failure)? + "\n"
             } else {
-                ecoswarm::scenario::reference::markdown()
+                ecoswarm::sweep::reference_markdown()
             };
             print!("{text}");
             Ok(())

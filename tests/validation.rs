@@ -331,7 +331,7 @@ fn a_slot_beyond_radio_range_is_refused_naming_the_agent() {
 #[test]
 fn the_scenario_reference_in_docs_is_the_one_the_schema_gives() {
     let on_disk = std::fs::read_to_string(common::repo().join("docs/scenario.md")).unwrap();
-    let generated = ecoswarm::scenario::reference::markdown();
+    let generated = ecoswarm::sweep::reference_markdown();
     assert!(
         on_disk == generated,
         "docs/scenario.md is not what the schema gives: run `cargo run --release -- schema > docs/scenario.md`\n\
@@ -351,6 +351,9 @@ fn the_scenario_reference_in_docs_is_the_one_the_schema_gives() {
     assert_eq!(json["title"], "Scenario");
     for section in ["SwarmSpec", "RadioSpec", "FormationSpec", "ShapeSpec", "FaultSpec", "Leadership"] {
         assert!(json["$defs"].get(section).is_some(), "no {section} in the JSON Schema");
+        assert!(generated.contains(&format!("\n## {section}\n")), "no {section} section in the reference");
+    }
+    for section in ["HardwareProfile", "PropulsionProfile", "Sweep", "Parameter", "SampleMode"] {
         assert!(generated.contains(&format!("\n## {section}\n")), "no {section} section in the reference");
     }
     // A field's row: type, unit, default and range.

@@ -65,7 +65,7 @@ pub fn markdown() -> String {
 }
 
 /// The root type's section, then every type it refers to, in the order met.
-fn sections(root: &str, schema: &Value) -> String {
+pub fn sections(root: &str, schema: &Value) -> String {
     let defs = schema.get("$defs").and_then(Value::as_object).cloned().unwrap_or_default();
     let mut order: Vec<String> = Vec::new();
     referenced(schema, &defs, &mut order);
@@ -115,6 +115,12 @@ fn section(name: &str, def: &Value) -> String {
     } else if let Some(values) = def.get("enum").and_then(Value::as_array) {
         let names: Vec<String> = values.iter().map(|v| format!("`{}`", v.as_str().unwrap_or_default())).collect();
         out.push_str(&format!("One of {}.\n", names.join(", ")));
+    } else if let Some(kinds) = def.get("anyOf").and_then(Value::as_array) {
+        // Untagged: written as the value alone, of any of these kinds.
+        out.push_str("Written as the value alone, one of:\n\n");
+        for k in kinds {
+            out.push_str(&format!("- {}: {}\n", type_name(k), description(k).map(one_line).unwrap_or_default()));
+        }
     } else if def.get("properties").is_some() {
         out.push_str(&table(def));
     }
@@ -180,7 +186,7 @@ fn one_line(text: &str) -> String {
 }
 
 /// A field's type in words: `number`, `integer`, `text`, `yes/no`, a link to a type's section,
-/// `list of …`, `… or none`.
+/// `list of …`, `(…, …)` for a pair, `… or none`.
 fn type_name(p: &Value) -> String {
     if let Some(r) = p.get("$ref").and_then(Value::as_str).and_then(|r| r.strip_prefix("#/$defs/")) {
         return format!("[{r}](#{})", r.to_lowercase());
@@ -195,7 +201,10 @@ fn type_name(p: &Value) -> String {
         "integer" => "integer".to_string(),
         "string" => "text".to_string(),
         "boolean" => "yes/no".to_string(),
-        "array" => format!("list of {}", p.get("items").map(type_name).unwrap_or_default()),
+        "array" => match p.get("prefixItems").and_then(Value::as_array) {
+            Some(pair) => format!("({})", pair.iter().map(type_name).collect::<Vec<_>>().join(", ")),
+            None => format!("list of {}", p.get("items").map(type_name).unwrap_or_default()),
+        },
         other => other.to_string(),
     };
     match p.get("type") {

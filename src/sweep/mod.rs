@@ -12,6 +12,22 @@ mod folder;
 mod spec;
 
 pub use folder::{MergeReport, SweepManifest, merge};
+
+/// What the sweep part of the reference says before its sections.
+const REFERENCE_PREAMBLE: &str = "
+# Sweep file reference
+
+A sweep is one RON file, `Sweep(name: \"…\", base: \"../paper/static.ron\", parameters: […])`,
+run by `ecoswarm sweep`: its base scenario flown once per combination (or sample) of the
+parameters' values, each parameter setting one field of the base by its path.
+";
+
+/// The whole reference `ecoswarm schema` prints and `docs/scenario.md` holds: the scenario
+/// file, the hardware profile, and the sweep file.
+pub fn reference_markdown() -> String {
+    let schema = serde_json::to_value(schemars::schema_for!(SweepSpec)).unwrap_or(serde_json::Value::Null);
+    crate::scenario::reference::markdown() + REFERENCE_PREAMBLE + &crate::scenario::reference::sections("Sweep", &schema)
+}
 pub use spec::{LoadedSweep, Parameter, SampleMode, SweepSpec, SweepValue, load_sweep, load_sweep_with_base};
 
 use std::collections::BTreeMap;

@@ -8,37 +8,47 @@ use serde::{Deserialize, Serialize};
 use crate::scenario::ScenarioError;
 
 /// A sweep: a base scenario and the parameters to vary.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[serde(rename = "Sweep")]
 pub struct SweepSpec {
+    /// Short name; also the default output folder `runs/<name>/`.
     pub name: String,
     /// The base scenario, relative to the sweep file.
     pub base: PathBuf,
+    /// Every combination of the parameters' values, or a random sample.
     #[serde(default)]
     pub mode: SampleMode,
+    /// The varied fields (at least one).
     pub parameters: Vec<Parameter>,
 }
 
 /// Every combination, or a seeded random sample.
-#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, schemars::JsonSchema)]
 pub enum SampleMode {
+    /// Every combination of the parameters' values.
     #[default]
     Grid,
+    /// `samples` runs, each parameter drawn from its values or its range.
     Random {
+        /// Runs drawn (at least one).
         samples: u32,
+        /// Seed of the draws.
         seed: u64,
     },
 }
 
 /// One varied field: listed `values` (grid and random), or a `range` sampled uniformly (random only;
 /// a grid takes `steps` evenly spaced values from it).
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Parameter {
+    /// The scenario field, as a path: `radio.loss_probability`, `swarm.agents`, `seed`, `policy`.
     pub path: String,
+    /// The values it takes.
     #[serde(default)]
     pub values: Vec<SweepValue>,
+    /// Lowest and highest value, instead of `values`.
     #[serde(default)]
     pub range: Option<(f64, f64)>,
     /// Values a grid takes from `range`.
@@ -50,13 +60,17 @@ fn default_steps() -> u32 {
     3
 }
 
-/// A parameter value.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+/// A parameter value: `true`, `3`, `0.1` or `"Adaptive"` (a choice's variant by name).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum SweepValue {
+    /// Yes or no.
     Bool(bool),
+    /// A whole number.
     Int(i64),
+    /// A number.
     Float(f64),
+    /// Text, or a variant's name.
     Text(String),
 }
 

@@ -79,20 +79,7 @@ fn every_stated_bound_is_enforced_by_validation() {
     value["swarm"]["max_speed_m_s"] = serde_json::json!(3.0);
     value["faults"] = serde_json::json!([{"RadioSilence": {"agent": 2, "from_s": 10.0, "to_s": 20.0}}]);
     value["leadership"] = serde_json::json!({"RotateBelow": 50.0});
-    let schema = json_schema();
-    let mut probes = Vec::new();
-    collect_bounds(&schema, &schema, &value, String::new(), &mut probes);
-    let mut checked = Vec::new();
-    for (path, pointer, outside) in probes {
-        let mut bad = value.clone();
-        let slot = bad.pointer_mut(&pointer).unwrap_or_else(|| panic!("{pointer}"));
-        *slot = if slot.is_u64() || slot.is_i64() { serde_json::json!(outside as i64) } else { serde_json::json!(outside) };
-        // A value its type cannot hold (an unsigned integer below 0) is refused by the parser.
-        let Ok(parsed) = serde_json::from_value::<Scenario>(bad) else { continue };
-        let problem = crate::scenario::validate(&parsed).expect_err(&format!("{path} = {outside} passes validation"));
-        assert_eq!(problem.field, path, "{path} = {outside}: {}", problem.message);
-        checked.push(path);
-    }
+    let checked = bounds_refused(&json_schema(), &value, crate::scenario::validate);
     assert!(checked.len() >= 40, "only {} bounds checked: {checked:?}", checked.len());
     for field in [
         "ticks_per_second",
@@ -113,23 +100,34 @@ fn every_stated_hardware_bound_is_enforced_by_validation() {
     let text = crate::scenario::bundled::HARDWARE.iter().find(|(name, _)| *name == "multirotor").unwrap().1;
     let profile: HardwareProfile = crate::scenario::ron_options().from_str(text).unwrap();
     let value = serde_json::to_value(&profile).unwrap();
-    let schema = hardware_json_schema();
+    let checked = bounds_refused(&hardware_json_schema(), &value, crate::scenario::validate::validate_hardware);
+    assert!(checked.len() >= 20, "only {} bounds checked: {checked:?}", checked.len());
+    for field in ["lidar.power_w", "radio.frame_payload_bytes", "propulsion.rotor_disc_area_m2", "follower_compute.idle_w"] {
+        assert!(checked.iter().any(|c| c == field), "{field} not probed: {checked:?}");
+    }
+}
+
+/// Sets each bounded number under `value` just outside its bound in turn and asserts `check`
+/// refuses it naming its path; returns the paths checked. A value its type cannot hold (an
+/// unsigned integer below 0) is refused by the parser and not counted.
+fn bounds_refused<T: serde::de::DeserializeOwned>(
+    schema: &Value,
+    value: &Value,
+    check: impl Fn(&T) -> Result<(), crate::scenario::FieldProblem>,
+) -> Vec<String> {
     let mut probes = Vec::new();
-    collect_bounds(&schema, &schema, &value, String::new(), &mut probes);
+    collect_bounds(schema, schema, value, String::new(), &mut probes);
     let mut checked = Vec::new();
     for (path, pointer, outside) in probes {
         let mut bad = value.clone();
         let slot = bad.pointer_mut(&pointer).unwrap_or_else(|| panic!("{pointer}"));
         *slot = if slot.is_u64() || slot.is_i64() { serde_json::json!(outside as i64) } else { serde_json::json!(outside) };
-        let Ok(parsed) = serde_json::from_value::<HardwareProfile>(bad) else { continue };
-        let problem = crate::scenario::validate::validate_hardware(&parsed).expect_err(&format!("{path} = {outside} passes validation"));
+        let Ok(parsed) = serde_json::from_value::<T>(bad) else { continue };
+        let problem = check(&parsed).expect_err(&format!("{path} = {outside} passes validation"));
         assert_eq!(problem.field, path, "{path} = {outside}: {}", problem.message);
         checked.push(path);
     }
-    assert!(checked.len() >= 20, "only {} bounds checked: {checked:?}", checked.len());
-    for field in ["lidar.power_w", "radio.frame_payload_bytes", "propulsion.rotor_disc_area_m2", "follower_compute.idle_w"] {
-        assert!(checked.iter().any(|c| c == field), "{field} not probed: {checked:?}");
-    }
+    checked
 }
 
 /// (validation's field path, JSON pointer, a value just outside the bound) for every bounded

@@ -156,11 +156,12 @@ impl Cast {
         self.actors.binary_search_by_key(&id, |a| a.id).ok().map(|k| &self.actors[k])
     }
 
-    /// Drawing order: followers first, leaders last, so the few are not buried under the many.
-    pub fn in_drawing_order(&self) -> Vec<&Actor> {
-        let mut order: Vec<&Actor> = self.actors.iter().collect();
+    /// Indices into `actors` in drawing order: by group, the role with the lowest `layer` first
+    /// (then by id); one agent each, in id order.
+    pub fn in_drawing_order(&self, layer: impl Fn(StartRole) -> u8) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.actors.len()).collect();
         if !self.individual {
-            order.sort_by_key(|a| (std::cmp::Reverse(a.role), a.id));
+            order.sort_by_key(|&k| (layer(self.actors[k].role), self.actors[k].id));
         }
         order
     }
@@ -197,7 +198,7 @@ impl Cast {
             .collect()
     }
 
-    /// "agents 1–30 drawn of 5,001"-style note for captions, or nothing when all are drawn.
+    /// ", 120 of 5001 agents drawn" for captions, or nothing when all are drawn.
     pub fn drawn_note(&self) -> String {
         if self.actors.len() == self.total { String::new() } else { format!(", {} of {} agents drawn", self.actors.len(), self.total) }
     }

@@ -144,9 +144,14 @@ impl Figure for Trajectories<'_> {
                 }
             }
         }
-        let order = cast.in_drawing_order();
-        for actor in &order {
-            let rows = &tracks[cast.actors.iter().position(|a| a.id == actor.id).unwrap_or(0)];
+        // Followers first, leaders last, so the few are not buried under the many.
+        let order = cast.in_drawing_order(|role| match role {
+            StartRole::Follower => 0,
+            StartRole::SubLeader => 1,
+            StartRole::Leader => 2,
+        });
+        for &k in &order {
+            let rows = &tracks[k];
             // Sensor-on stretches: a wide translucent band under the path.
             let mut stretch: Vec<(f32, f32)> = Vec::new();
             let mut bands: Vec<Vec<(f32, f32)>> = Vec::new();
@@ -160,8 +165,8 @@ impl Figure for Trajectories<'_> {
             bands.push(stretch);
             chart.draw_series(bands.into_iter().filter(|b| b.len() > 1).map(|b| PathElement::new(b, sensor_band().stroke_width(7)))).map_err(err)?;
         }
-        for actor in &order {
-            let rows = &tracks[cast.actors.iter().position(|a| a.id == actor.id).unwrap_or(0)];
+        for &k in &order {
+            let (actor, rows) = (&cast.actors[k], &tracks[k]);
             let width = path_width(actor.role);
             let path: Vec<(f32, f32)> = rows.iter().map(|r| (r.x_m, r.y_m)).collect();
             chart.draw_series(std::iter::once(PathElement::new(path, actor.colour.stroke_width(width)))).map_err(err)?;
@@ -288,11 +293,7 @@ impl Figure for Separation<'_> {
             .map_err(err)?;
         // By group: sub-leaders widest, then leaders, then followers thin and translucent on
         // top, so the few stay visible where the many lie on them.
-        let mut order: Vec<usize> = (0..cast.actors.len()).collect();
-        if !cast.individual {
-            order.sort_by_key(|&k| (group_layer(cast.actors[k].role), cast.actors[k].id));
-        }
-        for k in order {
+        for k in cast.in_drawing_order(group_layer) {
             let actor = &cast.actors[k];
             let (colour, width) = match (cast.individual, actor.role) {
                 (true, _) => (actor.colour.into(), width(k)),

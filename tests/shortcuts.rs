@@ -9,7 +9,15 @@ use ecoswarm::prelude::*;
 /// The outputs of `rel` under `policy`, with the neighbours' half-planes skipped when they are
 /// certainly slack (`skip`) or always built.
 fn outputs(rel: &str, policy: Policy, skip: bool) -> RunOutputs {
-    let loaded = common::load_path(rel);
+    outputs_until(rel, policy, skip, None)
+}
+
+/// [`outputs`] of the first `until_s` seconds (the whole mission with `None`).
+fn outputs_until(rel: &str, policy: Policy, skip: bool, until_s: Option<f64>) -> RunOutputs {
+    let mut loaded = common::load_path(rel);
+    if let Some(t) = until_s {
+        loaded.scenario.duration_s = t;
+    }
     let mut sim = Simulation::new(&loaded, Some(policy), None);
     sim.world.resource_mut::<AvoidSettings>().skip_clear_neighbours = skip;
     sim.run();
@@ -30,4 +38,16 @@ fn skipping_slack_neighbour_planes_changes_no_byte() {
         assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
         assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
     }
+}
+
+/// A tree of 1,365 in three levels of sub-leaders, through the paper's obstacles: a crowd where
+/// neighbours within the combined radius move apart, and most followers' neighbours are settled
+/// by their summary alone (`AgentNeighbours::settle`), never listed. Its first 120 s hold the
+/// crowding where a summary taken beyond what it proves once changed agent 444's course at 109 s.
+#[test]
+fn settling_neighbours_by_their_summary_changes_no_byte() {
+    let rel = "scenarios/scale/deep_tree.ron";
+    let (fast, full) = (outputs_until(rel, Policy::Adaptive, true, Some(120.0)), outputs_until(rel, Policy::Adaptive, false, Some(120.0)));
+    assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
+    assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
 }

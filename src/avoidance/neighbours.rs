@@ -33,15 +33,26 @@ pub fn agent_reach_m(swarm: &SwarmParams) -> f32 {
 }
 
 /// Each agent's neighbours within `agent_reach_m`, by true position (who is near enough to
-/// matter; what an agent uses of them is their beacon), in compressed rows by agent id.
-/// Written by `list_agent_neighbours` (Avoid); read by `steer_agents`.
+/// matter; what an agent uses of them is their beacon), summed up for every agent in one walk
+/// over the pairs (`Nearby`), and listed one by one only for the agents that the summary cannot
+/// settle (`rows_for`). Written by `list_agent_neighbours` (Avoid) and, between its two
+/// passes, by `steer_agents`; read by `steer_agents`.
 #[derive(Resource, Debug, Default)]
 pub struct AgentNeighbours {
-    /// Agent `id`'s neighbours are `ids[start[id] .. start[id + 1]]`.
-    start: Vec<u32>,
-    ids: Vec<u32>,
-    /// What each agent's latest beacon says of it now, by agent id: dead-reckoned once per tick
-    /// for every agent that asks (about 15 neighbours each in a crowded formation).
+    /// What the beacons say of each agent's neighbours, by agent id (`Nearby::NONE` past the end).
+    nearby: Vec<Nearby>,
+    /// The same over other swarms' agents only, what a leader gives way to (empty with one swarm).
+    foreign: Vec<Nearby>,
+    /// One summary per further thread, merged into `nearby` and `foreign` (kept from tick to tick).
+    spare: Vec<(Vec<Nearby>, Vec<Nearby>)>,
+    /// The rows of the agents `rows_for` was asked about: row `k` is agent `rows.0[k]`'s
+    /// neighbour `rows.1[k]`, by agent then in the pairs' order.
+    rows: (Vec<u32>, Vec<u32>),
+    /// The pairs of the first tick (found here; later ticks use Account's `NeighbourPairs`).
+    first_pairs: Vec<(u32, u32, Vec2)>,
+    /// Whether this tick's pairs are `first_pairs`.
+    own_pairs: bool,
+    /// What each agent's latest beacon says of it now, by agent id: dead-reckoned once per tick.
     pub heard: Vec<Heard>,
 }
 
@@ -68,82 +79,230 @@ impl Heard {
     }
 }
 
+/// What the beacons say of the neighbours an agent gives way to (`each_neighbour`), from the
+/// pairs within avoidance reach by true position: enough to certify that none of their planes
+/// can bind (`AgentNeighbours::settle`) without listing them. Of two beacons (dead-reckoned to
+/// now) `d` m apart, `p` from the agent to its neighbour and `Δv` the agent's velocity less
+/// the neighbour's (m/s):
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearby {
+    /// Least `d − τ Δv·p / d` (the same for both agents of a pair), m; ∞: none known.
+    pub closing_m: f32,
+    /// Least `d − τ |Δv|`, m; ∞: none known.
+    pub apart_m: f32,
+    /// Least `d²`, m², computed as the full check computes it; ∞: none known.
+    pub nearest_m2: f32,
+    /// Whether any pair lists the agent at all, known or not (its row is not empty).
+    pub listed: bool,
+}
+
+impl Nearby {
+    pub const NONE: Nearby = Nearby { closing_m: f32::INFINITY, apart_m: f32::INFINITY, nearest_m2: f32::INFINITY, listed: false };
+
+    /// One more neighbour, as above.
+    #[inline]
+    fn add(&mut self, closing_m: f32, apart_m: f32, distance_m2: f32) {
+        // The lesser, a NaN never taken: the same whatever the order.
+        let least = |m: f32, x: f32| if x < m { x } else { m };
+        self.closing_m = least(self.closing_m, closing_m);
+        self.apart_m = least(self.apart_m, apart_m);
+        self.nearest_m2 = least(self.nearest_m2, distance_m2);
+    }
+
+    /// Both summaries at once (the same answer whatever the order: minima and `or`).
+    fn merge(&mut self, other: &Nearby) {
+        self.add(other.closing_m, other.apart_m, other.nearest_m2);
+        self.listed |= other.listed;
+    }
+}
+
+/// What the summary settles for one agent about its neighbours' planes (`AgentNeighbours::settle`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Settled {
+    /// It gives way to none of them: no plane.
+    NoPlane,
+    /// At least one gives a plane, and each is certainly slack ([`all_clear`] would say so).
+    AllClear,
+    /// Not settled: list them ([`AgentNeighbours::rows_for`]) and check each.
+    Unsure,
+}
+
 impl AgentNeighbours {
-    /// The neighbours of agent `id` (none for an id it does not hold).
-    pub fn of(&self, id: u32) -> &[u32] {
-        let i = id as usize;
-        if i + 1 >= self.start.len() {
-            return &[];
-        }
-        &self.ids[self.start[i] as usize..self.start[i + 1] as usize]
+    /// Agent `id`'s summary (every summary is `NONE` for an id it does not hold).
+    pub fn nearby(&self, id: u32) -> Nearby {
+        self.nearby.get(id as usize).copied().unwrap_or(Nearby::NONE)
     }
 
-    /// Rebuilds the rows from the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts,
-    /// walked part after part) that are at most `sqrt(reach_m2)` apart. With threads, each
-    /// thread fills the rows of its own range of ids (walking every pair, writing only its
-    /// rows), so each row is filled in the pairs' order whatever the threads.
-    fn fill(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32) {
-        let shares = if crate::parallel::is_parallel(ids, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
-        self.fill_in_shares(ids, parts, reach_m2, shares);
+    /// What [`all_clear`] with `a` and `slack` would say, if the summary settles it, without the
+    /// agent's row. The summary measures from the agent's own beacon:
+    /// - Where the agent believes it is is where its beacon says (the common case), the full
+    ///   check's distances are the summary's, to the bit, and only the velocity it flew differs
+    ///   from its beacon's, by `f` m/s: each neighbour's `d − τ Δv·p / d` is at least
+    ///   `closing − τ f`.
+    /// - Otherwise its believed position is `e` m off: each neighbour is at least `d − e` away
+    ///   with `|Δv|` at most `f` more, so `d − τ |Δv|` is at least `apart − e − τ f`.
+    ///
+    /// Either way `d² − τ Δv·p = d (d − τ Δv·p / d)`, at least `d` times that bound, which is
+    /// what [`all_clear`] checks against (`ClearBound::holds_beyond`); and every neighbour must be
+    /// farther than the combined radius (the second bound implies it, the first does not).
+    pub fn settle(&self, a: Avoider, swarm: &SwarmParams, slack: f32) -> Settled {
+        let Some(own) = self.heard.get(a.id as usize).filter(|h| h.known) else { return Settled::Unsure };
+        let summary = match a.leads {
+            false => self.nearby(a.id),
+            true if a.swarms.is_single() => return Settled::NoPlane,
+            true => self.foreign.get(a.id as usize).copied().unwrap_or(Nearby::NONE),
+        };
+        let tau = agent_horizon_s(swarm);
+        let reach = agent_reach_m(swarm);
+        let f = own.velocity.distance(a.me.velocity);
+        let r = swarm.min_separation;
+        let (counted, least) = if own.position == a.me.position {
+            // A neighbour moving away may have a `closing` above its distance: inside the
+            // combined radius, the full check is never clear.
+            if summary.nearest_m2 <= r * r {
+                return Settled::Unsure;
+            }
+            (summary.nearest_m2 <= reach * reach, summary.closing_m - tau * f)
+        } else {
+            // Some neighbour certainly within reach, or none, by a margin far above round-off.
+            let (nearest, e) = (summary.nearest_m2.sqrt(), own.position.distance(a.me.position));
+            if nearest - e >= reach * (1.0 + 1e-4) + 1e-4 {
+                (false, 0.0)
+            } else if nearest + e <= reach * (1.0 - 1e-4) - 1e-4 {
+                (true, summary.apart_m - e - tau * f)
+            } else {
+                return Settled::Unsure;
+            }
+        };
+        // None within reach: [`all_clear`] counts none, and [`agent_planes`] gives none.
+        if !counted {
+            return Settled::NoPlane;
+        }
+        let bound = super::orca::ClearBound::new(a.me, swarm.min_separation, tau, slack);
+        if bound.holds_beyond(least) { Settled::AllClear } else { Settled::Unsure }
     }
 
-    /// [`Self::fill`] with the ids cut into `shares` ranges (one loop each, on the pool's threads).
-    fn fill_in_shares(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
-        let shares = shares.clamp(1, ids.max(1));
-        let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
-        // Walked twice, to count and then to place: `start[id + 1]` counts row `id`.
-        self.start.clear();
-        self.start.resize(ids + 1, 0);
-        let mut counts: Vec<(usize, &mut [u32])> = Vec::with_capacity(shares);
-        let mut rest = &mut self.start[1..];
-        for k in 0..shares {
-            let (mine, after) = rest.split_at_mut(bounds[k + 1] - bounds[k]);
-            counts.push((bounds[k], mine));
-            rest = after;
-        }
-        crate::parallel::map_each(counts, |(first, rows)| {
-            // Ids below `first` wrap round to far beyond the rows: one comparison per end.
-            let mut count = |id: u32| {
-                if let Some(n) = rows.get_mut((id as usize).wrapping_sub(first)) {
-                    *n += 1;
-                }
-            };
-            for_each_within(parts, reach_m2, |a, b| {
-                count(a);
-                count(b);
-            });
+    /// The neighbours of agent `id`, if `rows_for` listed it (`None` otherwise).
+    pub fn row(&self, id: u32) -> Option<&[u32]> {
+        let (me, other) = (&self.rows.0, &self.rows.1);
+        let first = me.partition_point(|&m| m < id);
+        let end = first + me[first..].partition_point(|&m| m == id);
+        (first < me.len() && me[first] == id).then(|| &other[first..end])
+    }
+
+    /// Lists the neighbours of each agent `wanted` holds true for (by agent id), from this tick's
+    /// pairs (`near` after the first tick): in each row, in the pairs' order, as a full listing
+    /// would.
+    pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs, swarm: &SwarmParams) {
+        let reach = agent_reach_m(swarm);
+        let reach2 = reach * reach;
+        let (me, other) = (&mut self.rows.0, &mut self.rows.1);
+        let mut directed: Vec<(u32, u32)> = Vec::new();
+        let wants = |id: u32| wanted.get(id as usize).copied().unwrap_or(false);
+        let own = [std::mem::take(&mut self.first_pairs)];
+        let parts = if self.own_pairs { &own[..] } else { near.pairs.parts() };
+        for_each_within(parts, reach2, |a, b| {
+            if wants(a) {
+                directed.push((a, b));
+            }
+            if wants(b) {
+                directed.push((b, a));
+            }
         });
-        for k in 1..self.start.len() {
-            self.start[k] += self.start[k - 1];
-        }
-        self.ids.clear();
-        self.ids.resize(self.start[ids] as usize, 0);
-        // `start[id]` is row `id`'s cursor while placing, so it ends at the row's end (the next
-        // row's start); moved up by one row afterwards. Within a row, neighbours come in the
-        // pairs' order: fixed by positions and ids alone.
-        let ends: Vec<usize> = bounds.iter().map(|&id| self.start[id] as usize).collect();
-        let mut places: Vec<(usize, &mut [u32], usize, &mut [u32])> = Vec::with_capacity(shares);
-        let (mut cursors, mut slots) = (&mut self.start[..ids], &mut self.ids[..]);
-        for k in 0..shares {
-            let (mine, after) = cursors.split_at_mut(bounds[k + 1] - bounds[k]);
-            let (my_slots, later) = slots.split_at_mut(ends[k + 1] - ends[k]);
-            places.push((bounds[k], mine, ends[k], my_slots));
-            (cursors, slots) = (after, later);
-        }
-        crate::parallel::map_each(places, |(first, cursors, base, slots)| {
-            let mut place = |me: u32, other: u32| {
-                if let Some(cursor) = cursors.get_mut((me as usize).wrapping_sub(first)) {
-                    slots[*cursor as usize - base] = other;
-                    *cursor += 1;
-                }
-            };
-            for_each_within(parts, reach_m2, |a, b| {
-                place(a, b);
-                place(b, a);
-            });
+        let [own] = own;
+        self.first_pairs = own;
+        // A stable sort: within a row, the pairs' order.
+        directed.sort_by_key(|d| d.0);
+        me.clear();
+        other.clear();
+        me.extend(directed.iter().map(|d| d.0));
+        other.extend(directed.iter().map(|d| d.1));
+    }
+
+    /// Sums up the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts) that are at most
+    /// `sqrt(reach_m2)` apart, each agent's beacon against its neighbour's. With threads, each
+    /// thread sums its share of every part into its own summaries, merged afterwards (minima and
+    /// `or`: the same on any number of threads).
+    fn summarise(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges) {
+        let pairs: usize = parts.iter().map(Vec::len).sum();
+        let shares = if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
+        self.summarise_in_shares(ids, parts, reach_m2, tau_s, swarms, shares);
+    }
+
+    /// [`Self::summarise`] with every part cut into `shares` (one loop each, on the pool's threads).
+    fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, shares: usize) {
+        let shares = shares.max(1);
+        let several = !swarms.is_single();
+        let fresh = |(near, foreign): &mut (Vec<Nearby>, Vec<Nearby>)| {
+            near.clear();
+            near.resize(ids, Nearby::NONE);
+            foreign.clear();
+            if several {
+                foreign.resize(ids, Nearby::NONE);
+            }
+        };
+        self.spare.resize_with(shares - 1, Default::default);
+        let mut mine = (std::mem::take(&mut self.nearby), std::mem::take(&mut self.foreign));
+        fresh(&mut mine);
+        self.spare.iter_mut().for_each(fresh);
+        let heard = &self.heard;
+        let mut outs: Vec<&mut (Vec<Nearby>, Vec<Nearby>)> = std::iter::once(&mut mine).chain(self.spare.iter_mut()).collect();
+        let work: Vec<(usize, &mut (Vec<Nearby>, Vec<Nearby>))> = outs.drain(..).enumerate().collect();
+        crate::parallel::map_each(work, |(k, (near, foreign))| {
+            for part in parts {
+                let share = &part[k * part.len() / shares..(k + 1) * part.len() / shares];
+                sum_pairs(share, heard, reach_m2, tau_s, swarms, near, foreign);
+            }
         });
-        self.start.copy_within(..ids, 1);
-        self.start[0] = 0;
+        for (near, foreign) in &self.spare {
+            mine.0.iter_mut().zip(near).for_each(|(m, n)| m.merge(n));
+            mine.1.iter_mut().zip(foreign).for_each(|(m, n)| m.merge(n));
+        }
+        (self.nearby, self.foreign) = mine;
+    }
+}
+
+/// One share of [`AgentNeighbours::summarise`]: each pair within reach lists both agents, and
+/// where both beacons are known, each is the other's neighbour (and `foreign` when of other swarms).
+fn sum_pairs(
+    pairs: &[(u32, u32, Vec2)],
+    heard: &[Heard],
+    reach_m2: f32,
+    tau_s: f32,
+    swarms: &SwarmRanges,
+    near: &mut [Nearby],
+    foreign: &mut [Nearby],
+) {
+    let several = !swarms.is_single();
+    let ids = near.len();
+    for &(a, b, delta) in pairs {
+        let (i, j) = (a as usize, b as usize);
+        if delta.length_squared() > reach_m2 || i >= ids || j >= ids {
+            continue;
+        }
+        // Listed whether heard or not (an agent never heard, or lost, may lie past `heard`).
+        near[i].listed = true;
+        near[j].listed = true;
+        let (Some(ha), Some(hb)) = (heard.get(i), heard.get(j)) else { continue };
+        if !(ha.known && hb.known) {
+            continue;
+        }
+        // As `each_neighbour` measures it: the neighbour's position less the agent's.
+        let p = hb.position - ha.position;
+        let distance2 = p.length_squared();
+        let distance = distance2.sqrt();
+        let dv = ha.velocity - hb.velocity;
+        let closing = if distance > 0.0 { distance - tau_s * dv.dot(p) / distance } else { f32::NEG_INFINITY };
+        let apart = distance - tau_s * dv.length();
+        near[i].add(closing, apart, distance2);
+        near[j].add(closing, apart, distance2);
+        if several && swarms.of(a) != swarms.of(b) {
+            for k in [i, j] {
+                if let Some(n) = foreign.get_mut(k) {
+                    n.add(closing, apart, distance2);
+                }
+            }
+        }
     }
 }
 
@@ -159,25 +318,29 @@ fn for_each_within(parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, mut f: impl F
     }
 }
 
-/// Lists each agent's neighbours within avoidance reach from last tick's `NeighbourPairs` (the
-/// poses this tick starts from); on the first tick, or when the pairs do not reach that far,
-/// through the uniform grid. Nothing when beacons are off: then nobody knows a neighbour.
+/// Sums up each agent's neighbours within avoidance reach (`AgentNeighbours::summarise`) from
+/// last tick's `NeighbourPairs` (the poses this tick starts from); on the first tick, or when
+/// the pairs do not reach that far, through the uniform grid. Nothing when beacons are off:
+/// then nobody knows a neighbour.
 pub(crate) fn list_agent_neighbours(
     clock: Res<crate::time::SimClock>,
     swarm: Res<SwarmParams>,
     beacons: Res<Beacons>,
     near: Res<NeighbourPairs>,
+    push: Res<super::SeparationPush>,
     agents: Query<(&AgentId, &Pose)>,
     mut neighbours: ResMut<AgentNeighbours>,
 ) {
     if beacons.period_ticks == 0 {
         return;
     }
+    let neighbours = &mut *neighbours;
     Heard::table(&beacons, clock.t_s, &mut neighbours.heard);
-    let reach = agent_reach_m(&swarm);
+    let (reach, tau) = (agent_reach_m(&swarm), agent_horizon_s(&swarm));
     let reach2 = reach * reach;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, reach)) {
-        neighbours.fill(near.ids, pairs.parts(), reach2);
+        neighbours.own_pairs = false;
+        neighbours.summarise(near.ids, pairs.parts(), reach2, tau, &push.swarms);
         return;
     }
     let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
@@ -187,7 +350,11 @@ pub(crate) fn list_agent_neighbours(
             within.push((a, b, delta));
         }
     });
-    neighbours.fill(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, &[within], reach2);
+    let own = [within];
+    neighbours.summarise(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, &own, reach2, tau, &push.swarms);
+    let [within] = own;
+    neighbours.first_pairs = within;
+    neighbours.own_pairs = true;
 }
 
 /// Who an agent is, for the half-planes of its neighbours.
@@ -264,37 +431,150 @@ mod tests {
         super::super::test_swarm(2.0)
     }
 
-    /// Rows filled by several threads, each its own range of ids, are the rows one loop fills.
-    #[test]
-    fn rows_filled_in_shares_are_the_rows_of_one_loop() {
+    /// 900 agents on a 5 m grid (every other row jittered by up to 1 m, so some pairs sit exactly
+    /// at a 10 m reach), flying about one velocity (every 13th at random), a few of them not
+    /// heard, in two swarms; their pairs within 10 m, cut into two parts.
+    fn scattered(seed: u64) -> (AgentNeighbours, Vec<Vec<(u32, u32, Vec2)>>, Vec<(u32, Vec2, Vec2)>, SwarmRanges) {
         use rand::{RngExt, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
-        let agents: Vec<(u32, Vec2)> =
-            (0..900).map(|i| (2 * (899 - i) + 1, Vec2::new(rng.random_range(-80.0..80.0), rng.random_range(-40.0..40.0)))).collect();
-        let mut pairs = (Vec::new(), Vec::new());
-        crate::spatial::for_each_near_pair(&agents, 10.0, |a, b, d| if a % 3 == 0 { pairs.0.push((a, b, d)) } else { pairs.1.push((a, b, d)) });
-        let parts = [pairs.0, pairs.1];
-        let ids = 2 * 900 + 3;
-        let mut one = AgentNeighbours::default();
-        one.fill_in_shares(ids, &parts, 7.0 * 7.0, 1);
-        let listed: usize = (0..ids as u32).map(|id| one.of(id).len()).sum();
-        assert!(listed > 2000, "the test needs neighbours: {listed}");
-        for shares in [2, 3, 7] {
-            let mut split = AgentNeighbours::default();
-            split.fill_in_shares(ids, &parts, 7.0 * 7.0, shares);
-            assert_eq!((&split.start, &split.ids), (&one.start, &one.ids), "{shares} shares");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let agents: Vec<(u32, Vec2, Vec2)> = (0..900u32)
+            .map(|i| {
+                let (x, y) = ((i % 30) as f32 * 5.0, (i / 30) as f32 * 5.0);
+                let jitter = if (i / 30) % 2 == 1 { Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) } else { Vec2::ZERO };
+                let spread = if i % 13 == 0 { 2.0 } else { 0.3 };
+                let velocity = Vec2::new(1.0, 0.5) + Vec2::new(rng.random_range(-spread..spread), rng.random_range(-spread..spread));
+                (2 * (899 - i) + 1, Vec2::new(x, y) + jitter, velocity)
+            })
+            .collect();
+        let mut beacons = Beacons { by_id: vec![None; 2 * 900 + 3], period_ticks: 1 };
+        for &(id, position, velocity) in &agents {
+            if id % 17 != 0 {
+                beacons.by_id[id as usize] = Some(Beacon { position, velocity, sent_s: 0.0, leads: id % 97 == 0, turning: id % 89 == 0 });
+            }
         }
+        let mut n = AgentNeighbours::default();
+        Heard::table(&beacons, 0.0, &mut n.heard);
+        let at: Vec<(u32, Vec2)> = agents.iter().map(|a| (a.0, a.1)).collect();
+        let mut pairs = (Vec::new(), Vec::new());
+        crate::spatial::for_each_near_pair(&at, 10.0, |a, b, d| if a % 3 == 0 { pairs.0.push((a, b, d)) } else { pairs.1.push((a, b, d)) });
+        (n, vec![pairs.0, pairs.1], agents, SwarmRanges::new(&[1, 901]))
+    }
+
+    /// Summaries made by several threads, each from its share of every part, are the summary one
+    /// loop makes.
+    #[test]
+    fn summaries_in_shares_are_the_summary_of_one_loop() {
+        let (mut one, parts, _, swarms) = scattered(12);
+        let ids = one.heard.len();
+        one.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, 1);
+        let listed = one.nearby.iter().filter(|n| n.listed).count();
+        let foreign = one.foreign.iter().filter(|n| n.nearest_m2.is_finite()).count();
+        assert!(listed > 600 && foreign > 20, "the test needs neighbours: {listed}, {foreign}");
+        for shares in [2, 3, 7] {
+            let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
+            split.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, shares);
+            assert_eq!((&split.nearby, &split.foreign), (&one.nearby, &one.foreign), "{shares} shares");
+        }
+    }
+
+    /// Whatever the summary settles, the full check on the agent's row says the same: `AllClear`
+    /// only where [`all_clear`] counts a neighbour and finds each slack, `NoPlane` only where
+    /// [`agent_planes`] gives none. Agents believe themselves where their beacon says, or up to
+    /// 0.3 m off it, and flew their beacon's velocity or up to 0.3 m/s off it; the summary must
+    /// settle most of them.
+    #[test]
+    fn what_the_summary_settles_the_full_check_confirms() {
+        use rand::{RngExt, SeedableRng};
+        let swarm = params();
+        let reach = agent_reach_m(&swarm);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut n, parts, agents, swarms) = scattered(5);
+        let ids = n.heard.len();
+        n.summarise_in_shares(ids, &parts, reach * reach, agent_horizon_s(&swarm), &swarms, 2);
+        n.first_pairs = parts.concat();
+        n.own_pairs = true;
+        n.rows_for(&vec![true; ids], &NeighbourPairs::default(), &swarm);
+        let mut settled = [0usize; 3];
+        for &(id, position, velocity) in &agents {
+            for off in [0.0, 0.3] {
+                let shift = |r: &mut rand_chacha::ChaCha8Rng| Vec2::new(r.random_range(-off..=off), r.random_range(-off..=off));
+                let me = Mover { position: position + shift(&mut rng), velocity: velocity + shift(&mut rng) };
+                let a = Avoider { id, me, leads: id % 97 == 0, swarms: &swarms };
+                let row = n.row(id).unwrap_or(&[]);
+                assert_eq!(n.nearby(id).listed, !row.is_empty(), "agent {id}");
+                let slack = rng.random_range(0.0..0.5);
+                let settle = n.settle(a, &swarm, slack);
+                match settle {
+                    Settled::AllClear => assert!(all_clear(a, row, &n.heard, &swarm, slack).is_some_and(|c| c > 0), "agent {id} off {off}"),
+                    Settled::NoPlane => {
+                        let mut planes = Vec::new();
+                        agent_planes(a, row, &n.heard, 0.1, &swarm, &mut planes);
+                        assert!(planes.is_empty(), "agent {id} off {off}: {planes:?}");
+                    }
+                    Settled::Unsure => {}
+                }
+                settled[settle as usize] += 1;
+            }
+        }
+        assert!(settled[0] >= 10 && settled[1] >= 800, "{settled:?}");
+    }
+
+    /// Two agents 1 and 2, heard at the origin and `d` m east, both flying 1 m/s east (agent 2
+    /// `vb` m/s in `check_moving`); agent 1
+    /// believes itself `e` m east of its beacon and flew `f` m/s faster than it says. Each case
+    /// sits just on the unsafe side of one of the summary's allowances, where the full check
+    /// answers otherwise than the summary taken at face value: the summary must not settle it.
+    #[test]
+    fn a_summary_within_its_allowances_of_the_bound_is_not_trusted() {
+        let swarm = params();
+        let (tau, reach, slack) = (agent_horizon_s(&swarm), agent_reach_m(&swarm), 0.1);
+        let swarms = SwarmRanges::default();
+        let check_moving = |d: f32, e: f32, f: f32, vb: f32| {
+            // Within reach by their true positions, whatever their beacons say.
+            let mut n = AgentNeighbours { first_pairs: vec![(1, 2, Vec2::new(-1.0, 0.0))], own_pairs: true, ..Default::default() };
+            n.heard = vec![Heard::default(); 3];
+            for (id, x, v) in [(1, 0.0, 1.0), (2, d, vb)] {
+                n.heard[id] = Heard { position: Vec2::new(x, 0.0), velocity: Vec2::new(v, 0.0), known: true, leads: false, turning: false };
+            }
+            n.summarise_in_shares(3, &[n.first_pairs.clone()], reach * reach, tau, &swarms, 1);
+            n.rows_for(&[false, true, false], &NeighbourPairs::default(), &swarm);
+            let a = Avoider { id: 1, me: Mover { position: Vec2::new(e, 0.0), velocity: Vec2::new(1.0 + f, 0.0) }, leads: false, swarms: &swarms };
+            let mut planes = Vec::new();
+            agent_planes(a, n.row(1).unwrap(), &n.heard, 0.1, &swarm, &mut planes);
+            (n.settle(a, &swarm, slack), all_clear(a, n.row(1).unwrap(), &n.heard, &swarm, slack), planes.len())
+        };
+        let check = |d: f32, e: f32, f: f32| check_moving(d, e, f, 1.0);
+        let k = swarm.min_separation + (slack + 1e-3) * tau / 0.5;
+        // Far enough from each allowance, the summary settles: clear, and beyond reach.
+        assert_eq!(check(k + 1.0, 0.0, 0.0), (Settled::AllClear, Some(1), 1));
+        assert_eq!(check(reach + 0.5, 0.1, 0.0), (Settled::NoPlane, Some(0), 0));
+        // Flying `f` faster towards it closes `τ f` more than the beacons say.
+        assert_eq!(check(k + 0.5 * tau * 0.5, 0.0, 0.5), (Settled::Unsure, None, 1));
+        // Believing itself `e` nearer to it.
+        assert_eq!(check(k + 0.25, 0.5, 0.0), (Settled::Unsure, None, 1));
+        // Inside the combined radius but moving apart fast: `closing` is above the bound, the
+        // full check is never clear there.
+        let r = swarm.min_separation;
+        assert_eq!(check_moving(r - 0.1, 0.0, 0.0, 3.0), (Settled::Unsure, None, 1));
+        // Within `e` of the reach either way: the full check counts it, or not.
+        assert_eq!(check(reach + 0.25, 0.5, 0.0), (Settled::Unsure, Some(1), 1));
+        assert_eq!(check(reach - 0.25, -0.5, 0.0), (Settled::Unsure, Some(0), 0));
     }
 
     #[test]
     fn rows_list_each_pair_both_ways_in_pair_order() {
-        let mut n = AgentNeighbours::default();
-        n.fill(5, &[[(1, 2), (3, 1), (2, 4)].map(|(a, b)| (a, b, Vec2::ZERO)).to_vec()], 1.0);
-        assert_eq!(n.of(1), &[2, 3]);
-        assert_eq!(n.of(2), &[1, 4]);
-        assert_eq!(n.of(3), &[1]);
-        assert_eq!(n.of(4), &[2]);
-        assert!(n.of(0).is_empty() && n.of(9).is_empty());
+        let swarm = params();
+        let mut n = AgentNeighbours {
+            first_pairs: [(1, 2), (3, 1), (2, 4), (3, 4)].map(|(a, b)| (a, b, Vec2::ZERO)).to_vec(),
+            own_pairs: true,
+            ..Default::default()
+        };
+        n.rows_for(&[false, true, true, false, true], &NeighbourPairs::default(), &swarm);
+        assert_eq!(n.row(1), Some(&[2, 3][..]));
+        assert_eq!(n.row(2), Some(&[1, 4][..]));
+        assert_eq!(n.row(4), Some(&[2, 3][..]));
+        assert_eq!(n.row(3), None, "not asked for");
+        assert_eq!((n.row(0), n.row(9)), (None, None));
     }
 
     #[test]

@@ -179,6 +179,17 @@ impl ClearBound {
     }
 }
 
+impl ClearBound {
+    /// Whether every neighbour is certainly clear, with either share of the move, when each is
+    /// at least `least_m` m beyond what its relative velocity closes over the horizon
+    /// (`d − τ·|v_me − v_other| ≥ least_m`): then `d² − τ (v_me − v_other)·p ≥ d · least_m`, and
+    /// [`Self::holds`] asks for `d · k` (so also `d > r`). A margin of 0.1% and 1 mm lies far
+    /// above the round-off of both.
+    pub fn holds_beyond(&self, least_m: f32) -> bool {
+        least_m >= self.half.max(self.whole) * (1.0 + 1e-3) + 1e-3
+    }
+}
+
 /// Round-off margin of [`clear_within`], m/s.
 const CLEAR_MARGIN: f32 = 1e-3;
 

@@ -351,11 +351,35 @@ pub struct AvoidSettings {
     pub skip_clear_neighbours: bool,
 }
 
+/// What `steer` reads of one agent.
+type AgentView<'a> = (&'a AgentId, &'a Pose, &'a Velocity, &'a Health, &'a Mode, &'a ObstacleMap, Option<(&'a Reference, &'a LeaderEstimate)>);
+
+/// An agent whose neighbours' planes count, or might, and whose row of neighbours was not
+/// listed: it is steered again once it is (`steer_agents`' second pass).
+struct NeedsRow;
+
+/// What `steer` reads besides the agent: the stage's resources.
+struct Surroundings<'a> {
+    clock: &'a crate::time::SimClock,
+    push: &'a SeparationPush,
+    destinations: &'a Destinations,
+    swarm: &'a SwarmParams,
+    settings: &'a AvoidSettings,
+}
+
+/// What `steer` decides for one agent: its command, its new avoidance state, and the change of
+/// avoidance to report, if any.
+type Steered = (Steering, AvoidanceState, Option<AvoidanceChanged>);
+
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader
 /// and self-leaders); then Algorithm 7 on the static obstacles of its map, which gives the
 /// preferred velocity; then the velocity obstacles of the moving ones it believes in
 /// (`moving_obstacle_planes`, kept if at all possible) and of its neighbours (their beacons,
 /// `neighbours::agent_planes`), which give the velocity it flies.
+///
+/// Two passes: the first steers every agent that the neighbours' summary settles
+/// (`AgentNeighbours::settle`: in cruise, nearly all); the rest are listed their rows of
+/// neighbours and steered in the second, the same way.
 #[allow(clippy::type_complexity)]
 pub(crate) fn steer_agents(
     clock: Res<crate::time::SimClock>,
@@ -363,8 +387,10 @@ pub(crate) fn steer_agents(
     destinations: Res<Destinations>,
     swarm: Res<SwarmParams>,
     settings: Res<AvoidSettings>,
-    neighbours: Res<super::neighbours::AgentNeighbours>,
+    near: Res<crate::spatial::NeighbourPairs>,
+    mut neighbours: ResMut<super::neighbours::AgentNeighbours>,
     mut agents: Query<(
+        Entity,
         &AgentId,
         &Pose,
         &Velocity,
@@ -380,160 +406,214 @@ pub(crate) fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
+    let deferred = crate::parallel::Reports::default();
+    let world = Surroundings { clock: &clock, push: &push, destinations: &destinations, swarm: &swarm, settings: &settings };
+    let write = |(steering, state, change): Steered, mut to: Mut<Steering>, mut now: Mut<AvoidanceState>| {
+        *to = steering;
+        *now = state;
+        if let Some(change) = change {
+            changed.push(change);
+        }
+    };
     crate::parallel::for_each_init!(
         mut agents,
         Scratch::default,
-        |(planes, walls, movers_seen): &mut Scratch, (id, pose, flown, health, mode, map, follow, mut steering, mut state)| {
-            if health.is_lost() {
-                *steering = Steering { heading: pose.heading, speed: 0.0 };
-                return;
+        |scratch: &mut Scratch, (entity, id, pose, flown, health, mode, map, follow, steering, state)| {
+            match world.steer(&neighbours, false, scratch, (id, pose, flown, health, mode, map, follow), &state) {
+                Ok(steered) => write(steered, steering, state),
+                Err(NeedsRow) => deferred.push((*id, entity)),
             }
-            // An agent steers by where it believes it is (wrong under GPS drift).
-            let believed = pose.position + health.position_error;
-            let destination = destinations.of(*id);
-            let to_destination = (destination.current - believed).length();
-            let (velocity, reach) = match (mode, follow) {
-                (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
-                    (keeping_velocity(believed, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
-                }
-                _ => {
-                    (homing_velocity(believed, destination.current, swarm.cruise_speed, swarm.arrival_radius), settings.horizon_m.min(to_destination))
-                }
-            };
-            // Followers also keep clear of their neighbours; a leader holds its course through its
-            // own swarm (its followers make way) but keeps clear of other swarms' agents.
-            let p = push.on(*id, follow.is_some());
-            let velocity = if p != Vec2::ZERO { (velocity + p).clamp_length_max(swarm.max_speed) } else { velocity };
-            let speed = velocity.length();
-            let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
-            // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2
-            // cannot come within safe_dist / 2 of any path of that reach: Algorithm 7 would find
-            // the desired heading clear, so it is not run (most of a large swarm, most ticks).
-            let by_velocity = settings.moving == crate::scenario::MovingAvoidance::VelocityObstacles;
-            let out_of_reach = |o: &crate::frames::MappedObstacle| match o.velocity {
-                Some(_) => by_velocity,
-                None => o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance,
-            };
-            let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
-                // Under `Headings` a moving obstacle is dead-reckoned from its last observation to
-                // now; static ones are used where they are.
-                let moved: Vec<Vec<glam::Vec2>> = if by_velocity {
-                    Vec::new()
-                } else {
-                    map.obstacles
-                        .iter()
-                        .filter_map(|o| o.velocity.map(|v| o.hull.iter().map(|p| *p + v * (clock.t_s - o.last_seen_s) as f32).collect()))
-                        .collect()
-                };
-                let mut moved_iter = moved.iter();
-                let views: Vec<ObstacleView> = map
-                    .obstacles
-                    .iter()
-                    .filter_map(|o| match o.velocity {
-                        Some(_) if by_velocity => None,
-                        Some(v) => Some(ObstacleView { hull: moved_iter.next().map_or(&o.hull[..], |h| &h[..]), velocity: v }),
-                        None => Some(ObstacleView::fixed(&o.hull)),
-                    })
-                    .collect();
-                let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
-                plan_heading(believed, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
-            } else {
-                super::Plan { heading: desired, decision: Decision::Clear }
-            };
-            // While bypassing, fly the part of the desired velocity that lies along the new heading,
-            // but at least half the cruise speed so the manoeuvre makes progress.
-            let speed = if plan.decision.is_avoiding() {
-                velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
-            } else {
-                speed
-            };
-            let preferred = crate::geometry::unit(plan.heading) * speed;
-            planes.clear();
-            movers_seen.clear();
-            if by_velocity {
-                moving_obstacle_planes(&clock, believed, flown.0, map, &swarm, &settings, planes, movers_seen);
-            }
-            let movers = planes.len();
-            let me = super::neighbours::Avoider {
-                id: id.0,
-                me: super::orca::Mover { position: believed, velocity: flown.0 },
-                leads: *mode == Mode::Leader,
-                swarms: &push.swarms,
-            };
-            // In cruise no neighbour's plane can bind: when each is certainly clear of both the
-            // velocity the agent would fly with no neighbour and what it flies of it this step
-            // while turning, the planes are not built (`all_clear`): the solution is the same.
-            let list = neighbours.of(id.0);
-            let max_turn = swarm.max_turn_rate * clock.dt_s as f32;
-            let first_try = super::orca::within_speed(preferred, swarm.max_speed);
-            let first_heading = (by_velocity && settings.skip_clear_neighbours && !list.is_empty()).then(|| heading_of(first_try, plan.heading));
-            let first_turn = first_heading.map(|heading| Turn::towards(pose.heading, heading, max_turn));
-            let clear = first_turn.and_then(|turn| {
-                let off = |v: Vec2| v.distance(flown.0);
-                let slack = turn.flown(first_try).map_or(off(first_try), |f| off(first_try).max(off(f))) + SLACK_ROUND_OFF_M_S;
-                super::neighbours::all_clear(me, list, &neighbours.heard, &swarm, slack).filter(|&n| n > 0)
-            });
-            let neighbour_planes = |planes: &mut Vec<_>| {
-                super::neighbours::agent_planes(me, list, &neighbours.heard, clock.dt_s as f32, &swarm, planes);
-            };
-            if by_velocity && clear.is_none() {
-                neighbour_planes(planes);
-            }
-            // Walls only keep what movers and neighbours ask for from carrying the agent into a
-            // static obstacle; with neither, Algorithm 7 alone has the static obstacles. They rank
-            // after the movers and before the neighbours.
-            let constrained = !planes.is_empty() || clear.is_some();
-            let mut hard = movers;
-            if by_velocity && constrained {
-                walls.clear();
-                super::walls::wall_planes(believed, map, &swarm, walls);
-                hard += walls.len();
-                planes.splice(movers..movers, walls.drain(..));
-            }
-            // A mover or a wall that moves the velocity off the first try makes the neighbours'
-            // planes count after all: they go last, as above.
-            if clear.is_some() && planes.iter().any(|p| p.violation(first_try) > 0.0) {
-                neighbour_planes(planes);
-            }
-            let (plan, speed) = if !constrained {
-                (plan, speed)
-            } else {
-                let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
-                let aside = || leaving_lane(believed, preferred, v, swarm.max_speed, &planes[..movers], movers_seen);
-                let v = match passing_behind(believed, preferred, v, &planes[..movers], movers_seen).or_else(aside) {
-                    Some(behind) => super::orca::solve(planes, hard, swarm.max_speed, behind),
-                    None => v,
-                };
-                let heading = match first_heading {
-                    Some(heading) if v == first_try => heading,
-                    _ => heading_of(v, plan.heading),
-                };
-                // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
-                let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
-                // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and
-                // neighbours are what a turn must not swing through.
-                let turn = match first_turn {
-                    Some(turn) if v == first_try => turn,
-                    _ => Turn::towards(pose.heading, heading, max_turn),
-                };
-                let speed = flyable_speed(turn, v, &planes[movers..]);
-                (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, speed)
-            };
-            if plan.decision.is_avoiding() != state.decision.is_avoiding() {
-                let change = AvoidanceChanged { agent: *id, decision: plan.decision, sensing: mode.is_high_conscious() || *mode == Mode::Leader };
-                changed.push(change);
-            }
-            state.clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
-            state.side = match plan.decision {
-                Decision::Bypass { side, .. } | Decision::Gap { side } => Some(side),
-                Decision::Clear if state.clear_ticks >= SIDE_MEMORY_TICKS => None,
-                Decision::Clear | Decision::Boxed | Decision::Yield => state.side,
-            };
-            state.decision = plan.decision;
-            *steering = Steering { heading: plan.heading, speed };
         }
     );
+    let deferred = deferred.sorted_by_key(|d| d.0);
+    if !deferred.is_empty() {
+        let mut wanted = vec![false; deferred.last().map_or(0, |d| d.0.0 as usize + 1)];
+        deferred.iter().for_each(|d| wanted[d.0.0 as usize] = true);
+        neighbours.rows_for(&wanted, &near, &swarm);
+        let mut scratch = Scratch::default();
+        for &(_, entity) in &deferred {
+            let Ok((_, id, pose, flown, health, mode, map, follow, steering, state)) = agents.get_mut(entity) else { continue };
+            if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &state) {
+                write(steered, steering, state);
+            }
+        }
+    }
     changes.write_batch(changed.sorted_by_key(|c| c.agent));
+}
+
+impl Surroundings<'_> {
+    /// One agent's command (`steer_agents`), with its neighbours' summary, and their rows when
+    /// `rows` (the second pass); `NeedsRow` when their planes are needed and its row is not listed.
+    fn steer(
+        &self,
+        neighbours: &super::neighbours::AgentNeighbours,
+        rows: bool,
+        (planes, walls, movers_seen): &mut Scratch,
+        agent: AgentView,
+        state: &AvoidanceState,
+    ) -> Result<Steered, NeedsRow> {
+        let (id, pose, flown, health, mode, map, follow) = agent;
+        let Surroundings { clock, push, destinations, swarm, settings } = *self;
+        if health.is_lost() {
+            return Ok((Steering { heading: pose.heading, speed: 0.0 }, *state, None));
+        }
+        // An agent steers by where it believes it is (wrong under GPS drift).
+        let believed = pose.position + health.position_error;
+        let destination = destinations.of(*id);
+        let to_destination = (destination.current - believed).length();
+        let (velocity, reach) = match (mode, follow) {
+            (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
+                (keeping_velocity(believed, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
+            }
+            _ => (homing_velocity(believed, destination.current, swarm.cruise_speed, swarm.arrival_radius), settings.horizon_m.min(to_destination)),
+        };
+        // Followers also keep clear of their neighbours; a leader holds its course through its
+        // own swarm (its followers make way) but keeps clear of other swarms' agents.
+        let p = push.on(*id, follow.is_some());
+        let velocity = if p != Vec2::ZERO { (velocity + p).clamp_length_max(swarm.max_speed) } else { velocity };
+        let speed = velocity.length();
+        let desired = if speed > 1e-3 { velocity.y.atan2(velocity.x) } else { pose.heading };
+        // A static obstacle whose bounding box is farther than the reach plus safe_dist / 2
+        // cannot come within safe_dist / 2 of any path of that reach: Algorithm 7 would find
+        // the desired heading clear, so it is not run (most of a large swarm, most ticks).
+        let by_velocity = settings.moving == crate::scenario::MovingAvoidance::VelocityObstacles;
+        let out_of_reach = |o: &crate::frames::MappedObstacle| match o.velocity {
+            Some(_) => by_velocity,
+            None => o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance,
+        };
+        let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
+            // Under `Headings` a moving obstacle is dead-reckoned from its last observation to
+            // now; static ones are used where they are.
+            let moved: Vec<Vec<glam::Vec2>> = if by_velocity {
+                Vec::new()
+            } else {
+                map.obstacles
+                    .iter()
+                    .filter_map(|o| o.velocity.map(|v| o.hull.iter().map(|p| *p + v * (clock.t_s - o.last_seen_s) as f32).collect()))
+                    .collect()
+            };
+            let mut moved_iter = moved.iter();
+            let views: Vec<ObstacleView> = map
+                .obstacles
+                .iter()
+                .filter_map(|o| match o.velocity {
+                    Some(_) if by_velocity => None,
+                    Some(v) => Some(ObstacleView { hull: moved_iter.next().map_or(&o.hull[..], |h| &h[..]), velocity: v }),
+                    None => Some(ObstacleView::fixed(&o.hull)),
+                })
+                .collect();
+            let params = AvoidParams { safe_distance_m: swarm.safe_distance, reach_m: reach, detection_range_m: settings.detection_range_m };
+            plan_heading(believed, desired, speed.max(0.5 * swarm.cruise_speed), &views, &params, state.side)
+        } else {
+            super::Plan { heading: desired, decision: Decision::Clear }
+        };
+        // While bypassing, fly the part of the desired velocity that lies along the new heading,
+        // but at least half the cruise speed so the manoeuvre makes progress.
+        let speed = if plan.decision.is_avoiding() {
+            velocity.dot(crate::geometry::unit(plan.heading)).clamp(0.5 * swarm.cruise_speed, swarm.max_speed)
+        } else {
+            speed
+        };
+        let preferred = crate::geometry::unit(plan.heading) * speed;
+        planes.clear();
+        movers_seen.clear();
+        if by_velocity {
+            moving_obstacle_planes(clock, believed, flown.0, map, swarm, settings, planes, movers_seen);
+        }
+        let movers = planes.len();
+        let me = super::neighbours::Avoider {
+            id: id.0,
+            me: super::orca::Mover { position: believed, velocity: flown.0 },
+            leads: *mode == Mode::Leader,
+            swarms: &push.swarms,
+        };
+        // The agent's neighbours (empty when no pair lists it); unlisted before the second pass.
+        let listed = neighbours.nearby(id.0).listed;
+        let row = || match (listed, rows) {
+            (false, _) => Ok(&[][..]),
+            (true, true) => Ok(neighbours.row(id.0).unwrap_or(&[])),
+            (true, false) => Err(NeedsRow),
+        };
+        // In cruise no neighbour's plane can bind: when each is certainly clear of both the
+        // velocity the agent would fly with no neighbour and what it flies of it this step
+        // while turning, the planes are not built (`settle`, else `all_clear` on its row): the
+        // solution is the same.
+        let max_turn = swarm.max_turn_rate * clock.dt_s as f32;
+        let first_try = super::orca::within_speed(preferred, swarm.max_speed);
+        let first_heading = (by_velocity && settings.skip_clear_neighbours && listed).then(|| heading_of(first_try, plan.heading));
+        let first_turn = first_heading.map(|heading| Turn::towards(pose.heading, heading, max_turn));
+        let (mut clear, mut no_plane) = (false, false);
+        if let Some(turn) = first_turn {
+            let off = |v: Vec2| v.distance(flown.0);
+            let slack = turn.flown(first_try).map_or(off(first_try), |f| off(first_try).max(off(f))) + SLACK_ROUND_OFF_M_S;
+            match neighbours.settle(me, swarm, slack) {
+                super::neighbours::Settled::NoPlane => no_plane = true,
+                super::neighbours::Settled::AllClear => clear = true,
+                super::neighbours::Settled::Unsure => {
+                    clear = super::neighbours::all_clear(me, row()?, &neighbours.heard, swarm, slack).is_some_and(|n| n > 0);
+                }
+            }
+        }
+        let neighbour_planes = |planes: &mut Vec<_>| {
+            super::neighbours::agent_planes(me, row()?, &neighbours.heard, clock.dt_s as f32, swarm, planes);
+            Ok(())
+        };
+        if by_velocity && !clear && !no_plane {
+            neighbour_planes(planes)?;
+        }
+        // Walls only keep what movers and neighbours ask for from carrying the agent into a
+        // static obstacle; with neither, Algorithm 7 alone has the static obstacles. They rank
+        // after the movers and before the neighbours.
+        let constrained = !planes.is_empty() || clear;
+        let mut hard = movers;
+        if by_velocity && constrained {
+            walls.clear();
+            super::walls::wall_planes(believed, map, swarm, walls);
+            hard += walls.len();
+            planes.splice(movers..movers, walls.drain(..));
+        }
+        // A mover or a wall that moves the velocity off the first try makes the neighbours'
+        // planes count after all: they go last, as above.
+        if clear && planes.iter().any(|p| p.violation(first_try) > 0.0) {
+            neighbour_planes(planes)?;
+        }
+        let (plan, speed) = if !constrained {
+            (plan, speed)
+        } else {
+            let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
+            let aside = || leaving_lane(believed, preferred, v, swarm.max_speed, &planes[..movers], movers_seen);
+            let v = match passing_behind(believed, preferred, v, &planes[..movers], movers_seen).or_else(aside) {
+                Some(behind) => super::orca::solve(planes, hard, swarm.max_speed, behind),
+                None => v,
+            };
+            let heading = match first_heading {
+                Some(heading) if v == first_try => heading,
+                _ => heading_of(v, plan.heading),
+            };
+            // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
+            let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
+            // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and
+            // neighbours are what a turn must not swing through.
+            let turn = match first_turn {
+                Some(turn) if v == first_try => turn,
+                _ => Turn::towards(pose.heading, heading, max_turn),
+            };
+            let speed = flyable_speed(turn, v, &planes[movers..]);
+            (super::Plan { heading, decision: if gave_way { Decision::Yield } else { plan.decision } }, speed)
+        };
+        let change = (plan.decision.is_avoiding() != state.decision.is_avoiding()).then(|| AvoidanceChanged {
+            agent: *id,
+            decision: plan.decision,
+            sensing: mode.is_high_conscious() || *mode == Mode::Leader,
+        });
+        let clear_ticks = if plan.decision.is_avoiding() { 0 } else { state.clear_ticks.saturating_add(1) };
+        let side = match plan.decision {
+            Decision::Bypass { side, .. } | Decision::Gap { side } => Some(side),
+            Decision::Clear if clear_ticks >= SIDE_MEMORY_TICKS => None,
+            Decision::Clear | Decision::Boxed | Decision::Yield => state.side,
+        };
+        Ok((Steering { heading: plan.heading, speed }, AvoidanceState { decision: plan.decision, side, clear_ticks }, change))
+    }
 }
 
 /// Guidance and collision avoidance, in the Avoid stage.

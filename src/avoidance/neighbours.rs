@@ -43,11 +43,8 @@ pub struct AgentNeighbours {
     nearby: Vec<Nearby>,
     /// The same over other swarms' agents only, what a leader gives way to (empty with one swarm).
     foreign: Vec<Nearby>,
-    /// One summary per further thread, merged into `nearby` and `foreign` (kept from tick to tick).
-    spare: Vec<(Vec<Nearby>, Vec<Nearby>)>,
-    /// The rows of the agents `rows_for` was asked about: row `k` is agent `rows.0[k]`'s
-    /// neighbour `rows.1[k]`, by agent then in the pairs' order.
-    rows: (Vec<u32>, Vec<u32>),
+    /// The rows of the agents `rows_for` was asked about.
+    rows: Rows,
     /// The pairs of the first tick (found here; later ticks use Account's `NeighbourPairs`).
     first_pairs: Vec<(u32, u32, Vec2)>,
     /// Whether this tick's pairs are `first_pairs`.
@@ -107,12 +104,6 @@ impl Nearby {
         self.closing_m = least(self.closing_m, closing_m);
         self.apart_m = least(self.apart_m, apart_m);
         self.nearest_m2 = least(self.nearest_m2, distance_m2);
-    }
-
-    /// Both summaries at once (the same answer whatever the order: minima and `or`).
-    fn merge(&mut self, other: &Nearby) {
-        self.add(other.closing_m, other.apart_m, other.nearest_m2);
-        self.listed |= other.listed;
     }
 }
 
@@ -184,10 +175,9 @@ impl AgentNeighbours {
 
     /// The neighbours of agent `id`, if `rows_for` listed it (`None` otherwise).
     pub fn row(&self, id: u32) -> Option<&[u32]> {
-        let (me, other) = (&self.rows.0, &self.rows.1);
-        let first = me.partition_point(|&m| m < id);
-        let end = first + me[first..].partition_point(|&m| m == id);
-        (first < me.len() && me[first] == id).then(|| &other[first..end])
+        let i = id as usize;
+        let rows = &self.rows;
+        rows.asked.get(i).copied().unwrap_or(false).then(|| &rows.ids[rows.start[i] as usize..rows.start[i + 1] as usize])
     }
 
     /// Lists the neighbours of each agent `wanted` holds true for (by agent id), from this tick's
@@ -195,34 +185,19 @@ impl AgentNeighbours {
     /// would.
     pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs, swarm: &SwarmParams) {
         let reach = agent_reach_m(swarm);
-        let reach2 = reach * reach;
-        let (me, other) = (&mut self.rows.0, &mut self.rows.1);
-        let mut directed: Vec<(u32, u32)> = Vec::new();
-        let wants = |id: u32| wanted.get(id as usize).copied().unwrap_or(false);
         let own = [std::mem::take(&mut self.first_pairs)];
         let parts = if self.own_pairs { &own[..] } else { near.pairs.parts() };
-        for_each_within(parts, reach2, |a, b| {
-            if wants(a) {
-                directed.push((a, b));
-            }
-            if wants(b) {
-                directed.push((b, a));
-            }
-        });
+        let pairs: usize = parts.iter().map(Vec::len).sum();
+        let shares = if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
+        self.rows.fill_in_shares(wanted, parts, reach * reach, shares);
         let [own] = own;
         self.first_pairs = own;
-        // A stable sort: within a row, the pairs' order.
-        directed.sort_by_key(|d| d.0);
-        me.clear();
-        other.clear();
-        me.extend(directed.iter().map(|d| d.0));
-        other.extend(directed.iter().map(|d| d.1));
     }
 
     /// Sums up the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts) that are at most
     /// `sqrt(reach_m2)` apart, each agent's beacon against its neighbour's. With threads, each
-    /// thread sums its share of every part into its own summaries, merged afterwards (minima and
-    /// `or`: the same on any number of threads).
+    /// thread sums up its own range of ids, walking every pair (minima and `or`: the same on any
+    /// number of threads).
     fn summarise(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges) {
         let pairs: usize = parts.iter().map(Vec::len).sum();
         let shares = if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
@@ -231,59 +206,64 @@ impl AgentNeighbours {
 
     /// [`Self::summarise`] with every part cut into `shares` (one loop each, on the pool's threads).
     fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, shares: usize) {
-        let shares = shares.max(1);
+        let shares = shares.clamp(1, ids.max(1));
         let several = !swarms.is_single();
-        let fresh = |(near, foreign): &mut (Vec<Nearby>, Vec<Nearby>)| {
-            near.clear();
-            near.resize(ids, Nearby::NONE);
-            foreign.clear();
-            if several {
-                foreign.resize(ids, Nearby::NONE);
-            }
-        };
-        self.spare.resize_with(shares - 1, Default::default);
-        let mut mine = (std::mem::take(&mut self.nearby), std::mem::take(&mut self.foreign));
-        fresh(&mut mine);
-        self.spare.iter_mut().for_each(fresh);
+        self.nearby.clear();
+        self.nearby.resize(ids, Nearby::NONE);
+        self.foreign.clear();
+        if several {
+            self.foreign.resize(ids, Nearby::NONE);
+        }
+        let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
+        let (mut near, mut foreign) = (&mut self.nearby[..], &mut self.foreign[..]);
+        let mut work = Vec::with_capacity(shares);
+        for k in 0..shares {
+            let (mine, after) = near.split_at_mut(bounds[k + 1] - bounds[k]);
+            let (theirs, later) = if several { foreign.split_at_mut(bounds[k + 1] - bounds[k]) } else { (&mut [][..], foreign) };
+            work.push((bounds[k], mine, theirs));
+            (near, foreign) = (after, later);
+        }
         let heard = &self.heard;
-        let mut outs: Vec<&mut (Vec<Nearby>, Vec<Nearby>)> = std::iter::once(&mut mine).chain(self.spare.iter_mut()).collect();
-        let work: Vec<(usize, &mut (Vec<Nearby>, Vec<Nearby>))> = outs.drain(..).enumerate().collect();
-        crate::parallel::map_each(work, |(k, (near, foreign))| {
+        crate::parallel::map_each(work, |(first, near, foreign)| {
             for part in parts {
-                let share = &part[k * part.len() / shares..(k + 1) * part.len() / shares];
-                sum_pairs(share, heard, reach_m2, tau_s, swarms, near, foreign);
+                sum_pairs(part, heard, reach_m2, tau_s, swarms, first, near, foreign);
             }
         });
-        for (near, foreign) in &self.spare {
-            mine.0.iter_mut().zip(near).for_each(|(m, n)| m.merge(n));
-            mine.1.iter_mut().zip(foreign).for_each(|(m, n)| m.merge(n));
-        }
-        (self.nearby, self.foreign) = mine;
     }
 }
 
-/// One share of [`AgentNeighbours::summarise`]: each pair within reach lists both agents, and
-/// where both beacons are known, each is the other's neighbour (and `foreign` when of other swarms).
+/// One share of [`AgentNeighbours::summarise`], the summaries of agents `first ..` (`near`, and
+/// `foreign` with several swarms): each pair within reach lists both agents, and where both
+/// beacons are known, each is the other's neighbour (and `foreign` when of other swarms). Only
+/// the share's own agents are written.
+#[allow(clippy::too_many_arguments)]
 fn sum_pairs(
     pairs: &[(u32, u32, Vec2)],
     heard: &[Heard],
     reach_m2: f32,
     tau_s: f32,
     swarms: &SwarmRanges,
+    first: usize,
     near: &mut [Nearby],
     foreign: &mut [Nearby],
 ) {
     let several = !swarms.is_single();
-    let ids = near.len();
+    let held = near.len();
     for &(a, b, delta) in pairs {
-        let (i, j) = (a as usize, b as usize);
-        if delta.length_squared() > reach_m2 || i >= ids || j >= ids {
+        // Ids below `first` wrap round to far beyond the share: one comparison per end.
+        let (i, j) = ((a as usize).wrapping_sub(first), (b as usize).wrapping_sub(first));
+        let (mine_a, mine_b) = (i < held, j < held);
+        if !(mine_a || mine_b) || delta.length_squared() > reach_m2 {
             continue;
         }
         // Listed whether heard or not (an agent never heard, or lost, may lie past `heard`).
-        near[i].listed = true;
-        near[j].listed = true;
-        let (Some(ha), Some(hb)) = (heard.get(i), heard.get(j)) else { continue };
+        if mine_a {
+            near[i].listed = true;
+        }
+        if mine_b {
+            near[j].listed = true;
+        }
+        let (Some(ha), Some(hb)) = (heard.get(a as usize), heard.get(b as usize)) else { continue };
         if !(ha.known && hb.known) {
             continue;
         }
@@ -294,15 +274,93 @@ fn sum_pairs(
         let dv = ha.velocity - hb.velocity;
         let closing = if distance > 0.0 { distance - tau_s * dv.dot(p) / distance } else { f32::NEG_INFINITY };
         let apart = distance - tau_s * dv.length();
-        near[i].add(closing, apart, distance2);
-        near[j].add(closing, apart, distance2);
-        if several && swarms.of(a) != swarms.of(b) {
-            for k in [i, j] {
-                if let Some(n) = foreign.get_mut(k) {
-                    n.add(closing, apart, distance2);
+        let foreign_pair = several && swarms.of(a) != swarms.of(b);
+        for (k, mine) in [(i, mine_a), (j, mine_b)] {
+            if mine {
+                near[k].add(closing, apart, distance2);
+                if foreign_pair {
+                    foreign[k].add(closing, apart, distance2);
                 }
             }
         }
+    }
+}
+
+/// Compressed rows of neighbours by agent id, filled only for the agents asked about.
+#[derive(Debug, Default)]
+struct Rows {
+    /// Agent `id`'s neighbours are `ids[start[id] .. start[id + 1]]` (empty unless asked).
+    start: Vec<u32>,
+    ids: Vec<u32>,
+    /// By agent id: whether its row was asked for.
+    asked: Vec<bool>,
+}
+
+impl Rows {
+    /// Rebuilds the rows of the agents `wanted` holds true for, from the pairs `(a, b, p_a − p_b)`
+    /// (in parts, walked part after part) at most `sqrt(reach_m2)` apart. With threads, each
+    /// thread fills the rows of its own range of ids (walking every pair, writing only its
+    /// rows), so each row is filled in the pairs' order whatever the threads.
+    fn fill_in_shares(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
+        let ids = wanted.len();
+        let shares = shares.clamp(1, ids.max(1));
+        let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
+        self.asked.clear();
+        self.asked.extend_from_slice(wanted);
+        // Walked twice, to count and then to place: `start[id + 1]` counts row `id`.
+        self.start.clear();
+        self.start.resize(ids + 1, 0);
+        let mut counts: Vec<(usize, &mut [u32], &[bool])> = Vec::with_capacity(shares);
+        let mut rest = &mut self.start[1..];
+        for k in 0..shares {
+            let (mine, after) = rest.split_at_mut(bounds[k + 1] - bounds[k]);
+            counts.push((bounds[k], mine, &wanted[bounds[k]..bounds[k + 1]]));
+            rest = after;
+        }
+        crate::parallel::map_each(counts, |(first, rows, wanted)| {
+            // Ids below `first` wrap round to far beyond the rows: one comparison per end.
+            let mut count = |id: u32| {
+                let i = (id as usize).wrapping_sub(first);
+                if wanted.get(i).copied().unwrap_or(false) {
+                    rows[i] += 1;
+                }
+            };
+            for_each_within(parts, reach_m2, |a, b| {
+                count(a);
+                count(b);
+            });
+        });
+        for k in 1..self.start.len() {
+            self.start[k] += self.start[k - 1];
+        }
+        self.ids.clear();
+        self.ids.resize(self.start[ids] as usize, 0);
+        // `start[id]` is row `id`'s cursor while placing, so it ends at the row's end (the next
+        // row's start); moved up by one row afterwards.
+        let ends: Vec<usize> = bounds.iter().map(|&id| self.start[id] as usize).collect();
+        let mut places: Vec<(usize, &mut [u32], usize, &mut [u32], &[bool])> = Vec::with_capacity(shares);
+        let (mut cursors, mut slots) = (&mut self.start[..ids], &mut self.ids[..]);
+        for k in 0..shares {
+            let (mine, after) = cursors.split_at_mut(bounds[k + 1] - bounds[k]);
+            let (my_slots, later) = slots.split_at_mut(ends[k + 1] - ends[k]);
+            places.push((bounds[k], mine, ends[k], my_slots, &wanted[bounds[k]..bounds[k + 1]]));
+            (cursors, slots) = (after, later);
+        }
+        crate::parallel::map_each(places, |(first, cursors, base, slots, wanted)| {
+            let mut place = |me: u32, other: u32| {
+                let i = (me as usize).wrapping_sub(first);
+                if wanted.get(i).copied().unwrap_or(false) {
+                    slots[cursors[i] as usize - base] = other;
+                    cursors[i] += 1;
+                }
+            };
+            for_each_within(parts, reach_m2, |a, b| {
+                place(a, b);
+                place(b, a);
+            });
+        });
+        self.start.copy_within(..ids, 1);
+        self.start[0] = 0;
     }
 }
 
@@ -460,7 +518,7 @@ mod tests {
         (n, vec![pairs.0, pairs.1], agents, SwarmRanges::new(&[1, 901]))
     }
 
-    /// Summaries made by several threads, each from its share of every part, are the summary one
+    /// Summaries made by several threads, each of its own range of ids, are the summary one
     /// loop makes.
     #[test]
     fn summaries_in_shares_are_the_summary_of_one_loop() {
@@ -559,6 +617,22 @@ mod tests {
         // Within `e` of the reach either way: the full check counts it, or not.
         assert_eq!(check(reach + 0.25, 0.5, 0.0), (Settled::Unsure, Some(1), 1));
         assert_eq!(check(reach - 0.25, -0.5, 0.0), (Settled::Unsure, Some(0), 0));
+    }
+
+    /// Rows filled by several threads, each its own range of ids, are the rows one loop fills.
+    #[test]
+    fn rows_filled_in_shares_are_the_rows_of_one_loop() {
+        let (_, parts, agents, _) = scattered(12);
+        let ids = 2 * 900 + 3;
+        let wanted: Vec<bool> = (0..ids).map(|id| id % 3 != 1).collect();
+        let mut one = Rows::default();
+        one.fill_in_shares(&wanted, &parts, 7.0 * 7.0, 1);
+        assert!(one.ids.len() > 2000 && agents.len() == 900, "the test needs neighbours: {}", one.ids.len());
+        for shares in [2, 3, 7] {
+            let mut split = Rows::default();
+            split.fill_in_shares(&wanted, &parts, 7.0 * 7.0, shares);
+            assert_eq!((&split.start, &split.ids), (&one.start, &one.ids), "{shares} shares");
+        }
     }
 
     #[test]

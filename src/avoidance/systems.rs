@@ -430,11 +430,27 @@ pub(crate) fn steer_agents(
         let mut wanted = vec![false; deferred.last().map_or(0, |d| d.0.0 as usize + 1)];
         deferred.iter().for_each(|d| wanted[d.0.0 as usize] = true);
         neighbours.rows_for(&wanted, &near, &swarm);
-        let mut scratch = Scratch::default();
-        for &(_, entity) in &deferred {
-            let Ok((_, id, pose, flown, health, mode, map, follow, steering, state)) = agents.get_mut(entity) else { continue };
-            if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &state) {
-                write(steered, steering, state);
+        // Many (a swarm setting off, or meeting an obstacle): every agent's loop again, on every
+        // thread, the others passed over; a few: each by itself.
+        if crate::parallel::is_parallel(deferred.len(), crate::parallel::PARALLEL_MIN_ITEMS) {
+            crate::parallel::for_each_init!(
+                mut agents,
+                Scratch::default,
+                |scratch: &mut Scratch, (_, id, pose, flown, health, mode, map, follow, steering, state)| {
+                    if wanted.get(id.0 as usize).copied().unwrap_or(false)
+                        && let Ok(steered) = world.steer(&neighbours, true, scratch, (id, pose, flown, health, mode, map, follow), &state)
+                    {
+                        write(steered, steering, state);
+                    }
+                }
+            );
+        } else {
+            let mut scratch = Scratch::default();
+            for &(_, entity) in &deferred {
+                let Ok((_, id, pose, flown, health, mode, map, follow, steering, state)) = agents.get_mut(entity) else { continue };
+                if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &state) {
+                    write(steered, steering, state);
+                }
             }
         }
     }

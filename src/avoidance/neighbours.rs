@@ -185,13 +185,10 @@ impl AgentNeighbours {
     /// would.
     pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs, swarm: &SwarmParams) {
         let reach = agent_reach_m(swarm);
-        let own = [std::mem::take(&mut self.first_pairs)];
-        let parts = if self.own_pairs { &own[..] } else { near.pairs.parts() };
+        let parts = if self.own_pairs { std::slice::from_ref(&self.first_pairs) } else { near.pairs.parts() };
         let pairs: usize = parts.iter().map(Vec::len).sum();
         let shares = if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
         self.rows.fill_in_shares(wanted, parts, reach * reach, shares);
-        let [own] = own;
-        self.first_pairs = own;
     }
 
     /// Sums up the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts) that are at most
@@ -408,9 +405,7 @@ pub(crate) fn list_agent_neighbours(
             within.push((a, b, delta));
         }
     });
-    let own = [within];
-    neighbours.summarise(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, &own, reach2, tau, &push.swarms);
-    let [within] = own;
+    neighbours.summarise(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, std::slice::from_ref(&within), reach2, tau, &push.swarms);
     neighbours.first_pairs = within;
     neighbours.own_pairs = true;
 }

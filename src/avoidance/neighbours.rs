@@ -169,7 +169,7 @@ impl AgentNeighbours {
         if !counted {
             return Settled::NoPlane;
         }
-        let bound = super::orca::ClearBound::new(a.me, swarm.min_separation, tau, slack);
+        let bound = super::orca::ClearBound::new(a.me, r, tau, slack);
         if bound.holds_beyond(least) { Settled::AllClear } else { Settled::Unsure }
     }
 
@@ -186,9 +186,7 @@ impl AgentNeighbours {
     pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs, swarm: &SwarmParams) {
         let reach = agent_reach_m(swarm);
         let parts = if self.own_pairs { std::slice::from_ref(&self.first_pairs) } else { near.pairs.parts() };
-        let pairs: usize = parts.iter().map(Vec::len).sum();
-        let shares = if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
-        self.rows.fill_in_shares(wanted, parts, reach * reach, shares);
+        self.rows.fill_in_shares(wanted, parts, reach * reach, shares_for(parts));
     }
 
     /// Sums up the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts) that are at most
@@ -196,12 +194,10 @@ impl AgentNeighbours {
     /// thread sums up its own range of ids, walking every pair (minima and `or`: the same on any
     /// number of threads).
     fn summarise(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges) {
-        let pairs: usize = parts.iter().map(Vec::len).sum();
-        let shares = if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 };
-        self.summarise_in_shares(ids, parts, reach_m2, tau_s, swarms, shares);
+        self.summarise_in_shares(ids, parts, reach_m2, tau_s, swarms, shares_for(parts));
     }
 
-    /// [`Self::summarise`] with every part cut into `shares` (one loop each, on the pool's threads).
+    /// [`Self::summarise`] with the ids cut into `shares` ranges (one loop each, on the pool's threads).
     fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, shares: usize) {
         let shares = shares.clamp(1, ids.max(1));
         let several = !swarms.is_single();
@@ -227,6 +223,13 @@ impl AgentNeighbours {
             }
         });
     }
+}
+
+/// How many id ranges a walk over `parts` is cut into: one per thread when the pairs are
+/// enough to wake the pool, else one.
+fn shares_for(parts: &[Vec<(u32, u32, Vec2)>]) -> usize {
+    let pairs: usize = parts.iter().map(Vec::len).sum();
+    if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 }
 }
 
 /// One share of [`AgentNeighbours::summarise`], the summaries of agents `first ..` (`near`, and

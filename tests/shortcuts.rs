@@ -51,3 +51,38 @@ fn settling_neighbours_by_their_summary_changes_no_byte() {
     assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
     assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
 }
+
+/// The outputs of `loaded` under the adaptive policy, with relay-link replies the round-off bound
+/// passes left unchecked (`skip`) or all checked.
+fn relay_outputs(loaded: &ecoswarm::scenario::LoadedScenario, skip: bool) -> RunOutputs {
+    let mut sim = Simulation::new(loaded, Some(Policy::Adaptive), None);
+    sim.world.resource_mut::<ecoswarm::cross_check::CrossCheckParams>().skip_certain_relay_replies = skip;
+    sim.run();
+    sim.outputs().unwrap()
+}
+
+/// A three-level tree through the paper's obstacles and a crosser: every relay link's replies,
+/// as they are and with a GPS drift on a sub-leader and on a follower of another (the drift is
+/// what the relay's check must still find: beacons are off, so their position check cannot),
+/// checked in full and by the bound.
+#[test]
+fn passing_relay_replies_by_their_round_off_bound_changes_no_byte() {
+    use ecoswarm::scenario::FaultSpec;
+    let clean = common::load_path("scenarios/scale/tree_depth3.ron");
+    let mut drifting = clean.clone();
+    drifting.scenario.radio.beacon_period_s = 0.0;
+    drifting.scenario.faults.push(FaultSpec::GpsDrift { agent: 8, from_s: 40.0, drift_x_m_s: 0.0, drift_y_m_s: 0.15 });
+    drifting.scenario.faults.push(FaultSpec::GpsDrift { agent: 30, from_s: 90.0, drift_x_m_s: 0.1, drift_y_m_s: 0.0 });
+    for (name, loaded) in [("clean", &clean), ("drifting", &drifting)] {
+        let (fast, full) = (relay_outputs(loaded, true), relay_outputs(loaded, false));
+        assert!(fast.summary_json == full.summary_json, "{name}: summary.json differs");
+        assert!(fast.agents_csv == full.agents_csv, "{name}: agents.csv differs");
+        assert!(fast.events_jsonl == full.events_jsonl, "{name}: events.jsonl differs");
+    }
+    // The drifts are found on their relay links: Set-Dynamic for a mismatch on both agents.
+    let events = String::from_utf8(relay_outputs(&drifting, true).events_jsonl).unwrap();
+    for agent in [8, 30] {
+        let found = events.lines().any(|l| l.contains("\"mismatch\"") && l.contains(&format!("\"agent\":{agent},")));
+        assert!(found, "agent {agent}'s drift is not found");
+    }
+}

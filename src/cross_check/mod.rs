@@ -12,6 +12,7 @@
 //! an obstacle moving (`moving` in the broadcast), which Set-Dynamics every follower that hears it.
 //! Set-Dynamic is a message; the follower's flag (`mode::Dynamic`) is the mode stage's.
 
+mod bound;
 mod systems;
 
 pub use systems::{CrossCheckPlugin, relay_reply_deltas, reply_deltas};
@@ -103,11 +104,14 @@ pub struct CrossCheckParams {
     pub threshold_c_m: f32,
     /// `Threshold_a`, rad.
     pub threshold_a_rad: f32,
+    /// Relay-link replies whose check certainly finds no mismatch are not checked
+    /// (`bound::relay_reply_within_thresholds`); off only to compare (tests/shortcuts.rs).
+    pub skip_certain_relay_replies: bool,
 }
 
 impl Default for CrossCheckParams {
     fn default() -> Self {
-        Self { enabled: false, threshold_c_m: 0.5, threshold_a_rad: 1f32.to_radians() }
+        Self { enabled: false, threshold_c_m: 0.5, threshold_a_rad: 1f32.to_radians(), skip_certain_relay_replies: true }
     }
 }
 
@@ -132,6 +136,11 @@ impl CrossCheckParams {
     /// The scenario's thresholds; the cross-check runs only where the policy asks for it
     /// (`SensingPolicy::cross_checks`: the adaptive policy of the built-ins).
     pub fn new(s: &crate::scenario::Scenario, enabled: bool) -> Self {
-        CrossCheckParams { enabled, threshold_c_m: s.cross_check.threshold_c_m, threshold_a_rad: s.cross_check.threshold_a_deg.to_radians() }
+        CrossCheckParams {
+            enabled,
+            threshold_c_m: s.cross_check.threshold_c_m,
+            threshold_a_rad: s.cross_check.threshold_a_deg.to_radians(),
+            skip_certain_relay_replies: true,
+        }
     }
 }

@@ -139,7 +139,8 @@ pub(crate) fn cross_check_replies(
     // Each reply is checked on its own (a parallel loop); the few mismatches are written in
     // follower-id order, whatever the threads.
     let mismatches = crate::parallel::Reports::default();
-    crate::parallel::for_each_init!(outboxes, crate::formation::SiblingRun::default, |checker, outbox| {
+    let runs = || (crate::formation::SiblingRun::default(), crate::formation::SiblingRun::default());
+    crate::parallel::for_each_init!(outboxes, runs, |(checker, spans), outbox| {
         if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
             return;
         }
@@ -153,6 +154,14 @@ pub(crate) fn cross_check_replies(
             }
             (Role::Follower, Some(r)) => {
                 let Some(sent) = reply.origin_s().and_then(|t| r.from_scan_at(t)) else { return };
+                // Siblings' replies go to one relay, mostly of one report: its span is taken once.
+                let mut span = || spans.get((reply.leader, std::ptr::from_ref(sent).addr()), || super::bound::EdgeSpan::of(sent, pose.position));
+                if params.skip_certain_relay_replies
+                    && let Some(span) = span()
+                    && super::bound::relay_reply_within_thresholds(reply, pose.position, sent, span, &params)
+                {
+                    return;
+                }
                 relay_reply_deltas(reply, pose, sent)
             }
             (Role::Follower, None) => return,

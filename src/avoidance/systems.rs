@@ -586,7 +586,10 @@ impl Surroundings<'_> {
             walls.clear();
             super::walls::wall_planes(believed, map, swarm, walls);
             hard += walls.len();
-            planes.splice(movers..movers, walls.drain(..));
+            // Most agents have no wall near: nothing to put in.
+            if !walls.is_empty() {
+                planes.splice(movers..movers, walls.drain(..));
+            }
         }
         // A mover or a wall that moves the velocity off the first try makes the neighbours'
         // planes count after all: they go last, as above.
@@ -596,9 +599,11 @@ impl Surroundings<'_> {
         let (plan, speed) = if !constrained {
             (plan, speed)
         } else {
-            let v = super::orca::solve(planes, hard, swarm.max_speed, preferred);
+            // With no plane at all (neighbours all slack, no wall near) the program's solution is
+            // the first try: the preferred velocity within top speed.
+            let v = if planes.is_empty() { first_try } else { super::orca::solve(planes, hard, swarm.max_speed, preferred) };
             let aside = || leaving_lane(believed, preferred, v, swarm.max_speed, &planes[..movers], movers_seen);
-            let v = match passing_behind(believed, preferred, v, &planes[..movers], movers_seen).or_else(aside) {
+            let v = match (movers > 0).then(|| passing_behind(believed, preferred, v, &planes[..movers], movers_seen).or_else(aside)).flatten() {
                 Some(behind) => super::orca::solve(planes, hard, swarm.max_speed, behind),
                 None => v,
             };

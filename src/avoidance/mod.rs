@@ -2,6 +2,7 @@
 //! slot (followers) or the destination (leader and self-leaders).
 
 mod alg7;
+mod deferred;
 pub mod neighbours;
 pub mod orca;
 pub(crate) mod systems;

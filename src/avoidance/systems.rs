@@ -406,7 +406,7 @@ pub(crate) fn steer_agents(
     // Each agent writes only its own components; the (rare) changes are written afterwards in
     // agent-id order, so the result is the same on any number of threads.
     let changed = crate::parallel::Reports::default();
-    let deferred = crate::parallel::Reports::default();
+    let deferred = super::deferred::Deferred::new(push.by_id.len());
     let world = Surroundings { clock: &clock, push: &push, destinations: &destinations, swarm: &swarm, settings: &settings };
     let write = |(steering, state, change): Steered, mut to: Mut<Steering>, mut now: Mut<AvoidanceState>| {
         *to = steering;
@@ -421,18 +421,23 @@ pub(crate) fn steer_agents(
         |scratch: &mut Scratch, (entity, id, pose, flown, health, mode, map, follow, steering, state)| {
             match world.steer(&neighbours, false, scratch, (id, pose, flown, health, mode, map, follow), &state) {
                 Ok(steered) => write(steered, steering, state),
-                Err(NeedsRow) => deferred.push((*id, entity)),
+                Err(NeedsRow) => deferred.add(*id, entity),
             }
         }
     );
-    let deferred = deferred.sorted_by_key(|d| d.0);
-    if !deferred.is_empty() {
-        let mut wanted = vec![false; deferred.last().map_or(0, |d| d.0.0 as usize + 1)];
-        deferred.iter().for_each(|d| wanted[d.0.0 as usize] = true);
+    if let Some((wanted, few)) = deferred.taken() {
         neighbours.rows_for(&wanted, &near, &swarm);
         // Many (a swarm setting off, or meeting an obstacle): every agent's loop again, on every
         // thread, the others passed over; a few: each by itself.
-        if crate::parallel::is_parallel(deferred.len(), crate::parallel::PARALLEL_MIN_ITEMS) {
+        if let Some(deferred) = few {
+            let mut scratch = Scratch::default();
+            for &(_, entity) in &deferred {
+                let Ok((_, id, pose, flown, health, mode, map, follow, steering, state)) = agents.get_mut(entity) else { continue };
+                if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &state) {
+                    write(steered, steering, state);
+                }
+            }
+        } else {
             crate::parallel::for_each_init!(
                 mut agents,
                 Scratch::default,
@@ -444,14 +449,6 @@ pub(crate) fn steer_agents(
                     }
                 }
             );
-        } else {
-            let mut scratch = Scratch::default();
-            for &(_, entity) in &deferred {
-                let Ok((_, id, pose, flown, health, mode, map, follow, steering, state)) = agents.get_mut(entity) else { continue };
-                if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &state) {
-                    write(steered, steering, state);
-                }
-            }
         }
     }
     changes.write_batch(changed.sorted_by_key(|c| c.agent));

@@ -46,6 +46,17 @@ impl Pairs {
         self.parts.iter().flatten()
     }
 
+    /// Gives back what each part holds beyond an eighth more than its pairs: a buffer grown by
+    /// doubling would otherwise keep up to twice what a tick needs, tick after tick.
+    fn trimmed(&mut self) {
+        for part in &mut self.parts {
+            let slack = part.len() / 8;
+            if part.capacity() > part.len() + slack {
+                part.shrink_to(part.len() + slack / 2);
+            }
+        }
+    }
+
     /// `parts` empty parts, their buffers kept.
     fn cleared(&mut self, parts: usize) -> &mut [Vec<(u32, u32, Vec2)>] {
         self.parts.resize_with(parts, Vec::new);
@@ -174,7 +185,8 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, keep: impl Fn(Vec2) -> bo
             if keep(delta) {
                 part.push((a, b, delta));
             }
-        })
+        });
+        out.trimmed();
     };
     if agents.len() <= SMALL_SWARM || !crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS) {
         return serial(out);
@@ -189,6 +201,7 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, keep: impl Fn(Vec2) -> bo
             }
         });
     });
+    out.trimmed();
 }
 
 /// The sweep over sorted cells, for agents spread too thinly for a dense grid.

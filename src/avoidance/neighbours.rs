@@ -189,6 +189,16 @@ impl AgentNeighbours {
         self.rows.fill_in_shares(wanted, parts, reach * reach, shares_for(parts));
     }
 
+    /// Frees the first tick's pairs once its agents are steered (`steer_agents`, after its second
+    /// pass): later ticks use Account's `NeighbourPairs`, and the two lists would otherwise be
+    /// held together (16 B per pair).
+    pub fn release_own_pairs(&mut self) {
+        if self.own_pairs {
+            self.first_pairs = Vec::new();
+            self.own_pairs = false;
+        }
+    }
+
     /// Sums up the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts) that are at most
     /// `sqrt(reach_m2)` apart, each agent's beacon against its neighbour's. With threads, each
     /// thread sums up its own range of ids, walking every pair (minima and `or`: the same on any

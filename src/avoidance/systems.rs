@@ -451,6 +451,7 @@ pub(crate) fn steer_agents(
             );
         }
     }
+    neighbours.release_own_pairs();
     changes.write_batch(changed.sorted_by_key(|c| c.agent));
 }
 

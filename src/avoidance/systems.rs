@@ -495,7 +495,11 @@ impl Surroundings<'_> {
             Some(_) => by_velocity,
             None => o.bounds_distance(believed) > reach + 0.5 * swarm.safe_distance,
         };
-        let plan = if speed > 1e-3 && !map.obstacles.iter().all(out_of_reach) {
+        let all_out_of_reach = map.obstacles.iter().all(out_of_reach);
+        // Every static obstacle's box is then farther than `reach + safe_dist / 2`; where that is
+        // beyond the walls' reach too, no wall can come of them (`wall_planes` gives none).
+        let no_wall = all_out_of_reach && super::walls::wall_reach_m(swarm) <= reach + 0.5 * swarm.safe_distance;
+        let plan = if speed > 1e-3 && !all_out_of_reach {
             // Under `Headings` a moving obstacle is dead-reckoned from its last observation to
             // now; static ones are used where they are.
             let moved: Vec<Vec<glam::Vec2>> = if by_velocity {
@@ -580,7 +584,7 @@ impl Surroundings<'_> {
         // after the movers and before the neighbours.
         let constrained = !planes.is_empty() || clear;
         let mut hard = movers;
-        if by_velocity && constrained {
+        if by_velocity && constrained && !no_wall {
             walls.clear();
             super::walls::wall_planes(believed, map, swarm, walls);
             hard += walls.len();

@@ -19,12 +19,18 @@ pub fn wall_radius_m(swarm: &SwarmParams) -> f32 {
     swarm.body_radius + 0.25 * swarm.safe_distance
 }
 
+/// How near a static obstacle's bounding box must come for it to give a wall, m: the gap kept
+/// plus what top speed covers over the agent horizon.
+pub fn wall_reach_m(swarm: &SwarmParams) -> f32 {
+    wall_radius_m(swarm) + swarm.max_speed * agent_horizon_s(swarm)
+}
+
 /// Appends to `out` the half-plane of every static obstacle of `map` near enough to `position`
 /// to limit a velocity within top speed.
 pub fn wall_planes(position: Vec2, map: &MapState, swarm: &SwarmParams, out: &mut Vec<HalfPlane>) {
     let tau = agent_horizon_s(swarm);
     let radius = wall_radius_m(swarm);
-    let reach = radius + swarm.max_speed * tau;
+    let reach = wall_reach_m(swarm);
     for o in map.obstacles.iter().filter(|o| o.velocity.is_none() && o.bounds_distance(position) <= reach) {
         let Some(q) = crate::geometry::nearest_on_hull(position, &o.hull) else { continue };
         let d = q.distance(position);

@@ -64,6 +64,11 @@ pub struct BenchReport {
     pub spawn_bytes_per_follower: f64,
     /// ns per follower-step spent in each stage.
     pub stage_ns: std::collections::BTreeMap<String, f64>,
+    /// What the entity tables hold just after spawning (data and change ticks over each
+    /// table's capacity), per follower: the same on every machine.
+    pub table_bytes_per_follower: f64,
+    /// Each table, as spawned.
+    pub tables: Vec<ecoswarm::spawn::TableFootprint>,
 }
 
 /// Parses `tree:4`, `line`, `v`, `grid`.
@@ -134,6 +139,7 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
     let mut sim = Simulation::new_split(&loaded, Some(args.policy), None);
     let spawn_s = t0.elapsed().as_secs_f64();
     let spawn_bytes = status_bytes("VmRSS:").saturating_sub(rss_before);
+    let tables = ecoswarm::spawn::table_footprints(&sim.world);
     let mut per_stage = vec![Duration::ZERO; SimSystems::ORDER.len()];
     let mut started = Instant::now();
     let t1 = Instant::now();
@@ -171,5 +177,7 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
         spawn_s,
         spawn_bytes_per_follower: spawn_bytes as f64 / f64::from(args.followers.max(1)),
         stage_ns: SimSystems::ORDER.iter().zip(&per_stage).map(|(s, d)| (stage_name(*s).to_string(), d.as_secs_f64() * 1e9 / steps)).collect(),
+        table_bytes_per_follower: tables.iter().map(ecoswarm::spawn::TableFootprint::bytes).sum::<usize>() as f64 / f64::from(args.followers.max(1)),
+        tables,
     })
 }

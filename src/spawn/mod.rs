@@ -1,6 +1,10 @@
 //! Turns a validated scenario into a world: resources, agents with their sensor and radio
 //! entities, obstacles, and the obstacle index.
 
+mod footprint;
+
+pub use footprint::{TICK_BYTES_PER_COMPONENT, TableFootprint, table_footprints};
+
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 use parry2d::math::Pose as ShapePose;

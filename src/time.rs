@@ -28,6 +28,12 @@ impl SimClock {
         (tick + 1) as f64 / f64::from(self.ticks_per_second)
     }
 
+    /// This tick as a 32-bit stamp, for components that note when they were written
+    /// (validation keeps a mission within `u32::MAX` ticks; saturates beyond).
+    pub fn stamp(&self) -> u32 {
+        u32::try_from(self.tick).unwrap_or(u32::MAX)
+    }
+
     /// True during the last tick of the mission.
     pub fn is_last_tick(&self) -> bool {
         self.tick + 1 == self.total_ticks

@@ -49,13 +49,15 @@ impl RadioParams {
 pub struct RadioLedger {
     /// Total transmit time, s.
     pub tx_airtime_s: f64,
-    pub messages_sent: u64,
+    /// Message counts are 32-bit: 4 × 10^9 messages is 13 years of one radio sending one a tick at
+    /// 10 ticks/s (the summary widens them).
+    pub messages_sent: u32,
     pub bytes_sent: u64,
-    pub messages_heard: u64,
+    pub messages_heard: u32,
     /// Messages in range but lost to the channel.
-    pub messages_lost: u64,
+    pub messages_lost: u32,
     /// Messages not sent: no airtime left in their tick (`radio.max_airtime_fraction`).
-    pub messages_dropped: u64,
+    pub messages_dropped: u32,
     /// (tick, airtime used in it s) of the latest tick it transmitted in.
     tick_airtime: (u64, f64),
 }

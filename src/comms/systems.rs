@@ -47,8 +47,8 @@ pub(crate) fn broadcast_leader_state(
             continue;
         }
         let report = match (role, translated) {
-            (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.tick)), pose, clock.t_s)),
-            (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if k + 1 == clock.tick => {
+            (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
+            (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if u64::from(*k) + 1 == clock.tick => {
                 if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
             }
             (Role::Follower, _) => Arc::new(ScanReport { origin_s: clock.t_s, seen_from: pose.position, ..Default::default() }),
@@ -122,7 +122,7 @@ pub(crate) fn deliver_broadcasts(
         let bad = inbox.burst_bad;
         let heard = in_range.filter(|_| {
             let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss, bad);
-            ledger.messages_lost += u64::from(lost);
+            ledger.messages_lost += u32::from(lost);
             !lost
         });
         inbox.this_tick = heard;

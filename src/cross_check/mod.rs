@@ -90,8 +90,9 @@ impl Default for TranslationReply {
 /// Written by `send_translation_replies`; read by `cross_check_replies`.
 #[derive(Component, Debug, Clone, Default)]
 pub struct ReplyOutbox {
-    /// Tick it was sent, if it reached its receiver (range and channel).
-    pub delivered_tick: Option<u64>,
+    /// Tick it was sent ([`crate::time::SimClock::stamp`]), if it reached its receiver (range and
+    /// channel).
+    pub delivered_tick: Option<u32>,
     pub reply: TranslationReply,
 }
 

@@ -141,7 +141,7 @@ pub(crate) fn cross_check_replies(
     let mismatches = crate::parallel::Reports::default();
     let runs = || (crate::formation::SiblingRun::default(), crate::formation::SiblingRun::default());
     crate::parallel::for_each_init!(outboxes, runs, |(checker, spans), outbox| {
-        if outbox.delivered_tick.is_none_or(|k| k + 1 != clock.tick) {
+        if outbox.delivered_tick.is_none_or(|k| u64::from(k) + 1 != clock.tick) {
             return;
         }
         let reply = &outbox.reply;
@@ -149,7 +149,7 @@ pub(crate) fn cross_check_replies(
         let Some((pose, role, devices, relayed)) = checker.get(reply.leader, || checkers.get(reply.leader).ok()) else { return };
         let deltas = match (role, relayed) {
             (Role::Leader, _) => {
-                let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.tick)) else { return };
+                let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.stamp())) else { return };
                 reply_deltas(reply, pose, scan, tracks)
             }
             (Role::Follower, Some(r)) => {
@@ -221,7 +221,7 @@ pub(crate) fn check_beaconed_positions(
 /// follower that heard it.
 pub(crate) fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, &TranslatedDetections)>, mut set: MessageWriter<SetDynamic>) {
     for (entity, translated) in &followers {
-        if translated.tick == Some(clock.tick) && translated.any_moving {
+        if translated.tick == Some(clock.stamp()) && translated.any_moving {
             set.write(SetDynamic { follower: entity, reason: DynamicReason::Motion });
         }
     }
@@ -249,7 +249,7 @@ pub(crate) fn send_translation_replies(
     for (entity, id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
         // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
         // battery ran out, is silent too) sends nothing.
-        if translated.tick != Some(clock.tick) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
+        if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
             continue;
         }
         let checker = parent.get(slot.leader, || {
@@ -278,7 +278,7 @@ pub(crate) fn send_translation_replies(
             continue;
         }
         let in_range = pose.position.distance(leader_position) <= radio.range_m.min(leader_range);
-        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad)).then_some(clock.tick);
+        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad)).then_some(clock.stamp());
     }
 }
 

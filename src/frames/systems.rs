@@ -41,7 +41,8 @@ pub struct Reference {
 /// ([`crate::cross_check::TranslationReply::items`]). Written by `translate_detections`.
 #[derive(Component, Debug, Clone, Default)]
 pub struct TranslatedDetections {
-    pub tick: Option<u64>,
+    /// The tick they were translated in ([`SimClock::stamp`]).
+    pub tick: Option<u32>,
     /// Detections translated.
     pub count: u32,
     /// Whether the leader's broadcast reported any moving obstacle.
@@ -247,7 +248,7 @@ pub(crate) fn translate_detections(
         let rotation = turn.get(b.formation_heading.to_bits(), || Rotation::new(b.formation_heading));
         reference.position = b.position + rotation.apply(slot.offset);
         let report = &*b.report;
-        translated.tick = Some(clock.tick);
+        translated.tick = Some(clock.stamp());
         translated.any_moving = report.any_moving();
         translated.origin_s = report.origin_s;
         // Only a relay passes the report on; the rest need not hold it.
@@ -273,7 +274,7 @@ pub(crate) fn map_own_detections(
     for (pose, health, devices, mut map) in &mut agents {
         let believed = pose.position + health.position_error;
         let Ok((state, fault, detections, tracks, watch)) = sensors.get(devices.sensor) else { continue };
-        if !scanning(state, fault) || detections.tick != Some(clock.tick) {
+        if !scanning(state, fault) || detections.tick != Some(clock.stamp()) {
             continue;
         }
         for d in &detections.list {

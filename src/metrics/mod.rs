@@ -97,7 +97,7 @@ pub(crate) fn measure_latency(
 ) {
     let ledger = &mut *ledger;
     for (id, slot, translated) in &followers {
-        if translated.tick != Some(clock.tick) || translated.count == 0 {
+        if translated.tick != Some(clock.stamp()) || translated.count == 0 {
             continue;
         }
         let swarm = ledger.swarms.of(id.0);

@@ -84,7 +84,8 @@ pub struct Detection {
 /// `tick` equals the clock's tick, empty and stale while the sensor is off.
 #[derive(Component, Debug, Clone, Default)]
 pub struct Detections {
-    pub tick: Option<u64>,
+    /// The tick of the scan (`SimClock::stamp`).
+    pub tick: Option<u32>,
     pub list: Vec<Detection>,
 }
 

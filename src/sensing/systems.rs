@@ -97,7 +97,7 @@ pub(crate) fn scan_obstacles(
                 ..d
             }));
         }
-        detections.tick = Some(clock.tick);
+        detections.tick = Some(clock.stamp());
     });
     for (id, origin, angle, free_m) in marks.sorted_by_key(|m| m.0) {
         coverage.mark_ray(id, origin, angle, free_m);

@@ -313,10 +313,10 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
             energy_mwh: energy,
             battery_left_pct: crate::energy::battery_left_pct(&energy, &power),
             battery_empty_s: batteries.of(id),
-            messages_sent: radio.as_ref().map_or(0, |r| r.messages_sent),
-            messages_heard: radio.as_ref().map_or(0, |r| r.messages_heard),
-            messages_lost: radio.as_ref().map_or(0, |r| r.messages_lost),
-            messages_dropped: radio.as_ref().map_or(0, |r| r.messages_dropped),
+            messages_sent: radio.as_ref().map_or(0, |r| u64::from(r.messages_sent)),
+            messages_heard: radio.as_ref().map_or(0, |r| u64::from(r.messages_heard)),
+            messages_lost: radio.as_ref().map_or(0, |r| u64::from(r.messages_lost)),
+            messages_dropped: radio.as_ref().map_or(0, |r| u64::from(r.messages_dropped)),
             radio_tx_s: radio.as_ref().map_or(0.0, |r| r.tx_airtime_s),
         });
     }

@@ -345,8 +345,14 @@ fn validate_leadership(s: &Scenario) -> Check {
 
 /// Distance from `p` to obstacle `o` at its start pose, m (0 inside).
 fn obstacle_distance(o: &super::ObstacleSpec, p: Vec2) -> f32 {
+    obstacle_at_start(o).map_or(f32::INFINITY, |(shape, pose)| shape.distance_to_point(&pose, p, true))
+}
+
+/// An obstacle's shape and its pose where it starts (the first waypoint of a path); `None`
+/// for a shape that cannot be built.
+fn obstacle_at_start(o: &super::ObstacleSpec) -> Option<(parry2d::shape::SharedShape, Pose)> {
     let start = o.path.first().map_or(Vec2::new(o.at.x, o.at.y), |w| Vec2::new(w.x, w.y));
-    build_shape(&o.shape).map_or(f32::INFINITY, |shape| shape.distance_to_point(&Pose::new(start, o.at.heading_deg.to_radians()), p, true))
+    build_shape(&o.shape).map(|shape| (shape, Pose::new(start, o.at.heading_deg.to_radians())))
 }
 
 fn validate_start(s: &Scenario) -> Check {
@@ -406,8 +412,10 @@ fn validate_swarm_start(s: &Scenario, swarm: &super::SwarmLayout, name: &str) ->
         std::iter::once(start).chain(slot_positions(swarm.formation, swarm.followers()).into_iter().map(|o| start + rotate(o, heading))).collect();
     let r = s.swarm.body_radius_m;
     for (i, o) in s.obstacles.iter().enumerate() {
+        // The shape and its pose are built once per obstacle, not once per agent.
+        let Some((shape, pose)) = obstacle_at_start(o) else { continue };
         for (k, &p) in positions.iter().enumerate() {
-            if obstacle_distance(o, p) <= r {
+            if shape.distance_to_point(&pose, p, true) <= r {
                 return Err(FieldProblem::new(
                     format!("obstacles[{i}]"),
                     format!("overlaps agent {} at its start position ({}, {})", swarm.first_id + k as u32, p.x, p.y),
@@ -415,7 +423,8 @@ fn validate_swarm_start(s: &Scenario, swarm: &super::SwarmLayout, name: &str) ->
             }
         }
     }
-    for (k, &p) in positions.iter().enumerate() {
+    // The field's name is written only for an agent outside.
+    if let Some((k, &p)) = positions.iter().enumerate().find(|(_, p)| inside_arena("", **p, s).is_err()) {
         inside_arena(&if k == 0 { format!("{name}.start") } else { format!("{name}.formation") }, p, s)
             .map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", swarm.first_id + k as u32, e.message)))?;
     }

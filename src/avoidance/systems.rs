@@ -13,15 +13,17 @@ use crate::mode::Mode;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::script::Destinations;
 
-/// The command for this tick: heading (rad, world) and speed (m/s). Written by `steer_agents`.
+/// The command for this tick: heading (rad, world) and speed (m/s), with the avoidance state
+/// it came from (one component: Avoid writes both, every tick). Written by `steer_agents`.
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct Steering {
     pub heading: f32,
     pub speed: f32,
+    pub avoidance: AvoidanceState,
 }
 
-/// Algorithm 7's latest decision and bypass side. Written by `steer_agents`.
-#[derive(Component, Debug, Clone, Copy)]
+/// Algorithm 7's latest decision and bypass side, in [`Steering`].
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AvoidanceState {
     pub decision: Decision,
     /// The side committed to; kept until the path has been clear for `SIDE_MEMORY_TICKS`.
@@ -369,7 +371,7 @@ struct Surroundings<'a> {
 
 /// What `steer` decides for one agent: its command, its new avoidance state, and the change of
 /// avoidance to report, if any.
-type Steered = (Steering, AvoidanceState, Option<AvoidanceChanged>);
+type Steered = (Steering, Option<AvoidanceChanged>);
 
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader
 /// and self-leaders); then Algorithm 7 on the static obstacles of its map, which gives the
@@ -389,18 +391,7 @@ pub(crate) fn steer_agents(
     settings: Res<AvoidSettings>,
     near: Res<crate::spatial::NeighbourPairs>,
     mut neighbours: ResMut<super::neighbours::AgentNeighbours>,
-    mut agents: Query<(
-        Entity,
-        &AgentId,
-        &Pose,
-        &Velocity,
-        &Health,
-        &Mode,
-        &ObstacleMap,
-        Option<(&Reference, &LeaderEstimate)>,
-        &mut Steering,
-        &mut AvoidanceState,
-    )>,
+    mut agents: Query<(Entity, &AgentId, &Pose, &Velocity, &Health, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering)>,
     mut changes: MessageWriter<AvoidanceChanged>,
 ) {
     // Each agent writes only its own components; the (rare) changes are written afterwards in
@@ -408,9 +399,8 @@ pub(crate) fn steer_agents(
     let changed = crate::parallel::Reports::default();
     let deferred = super::deferred::Deferred::new(push.by_id.len());
     let world = Surroundings { clock: &clock, push: &push, destinations: &destinations, swarm: &swarm, settings: &settings };
-    let write = |(steering, state, change): Steered, mut to: Mut<Steering>, mut now: Mut<AvoidanceState>| {
+    let write = |(steering, change): Steered, mut to: Mut<Steering>| {
         *to = steering;
-        *now = state;
         if let Some(change) = change {
             changed.push(change);
         }
@@ -418,9 +408,9 @@ pub(crate) fn steer_agents(
     crate::parallel::for_each_init!(
         mut agents,
         Scratch::default,
-        |scratch: &mut Scratch, (entity, id, pose, flown, health, mode, map, follow, steering, state)| {
-            match world.steer(&neighbours, false, scratch, (id, pose, flown, health, mode, map, follow), &state) {
-                Ok(steered) => write(steered, steering, state),
+        |scratch: &mut Scratch, (entity, id, pose, flown, health, mode, map, follow, steering)| {
+            match world.steer(&neighbours, false, scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance) {
+                Ok(steered) => write(steered, steering),
                 Err(NeedsRow) => deferred.add(*id, entity),
             }
         }
@@ -432,20 +422,21 @@ pub(crate) fn steer_agents(
         if let Some(deferred) = few {
             let mut scratch = Scratch::default();
             for &(_, entity) in &deferred {
-                let Ok((_, id, pose, flown, health, mode, map, follow, steering, state)) = agents.get_mut(entity) else { continue };
-                if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &state) {
-                    write(steered, steering, state);
+                let Ok((_, id, pose, flown, health, mode, map, follow, steering)) = agents.get_mut(entity) else { continue };
+                if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance) {
+                    write(steered, steering);
                 }
             }
         } else {
             crate::parallel::for_each_init!(
                 mut agents,
                 Scratch::default,
-                |scratch: &mut Scratch, (_, id, pose, flown, health, mode, map, follow, steering, state)| {
+                |scratch: &mut Scratch, (_, id, pose, flown, health, mode, map, follow, steering)| {
                     if wanted.get(id.0 as usize).copied().unwrap_or(false)
-                        && let Ok(steered) = world.steer(&neighbours, true, scratch, (id, pose, flown, health, mode, map, follow), &state)
+                        && let Ok(steered) =
+                            world.steer(&neighbours, true, scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance)
                     {
-                        write(steered, steering, state);
+                        write(steered, steering);
                     }
                 }
             );
@@ -469,7 +460,7 @@ impl Surroundings<'_> {
         let (id, pose, flown, health, mode, map, follow) = agent;
         let Surroundings { clock, push, destinations, swarm, settings } = *self;
         if health.is_lost() {
-            return Ok((Steering { heading: pose.heading, speed: 0.0 }, *state, None));
+            return Ok((Steering { heading: pose.heading, speed: 0.0, avoidance: *state }, None));
         }
         // An agent steers by where it believes it is (wrong under GPS drift).
         let believed = pose.position + health.position_error;
@@ -635,7 +626,7 @@ impl Surroundings<'_> {
             Decision::Clear if clear_ticks >= SIDE_MEMORY_TICKS => None,
             Decision::Clear | Decision::Boxed | Decision::Yield => state.side,
         };
-        Ok((Steering { heading: plan.heading, speed }, AvoidanceState { decision: plan.decision, side, clear_ticks }, change))
+        Ok((Steering { heading: plan.heading, speed, avoidance: AvoidanceState { decision: plan.decision, side, clear_ticks } }, change))
     }
 }
 

@@ -6,7 +6,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams};
-use crate::avoidance::AvoidanceState;
+use crate::avoidance::Steering;
 use crate::formation::FormationSlot;
 use crate::frames::{Reference, TranslatedDetections};
 use crate::geometry::point_segment_distance;
@@ -207,11 +207,11 @@ pub struct DeviationEnded {
 pub(crate) fn track_deviation(
     destinations: Res<Destinations>,
     tolerance: Res<RejoinTolerance>,
-    mut agents: Query<(&AgentId, &Role, &Pose, &AvoidanceState, Option<&Reference>, &mut DeviationLedger)>,
+    mut agents: Query<(&AgentId, &Role, &Pose, &Steering, Option<&Reference>, &mut DeviationLedger)>,
     mut ended: MessageWriter<DeviationEnded>,
 ) {
-    for (id, role, pose, avoidance, reference, mut dev) in &mut agents {
-        let avoiding = avoidance.decision.is_avoiding();
+    for (id, role, pose, steering, reference, mut dev) in &mut agents {
+        let avoiding = steering.avoidance.decision.is_avoiding();
         if avoiding && !dev.active {
             dev.active = true;
             dev.deviated = true;

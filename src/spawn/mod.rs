@@ -109,8 +109,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
             Pose { position, heading },
             Velocity::default(),
             empty_map.clone(),
-            Steering { heading, speed: 0.0 },
-            AvoidanceState::default(),
+            Steering { heading, speed: 0.0, avoidance: AvoidanceState::default() },
             (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default(), Health::default()),
         )
     };

@@ -8,7 +8,7 @@ use super::{AvoidParams, Decision, ObstacleView, Side, plan_heading};
 use crate::agent::{AgentId, Pose, SwarmParams, Velocity};
 use crate::faults::Health;
 use crate::formation::{homing_velocity, keeping_velocity};
-use crate::frames::{LeaderEstimate, ObstacleMap, Reference};
+use crate::frames::{LeaderEstimate, ObstacleMap};
 use crate::mode::Mode;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::script::Destinations;
@@ -354,7 +354,7 @@ pub struct AvoidSettings {
 }
 
 /// What `steer` reads of one agent.
-type AgentView<'a> = (&'a AgentId, &'a Pose, &'a Velocity, &'a Health, &'a Mode, &'a ObstacleMap, Option<(&'a Reference, &'a LeaderEstimate)>);
+type AgentView<'a> = (&'a AgentId, &'a Pose, &'a Velocity, &'a Health, &'a Mode, &'a ObstacleMap, Option<&'a LeaderEstimate>);
 
 /// An agent whose neighbours' planes count, or might, and whose row of neighbours was not
 /// listed: it is steered again once it is (`steer_agents`' second pass).
@@ -391,7 +391,7 @@ pub(crate) fn steer_agents(
     settings: Res<AvoidSettings>,
     near: Res<crate::spatial::NeighbourPairs>,
     mut neighbours: ResMut<super::neighbours::AgentNeighbours>,
-    mut agents: Query<(Entity, &AgentId, &Pose, &Velocity, &Health, &Mode, &ObstacleMap, Option<(&Reference, &LeaderEstimate)>, &mut Steering)>,
+    mut agents: Query<(Entity, &AgentId, &Pose, &Velocity, &Health, &Mode, &ObstacleMap, Option<&LeaderEstimate>, &mut Steering)>,
     mut changes: MessageWriter<AvoidanceChanged>,
 ) {
     // Each agent writes only its own components; the (rare) changes are written afterwards in
@@ -467,8 +467,8 @@ impl Surroundings<'_> {
         let destination = destinations.of(*id);
         let to_destination = (destination.current - believed).length();
         let (velocity, reach) = match (mode, follow) {
-            (Mode::LowConscious | Mode::HighConscious, Some((reference, leader))) => {
-                (keeping_velocity(believed, reference.position, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
+            (Mode::LowConscious | Mode::HighConscious, Some(leader)) => {
+                (keeping_velocity(believed, leader.reference, leader.velocity, swarm.slot_gain, swarm.max_speed), settings.horizon_m)
             }
             _ => (homing_velocity(believed, destination.current, swarm.cruise_speed, swarm.arrival_radius), settings.horizon_m.min(to_destination)),
         };

@@ -11,5 +11,5 @@ mod translate;
 pub use crate::shared::Shared;
 pub use map::{MapState, MappedObstacle, ObstacleMap, TrackKey};
 pub use motion::{MotionState, MotionTrack, ObstacleMotion};
-pub use systems::{FramesPlugin, LeaderEstimate, MapMemory, Reference, TranslatedDetections, shadowed_points};
+pub use systems::{FramesPlugin, LeaderEstimate, MapMemory, TranslatedDetections, shadowed_points};
 pub use translate::{AgentFrame, TranslatedDetection, polar, translate_detection, translate_edge, world_to_edge};

@@ -15,7 +15,8 @@ use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::{Detections, SensorState, Tracks, scanning};
 use crate::time::SimClock;
 
-/// The leader as a follower last heard it. Written by `translate_detections`.
+/// The leader as a follower last heard it, and the slot it steers to from that. Written by
+/// `translate_detections`.
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct LeaderEstimate {
     pub position: Vec2,
@@ -26,13 +27,9 @@ pub struct LeaderEstimate {
     pub velocity: Vec2,
     /// When heard, s; `None` before the first message.
     pub heard_s: Option<f64>,
-}
-
-/// Where a follower steers to (the paper's `ref.coords`): its slot in world frame, m.
-/// Written by `translate_detections` whenever the leader is heard.
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct Reference {
-    pub position: Vec2,
+    /// Where the follower steers to (the paper's `ref.coords`): its slot in world frame, m; moved
+    /// whenever the leader is heard.
+    pub reference: Vec2,
 }
 
 /// What a follower translated this tick (the paper's `d_ff`); fresh when `tick` is the
@@ -219,7 +216,6 @@ pub(crate) fn translate_detections(
         &FormationSlot,
         &Devices,
         &mut LeaderEstimate,
-        &mut Reference,
         &mut TranslatedDetections,
         &mut ObstacleMotion,
         &mut ObstacleMap,
@@ -229,7 +225,7 @@ pub(crate) fn translate_detections(
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
     crate::parallel::for_each_init!(mut followers, || (BeliefMemo::default(), SiblingRun::default()), |(memo, turn), follower| {
-        let (slot, devices, mut leader, mut reference, mut translated, mut motion, mut map, relays) = follower;
+        let (slot, devices, mut leader, mut translated, mut motion, mut map, relays) = follower;
         let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
         let Some(b) = heard else {
             if motion.has_stale(clock.t_s) {
@@ -237,16 +233,16 @@ pub(crate) fn translate_detections(
             }
             return;
         };
+        // Siblings hear one broadcast: its formation heading is turned into a rotation once.
+        let rotation = turn.get(b.formation_heading.to_bits(), || Rotation::new(b.formation_heading));
         *leader = LeaderEstimate {
             position: b.position,
             heading: b.heading,
             formation_heading: b.formation_heading,
             velocity: b.velocity,
             heard_s: Some(clock.t_s),
+            reference: b.position + rotation.apply(slot.offset),
         };
-        // Siblings hear one broadcast: its formation heading is turned into a rotation once.
-        let rotation = turn.get(b.formation_heading.to_bits(), || Rotation::new(b.formation_heading));
-        reference.position = b.position + rotation.apply(slot.offset);
         let report = &*b.report;
         translated.tick = Some(clock.stamp());
         translated.any_moving = report.any_moving();

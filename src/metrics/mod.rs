@@ -8,7 +8,7 @@ use glam::Vec2;
 use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams};
 use crate::avoidance::Steering;
 use crate::formation::FormationSlot;
-use crate::frames::{Reference, TranslatedDetections};
+use crate::frames::{LeaderEstimate, TranslatedDetections};
 use crate::geometry::point_segment_distance;
 use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
@@ -207,7 +207,7 @@ pub struct DeviationEnded {
 pub(crate) fn track_deviation(
     destinations: Res<Destinations>,
     tolerance: Res<RejoinTolerance>,
-    mut agents: Query<(&AgentId, &Role, &Pose, &Steering, Option<&Reference>, &mut DeviationLedger)>,
+    mut agents: Query<(&AgentId, &Role, &Pose, &Steering, Option<&LeaderEstimate>, &mut DeviationLedger)>,
     mut ended: MessageWriter<DeviationEnded>,
 ) {
     for (id, role, pose, steering, reference, mut dev) in &mut agents {
@@ -222,7 +222,7 @@ pub(crate) fn track_deviation(
             continue;
         }
         let off = match (role, reference) {
-            (Role::Follower, Some(r)) => pose.position.distance(r.position),
+            (Role::Follower, Some(r)) => pose.position.distance(r.reference),
             _ => point_segment_distance(pose.position, dev.start, destinations.of(*id).current),
         };
         dev.max_deviation_m = dev.max_deviation_m.max(off);

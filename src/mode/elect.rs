@@ -12,7 +12,7 @@ use crate::cross_check::ReplyOutbox;
 use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
 use crate::faults::Health;
 use crate::formation::{Broadcaster, FormationSlot};
-use crate::frames::{LeaderEstimate, Reference};
+use crate::frames::LeaderEstimate;
 use crate::time::SimClock;
 
 type Agent<'a> = (
@@ -80,7 +80,7 @@ pub(crate) fn elect_new_leaders(
                 *mode = Mode::Leader;
                 // Its sensor is switched on by `apply_sensing_policy`, next in Adapt, as every
                 // leader's is.
-                commands.entity(successor).remove::<(FormationSlot, LeaderLink, LeaderEstimate, Reference, ReplyOutbox)>().insert(Broadcaster);
+                commands.entity(successor).remove::<(FormationSlot, LeaderLink, LeaderEstimate, ReplyOutbox)>().insert(Broadcaster);
             }
             Some(inherited) => {
                 if let Some(mut slot) = slot {

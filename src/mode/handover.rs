@@ -32,7 +32,7 @@ use crate::cross_check::ReplyOutbox;
 use crate::energy::{EnergyLedger, PowerProfile, agent_energy, battery_left_pct};
 use crate::faults::Health;
 use crate::formation::{Broadcaster, FormationSlot};
-use crate::frames::{LeaderEstimate, ObstacleMotion, Reference, TranslatedDetections};
+use crate::frames::{LeaderEstimate, ObstacleMotion, TranslatedDetections};
 use crate::rng::Purpose;
 use crate::scenario::Leadership;
 use crate::time::SimClock;
@@ -143,7 +143,7 @@ type Agent<'a> = (
     Option<&'a mut FormationSlot>,
     Option<&'a LeaderLink>,
     Has<Broadcaster>,
-    Option<&'a Reference>,
+    Option<&'a LeaderEstimate>,
 );
 
 /// The state of one swarm this tick: its leader, and its leader's followers that could take
@@ -330,7 +330,7 @@ fn standings(
         if slot.leader != leader.entity || health.is_lost() {
             continue;
         }
-        if reference.is_none_or(|r| r.position.distance(pose.position) > SETTLED_M) {
+        if reference.is_none_or(|r| r.reference.distance(pose.position) > SETTLED_M) {
             settled[k] = false;
         }
         if !link.is_some_and(|l| l.alive) || *mode == Mode::SelfLeader {
@@ -364,7 +364,7 @@ fn promote(
     *role = Role::Leader;
     mode_changes.write(ModeChanged { agent: *id, from: *mode, to: Mode::Leader });
     *mode = Mode::Leader;
-    commands.entity(entity).remove::<(FormationSlot, LeaderLink, LeaderEstimate, Reference, ReplyOutbox)>().insert(Broadcaster);
+    commands.entity(entity).remove::<(FormationSlot, LeaderLink, LeaderEstimate, ReplyOutbox)>().insert(Broadcaster);
     Some(Promotion { tick, slot, relayed })
 }
 
@@ -402,13 +402,13 @@ fn stand_down(
         formation_heading: new_pose.heading,
         velocity: new_velocity.0,
         heard_s: None,
+        reference: pose.position,
     };
     let mut e = commands.entity(entity);
     e.insert((
         FormationSlot { leader: candidate.entity, ..p.slot },
         LeaderLink { alive: true },
         estimate,
-        Reference { position: pose.position },
         TranslatedDetections::default(),
         ObstacleMotion::default(),
         Dynamic::default(),

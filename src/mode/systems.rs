@@ -8,7 +8,7 @@ use crate::avoidance::AvoidSettings;
 use crate::comms::{Inbox, RadioLedger};
 use crate::energy::{EnergyLedger, PowerProfile};
 use crate::faults::SensorFault;
-use crate::frames::{ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
+use crate::frames::{LeaderEstimate, ObstacleMap, ObstacleMotion, TranslatedDetections};
 use crate::policy::{FollowerView, Memory, Observation, Observations, SensingRule};
 use crate::schedule::{AdaptSystems, SimPlugin};
 use crate::sensing::{COVERAGE_CELL_M, Coverage, RangingSensor, SensorState, Tracks, WatchTracks};
@@ -227,7 +227,7 @@ type FollowerRead = (
     &'static TranslatedDetections,
     &'static ObstacleMotion,
     &'static ObstacleMap,
-    &'static Reference,
+    &'static LeaderEstimate,
     &'static EnergyLedger,
     &'static PowerProfile,
 );
@@ -243,7 +243,7 @@ fn parts<'a>(
         &'a TranslatedDetections,
         &'a ObstacleMotion,
         &'a ObstacleMap,
-        &'a Reference,
+        &'a LeaderEstimate,
         &'a EnergyLedger,
         &'a PowerProfile,
     ),
@@ -251,7 +251,7 @@ fn parts<'a>(
     adapt: &AdaptState,
     mode: Mode,
 ) -> FollowerParts<'a> {
-    let (id, pose, velocity, link, devices, translated, motion, map, reference, ledger, power) = item;
+    let (id, pose, velocity, link, devices, translated, motion, map, leader, ledger, power) = item;
     FollowerParts {
         id: *id,
         pose,
@@ -260,7 +260,7 @@ fn parts<'a>(
         translated,
         motion,
         map,
-        slot: reference.position,
+        slot: leader.reference,
         ledger,
         power,
         radio: devices.radio,

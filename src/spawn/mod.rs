@@ -16,7 +16,7 @@ use crate::cross_check::{CrossCheckParams, ReplyOutbox};
 use crate::energy::{EnergyLedger, PowerParams, PowerProfile};
 use crate::faults::{FaultPlan, Health, SensorFault};
 use crate::formation::{Broadcaster, FormationSlot, slots};
-use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, Reference, TranslatedDetections};
+use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, TranslatedDetections};
 use crate::geometry::rotate;
 use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
 use crate::mode::{AdaptState, Dynamic, LeaderLink, Mode, ModeParams};
@@ -184,8 +184,14 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
             // Whom it follows is set below, once every follower has its entity.
             FormationSlot { leader: Entity::PLACEHOLDER, offset: p.offset, depth: p.depth },
             (
-                LeaderEstimate { position: p.parent_position, heading: p.heading, formation_heading: p.heading, velocity: Vec2::ZERO, heard_s: None },
-                Reference { position: p.position },
+                LeaderEstimate {
+                    position: p.parent_position,
+                    heading: p.heading,
+                    formation_heading: p.heading,
+                    velocity: Vec2::ZERO,
+                    heard_s: None,
+                    reference: p.position,
+                },
                 TranslatedDetections::default(),
                 empty_motion.clone(),
                 Dynamic::default(),

@@ -8,7 +8,7 @@ use crate::avoidance::{AvoidanceChanged, Decision, Side};
 use crate::comms::RadioLedger;
 use crate::cross_check::DynamicReason;
 use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
-use crate::frames::Reference;
+use crate::frames::LeaderEstimate;
 use crate::metrics::{Collision, DeviationEnded};
 use crate::mode::DynamicDeclared;
 use crate::mode::{Mode, ModeChanged, SensorSwitched};
@@ -149,7 +149,7 @@ pub struct Recorder {
 pub(crate) fn record_rows(
     clock: Res<SimClock>,
     mut recorder: ResMut<Recorder>,
-    agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, &PowerProfile, Option<&Reference>)>,
+    agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, &PowerProfile, Option<&LeaderEstimate>)>,
     sensors: Query<&SensorState>,
     radios: Query<&RadioLedger>,
 ) {
@@ -173,7 +173,7 @@ pub(crate) fn record_rows(
             sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
             energy_mwh: 0.0,
             battery_pct: 0.0,
-            slot_error_m: reference.map(|r| pose.position.distance(r.position)),
+            slot_error_m: reference.map(|r| pose.position.distance(r.reference)),
         }
         .with_energy(&agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()), power)
     }));

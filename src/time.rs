@@ -34,6 +34,11 @@ impl SimClock {
         u32::try_from(self.tick).unwrap_or(u32::MAX)
     }
 
+    /// The time at the start of the tick `stamp` was taken in, s: the very value `t_s` had then.
+    pub fn time_of(&self, stamp: u32) -> f64 {
+        f64::from(stamp) / f64::from(self.ticks_per_second)
+    }
+
     /// True during the last tick of the mission.
     pub fn is_last_tick(&self) -> bool {
         self.tick + 1 == self.total_ticks

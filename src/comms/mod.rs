@@ -154,8 +154,9 @@ pub struct Inbox {
     pub this_tick: Option<(u32, u32)>,
     /// Its link is in the bad burst state (Gilbert–Elliott).
     pub burst_bad: bool,
-    /// When the leader was last heard, s.
-    pub last_heard_s: Option<f64>,
+    /// The tick the leader was last heard in (`SimClock::stamp`; `SimClock::time_of` gives its
+    /// time).
+    pub last_heard: Option<u32>,
 }
 
 /// The paper's `d_tf`: what a leader transfers each tick.

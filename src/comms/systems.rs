@@ -59,7 +59,7 @@ pub(crate) fn broadcast_leader_state(
             position: pose.position,
             heading: pose.heading,
             formation_heading: match (role, heard) {
-                (Role::Follower, Some(h)) if h.heard_s.is_some() => h.formation_heading,
+                (Role::Follower, Some(h)) if h.heard.is_some() => h.formation_heading,
                 _ => pose.heading,
             },
             velocity: vel.0,
@@ -127,7 +127,7 @@ pub(crate) fn deliver_broadcasts(
         });
         inbox.this_tick = heard;
         if heard.is_some() {
-            inbox.last_heard_s = Some(clock.t_s);
+            inbox.last_heard = Some(clock.stamp());
             ledger.messages_heard += 1;
         }
     });

@@ -25,8 +25,8 @@ pub struct LeaderEstimate {
     pub formation_heading: f32,
     /// m/s, world frame.
     pub velocity: Vec2,
-    /// When heard, s; `None` before the first message.
-    pub heard_s: Option<f64>,
+    /// The tick it was heard in (`SimClock::stamp`); `None` before the first message.
+    pub heard: Option<u32>,
     /// Where the follower steers to (the paper's `ref.coords`): its slot in world frame, m; moved
     /// whenever the leader is heard.
     pub reference: Vec2,
@@ -240,7 +240,7 @@ pub(crate) fn translate_detections(
             heading: b.heading,
             formation_heading: b.formation_heading,
             velocity: b.velocity,
-            heard_s: Some(clock.t_s),
+            heard: Some(clock.stamp()),
             reference: b.position + rotation.apply(slot.offset),
         };
         let report = &*b.report;

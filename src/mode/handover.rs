@@ -401,7 +401,7 @@ fn stand_down(
         heading: new_pose.heading,
         formation_heading: new_pose.heading,
         velocity: new_velocity.0,
-        heard_s: None,
+        heard: None,
         reference: pose.position,
     };
     let mut e = commands.entity(entity);

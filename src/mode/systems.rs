@@ -53,7 +53,7 @@ pub(crate) fn update_leader_links(
     mut links: Query<(Entity, &Devices, &mut LeaderLink)>,
 ) {
     for (entity, devices, mut link) in &mut links {
-        let heard = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard_s).unwrap_or(0.0);
+        let heard = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard).map_or(0.0, |k| clock.time_of(k));
         // An old leader that stood down counts from then (a handover, `handover.rs`).
         let last = handovers.stood_down_s(entity).map_or(heard, |t| heard.max(t));
         let alive = clock.t_s - last <= params.timeout_s + 1e-9;
@@ -183,7 +183,7 @@ impl ViewContext<'_> {
             let energy = crate::energy::agent_energy(clock, p.ledger, p.power, radios.get(p.radio).ok().map(|r| r.1));
             crate::energy::battery_left_pct(&energy, p.power)
         };
-        let heard = || radios.get(p.radio).ok().and_then(|r| r.0.last_heard_s);
+        let heard = || radios.get(p.radio).ok().and_then(|r| r.0.last_heard).map(|k| clock.time_of(k));
         let view = FollowerView {
             agent: p.id.0,
             t_s: clock.t_s,

@@ -189,7 +189,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
                     heading: p.heading,
                     formation_heading: p.heading,
                     velocity: Vec2::ZERO,
-                    heard_s: None,
+                    heard: None,
                     reference: p.position,
                 },
                 TranslatedDetections::default(),

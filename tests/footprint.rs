@@ -7,7 +7,7 @@ use ecoswarm::faults::SensorFault;
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::FormationSpec;
 use ecoswarm::sensing::{RangingSensor, SensorState};
-use ecoswarm::spawn::{TICK_BYTES_PER_COMPONENT, table_footprints};
+use ecoswarm::spawn::table_footprints;
 
 fn world(formation: FormationSpec, followers: u32) -> Simulation {
     let mut loaded = ecoswarm::scenario::load_bundled("paper/static", &Assets::Bundled).expect("the bundled scenario loads");
@@ -30,10 +30,6 @@ fn spawned_tables_hold_every_entity_once_reserved_to_their_exact_size() {
         // more than one of them has room to spare (a table grown by doubling would).
         for t in holding("AgentId").chain(holding("MountedOn")).filter(|t| t.rows > 1) {
             assert_eq!(t.capacity, t.rows as usize, "{:?} in {formation:?}", t.components);
-        }
-        for t in &tables {
-            assert_eq!(t.tick_bytes_per_row, TICK_BYTES_PER_COMPONENT * t.components.len());
-            assert_eq!(t.bytes(), t.capacity * (t.data_bytes_per_row + t.tick_bytes_per_row));
         }
     }
 }

@@ -23,7 +23,7 @@ pub struct Steering {
 }
 
 /// Algorithm 7's latest decision and bypass side, in [`Steering`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct AvoidanceState {
     pub decision: Decision,
     /// The side committed to; kept until the path has been clear for `SIDE_MEMORY_TICKS`.
@@ -369,8 +369,8 @@ struct Surroundings<'a> {
     settings: &'a AvoidSettings,
 }
 
-/// What `steer` decides for one agent: its command, its new avoidance state, and the change of
-/// avoidance to report, if any.
+/// What `steer` decides for one agent: its command with its new avoidance state, and the change
+/// of avoidance to report, if any.
 type Steered = (Steering, Option<AvoidanceChanged>);
 
 /// Desired velocity of each agent (slot keeping for following agents, homing for the leader

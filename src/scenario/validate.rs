@@ -423,10 +423,12 @@ fn validate_swarm_start(s: &Scenario, swarm: &super::SwarmLayout, name: &str) ->
             }
         }
     }
-    // The field's name is written only for an agent outside.
-    if let Some((k, &p)) = positions.iter().enumerate().find(|(_, p)| inside_arena("", **p, s).is_err()) {
-        inside_arena(&if k == 0 { format!("{name}.start") } else { format!("{name}.formation") }, p, s)
-            .map_err(|e| FieldProblem::new(e.field, format!("agent {}: {}", swarm.first_id + k as u32, e.message)))?;
+    for (k, &p) in positions.iter().enumerate() {
+        // The field's name is written only for an agent outside.
+        if let Err(e) = inside_arena("", p, s) {
+            let field = if k == 0 { format!("{name}.start") } else { format!("{name}.formation") };
+            return Err(FieldProblem::new(field, format!("agent {}: {}", swarm.first_id + k as u32, e.message)));
+        }
     }
     Ok(positions)
 }

@@ -89,20 +89,30 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut
 }
 
 /// Agents in cell order over a dense grid of `w × h` cells: cell (x, y) is number x·h + y, so
-/// (x, y + 1) is the next number and (x + 1, y + dy) is h + dy further.
+/// (x, y + 1) is the next number and (x + 1, y + dy) is h + dy further. The sorted agents are
+/// kept as three columns (ids, x, y), so a run of candidates is read as plain arrays.
 struct DenseGrid {
-    /// Cell n's agents are `sorted[start[n] .. start[n + 1]]`.
+    /// Cell n's agents are `ids[start[n] .. start[n + 1]]` (and the same range of `xs`, `ys`).
     start: Vec<u32>,
-    sorted: Vec<(u32, Vec2)>,
+    ids: Vec<u32>,
+    xs: Vec<f32>,
+    ys: Vec<f32>,
     w: usize,
     h: usize,
+}
+
+/// `x.floor() as i32`, to the bit (saturating, NaN to 0) without a call to `floorf`.
+#[inline]
+fn floor_to_i32(x: f32) -> i32 {
+    let t = x as i32;
+    if (t as f32) > x { t.saturating_sub(1) } else { t }
 }
 
 impl DenseGrid {
     /// The grid of `cell_m` cells over `agents`; `None` when they are spread too thinly for
     /// one (more than 8 cells per agent, plus 4,096).
     fn over(agents: &[(u32, Vec2)], cell_m: f32) -> Option<Self> {
-        let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
+        let cell_of = |p: Vec2| (floor_to_i32(p.x / cell_m), floor_to_i32(p.y / cell_m));
         let cells: Vec<(i32, i32)> = agents.iter().map(|&(_, p)| cell_of(p)).collect();
         let lo = cells.iter().fold((i32::MAX, i32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
         let hi = cells.iter().fold((i32::MIN, i32::MIN), |a, c| (a.0.max(c.0), a.1.max(c.1)));
@@ -120,39 +130,74 @@ impl DenseGrid {
         for k in 1..start.len() {
             start[k] += start[k - 1];
         }
-        // The agents themselves in cell order, so each cell's are contiguous in memory.
-        let mut filled = start.clone();
-        let mut sorted = vec![(0u32, Vec2::ZERO); agents.len()];
-        for (&agent, &c) in agents.iter().zip(cells) {
+        // The agents themselves in cell order, so each cell's are contiguous in memory: each
+        // cell's count is taken back as its agents go in, leaving `start` as it was.
+        let (mut ids, mut xs, mut ys) = (vec![0u32; agents.len()], vec![0.0f32; agents.len()], vec![0.0f32; agents.len()]);
+        for (&(id, p), &c) in agents.iter().zip(cells) {
             let n = number(c);
-            sorted[filled[n] as usize] = agent;
-            filled[n] += 1;
+            let at = start[n] as usize;
+            (ids[at], xs[at], ys[at]) = (id, p.x, p.y);
+            start[n] += 1;
         }
-        Self { start, sorted, w, h }
+        // Each `start[n]` now is where cell n ends: shift back by one cell.
+        for n in (1..start.len()).rev() {
+            start[n] = start[n - 1];
+        }
+        start[0] = 0;
+        Self { start, ids, xs, ys, w, h }
+    }
+
+    /// For every agent of cell `n` (the k-th of the cell, at `first + k`): the candidates it
+    /// meets, `here_and_up` from k + 1 on and all of `right`, as ranges of the columns. Cell n's
+    /// agents and those of the cell above it, (x, y + 1) = n + 1, are one run; so are the three
+    /// cells to the right, (x + 1, y − 1 ..= y + 1).
+    fn runs(&self, n: usize) -> (std::ops::Range<usize>, usize, std::ops::Range<usize>) {
+        let (start, w, h) = (&self.start, self.w, self.h);
+        let (x, y) = (n / h, n % h);
+        let here_and_up_end = start[if y + 1 < h { n + 2 } else { n + 1 }] as usize;
+        let right = if x + 1 < w { start[(x + 1) * h + y.saturating_sub(1)] as usize..start[(x + 1) * h + (y + 2).min(h)] as usize } else { 0..0 };
+        (start[n] as usize..start[n + 1] as usize, here_and_up_end, right)
     }
 
     /// `f(id_a, id_b, p_a − p_b)` for every pair whose first agent is in one of `cells`, in cell
     /// order: with `0..w·h`, every pair closer than a cell, each once.
     fn walk(&self, cells: std::ops::Range<usize>, f: &mut impl FnMut(u32, u32, Vec2)) {
-        let (start, sorted, w, h) = (&self.start, &self.sorted, self.w, self.h);
-        // Cell n's agents and those of the cell above it, (x, y + 1) = n + 1, are one run of
-        // `sorted`; so are the three cells to the right, (x + 1, y − 1 ..= y + 1).
-        let run = |from: usize, to: usize| &sorted[start[from] as usize..start[to] as usize];
+        let at = |i: usize| Vec2::new(self.xs[i], self.ys[i]);
         for n in cells {
-            let (first, last) = (start[n] as usize, start[n + 1] as usize);
-            if first == last {
-                continue;
+            let (here, here_and_up_end, right) = self.runs(n);
+            for i in here {
+                let (id, p) = (self.ids[i], at(i));
+                for j in (i + 1..here_and_up_end).chain(right.clone()) {
+                    f(id, self.ids[j], p - at(j));
+                }
             }
-            let (x, y) = (n / h, n % h);
-            let here_and_up = run(n, if y + 1 < h { n + 2 } else { n + 1 });
-            let right = if x + 1 < w { run((x + 1) * h + y.saturating_sub(1), (x + 1) * h + (y + 2).min(h)) } else { &[] };
-            for (k, &(id, p)) in sorted[first..last].iter().enumerate() {
-                for &(other, q) in &here_and_up[k + 1..] {
-                    f(id, other, p - q);
-                }
-                for &(other, q) in right {
-                    f(id, other, p - q);
-                }
+        }
+    }
+
+    /// The pairs [`Self::walk`] gives over `cells` whose squared distance is at most `reach_m2`,
+    /// in the same order, into `out`.
+    fn walk_within(&self, cells: std::ops::Range<usize>, reach_m2: f32, out: &mut Vec<(u32, u32, Vec2)>) {
+        for n in cells {
+            let (here, here_and_up_end, right) = self.runs(n);
+            for i in here {
+                let (id, p) = (self.ids[i], Vec2::new(self.xs[i], self.ys[i]));
+                self.within_of(id, p, i + 1..here_and_up_end, reach_m2, out);
+                self.within_of(id, p, right.clone(), reach_m2, out);
+            }
+        }
+    }
+
+    /// `(id, id_j, p − p_j)` for each candidate j of `run` at most `sqrt(reach_m2)` from `p`, in
+    /// order, with the arithmetic of `Vec2` (the same bits). Every candidate is written and only
+    /// those within reach are kept (the next one is written over the others): about half are
+    /// kept, so a branch on each would be mispredicted about every other time.
+    #[inline(always)]
+    fn within_of(&self, id: u32, p: Vec2, run: std::ops::Range<usize>, reach_m2: f32, out: &mut Vec<(u32, u32, Vec2)>) {
+        let (ids, xs, ys) = (&self.ids[run.clone()], &self.xs[run.clone()], &self.ys[run]);
+        for ((&other, &x), &y) in ids.iter().zip(xs).zip(ys) {
+            let delta = p - Vec2::new(x, y);
+            if delta.length_squared() <= reach_m2 {
+                out.push((id, other, delta));
             }
         }
     }
@@ -160,7 +205,7 @@ impl DenseGrid {
     /// The cells cut into `chunks` contiguous ranges holding about as many agents each.
     fn chunks(&self, chunks: usize) -> Vec<std::ops::Range<usize>> {
         let cells = self.w * self.h;
-        let per = self.sorted.len().div_ceil(chunks.max(1)).max(1) as u32;
+        let per = self.ids.len().div_ceil(chunks.max(1)).max(1) as u32;
         let mut ranges = Vec::with_capacity(chunks);
         let mut from = 0;
         for k in 1..chunks {
@@ -174,33 +219,36 @@ impl DenseGrid {
     }
 }
 
-/// The pairs `for_each_near_pair` gives (`(id_a, id_b, p_a − p_b)`) for which `keep(delta)`
-/// holds, in the same order, into `out`. Over a dense grid of many agents the cells are walked
-/// in contiguous chunks on every thread of the compute pool, each into its own part of `out`
-/// in cell order, so the pairs are the same on any number of threads.
-pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, keep: impl Fn(Vec2) -> bool + Sync, out: &mut Pairs) {
-    let serial = |out: &mut Pairs| {
+/// The pairs `for_each_near_pair` gives (`(id_a, id_b, p_a − p_b)`) at most `sqrt(reach_m2)`
+/// apart, in the same order, into `out`. Over a dense grid of many agents the cells are walked
+/// in contiguous chunks, on every thread of the compute pool when the agents are enough to
+/// wake it, each into its own part of `out` in cell order, so the pairs are the same on any
+/// number of threads.
+pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach_m2: f32, out: &mut Pairs) {
+    let grid = if agents.len() <= SMALL_SWARM { None } else { DenseGrid::over(agents, cell_m) };
+    let Some(grid) = grid else {
         let part = &mut out.cleared(1)[0];
-        for_each_near_pair(agents, cell_m, |a, b, delta| {
-            if keep(delta) {
+        let mut keep = |a, b, delta: Vec2| {
+            if delta.length_squared() <= reach_m2 {
                 part.push((a, b, delta));
             }
-        });
+        };
+        if agents.len() <= SMALL_SWARM {
+            for_each_near_pair(agents, cell_m, keep)
+        } else {
+            sorted_cells(agents, cell_m, &mut keep)
+        }
         out.trimmed();
+        return;
     };
-    if agents.len() <= SMALL_SWARM || !crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS) {
-        return serial(out);
-    }
-    let Some(grid) = DenseGrid::over(agents, cell_m) else { return serial(out) };
-    let ranges = grid.chunks(crate::parallel::chunks());
+    let parallel = crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS);
+    let ranges = grid.chunks(if parallel { crate::parallel::chunks() } else { 1 });
     let parts = out.cleared(ranges.len());
-    crate::parallel::map_each(ranges.into_iter().zip(parts.iter_mut()).collect(), |(cells, part)| {
-        grid.walk(cells, &mut |a, b, delta| {
-            if keep(delta) {
-                part.push((a, b, delta));
-            }
-        });
-    });
+    if let ([cells], [part]) = (&ranges[..], &mut parts[..]) {
+        grid.walk_within(cells.clone(), reach_m2, part);
+    } else {
+        crate::parallel::map_each(ranges.into_iter().zip(parts.iter_mut()).collect(), |(cells, part)| grid.walk_within(cells, reach_m2, part));
+    }
     out.trimmed();
 }
 
@@ -310,6 +358,36 @@ mod tests {
         // Each of a few chunks holds about its share of the agents.
         let shares: Vec<u32> = grid.chunks(4).iter().map(|r| grid.start[r.end] - grid.start[r.start]).collect();
         assert!(shares.iter().all(|&n| n > 150 && n < 300), "{shares:?}");
+    }
+
+    /// `near_pairs` gives the pairs of the whole walk within reach, in its order and with its
+    /// deltas to the bit, in one part or in chunks; and the floor it uses is `f32::floor`'s.
+    #[test]
+    fn pairs_within_reach_are_the_walks_pairs_within_reach() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        let agents: Vec<(u32, Vec2)> = (0..900).map(|i| (i, Vec2::new(rng.random_range(-80.0..80.0), rng.random_range(-30.0..50.0)))).collect();
+        let reach_m2 = 6.5f32 * 6.5;
+        let mut whole = Vec::new();
+        for_each_near_pair(&agents, 10.0, |a, b, d| {
+            if d.length_squared() <= reach_m2 {
+                whole.push((a, b, d));
+            }
+        });
+        assert!(whole.len() > 500, "the test needs pairs: {}", whole.len());
+        let mut out = Pairs::default();
+        near_pairs(&agents, 10.0, reach_m2, &mut out);
+        assert_eq!(out.iter().copied().collect::<Vec<_>>(), whole);
+        let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
+        for chunks in [2, 3, 7] {
+            let mut joined = Vec::new();
+            for r in grid.chunks(chunks) {
+                grid.walk_within(r, reach_m2, &mut joined);
+            }
+            assert_eq!(joined, whole, "{chunks} chunks");
+        }
+        for x in [0.0f32, -0.0, 0.5, -0.5, -1.0, 1.0, -1.5, 7.9999, -7.9999, 3.0e9, -3.0e9, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, -1.0e-30] {
+            assert_eq!(floor_to_i32(x), x.floor() as i32, "{x}");
+        }
     }
 
     #[test]

@@ -217,6 +217,12 @@ impl AgentNeighbours {
         if several {
             self.foreign.resize(ids, Nearby::NONE);
         }
+        if shares == 1 && !several {
+            for part in parts {
+                sum_pairs_of_one_swarm(part, &self.heard, reach_m2, tau_s, swarms, &mut self.nearby);
+            }
+            return;
+        }
         let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
         let (mut near, mut foreign) = (&mut self.nearby[..], &mut self.foreign[..]);
         let mut work = Vec::with_capacity(shares);
@@ -277,13 +283,7 @@ fn sum_pairs(
         if !(ha.known && hb.known) {
             continue;
         }
-        // As `each_neighbour` measures it: the neighbour's position less the agent's.
-        let p = hb.position - ha.position;
-        let distance2 = p.length_squared();
-        let distance = distance2.sqrt();
-        let dv = ha.velocity - hb.velocity;
-        let closing = if distance > 0.0 { distance - tau_s * dv.dot(p) / distance } else { f32::NEG_INFINITY };
-        let apart = distance - tau_s * dv.length();
+        let (closing, apart, distance2) = pair_terms(ha, hb, tau_s);
         let foreign_pair = several && swarms.of(a) != swarms.of(b);
         for (k, mine) in [(i, mine_a), (j, mine_b)] {
             if mine {
@@ -294,6 +294,47 @@ fn sum_pairs(
             }
         }
     }
+}
+
+/// [`sum_pairs`] over every id in one share with one swarm (the common case): no pair is
+/// foreign and both ends of a pair are the share's, so each pair is summed up with the fewest
+/// checks. A pair with an id past `near` (none, as the summary's ids are the pairs') goes
+/// the general way.
+fn sum_pairs_of_one_swarm(pairs: &[(u32, u32, Vec2)], heard: &[Heard], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, near: &mut [Nearby]) {
+    let held = near.len();
+    for pair @ &(a, b, delta) in pairs {
+        let (i, j) = (a as usize, b as usize);
+        if i >= held || j >= held {
+            sum_pairs(std::slice::from_ref(pair), heard, reach_m2, tau_s, swarms, 0, near, &mut []);
+            continue;
+        }
+        if delta.length_squared() > reach_m2 {
+            continue;
+        }
+        near[i].listed = true;
+        near[j].listed = true;
+        let (Some(ha), Some(hb)) = (heard.get(i), heard.get(j)) else { continue };
+        if !(ha.known && hb.known) {
+            continue;
+        }
+        let (closing, apart, distance2) = pair_terms(ha, hb, tau_s);
+        near[i].add(closing, apart, distance2);
+        near[j].add(closing, apart, distance2);
+    }
+}
+
+/// Of two known beacons `a` and `b` (dead-reckoned to now): `d − τ Δv·p / d` (−∞ when they
+/// coincide), `d − τ |Δv|` (m) and `d²` (m²), with `p` from `a` to `b`, as `each_neighbour`
+/// measures it, and `Δv` a's velocity less b's (m/s): the same for both agents of the pair.
+#[inline]
+fn pair_terms(ha: &Heard, hb: &Heard, tau_s: f32) -> (f32, f32, f32) {
+    let p = hb.position - ha.position;
+    let distance2 = p.length_squared();
+    let distance = distance2.sqrt();
+    let dv = ha.velocity - hb.velocity;
+    let closing = if distance > 0.0 { distance - tau_s * dv.dot(p) / distance } else { f32::NEG_INFINITY };
+    let apart = distance - tau_s * dv.length();
+    (closing, apart, distance2)
 }
 
 /// Compressed rows of neighbours by agent id, filled only for the agents asked about.
@@ -540,6 +581,25 @@ mod tests {
             let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
             split.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, shares);
             assert_eq!((&split.nearby, &split.foreign), (&one.nearby, &one.foreign), "{shares} shares");
+        }
+    }
+
+    /// With one swarm, one share takes the short way (`sum_pairs_of_one_swarm`); its summary is
+    /// the general walk's, over shares.
+    #[test]
+    fn one_swarm_in_one_share_is_summed_up_as_in_shares() {
+        let (mut one, parts, _, _) = scattered(12);
+        let swarms = SwarmRanges::new(&[1]);
+        let ids = one.heard.len();
+        one.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, 1);
+        let listed = one.nearby.iter().filter(|n| n.listed).count();
+        let known = one.nearby.iter().filter(|n| n.nearest_m2.is_finite()).count();
+        assert!(listed > 600 && known > 500 && listed > known, "the test needs neighbours, some unheard: {listed}, {known}");
+        assert!(one.foreign.is_empty());
+        for shares in [2, 3] {
+            let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
+            split.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, shares);
+            assert_eq!(split.nearby, one.nearby, "{shares} shares");
         }
     }
 

@@ -41,7 +41,7 @@ pub(crate) fn find_neighbour_pairs(
     // A crowd denser than the cell needs walks only the cells its reach needs: the grid finds
     // every pair closer than its cell.
     let cell_m = reach_m2.sqrt().clamp(MIN_CELL_M, SEPARATION_CELL_M);
-    crate::spatial::near_pairs(&agents_xy, cell_m, |delta| delta.length_squared() <= reach_m2, &mut near.pairs);
+    crate::spatial::near_pairs(&agents_xy, cell_m, reach_m2, &mut near.pairs);
     near.complete_m2 = if small { reach_m2 } else { reach_m2.min(cell_m * cell_m) };
     near.ids = agents_xy.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1;
     near.agents = agents_xy.len();

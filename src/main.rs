@@ -91,6 +91,11 @@ enum Command {
         /// 8.5 cm body radius as a foot-bot's.
         #[arg(long, conflicts_with_all = ["formation", "policy", "rays"])]
         compare_argos: bool,
+        /// How agents avoid: `velocity-obstacles` (the scenario's own: ORCA on movers and, over
+        /// neighbour beacons, between agents) or `headings` (Algorithm 7 on movers too, the
+        /// fixed separation push between agents, no beacons), to time what the first costs.
+        #[arg(long, value_parser = ["velocity-obstacles", "headings"], default_value = "velocity-obstacles")]
+        avoidance: String,
     },
     /// The swarm-depth experiment: trees of depth 1 to --max-depth through a scenario, adaptive and
     /// always-on; writes depth.csv and depth.json (energy saved, collisions, end-to-end latency).
@@ -258,13 +263,14 @@ fn dispatch(command: Command, threads: u32, ctx: &Context) -> Result<(), CliErro
             print!("{text}");
             Ok(())
         }
-        Command::Bench { followers, formation, ticks, policy, rays, swarms, compare_argos } => {
+        Command::Bench { followers, formation, ticks, policy, rays, swarms, compare_argos, avoidance } => {
             let policy = Policy::from_name(&policy).unwrap_or_default();
-            let args = if compare_argos {
+            let mut args = if compare_argos {
                 cli::bench::BenchArgs::argos(followers, ticks, threads, swarms)
             } else {
-                cli::bench::BenchArgs { followers, formation, ticks, threads, policy, rays, swarms, argos: false }
+                cli::bench::BenchArgs { followers, formation, ticks, threads, policy, rays, swarms, argos: false, by_headings: false }
             };
+            args.by_headings = avoidance == "headings";
             let report = cli::bench::run(&args, &ctx.assets).map_err(CliError::input)?;
             let line = serde_json::to_string(&report).map_err(CliError::failure)?;
             cli::say!("{line}");

@@ -20,6 +20,9 @@ pub struct BenchArgs {
     pub swarms: u32,
     /// The ARGoS preset ([`BenchArgs::argos`]): robots 1 m apart with a foot-bot's body.
     pub argos: bool,
+    /// Moving obstacles by Algorithm 7's headings and neighbours by the fixed separation push,
+    /// beacons off: the avoidance before velocity obstacles, to time what those cost.
+    pub by_headings: bool,
 }
 
 /// The grid spacing of the ARGoS preset, m: one robot per m².
@@ -36,7 +39,17 @@ impl BenchArgs {
     /// The like-for-like preset for ARGoS: every agent senses (always-on) with 24 rays over
     /// 360° and sends a beacon every tick (the default period), on a 1 m grid.
     pub fn argos(followers: u32, ticks: u64, threads: u32, swarms: u32) -> Self {
-        Self { followers, formation: "grid".into(), ticks, threads, policy: Policy::AlwaysOn, rays: Some(24), swarms, argos: true }
+        Self {
+            followers,
+            formation: "grid".into(),
+            ticks,
+            threads,
+            policy: Policy::AlwaysOn,
+            rays: Some(24),
+            swarms,
+            argos: true,
+            by_headings: false,
+        }
     }
 }
 
@@ -50,6 +63,8 @@ pub struct BenchReport {
     /// `argos` for the `--compare-argos` preset.
     pub preset: Option<&'static str>,
     pub policy: &'static str,
+    /// `velocity-obstacles` (the scenario's) or `headings` (`--avoidance headings`).
+    pub avoidance: &'static str,
     pub ticks: u64,
     /// Worker threads of the parallel loops.
     pub threads: u32,
@@ -127,6 +142,10 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
     ecoswarm::experiments::crowd_paper_world(&mut loaded, &args.formation, formation, args.followers, args.ticks)?;
     ecoswarm::experiments::split_into_swarms(&mut loaded, args.swarms)?;
     let s = &mut loaded.scenario;
+    if args.by_headings {
+        s.avoidance.moving = ecoswarm::scenario::MovingAvoidance::Headings;
+        s.radio.beacon_period_s = 0.0;
+    }
     if let Some(rays) = args.rays {
         if rays == 0 {
             return Err("--rays must be at least 1".into());
@@ -167,6 +186,7 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
         formation: args.formation.clone(),
         preset: args.argos.then_some("argos"),
         policy: args.policy.name(),
+        avoidance: if args.by_headings { "headings" } else { "velocity-obstacles" },
         ticks: args.ticks,
         threads: args.threads,
         wall_s,

@@ -269,6 +269,12 @@ fn the_argos_bench_preset_runs_every_sensor_on_a_one_metre_grid() {
     assert!(report["stage_ns"]["sense"].as_f64().unwrap() > 0.0);
     let plain: serde_json::Value = serde_json::from_str(ok(ecoswarm_in(dir.path(), &["bench", "--followers", "48", "--ticks", "3"])).trim()).unwrap();
     assert!(plain["preset"].is_null());
+    assert_eq!(plain["avoidance"], "velocity-obstacles");
+    let headings: serde_json::Value =
+        serde_json::from_str(ok(ecoswarm_in(dir.path(), &["bench", "--followers", "48", "--ticks", "3", "--avoidance", "headings"])).trim()).unwrap();
+    assert_eq!(headings["avoidance"], "headings");
+    let unknown = ecoswarm_in(dir.path(), &["bench", "--avoidance", "potential-fields"]);
+    assert_eq!(unknown.status.code(), Some(2), "{}", String::from_utf8_lossy(&unknown.stderr));
     let both = ecoswarm_in(dir.path(), &["bench", "--compare-argos", "--policy", "adaptive"]);
     assert_eq!(both.status.code(), Some(2), "{}", String::from_utf8_lossy(&both.stderr));
     assert!(String::from_utf8_lossy(&both.stderr).contains("--policy"));

@@ -252,6 +252,35 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach_m2: f32, out: &mut 
     out.trimmed();
 }
 
+/// The pairs of `parts`, part after part, cut into `runs` consecutive runs of about as many
+/// pairs each (each run a list of slices of the parts).
+pub fn pair_runs(parts: &[Vec<(u32, u32, Vec2)>], runs: usize) -> Vec<Vec<&[(u32, u32, Vec2)]>> {
+    let total: usize = parts.iter().map(Vec::len).sum();
+    let per = total.div_ceil(runs.max(1)).max(1);
+    let mut out: Vec<Vec<&[(u32, u32, Vec2)]>> = (0..runs.max(1)).map(|_| Vec::new()).collect();
+    let (mut run, mut room) = (0, per);
+    for part in parts {
+        let mut rest = &part[..];
+        while !rest.is_empty() {
+            if room == 0 && run + 1 < out.len() {
+                (run, room) = (run + 1, per);
+            }
+            let take = if run + 1 < out.len() { rest.len().min(room) } else { rest.len() };
+            out[run].push(&rest[..take]);
+            rest = &rest[take..];
+            room = room.saturating_sub(take);
+        }
+    }
+    out
+}
+
+/// How many runs a walk over `parts` is cut into ([`pair_runs`]): one per thread when the
+/// pairs are enough to wake the pool, else one.
+pub fn runs_for(parts: &[Vec<(u32, u32, Vec2)>]) -> usize {
+    let total: usize = parts.iter().map(Vec::len).sum();
+    if crate::parallel::is_parallel(total, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 }
+}
+
 /// The sweep over sorted cells, for agents spread too thinly for a dense grid.
 fn sorted_cells(agents: &[(u32, Vec2)], cell_m: f32, f: &mut impl FnMut(u32, u32, Vec2)) {
     let cell_of = |p: Vec2| ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32);
@@ -387,6 +416,28 @@ mod tests {
         }
         for x in [0.0f32, -0.0, 0.5, -0.5, -1.0, 1.0, -1.5, 7.9999, -7.9999, 3.0e9, -3.0e9, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, -1.0e-30] {
             assert_eq!(floor_to_i32(x), x.floor() as i32, "{x}");
+        }
+    }
+
+    /// The runs hold every pair once, in order, about as many in each.
+    #[test]
+    fn pair_runs_cut_the_parts_in_order() {
+        let parts: Vec<Vec<(u32, u32, Vec2)>> = [7usize, 0, 30, 1, 12]
+            .iter()
+            .scan(0u32, |n, &len| {
+                let part = (0..len as u32).map(|k| (*n + k, 0, Vec2::ZERO)).collect();
+                *n += len as u32;
+                Some(part)
+            })
+            .collect();
+        let all: Vec<u32> = parts.iter().flatten().map(|p| p.0).collect();
+        for runs in [1, 2, 3, 8, 49, 60] {
+            let cut = pair_runs(&parts, runs);
+            assert_eq!(cut.len(), runs);
+            let joined: Vec<u32> = cut.iter().flatten().flat_map(|s| s.iter()).map(|p| p.0).collect();
+            assert_eq!(joined, all, "{runs} runs");
+            let per = all.len().div_ceil(runs);
+            assert!(cut.iter().all(|r| r.iter().map(|s| s.len()).sum::<usize>() <= per), "{runs} runs");
         }
     }
 

@@ -51,6 +51,9 @@ pub struct AgentNeighbours {
     own_pairs: bool,
     /// What each agent's latest beacon says of it now, by agent id: dead-reckoned once per tick.
     pub heard: Vec<Heard>,
+    /// The summaries (`nearby`, `foreign`) of each thread's run of pairs but the first, merged
+    /// into those (`summarise_in_shares`); kept from tick to tick.
+    partial: Vec<(Vec<Nearby>, Vec<Nearby>)>,
 }
 
 /// An agent as its latest beacon tells it at this tick: position dead-reckoned to now m (the
@@ -186,7 +189,7 @@ impl AgentNeighbours {
     pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs, swarm: &SwarmParams) {
         let reach = agent_reach_m(swarm);
         let parts = if self.own_pairs { std::slice::from_ref(&self.first_pairs) } else { near.pairs.parts() };
-        self.rows.fill_in_shares(wanted, parts, reach * reach, shares_for(parts));
+        self.rows.fill_in_shares(wanted, parts, reach * reach, crate::spatial::runs_for(parts));
     }
 
     /// Frees the first tick's pairs once its agents are steered (`steer_agents`, after its second
@@ -201,51 +204,66 @@ impl AgentNeighbours {
 
     /// Sums up the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts) that are at most
     /// `sqrt(reach_m2)` apart, each agent's beacon against its neighbour's. With threads, each
-    /// thread sums up its own range of ids, walking every pair (minima and `or`: the same on any
-    /// number of threads).
+    /// thread sums up its own run of the pairs, and the runs' summaries are merged (minima and
+    /// `or`: the same on any number of threads).
     fn summarise(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges) {
-        self.summarise_in_shares(ids, parts, reach_m2, tau_s, swarms, shares_for(parts));
+        self.summarise_in_shares(ids, parts, reach_m2, tau_s, swarms, crate::spatial::runs_for(parts));
     }
 
-    /// [`Self::summarise`] with the ids cut into `shares` ranges (one loop each, on the pool's threads).
+    /// [`Self::summarise`] with the pairs cut into `shares` runs (one loop each, on the pool's
+    /// threads): the first run is summed up into `nearby` and `foreign` themselves, each other
+    /// one into summaries of its own (`partial`, kept from tick to tick), merged afterwards.
+    /// The merge gives the one loop's summary to the bit: `Nearby::add` keeps the least of
+    /// values that are never −0 (NaN never taken), and `listed` is an `or`.
     fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, shares: usize) {
-        let shares = shares.clamp(1, ids.max(1));
+        let shares = shares.max(1);
         let several = !swarms.is_single();
-        self.nearby.clear();
-        self.nearby.resize(ids, Nearby::NONE);
-        self.foreign.clear();
-        if several {
-            self.foreign.resize(ids, Nearby::NONE);
-        }
+        let fresh = |v: &mut Vec<Nearby>, len: usize| {
+            v.clear();
+            v.resize(len, Nearby::NONE);
+        };
+        fresh(&mut self.nearby, ids);
+        fresh(&mut self.foreign, if several { ids } else { 0 });
         if shares == 1 && !several {
             for part in parts {
                 sum_pairs_of_one_swarm(part, &self.heard, reach_m2, tau_s, swarms, &mut self.nearby);
             }
             return;
         }
-        let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
-        let (mut near, mut foreign) = (&mut self.nearby[..], &mut self.foreign[..]);
-        let mut work = Vec::with_capacity(shares);
-        for k in 0..shares {
-            let (mine, after) = near.split_at_mut(bounds[k + 1] - bounds[k]);
-            let (theirs, later) = if several { foreign.split_at_mut(bounds[k + 1] - bounds[k]) } else { (&mut [][..], foreign) };
-            work.push((bounds[k], mine, theirs));
-            (near, foreign) = (after, later);
+        self.partial.resize_with(shares - 1, Default::default);
+        for (near, foreign) in &mut self.partial {
+            fresh(near, ids);
+            fresh(foreign, if several { ids } else { 0 });
         }
         let heard = &self.heard;
-        crate::parallel::map_each(work, |(first, near, foreign)| {
-            for part in parts {
-                sum_pairs(part, heard, reach_m2, tau_s, swarms, first, near, foreign);
+        let sums = std::iter::once((&mut self.nearby, &mut self.foreign)).chain(self.partial.iter_mut().map(|(n, f)| (n, f)));
+        crate::parallel::map_each(crate::spatial::pair_runs(parts, shares).into_iter().zip(sums).collect(), |(run, (near, foreign))| {
+            for pairs in run {
+                if several {
+                    sum_pairs(pairs, heard, reach_m2, tau_s, swarms, 0, near, foreign);
+                } else {
+                    sum_pairs_of_one_swarm(pairs, heard, reach_m2, tau_s, swarms, near);
+                }
             }
         });
+        for (near, foreign) in &self.partial {
+            merge_into(&mut self.nearby, near);
+            merge_into(&mut self.foreign, foreign);
+        }
     }
 }
 
-/// How many id ranges a walk over `parts` is cut into: one per thread when the pairs are
-/// enough to wake the pool, else one.
-fn shares_for(parts: &[Vec<(u32, u32, Vec2)>]) -> usize {
-    let pairs: usize = parts.iter().map(Vec::len).sum();
-    if crate::parallel::is_parallel(pairs, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 }
+/// `into[i]` merged with `from[i]` for every id, as if `from`'s pairs had been added to
+/// `into`'s, on every thread of the pool for many ids.
+fn merge_into(into: &mut [Nearby], from: &[Nearby]) {
+    let chunk = into.len().div_ceil(crate::parallel::chunks()).max(crate::parallel::PARALLEL_MIN_ITEMS);
+    let merge = |(into, from): (&mut [Nearby], &[Nearby])| {
+        for (n, m) in into.iter_mut().zip(from) {
+            n.listed |= m.listed;
+            n.add(m.closing_m, m.apart_m, m.nearest_m2);
+        }
+    };
+    crate::parallel::map_each(into.chunks_mut(chunk).zip(from.chunks(chunk)).collect(), merge);
 }
 
 /// One share of [`AgentNeighbours::summarise`], the summaries of agents `first ..` (`near`, and

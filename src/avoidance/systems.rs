@@ -121,12 +121,14 @@ pub(crate) fn push_apart(
     let r2 = swarm.min_separation * swarm.min_separation;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, swarm.min_separation)) {
         push.reset(near.ids);
-        for part in pairs.parts() {
-            for &(a, b, delta) in part {
-                if delta.length_squared() < r2 {
-                    push.add(a, b, delta, &swarm);
-                }
-            }
+        // The few pairs that push are picked out on every thread, each from its own run of the
+        // pairs, and added in the pairs' order (the sums are those of one loop).
+        let runs = crate::spatial::pair_runs(pairs.parts(), crate::spatial::runs_for(pairs.parts()));
+        let pushing = crate::parallel::map_each(runs, |run| {
+            run.iter().flat_map(|part| part.iter()).filter(|(_, _, delta)| delta.length_squared() < r2).copied().collect::<Vec<_>>()
+        });
+        for &(a, b, delta) in pushing.iter().flatten() {
+            push.add(a, b, delta, &swarm);
         }
         return;
     }

@@ -153,19 +153,26 @@ pub(crate) fn measure_safety(
             *contact = ObstacleContact(false, false);
         }
     }
-    let mut contacts = Vec::new();
     let metric_m2 = neighbours::metric_reach_m2(&ledger, near.agents);
     let contact_m2 = 4.0 * touch * touch;
-    let mut closest_m2 = f32::INFINITY;
-    for &(a, b, delta) in near.pairs.iter() {
-        let d2 = delta.length_squared();
-        if d2 <= metric_m2 {
-            closest_m2 = closest_m2.min(d2);
+    // Each thread walks its own run of the pairs; the least distance is the same whatever the
+    // runs, and the contacts are sorted below.
+    let runs = crate::spatial::pair_runs(near.pairs.parts(), crate::spatial::runs_for(near.pairs.parts()));
+    let found = crate::parallel::map_each(runs, |run| {
+        let (mut closest_m2, mut contacts) = (f32::INFINITY, Vec::new());
+        for &(a, b, delta) in run.iter().flat_map(|part| part.iter()) {
+            let d2 = delta.length_squared();
+            if d2 <= metric_m2 {
+                closest_m2 = closest_m2.min(d2);
+            }
+            if d2 < contact_m2 {
+                contacts.push((a.min(b), a.max(b)));
+            }
         }
-        if d2 < contact_m2 {
-            contacts.push((a.min(b), a.max(b)));
-        }
-    }
+        (closest_m2, contacts)
+    });
+    let closest_m2 = found.iter().map(|f| f.0).fold(f32::INFINITY, f32::min);
+    let mut contacts: Vec<(u32, u32)> = found.into_iter().flat_map(|f| f.1).collect();
     if closest_m2.is_finite() {
         ledger.min_separation_m = min_opt(ledger.min_separation_m, closest_m2.sqrt());
     }

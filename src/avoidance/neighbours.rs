@@ -370,7 +370,18 @@ impl Rows {
     /// (in parts, walked part after part) at most `sqrt(reach_m2)` apart. With threads, each
     /// thread fills the rows of its own range of ids (walking every pair, writing only its
     /// rows), so each row is filled in the pairs' order whatever the threads.
+    /// A few agents wanted are filled from runs of the pairs ([`Self::fill_from_runs`]).
     fn fill_in_shares(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
+        if shares > 1 && wanted.iter().filter(|&&w| w).count() < crate::parallel::PARALLEL_MIN_ITEMS {
+            self.fill_from_runs(wanted, parts, reach_m2, shares);
+        } else {
+            self.fill_by_id_ranges(wanted, parts, reach_m2, shares);
+        }
+    }
+
+    /// [`Self::fill_in_shares`] with each of `shares` threads filling the rows of its own range
+    /// of ids.
+    fn fill_by_id_ranges(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
         let ids = wanted.len();
         let shares = shares.clamp(1, ids.max(1));
         let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
@@ -428,6 +439,52 @@ impl Rows {
                 place(b, a);
             });
         });
+        self.start.copy_within(..ids, 1);
+        self.start[0] = 0;
+    }
+}
+
+impl Rows {
+    /// [`Self::fill_in_shares`] for a few agents wanted: each thread walks its own run of the
+    /// pairs once and lists what it would place (the agent, its neighbour); the runs' lists,
+    /// one after another, are every placement in the pairs' order, and fill the rows.
+    fn fill_from_runs(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, runs: usize) {
+        let ids = wanted.len();
+        let is_wanted = |id: u32| wanted.get(id as usize).copied().unwrap_or(false);
+        let placed = crate::parallel::map_each(crate::spatial::pair_runs(parts, runs), |run| {
+            let mut placed = Vec::new();
+            for pairs in run {
+                for &(a, b, delta) in pairs {
+                    if delta.length_squared() <= reach_m2 {
+                        if is_wanted(a) {
+                            placed.push((a, b));
+                        }
+                        if is_wanted(b) {
+                            placed.push((b, a));
+                        }
+                    }
+                }
+            }
+            placed
+        });
+        self.asked.clear();
+        self.asked.extend_from_slice(wanted);
+        self.start.clear();
+        self.start.resize(ids + 1, 0);
+        for &(me, _) in placed.iter().flatten() {
+            self.start[me as usize + 1] += 1;
+        }
+        for k in 1..self.start.len() {
+            self.start[k] += self.start[k - 1];
+        }
+        self.ids.clear();
+        self.ids.resize(self.start[ids] as usize, 0);
+        // `start[id]` is row `id`'s cursor while placing, then moved up by one row, as above.
+        for &(me, other) in placed.iter().flatten() {
+            let cursor = &mut self.start[me as usize];
+            self.ids[*cursor as usize] = other;
+            *cursor += 1;
+        }
         self.start.copy_within(..ids, 1);
         self.start[0] = 0;
     }
@@ -705,7 +762,8 @@ mod tests {
         assert_eq!(check(reach - 0.25, -0.5, 0.0), (Settled::Unsure, Some(0), 0));
     }
 
-    /// Rows filled by several threads, each its own range of ids, are the rows one loop fills.
+    /// Rows filled by several threads, each its own range of ids or its own run of the pairs,
+    /// are the rows one loop fills.
     #[test]
     fn rows_filled_in_shares_are_the_rows_of_one_loop() {
         let (_, parts, agents, _) = scattered(12);
@@ -715,9 +773,11 @@ mod tests {
         one.fill_in_shares(&wanted, &parts, 7.0 * 7.0, 1);
         assert!(one.ids.len() > 2000 && agents.len() == 900, "the test needs neighbours: {}", one.ids.len());
         for shares in [2, 3, 7] {
-            let mut split = Rows::default();
-            split.fill_in_shares(&wanted, &parts, 7.0 * 7.0, shares);
-            assert_eq!((&split.start, &split.ids), (&one.start, &one.ids), "{shares} shares");
+            let (mut by_ids, mut by_runs) = (Rows::default(), Rows::default());
+            by_ids.fill_by_id_ranges(&wanted, &parts, 7.0 * 7.0, shares);
+            by_runs.fill_from_runs(&wanted, &parts, 7.0 * 7.0, shares);
+            assert_eq!((&by_ids.start, &by_ids.ids, &by_ids.asked), (&one.start, &one.ids, &one.asked), "{shares} shares by ids");
+            assert_eq!((&by_runs.start, &by_runs.ids, &by_runs.asked), (&one.start, &one.ids, &one.asked), "{shares} runs");
         }
     }
 

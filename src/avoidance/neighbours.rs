@@ -370,9 +370,13 @@ impl Rows {
     /// (in parts, walked part after part) at most `sqrt(reach_m2)` apart. With threads, each
     /// thread fills the rows of its own range of ids (walking every pair, writing only its
     /// rows), so each row is filled in the pairs' order whatever the threads.
-    /// A few agents wanted are filled from runs of the pairs ([`Self::fill_from_runs`]).
+    /// Up to an eighth of the agents wanted (or a few thousand) are filled from runs of the
+    /// pairs ([`Self::fill_from_runs`]: one walk, and a list of their placements, about as long as
+    /// their rows); more, by ranges of ids ([`Self::fill_by_id_ranges`]: two walks per thread,
+    /// no list as long as every pair).
     fn fill_in_shares(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
-        if shares > 1 && wanted.iter().filter(|&&w| w).count() < crate::parallel::PARALLEL_MIN_ITEMS {
+        let asked = wanted.iter().filter(|&&w| w).count();
+        if asked < crate::parallel::PARALLEL_MIN_ITEMS || asked <= wanted.len() / 8 {
             self.fill_from_runs(wanted, parts, reach_m2, shares);
         } else {
             self.fill_by_id_ranges(wanted, parts, reach_m2, shares);
@@ -770,9 +774,9 @@ mod tests {
         let ids = 2 * 900 + 3;
         let wanted: Vec<bool> = (0..ids).map(|id| id % 3 != 1).collect();
         let mut one = Rows::default();
-        one.fill_in_shares(&wanted, &parts, 7.0 * 7.0, 1);
+        one.fill_by_id_ranges(&wanted, &parts, 7.0 * 7.0, 1);
         assert!(one.ids.len() > 2000 && agents.len() == 900, "the test needs neighbours: {}", one.ids.len());
-        for shares in [2, 3, 7] {
+        for shares in [1, 2, 3, 7] {
             let (mut by_ids, mut by_runs) = (Rows::default(), Rows::default());
             by_ids.fill_by_id_ranges(&wanted, &parts, 7.0 * 7.0, shares);
             by_runs.fill_from_runs(&wanted, &parts, 7.0 * 7.0, shares);

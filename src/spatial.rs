@@ -41,6 +41,12 @@ impl Pairs {
         &self.parts
     }
 
+    /// The pairs cut into a run per thread when they are enough to wake the pool, else one
+    /// ([`pair_runs`], [`runs_for`]).
+    pub fn runs(&self) -> Vec<Vec<&[(u32, u32, Vec2)]>> {
+        pair_runs(&self.parts, runs_for(&self.parts))
+    }
+
     /// Every pair, part after part.
     pub fn iter(&self) -> impl Iterator<Item = &(u32, u32, Vec2)> + Clone {
         self.parts.iter().flatten()
@@ -147,10 +153,10 @@ impl DenseGrid {
         Self { start, ids, xs, ys, w, h }
     }
 
-    /// For every agent of cell `n` (the k-th of the cell, at `first + k`): the candidates it
-    /// meets, `here_and_up` from k + 1 on and all of `right`, as ranges of the columns. Cell n's
-    /// agents and those of the cell above it, (x, y + 1) = n + 1, are one run; so are the three
-    /// cells to the right, (x + 1, y − 1 ..= y + 1).
+    /// Cell `n`'s agents (a range `here` of the columns), where the run of it and the cell above
+    /// it ends, and the run of the three cells to the right: the agent at `i` of `here` meets
+    /// `i + 1 .. here_and_up_end` and all of `right`. Cell n and the cell above it, (x, y + 1) =
+    /// n + 1, are one run; so are the three cells to the right, (x + 1, y − 1 ..= y + 1).
     fn runs(&self, n: usize) -> (std::ops::Range<usize>, usize, std::ops::Range<usize>) {
         let (start, w, h) = (&self.start, self.w, self.h);
         let (x, y) = (n / h, n % h);
@@ -188,9 +194,8 @@ impl DenseGrid {
     }
 
     /// `(id, id_j, p − p_j)` for each candidate j of `run` at most `sqrt(reach_m2)` from `p`, in
-    /// order, with the arithmetic of `Vec2` (the same bits). Every candidate is written and only
-    /// those within reach are kept (the next one is written over the others): about half are
-    /// kept, so a branch on each would be mispredicted about every other time.
+    /// order, with the arithmetic of `Vec2` (the same bits). (Writing every candidate and
+    /// keeping those within reach, without a branch, was slower: benches/README.md.)
     #[inline(always)]
     fn within_of(&self, id: u32, p: Vec2, run: std::ops::Range<usize>, reach_m2: f32, out: &mut Vec<(u32, u32, Vec2)>) {
         let (ids, xs, ys) = (&self.ids[run.clone()], &self.xs[run.clone()], &self.ys[run]);
@@ -244,11 +249,7 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach_m2: f32, out: &mut 
     let parallel = crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS);
     let ranges = grid.chunks(if parallel { crate::parallel::chunks() } else { 1 });
     let parts = out.cleared(ranges.len());
-    if let ([cells], [part]) = (&ranges[..], &mut parts[..]) {
-        grid.walk_within(cells.clone(), reach_m2, part);
-    } else {
-        crate::parallel::map_each(ranges.into_iter().zip(parts.iter_mut()).collect(), |(cells, part)| grid.walk_within(cells, reach_m2, part));
-    }
+    crate::parallel::map_each(ranges.into_iter().zip(parts.iter_mut()).collect(), |(cells, part)| grid.walk_within(cells, reach_m2, part));
     out.trimmed();
 }
 

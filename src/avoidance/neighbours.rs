@@ -367,13 +367,11 @@ struct Rows {
 
 impl Rows {
     /// Rebuilds the rows of the agents `wanted` holds true for, from the pairs `(a, b, p_a − p_b)`
-    /// (in parts, walked part after part) at most `sqrt(reach_m2)` apart. With threads, each
-    /// thread fills the rows of its own range of ids (walking every pair, writing only its
-    /// rows), so each row is filled in the pairs' order whatever the threads.
-    /// Up to an eighth of the agents wanted (or a few thousand) are filled from runs of the
-    /// pairs ([`Self::fill_from_runs`]: one walk, and a list of their placements, about as long as
-    /// their rows); more, by ranges of ids ([`Self::fill_by_id_ranges`]: two walks per thread,
-    /// no list as long as every pair).
+    /// (in parts, walked part after part) at most `sqrt(reach_m2)` apart, each row in the pairs'
+    /// order whatever the threads (`shares`). Up to an eighth of the agents wanted (or a few
+    /// thousand) are filled from runs of the pairs ([`Self::fill_from_runs`]: one walk, and a
+    /// list of their placements about as long as their rows); more, by ranges of ids
+    /// ([`Self::fill_by_id_ranges`]: two walks per thread, and no list as long as every pair).
     fn fill_in_shares(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
         let asked = wanted.iter().filter(|&&w| w).count();
         if asked < crate::parallel::PARALLEL_MIN_ITEMS || asked <= wanted.len() / 8 {
@@ -384,7 +382,7 @@ impl Rows {
     }
 
     /// [`Self::fill_in_shares`] with each of `shares` threads filling the rows of its own range
-    /// of ids.
+    /// of ids (walking every pair, writing only its rows).
     fn fill_by_id_ranges(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
         let ids = wanted.len();
         let shares = shares.clamp(1, ids.max(1));
@@ -446,9 +444,7 @@ impl Rows {
         self.start.copy_within(..ids, 1);
         self.start[0] = 0;
     }
-}
 
-impl Rows {
     /// [`Self::fill_in_shares`] for a few agents wanted: each thread walks its own run of the
     /// pairs once and lists what it would place (the agent, its neighbour); the runs' lists,
     /// one after another, are every placement in the pairs' order, and fill the rows.

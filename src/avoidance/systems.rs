@@ -123,7 +123,7 @@ pub(crate) fn push_apart(
         push.reset(near.ids);
         // The few pairs that push are picked out on every thread, each from its own run of the
         // pairs, and added in the pairs' order (the sums are those of one loop).
-        let runs = crate::spatial::pair_runs(pairs.parts(), crate::spatial::runs_for(pairs.parts()));
+        let runs = pairs.runs();
         let pushing = crate::parallel::map_each(runs, |run| {
             run.iter().flat_map(|part| part.iter()).filter(|(_, _, delta)| delta.length_squared() < r2).copied().collect::<Vec<_>>()
         });

@@ -157,7 +157,7 @@ pub(crate) fn measure_safety(
     let contact_m2 = 4.0 * touch * touch;
     // Each thread walks its own run of the pairs; the least distance is the same whatever the
     // runs, and the contacts are sorted below.
-    let runs = crate::spatial::pair_runs(near.pairs.parts(), crate::spatial::runs_for(near.pairs.parts()));
+    let runs = near.pairs.runs();
     let found = crate::parallel::map_each(runs, |run| {
         let (mut closest_m2, mut contacts) = (f32::INFINITY, Vec::new());
         for &(a, b, delta) in run.iter().flat_map(|part| part.iter()) {

@@ -47,11 +47,6 @@ impl Pairs {
         pair_runs(&self.parts, runs_for(&self.parts))
     }
 
-    /// Every pair, part after part.
-    pub fn iter(&self) -> impl Iterator<Item = &(u32, u32, Vec2)> + Clone {
-        self.parts.iter().flatten()
-    }
-
     /// Gives back what each part holds beyond an eighth more than its pairs: a buffer grown by
     /// doubling would otherwise keep up to twice what a tick needs, tick after tick.
     fn trimmed(&mut self) {
@@ -406,7 +401,7 @@ mod tests {
         assert!(whole.len() > 500, "the test needs pairs: {}", whole.len());
         let mut out = Pairs::default();
         near_pairs(&agents, 10.0, reach_m2, &mut out);
-        assert_eq!(out.iter().copied().collect::<Vec<_>>(), whole);
+        assert_eq!(out.parts().concat(), whole);
         let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
         for chunks in [2, 3, 7] {
             let mut joined = Vec::new();

@@ -324,13 +324,13 @@ fn standings(
     }
     let mut best: Vec<Option<(Party, f64, f32)>> = vec![None; swarms];
     let mut settled = vec![true; swarms];
-    for (entity, id, health, pose, _, devices, ledger, power, _, mode, slot, link, _, reference) in agents.iter() {
+    for (entity, id, health, pose, _, devices, ledger, power, _, mode, slot, link, _, estimate) in agents.iter() {
         let k = ranges.of(id.0);
         let (Some(slot), Some((leader, _))) = (slot, leaders[k]) else { continue };
         if slot.leader != leader.entity || health.is_lost() {
             continue;
         }
-        if reference.is_none_or(|r| r.reference.distance(pose.position) > SETTLED_M) {
+        if estimate.is_none_or(|e| e.reference.distance(pose.position) > SETTLED_M) {
             settled[k] = false;
         }
         if !link.is_some_and(|l| l.alive) || *mode == Mode::SelfLeader {

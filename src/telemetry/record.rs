@@ -162,7 +162,7 @@ pub(crate) fn record_rows(
     let recorder = &mut *recorder;
     let first = recorder.rows.len();
     recorder.rows.reserve_exact(agents.iter().len());
-    recorder.rows.extend(agents.iter().map(|(id, pose, mode, devices, ledger, power, reference)| {
+    recorder.rows.extend(agents.iter().map(|(id, pose, mode, devices, ledger, power, leader)| {
         AgentRow {
             t_s,
             agent: id.0,
@@ -173,7 +173,7 @@ pub(crate) fn record_rows(
             sensor_on: sensors.get(devices.sensor).is_ok_and(|s| s.on),
             energy_mwh: 0.0,
             battery_pct: 0.0,
-            slot_error_m: reference.map(|r| pose.position.distance(r.reference)),
+            slot_error_m: leader.map(|l| pose.position.distance(l.reference)),
         }
         .with_energy(&agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()), power)
     }));

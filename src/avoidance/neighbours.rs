@@ -69,11 +69,11 @@ pub struct Heard {
 }
 
 impl Heard {
-    /// Every agent's latest beacon, at `t_s`, by agent id.
-    pub fn table(beacons: &Beacons, t_s: f64, out: &mut Vec<Heard>) {
+    /// Every agent's latest beacon, at the start of `clock`'s tick, by agent id.
+    pub fn table(beacons: &Beacons, clock: &crate::time::SimClock, out: &mut Vec<Heard>) {
         out.clear();
         out.extend(beacons.by_id.iter().map(|b| match b {
-            Some(b) => Heard { position: b.position_at(t_s), velocity: b.velocity, known: true, leads: b.leads, turning: b.turning },
+            Some(b) => Heard { position: b.position_at(clock), velocity: b.velocity, known: true, leads: b.leads, turning: b.turning },
             None => Heard::default(),
         }));
     }
@@ -519,7 +519,7 @@ pub(crate) fn list_agent_neighbours(
         return;
     }
     let neighbours = &mut *neighbours;
-    Heard::table(&beacons, clock.t_s, &mut neighbours.heard);
+    Heard::table(&beacons, &clock, &mut neighbours.heard);
     let (reach, tau) = (agent_reach_m(&swarm), agent_horizon_s(&swarm));
     let reach2 = reach * reach;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, reach)) {
@@ -631,11 +631,11 @@ mod tests {
         let mut beacons = Beacons { by_id: vec![None; 2 * 900 + 3], period_ticks: 1 };
         for &(id, position, velocity) in &agents {
             if id % 17 != 0 {
-                beacons.by_id[id as usize] = Some(Beacon { position, velocity, sent_s: 0.0, leads: id % 97 == 0, turning: id % 89 == 0 });
+                beacons.by_id[id as usize] = Some(Beacon { position, velocity, sent_tick: 0, leads: id % 97 == 0, turning: id % 89 == 0 });
             }
         }
         let mut n = AgentNeighbours::default();
-        Heard::table(&beacons, 0.0, &mut n.heard);
+        Heard::table(&beacons, &crate::time::SimClock::new(10, 1), &mut n.heard);
         let at: Vec<(u32, Vec2)> = agents.iter().map(|a| (a.0, a.1)).collect();
         let mut pairs = (Vec::new(), Vec::new());
         crate::spatial::for_each_near_pair(&at, 10.0, |a, b, d| if a % 3 == 0 { pairs.0.push((a, b, d)) } else { pairs.1.push((a, b, d)) });
@@ -816,8 +816,8 @@ mod tests {
         let swarm = params();
         let swarms = SwarmRanges::default();
         let mut beacons = Beacons { by_id: vec![None; 3], period_ticks: 1 };
-        beacons.by_id[1] = Some(Beacon { position: Vec2::new(0.0, 0.0), velocity: Vec2::new(2.0, 0.0), sent_s: 0.0, leads: false, turning: false });
-        beacons.by_id[2] = Some(Beacon { position: Vec2::new(6.0, 0.0), velocity: Vec2::new(-2.0, 0.0), sent_s: 0.0, leads: false, turning: false });
+        beacons.by_id[1] = Some(Beacon { position: Vec2::new(0.0, 0.0), velocity: Vec2::new(2.0, 0.0), sent_tick: 0, leads: false, turning: false });
+        beacons.by_id[2] = Some(Beacon { position: Vec2::new(6.0, 0.0), velocity: Vec2::new(-2.0, 0.0), sent_tick: 0, leads: false, turning: false });
         let start = [Vec2::ZERO, Vec2::ZERO, Vec2::new(6.0, 0.0)];
         let flying = [Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(-2.0, 0.0)];
         let me = |id: u32| Avoider { id, me: Mover { position: start[id as usize], velocity: flying[id as usize] }, leads: false, swarms: &swarms };
@@ -853,8 +853,8 @@ mod tests {
         let swarm = params();
         let swarms = SwarmRanges::default();
         let mut beacons = Beacons { by_id: vec![None; 3], period_ticks: 1 };
-        beacons.by_id[1] = Some(Beacon { position: Vec2::ZERO, velocity: Vec2::new(2.0, 0.0), sent_s: 0.0, leads: false, turning: false });
-        beacons.by_id[2] = Some(Beacon { position: Vec2::new(5.0, 0.0), velocity: Vec2::ZERO, sent_s: 0.0, leads: false, turning: true });
+        beacons.by_id[1] = Some(Beacon { position: Vec2::ZERO, velocity: Vec2::new(2.0, 0.0), sent_tick: 0, leads: false, turning: false });
+        beacons.by_id[2] = Some(Beacon { position: Vec2::new(5.0, 0.0), velocity: Vec2::ZERO, sent_tick: 0, leads: false, turning: true });
         let me = Avoider { id: 1, me: Mover { position: Vec2::ZERO, velocity: Vec2::new(2.0, 0.0) }, leads: false, swarms: &swarms };
         let mut planes = Vec::new();
         agent_planes(me, &[2], &heard(&beacons), 0.1, &swarm, &mut planes);
@@ -877,7 +877,7 @@ mod tests {
     /// The beacons as heard at t = 0.
     fn heard(beacons: &Beacons) -> Vec<Heard> {
         let mut out = Vec::new();
-        Heard::table(beacons, 0.0, &mut out);
+        Heard::table(beacons, &crate::time::SimClock::new(10, 1), &mut out);
         out
     }
 
@@ -890,7 +890,12 @@ mod tests {
 
     #[test]
     fn a_neighbour_is_where_its_beacon_says_it_has_flown_to() {
-        let b = Beacon { position: Vec2::new(1.0, 2.0), velocity: Vec2::new(2.0, -1.0), sent_s: 3.0, leads: false, turning: false };
-        assert_eq!(b.position_at(3.5), Vec2::new(2.0, 1.5));
+        // Sent at 3 s (tick 6 at 2 ticks per second), heard at 3.5 s.
+        let b = Beacon { position: Vec2::new(1.0, 2.0), velocity: Vec2::new(2.0, -1.0), sent_tick: 6, leads: false, turning: false };
+        let mut clock = crate::time::SimClock::new(2, 100);
+        (clock.tick, clock.t_s) = (7, 3.5);
+        assert_eq!(b.position_at(&clock), Vec2::new(2.0, 1.5));
+        assert!(!b.sent_now(&clock));
+        assert_eq!(std::mem::size_of::<Option<Beacon>>(), 24);
     }
 }

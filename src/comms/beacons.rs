@@ -17,12 +17,13 @@ use crate::time::SimClock;
 /// state flags (1 B).
 pub const BEACON_BYTES: u32 = 25;
 
-/// What one beacon said: believed position m and velocity m/s (world), sent at `sent_s`.
+/// What one beacon said: believed position m and velocity m/s (world), sent in tick
+/// `sent_tick` (a [`SimClock::stamp`]; 24 bytes, 40 with the send time as `f64`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Beacon {
     pub position: Vec2,
     pub velocity: Vec2,
-    pub sent_s: f64,
+    pub sent_tick: u32,
     /// The sender is its swarm's leader.
     pub leads: bool,
     /// The sender is turning on the spot: its last commanded heading is a right angle or more
@@ -32,9 +33,14 @@ pub struct Beacon {
 }
 
 impl Beacon {
-    /// Where the sender is at `t_s`, dead-reckoned from the beacon, m.
-    pub fn position_at(&self, t_s: f64) -> Vec2 {
-        self.position + self.velocity * (t_s - self.sent_s) as f32
+    /// Where the sender is at the start of `clock`'s tick, dead-reckoned from the beacon, m.
+    pub fn position_at(&self, clock: &SimClock) -> Vec2 {
+        self.position + self.velocity * (clock.t_s - clock.time_of(self.sent_tick)) as f32
+    }
+
+    /// Whether it was sent in `clock`'s tick.
+    pub fn sent_now(&self, clock: &SimClock) -> bool {
+        self.sent_tick == clock.stamp()
     }
 }
 
@@ -95,7 +101,7 @@ pub(crate) fn send_beacons(
             beacons.by_id[slot] = Some(Beacon {
                 position: pose.position + health.position_error,
                 velocity: velocity.0,
-                sent_s: clock.t_s,
+                sent_tick: clock.stamp(),
                 leads: *role == Role::Leader,
                 turning: crate::geometry::wrap_angle(steering.heading - pose.heading).abs() >= std::f32::consts::FRAC_PI_2,
             });

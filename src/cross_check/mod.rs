@@ -20,7 +20,6 @@ pub use systems::{CrossCheckPlugin, relay_reply_deltas, reply_deltas};
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use crate::agent::AgentId;
 use std::sync::Arc;
 
 use crate::comms::ScanReport;
@@ -34,8 +33,8 @@ use crate::frames::{AgentFrame, TranslatedDetection};
 /// they are read, with the same arithmetic the follower would have used.
 #[derive(Debug, Clone)]
 pub struct TranslationReply {
-    pub from: AgentId,
-    pub from_entity: Entity,
+    /// The agent it went to (its leader when it was sent). Who sent it is the entity whose
+    /// `ReplyOutbox` holds it.
     pub leader: Entity,
     /// The follower's position and heading as it believes them, used for the translation.
     pub position: Vec2,
@@ -72,16 +71,7 @@ impl TranslationReply {
 
 impl Default for TranslationReply {
     fn default() -> Self {
-        Self {
-            from: AgentId(0),
-            from_entity: Entity::PLACEHOLDER,
-            leader: Entity::PLACEHOLDER,
-            position: Vec2::ZERO,
-            heading: 0.0,
-            ranged_position: Vec2::ZERO,
-            report: None,
-            bytes: 0,
-        }
+        Self { leader: Entity::PLACEHOLDER, position: Vec2::ZERO, heading: 0.0, ranged_position: Vec2::ZERO, report: None, bytes: 0 }
     }
 }
 

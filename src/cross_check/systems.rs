@@ -131,7 +131,7 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
 pub(crate) fn cross_check_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
-    outboxes: Query<&ReplyOutbox>,
+    outboxes: Query<(Entity, &AgentId, &ReplyOutbox)>,
     checkers: Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
@@ -140,7 +140,7 @@ pub(crate) fn cross_check_replies(
     // follower-id order, whatever the threads.
     let mismatches = crate::parallel::Reports::default();
     let runs = || (crate::formation::SiblingRun::default(), crate::formation::SiblingRun::default());
-    crate::parallel::for_each_init!(outboxes, runs, |(checker, spans), outbox| {
+    crate::parallel::for_each_init!(outboxes, runs, |(checker, spans), (from_entity, from, outbox)| {
         if outbox.delivered_tick.is_none_or(|k| u64::from(k) + 1 != clock.tick) {
             return;
         }
@@ -169,8 +169,8 @@ pub(crate) fn cross_check_replies(
         if let Some((dc, da)) = deltas
             && (dc > params.threshold_c_m || da > params.threshold_a_rad)
         {
-            let m = SetDynamic { follower: reply.from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
-            mismatches.push((reply.from, m));
+            let m = SetDynamic { follower: from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
+            mismatches.push((*from, m));
         }
     });
     set.write_batch(mismatches.sorted_by_key(|(from, _)| *from).into_iter().map(|(_, m)| m));
@@ -204,7 +204,7 @@ pub(crate) fn check_beaconed_positions(
         if health.position_error.length_squared() <= threshold2 {
             continue;
         }
-        let Some(beacon) = beacons.of(id.0).filter(|b| b.sent_s == clock.t_s) else { continue };
+        let Some(beacon) = beacons.of(id.0).filter(|b| b.sent_now(&clock)) else { continue };
         let Ok((parent, parent_health, parent_devices)) = parents.get(slot.leader) else { continue };
         let range = |d: &Devices| radios.get(d.radio).map_or(0.0, |r| r.range_m);
         if parent_health.is_lost() || pose.position.distance(parent.position) > range(devices).min(range(parent_devices)) {
@@ -235,7 +235,7 @@ pub(crate) fn send_translation_replies(
     params: Res<CrossCheckParams>,
     link: Res<Channel>,
     air: Res<crate::comms::Airwaves>,
-    mut followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
+    mut followers: Query<(&AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<(&crate::sensing::SensorState, &crate::faults::SensorFault)>,
     mut radios: Query<(&Radio, &mut RadioLedger, &crate::comms::Inbox)>,
@@ -246,7 +246,7 @@ pub(crate) fn send_translation_replies(
     // The parent's (position, radio range) — `None` when no reply goes to it — looked up once
     // per run of siblings.
     let mut parent = crate::formation::SiblingRun::default();
-    for (entity, id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
+    for (id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
         // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
         // battery ran out, is silent too) sends nothing.
         if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
@@ -263,8 +263,6 @@ pub(crate) fn send_translation_replies(
         let Some((leader_position, leader_range)) = checker else { continue };
         let Ok((radio, mut ledger, inbox)) = radios.get_mut(devices.radio) else { continue };
         let ReplyOutbox { delivered_tick, reply } = &mut *outbox;
-        reply.from = *id;
-        reply.from_entity = entity;
         reply.leader = slot.leader;
         // What the follower believes, and where the leader's ranging puts it.
         reply.position = pose.position + health.position_error;
@@ -332,8 +330,6 @@ mod tests {
 
     fn reply_from(follower: Pose, ranged: Vec2, scan: &Detections) -> TranslationReply {
         TranslationReply {
-            from: AgentId(2),
-            from_entity: Entity::PLACEHOLDER,
             leader: Entity::PLACEHOLDER,
             position: follower.position,
             heading: follower.heading,

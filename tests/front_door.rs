@@ -270,6 +270,11 @@ fn the_argos_bench_preset_runs_every_sensor_on_a_one_metre_grid() {
     let plain: serde_json::Value = serde_json::from_str(ok(ecoswarm_in(dir.path(), &["bench", "--followers", "48", "--ticks", "3"])).trim()).unwrap();
     assert!(plain["preset"].is_null());
     assert_eq!(plain["avoidance"], "velocity-obstacles");
+    // CPU time per stage, beside each stage's wall time: the same stages, and some CPU spent.
+    let (wall, cpu) = (plain["stage_ns"].as_object().unwrap(), plain["stage_cpu_ns"].as_object().unwrap());
+    assert_eq!(wall.keys().collect::<Vec<_>>(), cpu.keys().collect::<Vec<_>>());
+    assert!(cpu.values().all(|v| v.as_f64().unwrap() >= 0.0));
+    assert!(cpu["avoid"].as_f64().unwrap() > 0.0);
     let headings: serde_json::Value =
         serde_json::from_str(ok(ecoswarm_in(dir.path(), &["bench", "--followers", "48", "--ticks", "3", "--avoidance", "headings"])).trim()).unwrap();
     assert_eq!(headings["avoidance"], "headings");

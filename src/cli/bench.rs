@@ -79,6 +79,10 @@ pub struct BenchReport {
     pub spawn_bytes_per_follower: f64,
     /// ns per follower-step spent in each stage.
     pub stage_ns: std::collections::BTreeMap<String, f64>,
+    /// CPU time of all the process's threads in each stage, ns per follower-step: over
+    /// `stage_ns` it is how many cores the stage kept busy (1 for a stage that runs on one
+    /// thread; at most `threads`). Absent where the process CPU clock cannot be read.
+    pub stage_cpu_ns: Option<std::collections::BTreeMap<String, f64>>,
     /// What the entity tables hold just after spawning (data and change ticks over each
     /// table's capacity), per follower: the same on every machine.
     pub table_bytes_per_follower: f64,
@@ -110,6 +114,23 @@ fn status_bytes(key: &str) -> u64 {
 
 fn peak_rss_bytes() -> u64 {
     status_bytes("VmHWM:")
+}
+
+/// CPU time used so far by all the process's threads (`None` where there is no such clock).
+fn process_cpu_time() -> Option<Duration> {
+    #[cfg(unix)]
+    {
+        nix::time::clock_gettime(nix::time::ClockId::CLOCK_PROCESS_CPUTIME_ID).ok().map(Duration::from)
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
+}
+
+/// Each stage's total time, ns per follower-step, by stage name.
+fn per_follower_step(per_stage: &[Duration], steps: f64) -> std::collections::BTreeMap<String, f64> {
+    SimSystems::ORDER.iter().zip(per_stage).map(|(s, d)| (stage_name(*s).to_string(), d.as_secs_f64() * 1e9 / steps)).collect()
 }
 
 fn stage_name(s: SimSystems) -> &'static str {
@@ -160,15 +181,28 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
     let spawn_bytes = status_bytes("VmRSS:").saturating_sub(rss_before);
     let tables = ecoswarm::spawn::table_footprints(&sim.world);
     let mut per_stage = vec![Duration::ZERO; SimSystems::ORDER.len()];
+    // CPU time per stage: `None` once the clock fails (then the figure is left out).
+    let mut cpu_per_stage = Some(vec![Duration::ZERO; SimSystems::ORDER.len()]);
     let mut started = Instant::now();
+    let mut cpu_started = Duration::ZERO;
     let t1 = Instant::now();
     let bar = super::progress::bar(args.ticks, "bench", false);
     for k in 0..args.ticks {
         bar.set_position(k);
         sim.step_stages(|stage, done| {
+            let at = SimSystems::ORDER.iter().position(|s| *s == stage).unwrap_or(0);
             if done {
-                per_stage[SimSystems::ORDER.iter().position(|s| *s == stage).unwrap_or(0)] += started.elapsed();
+                per_stage[at] += started.elapsed();
+                if cpu_per_stage.is_some() {
+                    match process_cpu_time() {
+                        Some(now) => cpu_per_stage.iter_mut().for_each(|cpu| cpu[at] += now.saturating_sub(cpu_started)),
+                        None => cpu_per_stage = None,
+                    }
+                }
             } else {
+                if cpu_per_stage.is_some() {
+                    cpu_started = process_cpu_time().unwrap_or_default();
+                }
                 started = Instant::now();
             }
         });
@@ -196,7 +230,8 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
         bytes_per_follower: peak as f64 / f64::from(args.followers.max(1)),
         spawn_s,
         spawn_bytes_per_follower: spawn_bytes as f64 / f64::from(args.followers.max(1)),
-        stage_ns: SimSystems::ORDER.iter().zip(&per_stage).map(|(s, d)| (stage_name(*s).to_string(), d.as_secs_f64() * 1e9 / steps)).collect(),
+        stage_ns: per_follower_step(&per_stage, steps),
+        stage_cpu_ns: cpu_per_stage.map(|cpu| per_follower_step(&cpu, steps)),
         table_bytes_per_follower: tables.iter().map(ecoswarm::spawn::TableFootprint::bytes).sum::<usize>() as f64 / f64::from(args.followers.max(1)),
         tables,
     })

@@ -36,8 +36,9 @@ pub struct FaultPlan {
 /// `elect_new_leaders` (Adapt).
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct Health {
-    /// Lost (stopped, silent, blind) since this time, s.
-    pub lost_since_s: Option<f64>,
+    /// Lost (stopped, silent, blind) since this tick ([`crate::time::SimClock::stamp`]: the
+    /// first tick at or after the loss).
+    pub lost_since_tick: Option<u32>,
     /// A lost leader whose followers have elected a successor.
     pub succeeded: bool,
     /// Its position estimate minus its true position, m.
@@ -46,7 +47,7 @@ pub struct Health {
 
 impl Health {
     pub fn is_lost(&self) -> bool {
-        self.lost_since_s.is_some()
+        self.lost_since_tick.is_some()
     }
 }
 
@@ -74,8 +75,8 @@ pub(crate) fn apply_faults(
     for (id, devices, mut health) in &mut agents {
         let landed = empty.binary_search(id).is_ok().then_some(t);
         let lost = plan.agent_losses.iter().filter(|(a, _)| a == id).map(|&(_, at)| at).find(|&at| t >= at - 1e-9).or(landed);
-        if health.lost_since_s.is_none() && lost.is_some() {
-            health.lost_since_s = lost;
+        if health.lost_since_tick.is_none() && lost.is_some() {
+            health.lost_since_tick = Some(clock.stamp());
         }
         if let Some(&(_, from, rate)) = plan.gps_drifts.iter().find(|(a, from, _)| a == id && t >= *from - 1e-9) {
             health.position_error = rate * (t - from) as f32;

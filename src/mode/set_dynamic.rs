@@ -33,7 +33,7 @@ pub(crate) fn take_set_dynamic(
     for m in set.read() {
         let Ok((id, mut dynamic, mut adapt)) = followers.get_mut(m.follower) else { continue };
         if matches!(m.reason, DynamicReason::Mismatch { .. }) {
-            adapt.mismatch_s = Some(clock.t_s);
+            adapt.mismatch_tick = Some(clock.stamp());
         }
         if !dynamic.on {
             dynamic.on = true;

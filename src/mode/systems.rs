@@ -37,9 +37,9 @@ impl ModeParams {
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct AdaptState {
     pub quiet_since_s: Option<f64>,
-    /// When the cross-check last found this follower's translation wrong, s (written by
-    /// `take_set_dynamic`, Adapt).
-    pub mismatch_s: Option<f64>,
+    /// The tick the cross-check last found this follower's translation wrong in
+    /// ([`SimClock::stamp`]; written by `take_set_dynamic`, Adapt).
+    pub mismatch_tick: Option<u32>,
 }
 
 /// `Lead_is_Alive`: heard within `timeout_s` (Algorithm 5, lines 2 and 9). A follower that has
@@ -119,7 +119,8 @@ struct FollowerParts<'a> {
     radio: Entity,
     mode: Mode,
     memory: Memory,
-    mismatch_s: Option<f64>,
+    /// The tick the cross-check last found its translation wrong in.
+    mismatch_tick: Option<u32>,
 }
 
 /// Its sensor's.
@@ -157,7 +158,7 @@ impl ViewContext<'_> {
         let dynamic = p.memory.dynamic;
         // A follower whose translation the cross-check found wrong (its own localisation, say)
         // cannot trust the leader's coordinates: it senses for itself while that lasts.
-        let mismatched = p.mismatch_s.is_some_and(|t| clock.t_s - t < params.release_s + 1e-9);
+        let mismatched = p.mismatch_tick.is_some_and(|k| clock.t_s - clock.time_of(k) < params.release_s + 1e-9);
         // Beyond the paper: a path ahead through space no leader has seen free (hidden behind a
         // nearer obstacle, or never in range) may hold what no translated edge shows.
         let unseen_ahead = params.sense_unseen_path && {
@@ -266,7 +267,7 @@ fn parts<'a>(
         radio: devices.radio,
         mode,
         memory: Memory { dynamic: dynamic.on, quiet_since_s: adapt.quiet_since_s },
-        mismatch_s: adapt.mismatch_s,
+        mismatch_tick: adapt.mismatch_tick,
     }
 }
 

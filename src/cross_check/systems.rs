@@ -131,7 +131,8 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
 pub(crate) fn cross_check_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
-    outboxes: Query<(Entity, &AgentId, &ReplyOutbox)>,
+    outboxes: Query<(Entity, &ReplyOutbox)>,
+    senders: Query<&AgentId>,
     checkers: Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
@@ -140,7 +141,7 @@ pub(crate) fn cross_check_replies(
     // follower-id order, whatever the threads.
     let mismatches = crate::parallel::Reports::default();
     let runs = || (crate::formation::SiblingRun::default(), crate::formation::SiblingRun::default());
-    crate::parallel::for_each_init!(outboxes, runs, |(checker, spans), (from_entity, from, outbox)| {
+    crate::parallel::for_each_init!(outboxes, runs, |(checker, spans), (from_entity, outbox)| {
         if outbox.delivered_tick.is_none_or(|k| u64::from(k) + 1 != clock.tick) {
             return;
         }
@@ -169,6 +170,8 @@ pub(crate) fn cross_check_replies(
         if let Some((dc, da)) = deltas
             && (dc > params.threshold_c_m || da > params.threshold_a_rad)
         {
+            // Who sent it is looked up only for a mismatch (rare).
+            let Ok(from) = senders.get(from_entity) else { return };
             let m = SetDynamic { follower: from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
             mismatches.push((*from, m));
         }

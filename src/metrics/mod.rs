@@ -49,10 +49,19 @@ impl SafetyLedger {
     }
 }
 
-/// Whether an agent touched an obstacle last tick, and whether it was in a near miss. Written by
-/// `measure_safety`.
-#[derive(Component, Debug, Clone, Copy, Default)]
+/// Whether an agent touched an obstacle last tick, and whether it was in a near miss (part of
+/// its [`SafetyRecord`], written by `measure_safety`).
+#[derive(Debug, Clone, Copy, Default)]
 pub struct ObstacleContact(pub bool, pub bool);
+
+/// An agent's own safety record: its obstacle contact (written by `measure_safety`) and the
+/// deviation its avoidance caused (written by `track_deviation`; the two run in that order in
+/// Account). One component, not two: one column of change ticks, 20 bytes of data either way.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct SafetyRecord {
+    pub contact: ObstacleContact,
+    pub deviation: DeviationLedger,
+}
 
 /// A contact began.
 #[derive(Message, Debug, Clone, Copy)]
@@ -127,12 +136,13 @@ pub(crate) fn measure_safety(
     index: Res<ObstacleIndex>,
     mut ledger: ResMut<SafetyLedger>,
     near: Res<NeighbourPairs>,
-    mut agents: Query<(&AgentId, &Pose, &Role, &Devices, &mut ObstacleContact)>,
+    mut agents: Query<(&AgentId, &Pose, &Role, &Devices, &mut SafetyRecord)>,
     sensors: Query<&SensorState>,
     mut collisions: MessageWriter<Collision>,
 ) {
     let touch = swarm.body_radius;
-    for (id, pose, role, devices, mut contact) in &mut agents {
+    for (id, pose, role, devices, mut record) in &mut agents {
+        let contact = &mut record.contact;
         // Only a clearance under safe_dist counts an event, and one under the run's minimum so
         // far changes that minimum: nothing farther needs to be searched for.
         let probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
@@ -187,8 +197,9 @@ pub(crate) fn measure_safety(
     ledger.agent_contacts = contacts;
 }
 
-/// Deviation caused by avoidance, per agent. Written by `track_deviation`.
-#[derive(Component, Debug, Clone, Copy, Default)]
+/// Deviation caused by avoidance, per agent (part of its [`SafetyRecord`], written by
+/// `track_deviation`).
+#[derive(Debug, Clone, Copy, Default)]
 pub struct DeviationLedger {
     /// An avoidance episode is under way (begun by a bypass, ended back in the slot).
     pub active: bool,
@@ -214,10 +225,11 @@ pub struct DeviationEnded {
 pub(crate) fn track_deviation(
     destinations: Res<Destinations>,
     tolerance: Res<RejoinTolerance>,
-    mut agents: Query<(&AgentId, &Role, &Pose, &Steering, Option<&LeaderEstimate>, &mut DeviationLedger)>,
+    mut agents: Query<(&AgentId, &Role, &Pose, &Steering, Option<&LeaderEstimate>, &mut SafetyRecord)>,
     mut ended: MessageWriter<DeviationEnded>,
 ) {
-    for (id, role, pose, steering, reference, mut dev) in &mut agents {
+    for (id, role, pose, steering, reference, mut record) in &mut agents {
+        let dev = &mut record.deviation;
         let avoiding = steering.avoidance.decision.is_avoiding();
         if avoiding && !dev.active {
             dev.active = true;
@@ -300,7 +312,7 @@ mod tests {
                 Pose { position, heading: 0.0 },
                 if id == 1 { Role::Leader } else { Role::Follower },
                 Devices { sensor, radio: sensor },
-                ObstacleContact::default(),
+                SafetyRecord::default(),
             ));
         }
         world.run_system_once(find_neighbour_pairs).unwrap();

@@ -3,7 +3,7 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{METRIC_RADIUS_M, ObstacleContact, SafetyLedger};
+use super::{METRIC_RADIUS_M, SafetyLedger, SafetyRecord};
 use crate::agent::{AgentId, Pose, SwarmParams};
 use crate::spatial::{NeighbourPairs, SEPARATION_CELL_M, SMALL_SWARM};
 use crate::time::SimClock;
@@ -27,7 +27,7 @@ pub(crate) fn find_neighbour_pairs(
     swarm: Res<SwarmParams>,
     ledger: Res<SafetyLedger>,
     beacons: Res<crate::comms::Beacons>,
-    agents: Query<(&AgentId, &Pose), With<ObstacleContact>>,
+    agents: Query<(&AgentId, &Pose), With<SafetyRecord>>,
     mut near: ResMut<NeighbourPairs>,
 ) {
     let agents_xy: Vec<(u32, glam::Vec2)> = agents.iter().map(|(id, pose)| (id.0, pose.position)).collect();

@@ -159,7 +159,7 @@ pub fn outcomes(world: &mut World) -> Vec<Outcome> {
     use crate::agent::{AgentId, Devices, Pose, SwarmParams};
     use crate::energy::PowerProfile;
     use crate::faults::Health;
-    use crate::metrics::{ObstacleContact, SafetyLedger};
+    use crate::metrics::{SafetyLedger, SafetyRecord};
     use crate::mode::LeaderLink;
     use crate::obstacles::ObstacleIndex;
     use crate::sensing::SensorState;
@@ -168,20 +168,20 @@ pub fn outcomes(world: &mut World) -> Vec<Outcome> {
     let safe_m = world.resource::<SwarmParams>().safe_distance;
     let mut in_contact: Vec<u32> = world.resource::<SafetyLedger>().agent_contacts().iter().flat_map(|&(a, b)| [a, b]).collect();
     in_contact.sort_unstable();
-    let mut followers = world.query_filtered::<(&AgentId, &Pose, &Devices, &ObstacleContact, &Health, &PowerProfile), With<LeaderLink>>();
+    let mut followers = world.query_filtered::<(&AgentId, &Pose, &Devices, &SafetyRecord, &Health, &PowerProfile), With<LeaderLink>>();
     let index = world.resource::<ObstacleIndex>();
     let mut out: Vec<Outcome> = followers
         .iter(world)
-        .map(|(id, pose, devices, contact, health, power)| {
+        .map(|(id, pose, devices, record, health, power)| {
             let sensor_on = world.get::<SensorState>(devices.sensor).is_some_and(|s| s.on);
             let close = index.clearance(pose.position, safe_m).is_some_and(|c| c < safe_m);
             Outcome {
                 agent: id.0,
                 sensor_on,
                 sensor_mwh: if sensor_on { power.sensor_w * dt_s / crate::energy::J_PER_MWH } else { 0.0 },
-                obstacle_contact: contact.0,
+                obstacle_contact: record.contact.0,
                 agent_contact: in_contact.binary_search(&id.0).is_ok(),
-                near_miss: contact.1,
+                near_miss: record.contact.1,
                 danger_sensor_off: close && !sensor_on,
                 lost: health.is_lost(),
             }

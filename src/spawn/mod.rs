@@ -18,7 +18,7 @@ use crate::faults::{FaultPlan, Health, SensorFault};
 use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, TranslatedDetections};
 use crate::geometry::rotate;
-use crate::metrics::{DeviationLedger, ObstacleContact, RejoinTolerance};
+use crate::metrics::{RejoinTolerance, SafetyRecord};
 use crate::mode::{AdaptState, Dynamic, LeaderLink, Mode, ModeParams};
 use crate::obstacles::{Appears, ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
 use crate::policy::SensingRule;
@@ -110,7 +110,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
             Velocity::default(),
             empty_map.clone(),
             Steering { heading, speed: 0.0, avoidance: AvoidanceState::default() },
-            (EnergyLedger::default(), power, DeviationLedger::default(), ObstacleContact::default(), Health::default()),
+            (EnergyLedger::default(), power, SafetyRecord::default(), Health::default()),
         )
     };
     // Compute power follows the role (`PowerParams`): every agent carries the same profile.

@@ -7,7 +7,7 @@ use crate::agent::{AgentId, Devices, Pose, Role};
 use crate::comms::RadioLedger;
 use crate::energy::{EnergyLedger, EnergyMwh, PowerProfile, agent_energy};
 use crate::faults::Health;
-use crate::metrics::{DeviationLedger, LatencyLedger, SafetyLedger};
+use crate::metrics::{LatencyLedger, SafetyLedger, SafetyRecord};
 use crate::script::Destinations;
 use crate::time::SimClock;
 
@@ -286,10 +286,12 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         }
     }
     let mut agents: Vec<AgentSummary> = Vec::new();
-    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &DeviationLedger, &Health)>();
+    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &SafetyRecord, &Health)>();
     let rows: Vec<_> = q
         .iter(world)
-        .map(|(id, role, pose, devices, ledger, power, dev, health)| (*id, *role, *pose, *devices, ledger.clone(), **power, *dev, health.is_lost()))
+        .map(|(id, role, pose, devices, ledger, power, record, health)| {
+            (*id, *role, *pose, *devices, ledger.clone(), **power, record.deviation, health.is_lost())
+        })
         .collect();
     for (id, role, pose, devices, ledger, power, dev, lost) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();

@@ -72,9 +72,8 @@ impl Heard {
     /// Every agent's latest beacon, at the start of `clock`'s tick, by agent id.
     pub fn table(beacons: &Beacons, clock: &crate::time::SimClock, out: &mut Vec<Heard>) {
         out.clear();
-        let now = clock.stamp();
         out.extend(beacons.by_id.iter().map(|b| match b {
-            Some(b) => Heard { position: b.position_at(clock, now), velocity: b.velocity, known: true, leads: b.leads, turning: b.turning },
+            Some(b) => Heard { position: b.position_at(clock), velocity: b.velocity, known: true, leads: b.leads, turning: b.turning },
             None => Heard::default(),
         }));
     }
@@ -895,11 +894,11 @@ mod tests {
         let b = Beacon { position: Vec2::new(1.0, 2.0), velocity: Vec2::new(2.0, -1.0), sent_tick: 6, leads: false, turning: false };
         let mut clock = crate::time::SimClock::new(2, 100);
         (clock.tick, clock.t_s) = (7, 3.5);
-        assert_eq!(b.position_at(&clock, clock.stamp()), Vec2::new(2.0, 1.5));
+        assert_eq!(b.position_at(&clock), Vec2::new(2.0, 1.5));
         // Heard in the tick it was sent in: the same bits as the time of its tick gives.
         let now = Beacon { position: Vec2::new(-0.0, 1e-30), sent_tick: 7, ..b };
         let by_time = now.position + now.velocity * (clock.t_s - clock.time_of(7)) as f32;
-        assert_eq!(now.position_at(&clock, clock.stamp()).to_array().map(f32::to_bits), by_time.to_array().map(f32::to_bits));
+        assert_eq!(now.position_at(&clock).to_array().map(f32::to_bits), by_time.to_array().map(f32::to_bits));
         assert!(!b.sent_now(&clock));
         assert_eq!(std::mem::size_of::<Option<Beacon>>(), 24);
     }

@@ -201,7 +201,10 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
                 }
             } else {
                 if cpu_per_stage.is_some() {
-                    cpu_started = process_cpu_time().unwrap_or_default();
+                    match process_cpu_time() {
+                        Some(now) => cpu_started = now,
+                        None => cpu_per_stage = None,
+                    }
                 }
                 started = Instant::now();
             }

@@ -33,12 +33,11 @@ pub struct Beacon {
 }
 
 impl Beacon {
-    /// Where the sender is at the start of `clock`'s tick (whose stamp is `now`), dead-reckoned
-    /// from the beacon, m. A beacon of this very tick is `+0` s old (`t_s − time_of(now)` is
-    /// `t_s − t_s`, `+0` for any finite time), without the division that gives back an older
-    /// tick's time.
-    pub fn position_at(&self, clock: &SimClock, now: u32) -> Vec2 {
-        let age_s = if self.sent_tick == now { 0.0 } else { clock.t_s - clock.time_of(self.sent_tick) };
+    /// Where the sender is at the start of `clock`'s tick, dead-reckoned from the beacon, m. A
+    /// beacon of this very tick is `+0` s old (`t_s − time_of(stamp)` is `t_s − t_s`, `+0` for
+    /// any finite time), without the division that gives back an older tick's time.
+    pub fn position_at(&self, clock: &SimClock) -> Vec2 {
+        let age_s = if self.sent_now(clock) { 0.0 } else { clock.t_s - clock.time_of(self.sent_tick) };
         self.position + self.velocity * age_s as f32
     }
 

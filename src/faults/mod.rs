@@ -73,9 +73,8 @@ pub(crate) fn apply_faults(
     }
     let t = clock.t_s;
     for (id, devices, mut health) in &mut agents {
-        let landed = empty.binary_search(id).is_ok().then_some(t);
-        let lost = plan.agent_losses.iter().filter(|(a, _)| a == id).map(|&(_, at)| at).find(|&at| t >= at - 1e-9).or(landed);
-        if health.lost_since_tick.is_none() && lost.is_some() {
+        let lost = plan.agent_losses.iter().any(|&(a, at)| a == *id && t >= at - 1e-9) || empty.binary_search(id).is_ok();
+        if health.lost_since_tick.is_none() && lost {
             health.lost_since_tick = Some(clock.stamp());
         }
         if let Some(&(_, from, rate)) = plan.gps_drifts.iter().find(|(a, from, _)| a == id && t >= *from - 1e-9) {

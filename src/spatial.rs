@@ -7,12 +7,19 @@ use glam::Vec2;
 /// Pairs of agents near each other in the poses Move produced at tick `for_tick`, each pair
 /// once, in the grid's order: `(id_a, id_b, p_a − p_b)`. Written by `find_neighbour_pairs`
 /// (first in Account); read by `measure_safety` (Account) and by the next tick's `push_apart`
-/// (Avoid), so the grid is walked once per tick.
+/// and agent–agent avoidance (Avoid), so the grid is walked once per tick.
 #[derive(Resource, Debug, Default)]
 pub struct NeighbourPairs {
     pub pairs: Pairs,
     /// Every pair whose squared distance is at most this is listed, m².
     pub complete_m2: f32,
+    /// The pairs of `pairs` at most `sqrt(close_m2)` apart, in the same order: what the
+    /// separation metric, contacts and separation keeping need, far fewer than agent–agent
+    /// avoidance's reach lists in a dense swarm.
+    pub close: Pairs,
+    /// `close` holds every pair of `pairs` whose squared distance is at most this, m² (−∞:
+    /// none, when the close pairs would be all of `pairs`).
+    pub close_m2: f32,
     /// One more than the largest agent id.
     pub ids: usize,
     /// Agents the pairs were found among.
@@ -25,6 +32,12 @@ impl NeighbourPairs {
     /// `radius_m`.
     pub fn complete_for(&self, tick: u64, radius_m: f32) -> Option<&Pairs> {
         (self.for_tick == Some(tick) && radius_m * radius_m <= self.complete_m2).then_some(&self.pairs)
+    }
+
+    /// The fewest listed pairs that hold every pair of `pairs` within `sqrt(reach_m2)`:
+    /// `close` when it reaches that far, else `pairs`.
+    pub fn within(&self, reach_m2: f32) -> &Pairs {
+        if reach_m2 <= self.close_m2 { &self.close } else { &self.pairs }
     }
 }
 
@@ -176,28 +189,41 @@ impl DenseGrid {
     }
 
     /// The pairs [`Self::walk`] gives over `cells` whose squared distance is at most `reach_m2`,
-    /// in the same order, into `out`.
-    fn walk_within(&self, cells: std::ops::Range<usize>, reach_m2: f32, out: &mut Vec<(u32, u32, Vec2)>) {
+    /// in the same order, into `out`, and those at most `close_m2` into `close`.
+    fn walk_within(&self, cells: std::ops::Range<usize>, reach: (f32, f32), out: &mut Vec<(u32, u32, Vec2)>, close: &mut Vec<(u32, u32, Vec2)>) {
         for n in cells {
             let (here, here_and_up_end, right) = self.runs(n);
             for i in here {
                 let (id, p) = (self.ids[i], Vec2::new(self.xs[i], self.ys[i]));
-                self.within_of(id, p, i + 1..here_and_up_end, reach_m2, out);
-                self.within_of(id, p, right.clone(), reach_m2, out);
+                self.within_of(id, p, i + 1..here_and_up_end, reach, out, close);
+                self.within_of(id, p, right.clone(), reach, out, close);
             }
         }
     }
 
     /// `(id, id_j, p − p_j)` for each candidate j of `run` at most `sqrt(reach_m2)` from `p`, in
-    /// order, with the arithmetic of `Vec2` (the same bits). (Writing every candidate and
-    /// keeping those within reach, without a branch, was slower: benches/README.md.)
+    /// order, with the arithmetic of `Vec2` (the same bits), into `out`, and into `close` too
+    /// when at most `sqrt(close_m2)`. (Writing every candidate and keeping those within reach,
+    /// without a branch, was slower: benches/README.md.)
     #[inline(always)]
-    fn within_of(&self, id: u32, p: Vec2, run: std::ops::Range<usize>, reach_m2: f32, out: &mut Vec<(u32, u32, Vec2)>) {
+    fn within_of(
+        &self,
+        id: u32,
+        p: Vec2,
+        run: std::ops::Range<usize>,
+        (reach_m2, close_m2): (f32, f32),
+        out: &mut Vec<(u32, u32, Vec2)>,
+        close: &mut Vec<(u32, u32, Vec2)>,
+    ) {
         let (ids, xs, ys) = (&self.ids[run.clone()], &self.xs[run.clone()], &self.ys[run]);
         for ((&other, &x), &y) in ids.iter().zip(xs).zip(ys) {
             let delta = p - Vec2::new(x, y);
-            if delta.length_squared() <= reach_m2 {
+            let d2 = delta.length_squared();
+            if d2 <= reach_m2 {
                 out.push((id, other, delta));
+                if d2 <= close_m2 {
+                    close.push((id, other, delta));
+                }
             }
         }
     }
@@ -220,17 +246,22 @@ impl DenseGrid {
 }
 
 /// The pairs `for_each_near_pair` gives (`(id_a, id_b, p_a − p_b)`) at most `sqrt(reach_m2)`
-/// apart, in the same order, into `out`. Over a dense grid of many agents the cells are walked
-/// in contiguous chunks, on every thread of the compute pool when the agents are enough to
-/// wake it, each into its own part of `out` in cell order, so the pairs are the same on any
-/// number of threads.
-pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach_m2: f32, out: &mut Pairs) {
+/// apart, in the same order, into `out`, and those of them at most `sqrt(close_m2)` apart,
+/// in the same order, into `close`. Over a dense grid of many agents the cells are walked in
+/// contiguous chunks, on every thread of the compute pool when the agents are enough to wake
+/// it, each into its own parts in cell order, so the pairs are the same on any number of
+/// threads.
+pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, (reach_m2, close_m2): (f32, f32), out: &mut Pairs, close: &mut Pairs) {
     let grid = if agents.len() <= SMALL_SWARM { None } else { DenseGrid::over(agents, cell_m) };
     let Some(grid) = grid else {
-        let part = &mut out.cleared(1)[0];
+        let (part, close_part) = (&mut out.cleared(1)[0], &mut close.cleared(1)[0]);
         let mut keep = |a, b, delta: Vec2| {
-            if delta.length_squared() <= reach_m2 {
+            let d2 = delta.length_squared();
+            if d2 <= reach_m2 {
                 part.push((a, b, delta));
+                if d2 <= close_m2 {
+                    close_part.push((a, b, delta));
+                }
             }
         };
         if agents.len() <= SMALL_SWARM {
@@ -239,13 +270,17 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach_m2: f32, out: &mut 
             sorted_cells(agents, cell_m, &mut keep)
         }
         out.trimmed();
+        close.trimmed();
         return;
     };
     let parallel = crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS);
     let ranges = grid.chunks(if parallel { crate::parallel::chunks() } else { 1 });
-    let parts = out.cleared(ranges.len());
-    crate::parallel::map_each(ranges.into_iter().zip(parts.iter_mut()).collect(), |(cells, part)| grid.walk_within(cells, reach_m2, part));
+    let parts = out.cleared(ranges.len()).iter_mut().zip(close.cleared(ranges.len()).iter_mut());
+    crate::parallel::map_each(ranges.into_iter().zip(parts).collect(), |(cells, (part, close_part))| {
+        grid.walk_within(cells, (reach_m2, close_m2), part, close_part)
+    });
     out.trimmed();
+    close.trimmed();
 }
 
 /// The pairs of `parts`, part after part, cut into `runs` consecutive runs of about as many
@@ -399,16 +434,30 @@ mod tests {
             }
         });
         assert!(whole.len() > 500, "the test needs pairs: {}", whole.len());
-        let mut out = Pairs::default();
-        near_pairs(&agents, 10.0, reach_m2, &mut out);
+        let close_m2 = 2.5f32 * 2.5;
+        let closer: Vec<_> = whole.iter().filter(|p| p.2.length_squared() <= close_m2).copied().collect();
+        assert!(closer.len() > 20 && closer.len() < whole.len() / 2, "the test needs close pairs: {}", closer.len());
+        let (mut out, mut close) = (Pairs::default(), Pairs::default());
+        near_pairs(&agents, 10.0, (reach_m2, close_m2), &mut out, &mut close);
         assert_eq!(out.parts().concat(), whole);
+        assert_eq!(close.parts().concat(), closer, "the close pairs, in the walk's order");
         let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
         for chunks in [2, 3, 7] {
-            let mut joined = Vec::new();
+            let (mut joined, mut joined_close) = (Vec::new(), Vec::new());
             for r in grid.chunks(chunks) {
-                grid.walk_within(r, reach_m2, &mut joined);
+                grid.walk_within(r, (reach_m2, close_m2), &mut joined, &mut joined_close);
             }
             assert_eq!(joined, whole, "{chunks} chunks");
+            assert_eq!(joined_close, closer, "{chunks} chunks");
+        }
+        // A few agents (all pairs) and a thin spread (sorted cells) give their close pairs too.
+        let thin: Vec<(u32, Vec2)> = (0..99).map(|i| (i, Vec2::new((i / 3) as f32 * 1.0e4 + (i % 3) as f32 * 2.0, 0.0))).collect();
+        assert!(DenseGrid::over(&thin, 10.0).is_none(), "the test needs a thin spread");
+        for spread in [&agents[..40], &thin[..], &agents[..]] {
+            near_pairs(spread, 10.0, (reach_m2, close_m2), &mut out, &mut close);
+            let want: Vec<_> = out.parts().concat().into_iter().filter(|p| p.2.length_squared() <= close_m2).collect();
+            assert!(!want.is_empty() && want.len() < out.parts().concat().len(), "the test needs close and far pairs");
+            assert_eq!(close.parts().concat(), want);
         }
         for x in [0.0f32, -0.0, 0.5, -0.5, -1.0, 1.0, -1.5, 7.9999, -7.9999, 3.0e9, -3.0e9, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, -1.0e-30] {
             assert_eq!(floor_to_i32(x), x.floor() as i32, "{x}");

@@ -119,11 +119,11 @@ pub(crate) fn push_apart(
     mut push: ResMut<SeparationPush>,
 ) {
     let r2 = swarm.min_separation * swarm.min_separation;
-    if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, swarm.min_separation)) {
+    if clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, swarm.min_separation)).is_some() {
         push.reset(near.ids);
         // The few pairs that push are picked out on every thread, each from its own run of the
-        // pairs, and added in the pairs' order (the sums are those of one loop).
-        let runs = pairs.runs();
+        // close pairs, and added in the pairs' order (the sums are those of one loop).
+        let runs = near.within(r2).runs();
         let pushing = crate::parallel::map_each(runs, |run| {
             run.iter().flat_map(|part| part.iter()).filter(|(_, _, delta)| delta.length_squared() < r2).copied().collect::<Vec<_>>()
         });

@@ -50,8 +50,10 @@ fn another_seed_changes_the_noise_but_not_the_energy() {
 /// moves (a box sliding along its visible face) and crossers came to be passed behind; and again
 /// when an agent in the lane of a mover from behind came to leave it; and again when a mover seen
 /// by the motion watch came to be mapped with its tracked velocity (it was mapped as still); and
-/// in issue 16 for the added battery column and summary fields alone (as `GOLDEN_SUMMARY`).
-const GOLDEN_S2: &str = "4263ccb34b613868d47cf803cd249d132242097e9f9b6d9e922e22e56413fc43";
+/// in issue 16 for the added battery column and summary fields alone (as `GOLDEN_SUMMARY`); and in
+/// issue 14 when an agent's velocity that goes the plan's way came to keep the plan's heading as it
+/// is, not through `atan2` of the velocity (23 rows' headings differ, by at most 4e-8 rad).
+const GOLDEN_S2: &str = "a4049ca0b6b5361d6c3273096c6db5aa28b568ac947053457b289b74f85656b6";
 /// The same under `avoidance.moving: Headings` with beacons off: the earlier model, whose bytes
 /// differed from those pinned before velocity obstacles only by the summary's `agent_collisions`,
 /// until the tracker came to use what the follower was told moves (re-pinned then: the sensing

@@ -550,9 +550,10 @@ impl Surroundings<'_> {
         // while turning, the planes are not built (`settle`, else `all_clear` on its row): the
         // solution is the same.
         let max_turn = swarm.max_turn_rate * clock.dt_s as f32;
+        // The first try goes the plan's way (the preferred velocity within top speed): its
+        // heading is the plan's, taken as it is rather than back through `atan2`.
         let first_try = super::orca::within_speed(preferred, swarm.max_speed);
-        let first_heading = (by_velocity && settings.skip_clear_neighbours && listed).then(|| heading_of(first_try, plan.heading));
-        let first_turn = first_heading.map(|heading| Turn::towards(pose.heading, heading, max_turn));
+        let first_turn = (by_velocity && settings.skip_clear_neighbours && listed).then(|| Turn::towards(pose.heading, plan.heading, max_turn));
         let (mut clear, mut no_plane) = (false, false);
         if let Some(turn) = first_turn {
             let off = |v: Vec2| v.distance(flown.0);
@@ -602,10 +603,7 @@ impl Surroundings<'_> {
                 Some(behind) => super::orca::solve(planes, hard, swarm.max_speed, behind),
                 None => v,
             };
-            let heading = match first_heading {
-                Some(heading) if v == first_try => heading,
-                _ => heading_of(v, plan.heading),
-            };
+            let heading = if v == first_try { plan.heading } else { heading_of(v, plan.heading) };
             // Giving way to a neighbour is not an avoidance event; to a moving obstacle it is.
             let gave_way = movers > 0 && plan.decision == Decision::Clear && (v - preferred).length() > YIELD_TOLERANCE_M_S;
             // A turn away from a mover keeps its speed (it is outrun or passed behind); walls and

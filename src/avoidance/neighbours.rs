@@ -320,6 +320,13 @@ fn sum_pairs(
 /// the general way.
 fn sum_pairs_of_one_swarm(pairs: &[(u32, u32, Vec2)], heard: &[Heard], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, near: &mut [Nearby]) {
     let held = near.len();
+    // Every agent of the summary heard of or not (as when each has a beacon slot): one bound
+    // check per end serves both tables.
+    if heard.len() < held {
+        sum_pairs(pairs, heard, reach_m2, tau_s, swarms, 0, near, &mut []);
+        return;
+    }
+    let heard = &heard[..held];
     for pair @ &(a, b, delta) in pairs {
         let (i, j) = (a as usize, b as usize);
         if i >= held || j >= held {
@@ -331,7 +338,7 @@ fn sum_pairs_of_one_swarm(pairs: &[(u32, u32, Vec2)], heard: &[Heard], reach_m2:
         }
         near[i].listed = true;
         near[j].listed = true;
-        let (Some(ha), Some(hb)) = (heard.get(i), heard.get(j)) else { continue };
+        let (ha, hb) = (&heard[i], &heard[j]);
         if !(ha.known && hb.known) {
             continue;
         }

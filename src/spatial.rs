@@ -5,27 +5,34 @@ use bevy_ecs::prelude::Resource;
 use glam::Vec2;
 
 /// Pairs of agents near each other in the poses Move produced at tick `for_tick`, each pair
-/// once, in the grid's order: `(id_a, id_b, p_a − p_b)`. Written by `find_neighbour_pairs`
-/// (first in Account); read by `measure_safety` (Account) and by the next tick's `push_apart`
-/// and agent–agent avoidance (Avoid), so the grid is walked once per tick.
+/// once, in the grid's order, in two lists cut at two reaches: `pairs`, `(id_a, id_b, p_a −
+/// p_b)`, for the separation metric, contacts and separation keeping (a few m), and `avoid`,
+/// `(id_a, id_b)`, for agent–agent avoidance (its reach, 10 m: many more pairs in a dense
+/// swarm, so each is half the bytes). Written by `find_neighbour_pairs` (first in Account);
+/// read by `measure_safety` (Account) and by the next tick's `push_apart` and
+/// `list_agent_neighbours` (Avoid), so the grid is walked once per tick.
 #[derive(Resource, Debug, Default)]
 pub struct NeighbourPairs {
     pub pairs: Pairs,
-    /// Every pair whose squared distance is at most this is listed, m².
+    /// Every pair whose squared distance is at most this is in `pairs`, m².
     pub complete_m2: f32,
-    /// The pairs of `pairs` at most `sqrt(close_m2)` apart, in the same order: what the
-    /// separation metric, contacts and separation keeping need, far fewer than agent–agent
-    /// avoidance's reach lists in a dense swarm.
-    pub close: Pairs,
-    /// `close` holds every pair of `pairs` whose squared distance is at most this, m² (−∞:
-    /// none, when the close pairs would be all of `pairs`).
-    pub close_m2: f32,
+    /// Every pair whose squared distance is at most `avoid_m2` and no other, in the order of
+    /// the grid's walk.
+    pub avoid: Pairs<IdPair>,
+    /// `avoid`'s reach, m²; −∞: not listed (beacons off, or a reach beyond the grid's cell).
+    pub avoid_m2: f32,
     /// One more than the largest agent id.
     pub ids: usize,
     /// Agents the pairs were found among.
     pub agents: usize,
     pub for_tick: Option<u64>,
 }
+
+/// Two agents' ids, `(id_a, id_b)`: a pair of [`NeighbourPairs::avoid`].
+pub type IdPair = (u32, u32);
+
+/// Two agents' ids and the offset between them, `(id_a, id_b, p_a − p_b)` (m).
+pub type NearPair = (u32, u32, Vec2);
 
 impl NeighbourPairs {
     /// The pairs, if they are those of the poses of tick `tick` and hold every pair closer than
@@ -34,29 +41,35 @@ impl NeighbourPairs {
         (self.for_tick == Some(tick) && radius_m * radius_m <= self.complete_m2).then_some(&self.pairs)
     }
 
-    /// The fewest listed pairs that hold every pair of `pairs` within `sqrt(reach_m2)`:
-    /// `close` when it reaches that far, else `pairs`.
-    pub fn within(&self, reach_m2: f32) -> &Pairs {
-        if reach_m2 <= self.close_m2 { &self.close } else { &self.pairs }
+    /// The pairs within agent–agent avoidance's reach, if they are those of the poses of tick
+    /// `tick` and that reach is `reach_m` (m).
+    pub fn avoid_for(&self, tick: u64, reach_m: f32) -> Option<&Pairs<IdPair>> {
+        (self.for_tick == Some(tick) && reach_m * reach_m == self.avoid_m2).then_some(&self.avoid)
     }
 }
 
-/// A list of pairs `(id_a, id_b, p_a − p_b)` kept as the consecutive parts that threads
+/// A list of pairs (`NearPair` or `IdPair`) kept as the consecutive parts that threads
 /// filled (one part on one thread); each part's buffer is kept from tick to tick.
-#[derive(Debug, Default)]
-pub struct Pairs {
-    parts: Vec<Vec<(u32, u32, Vec2)>>,
+#[derive(Debug)]
+pub struct Pairs<T = NearPair> {
+    parts: Vec<Vec<T>>,
 }
 
-impl Pairs {
+impl<T> Default for Pairs<T> {
+    fn default() -> Self {
+        Self { parts: Vec::new() }
+    }
+}
+
+impl<T> Pairs<T> {
     /// The parts, in order: looping over each part's slice is the fastest way through.
-    pub fn parts(&self) -> &[Vec<(u32, u32, Vec2)>] {
+    pub fn parts(&self) -> &[Vec<T>] {
         &self.parts
     }
 
     /// The pairs cut into a run per thread when they are enough to wake the pool, else one
     /// ([`pair_runs`], [`runs_for`]).
-    pub fn runs(&self) -> Vec<Vec<&[(u32, u32, Vec2)]>> {
+    pub fn runs(&self) -> Vec<Vec<&[T]>> {
         pair_runs(&self.parts, runs_for(&self.parts))
     }
 
@@ -72,7 +85,7 @@ impl Pairs {
     }
 
     /// `parts` empty parts, their buffers kept.
-    fn cleared(&mut self, parts: usize) -> &mut [Vec<(u32, u32, Vec2)>] {
+    fn cleared(&mut self, parts: usize) -> &mut [Vec<T>] {
         self.parts.resize_with(parts, Vec::new);
         self.parts.iter_mut().for_each(Vec::clear);
         &mut self.parts
@@ -188,43 +201,28 @@ impl DenseGrid {
         }
     }
 
-    /// The pairs [`Self::walk`] gives over `cells` whose squared distance is at most `reach_m2`,
-    /// in the same order, into `out`, and those at most `close_m2` into `close`.
-    fn walk_within(&self, cells: std::ops::Range<usize>, reach: (f32, f32), out: &mut Vec<(u32, u32, Vec2)>, close: &mut Vec<(u32, u32, Vec2)>) {
+    /// The pairs [`Self::walk`] gives over `cells`, in the same order, into `close` and `avoid`
+    /// by their reaches (m², [`keep_pair`]).
+    fn walk_within(&self, cells: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<NearPair>, avoid: &mut Vec<IdPair>) {
         for n in cells {
             let (here, here_and_up_end, right) = self.runs(n);
             for i in here {
                 let (id, p) = (self.ids[i], Vec2::new(self.xs[i], self.ys[i]));
-                self.within_of(id, p, i + 1..here_and_up_end, reach, out, close);
-                self.within_of(id, p, right.clone(), reach, out, close);
+                self.within_of(id, p, i + 1..here_and_up_end, reach, close, avoid);
+                self.within_of(id, p, right.clone(), reach, close, avoid);
             }
         }
     }
 
-    /// `(id, id_j, p − p_j)` for each candidate j of `run` at most `sqrt(reach_m2)` from `p`, in
-    /// order, with the arithmetic of `Vec2` (the same bits), into `out`, and into `close` too
-    /// when at most `sqrt(close_m2)`. (Writing every candidate and keeping those within reach,
-    /// without a branch, was slower: benches/README.md.)
+    /// `(id, id_j, p − p_j)` for each candidate j of `run` by its distance from `p` into `close`
+    /// and `avoid` ([`keep_pair`]), in order, with the arithmetic of `Vec2` (the same bits).
+    /// (Writing every candidate and keeping those within reach, without a branch, was slower:
+    /// benches/README.md.)
     #[inline(always)]
-    fn within_of(
-        &self,
-        id: u32,
-        p: Vec2,
-        run: std::ops::Range<usize>,
-        (reach_m2, close_m2): (f32, f32),
-        out: &mut Vec<(u32, u32, Vec2)>,
-        close: &mut Vec<(u32, u32, Vec2)>,
-    ) {
+    fn within_of(&self, id: u32, p: Vec2, run: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<NearPair>, avoid: &mut Vec<IdPair>) {
         let (ids, xs, ys) = (&self.ids[run.clone()], &self.xs[run.clone()], &self.ys[run]);
         for ((&other, &x), &y) in ids.iter().zip(xs).zip(ys) {
-            let delta = p - Vec2::new(x, y);
-            let d2 = delta.length_squared();
-            if d2 <= reach_m2 {
-                out.push((id, other, delta));
-                if d2 <= close_m2 {
-                    close.push((id, other, delta));
-                }
-            }
+            keep_pair(id, other, p - Vec2::new(x, y), reach, close, avoid);
         }
     }
 
@@ -245,50 +243,58 @@ impl DenseGrid {
     }
 }
 
-/// The pairs `for_each_near_pair` gives (`(id_a, id_b, p_a − p_b)`) at most `sqrt(reach_m2)`
-/// apart, in the same order, into `out`, and those of them at most `sqrt(close_m2)` apart,
-/// in the same order, into `close`. Over a dense grid of many agents the cells are walked in
+/// The pairs `for_each_near_pair` gives at most `sqrt(close_m2)` apart, `(id_a, id_b, p_a −
+/// p_b)`, into `close`, and those at most `sqrt(avoid_m2)` apart, `(id_a, id_b)`, into
+/// `avoid`, each in the walk's order. Over a dense grid of many agents the cells are walked in
 /// contiguous chunks, on every thread of the compute pool when the agents are enough to wake
 /// it, each into its own parts in cell order, so the pairs are the same on any number of
 /// threads.
-pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, (reach_m2, close_m2): (f32, f32), out: &mut Pairs, close: &mut Pairs) {
+pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach: (f32, f32), close: &mut Pairs, avoid: &mut Pairs<IdPair>) {
+    let (close_m2, avoid_m2) = reach;
     let grid = if agents.len() <= SMALL_SWARM { None } else { DenseGrid::over(agents, cell_m) };
     let Some(grid) = grid else {
-        let (part, close_part) = (&mut out.cleared(1)[0], &mut close.cleared(1)[0]);
-        let mut keep = |a, b, delta: Vec2| {
-            let d2 = delta.length_squared();
-            if d2 <= reach_m2 {
-                part.push((a, b, delta));
-                if d2 <= close_m2 {
-                    close_part.push((a, b, delta));
-                }
-            }
-        };
+        let (close_part, avoid_part) = (&mut close.cleared(1)[0], &mut avoid.cleared(1)[0]);
+        let mut keep = |a, b, delta: Vec2| keep_pair(a, b, delta, reach, close_part, avoid_part);
         if agents.len() <= SMALL_SWARM {
             for_each_near_pair(agents, cell_m, keep)
         } else {
             sorted_cells(agents, cell_m, &mut keep)
         }
-        out.trimmed();
         close.trimmed();
+        avoid.trimmed();
         return;
     };
     let parallel = crate::parallel::is_parallel(agents.len(), crate::parallel::PARALLEL_MIN_ITEMS);
     let ranges = grid.chunks(if parallel { crate::parallel::chunks() } else { 1 });
-    let parts = out.cleared(ranges.len()).iter_mut().zip(close.cleared(ranges.len()).iter_mut());
-    crate::parallel::map_each(ranges.into_iter().zip(parts).collect(), |(cells, (part, close_part))| {
-        grid.walk_within(cells, (reach_m2, close_m2), part, close_part)
+    let parts = close.cleared(ranges.len()).iter_mut().zip(avoid.cleared(ranges.len()).iter_mut());
+    crate::parallel::map_each(ranges.into_iter().zip(parts).collect(), |(cells, (close_part, avoid_part))| {
+        grid.walk_within(cells, (close_m2, avoid_m2), close_part, avoid_part)
     });
-    out.trimmed();
     close.trimmed();
+    avoid.trimmed();
+}
+
+/// Puts one pair `delta = p_a − p_b` apart into `close` and `avoid` by their reaches (m²): one
+/// comparison for a pair beyond both (most candidates of a grid's cells).
+#[inline(always)]
+fn keep_pair(a: u32, b: u32, delta: Vec2, (close_m2, avoid_m2): (f32, f32), close: &mut Vec<NearPair>, avoid: &mut Vec<IdPair>) {
+    let d2 = delta.length_squared();
+    if d2 <= close_m2.max(avoid_m2) {
+        if d2 <= avoid_m2 {
+            avoid.push((a, b));
+        }
+        if d2 <= close_m2 {
+            close.push((a, b, delta));
+        }
+    }
 }
 
 /// The pairs of `parts`, part after part, cut into `runs` consecutive runs of about as many
 /// pairs each (each run a list of slices of the parts).
-pub fn pair_runs(parts: &[Vec<(u32, u32, Vec2)>], runs: usize) -> Vec<Vec<&[(u32, u32, Vec2)]>> {
+pub fn pair_runs<T>(parts: &[Vec<T>], runs: usize) -> Vec<Vec<&[T]>> {
     let total: usize = parts.iter().map(Vec::len).sum();
     let per = total.div_ceil(runs.max(1)).max(1);
-    let mut out: Vec<Vec<&[(u32, u32, Vec2)]>> = (0..runs.max(1)).map(|_| Vec::new()).collect();
+    let mut out: Vec<Vec<&[T]>> = (0..runs.max(1)).map(|_| Vec::new()).collect();
     let (mut run, mut room) = (0, per);
     for part in parts {
         let mut rest = &part[..];
@@ -307,7 +313,7 @@ pub fn pair_runs(parts: &[Vec<(u32, u32, Vec2)>], runs: usize) -> Vec<Vec<&[(u32
 
 /// How many runs a walk over `parts` is cut into ([`pair_runs`]): one per thread when the
 /// pairs are enough to wake the pool, else one.
-pub fn runs_for(parts: &[Vec<(u32, u32, Vec2)>]) -> usize {
+pub fn runs_for<T>(parts: &[Vec<T>]) -> usize {
     let total: usize = parts.iter().map(Vec::len).sum();
     if crate::parallel::is_parallel(total, crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::threads() } else { 1 }
 }
@@ -420,44 +426,44 @@ mod tests {
         assert!(shares.iter().all(|&n| n > 150 && n < 300), "{shares:?}");
     }
 
-    /// `near_pairs` gives the pairs of the whole walk within reach, in its order and with its
-    /// deltas to the bit, in one part or in chunks; and the floor it uses is `f32::floor`'s.
+    /// `near_pairs` gives the pairs of the whole walk within each reach, in its order (with its
+    /// deltas to the bit for the close ones), in one part or in chunks, the close reach longer
+    /// or shorter than avoidance's; and the floor it uses is `f32::floor`'s.
     #[test]
     fn pairs_within_reach_are_the_walks_pairs_within_reach() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
         let agents: Vec<(u32, Vec2)> = (0..900).map(|i| (i, Vec2::new(rng.random_range(-80.0..80.0), rng.random_range(-30.0..50.0)))).collect();
-        let reach_m2 = 6.5f32 * 6.5;
         let mut whole = Vec::new();
-        for_each_near_pair(&agents, 10.0, |a, b, d| {
-            if d.length_squared() <= reach_m2 {
-                whole.push((a, b, d));
-            }
-        });
-        assert!(whole.len() > 500, "the test needs pairs: {}", whole.len());
-        let close_m2 = 2.5f32 * 2.5;
-        let closer: Vec<_> = whole.iter().filter(|p| p.2.length_squared() <= close_m2).copied().collect();
-        assert!(closer.len() > 20 && closer.len() < whole.len() / 2, "the test needs close pairs: {}", closer.len());
-        let (mut out, mut close) = (Pairs::default(), Pairs::default());
-        near_pairs(&agents, 10.0, (reach_m2, close_m2), &mut out, &mut close);
-        assert_eq!(out.parts().concat(), whole);
-        assert_eq!(close.parts().concat(), closer, "the close pairs, in the walk's order");
-        let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
-        for chunks in [2, 3, 7] {
-            let (mut joined, mut joined_close) = (Vec::new(), Vec::new());
-            for r in grid.chunks(chunks) {
-                grid.walk_within(r, (reach_m2, close_m2), &mut joined, &mut joined_close);
-            }
-            assert_eq!(joined, whole, "{chunks} chunks");
-            assert_eq!(joined_close, closer, "{chunks} chunks");
-        }
-        // A few agents (all pairs) and a thin spread (sorted cells) give their close pairs too.
+        for_each_near_pair(&agents, 10.0, |a, b, d| whole.push((a, b, d)));
+        let within = |pairs: &[NearPair], m2: f32| -> Vec<NearPair> { pairs.iter().filter(|p| p.2.length_squared() <= m2).copied().collect() };
+        let ids = |pairs: Vec<NearPair>| -> Vec<IdPair> { pairs.into_iter().map(|(a, b, _)| (a, b)).collect() };
         let thin: Vec<(u32, Vec2)> = (0..99).map(|i| (i, Vec2::new((i / 3) as f32 * 1.0e4 + (i % 3) as f32 * 2.0, 0.0))).collect();
         assert!(DenseGrid::over(&thin, 10.0).is_none(), "the test needs a thin spread");
-        for spread in [&agents[..40], &thin[..], &agents[..]] {
-            near_pairs(spread, 10.0, (reach_m2, close_m2), &mut out, &mut close);
-            let want: Vec<_> = out.parts().concat().into_iter().filter(|p| p.2.length_squared() <= close_m2).collect();
-            assert!(!want.is_empty() && want.len() < out.parts().concat().len(), "the test needs close and far pairs");
-            assert_eq!(close.parts().concat(), want);
+        let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
+        for (close_m2, avoid_m2) in [(2.5f32 * 2.5, 6.5f32 * 6.5), (6.5 * 6.5, 2.5 * 2.5), (6.5 * 6.5, f32::NEG_INFINITY)] {
+            let (close_want, avoid_want) = (within(&whole, close_m2), ids(within(&whole, avoid_m2)));
+            assert!(close_want.len() > 20 && (avoid_m2 < 0.0 || avoid_want.len() > 20), "the test needs pairs");
+            assert_ne!(close_want.len(), avoid_want.len());
+            let (mut close, mut avoid) = (Pairs::default(), Pairs::default());
+            near_pairs(&agents, 10.0, (close_m2, avoid_m2), &mut close, &mut avoid);
+            assert_eq!(close.parts().concat(), close_want);
+            assert_eq!(avoid.parts().concat(), avoid_want, "the avoidance pairs, in the walk's order");
+            for chunks in [2, 3, 7] {
+                let (mut joined_close, mut joined_avoid) = (Vec::new(), Vec::new());
+                for r in grid.chunks(chunks) {
+                    grid.walk_within(r, (close_m2, avoid_m2), &mut joined_close, &mut joined_avoid);
+                }
+                assert_eq!((&joined_close, &joined_avoid), (&close_want, &avoid_want), "{chunks} chunks");
+            }
+            // A few agents (all pairs) and a thin spread (sorted cells) the same way.
+            for spread in [&thin[..40], &thin[..]] {
+                let mut all = Vec::new();
+                for_each_near_pair(spread, 10.0, |a, b, d| all.push((a, b, d)));
+                near_pairs(spread, 10.0, (close_m2, avoid_m2), &mut close, &mut avoid);
+                assert!(!within(&all, close_m2).is_empty(), "the test needs close pairs");
+                assert_eq!(close.parts().concat(), within(&all, close_m2));
+                assert_eq!(avoid.parts().concat(), ids(within(&all, avoid_m2)));
+            }
         }
         for x in [0.0f32, -0.0, 0.5, -0.5, -1.0, 1.0, -1.5, 7.9999, -7.9999, 3.0e9, -3.0e9, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, -1.0e-30] {
             assert_eq!(floor_to_i32(x), x.floor() as i32, "{x}");

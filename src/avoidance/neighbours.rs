@@ -14,7 +14,7 @@ use glam::Vec2;
 use super::orca::{HalfPlane, Mover, half_plane};
 use crate::agent::{AgentId, Pose, SwarmParams, SwarmRanges};
 use crate::comms::Beacons;
-use crate::spatial::{NeighbourPairs, SEPARATION_CELL_M, for_each_near_pair};
+use crate::spatial::{IdPair, NeighbourPairs, SEPARATION_CELL_M, for_each_near_pair};
 
 /// The longest agent–agent horizon, s.
 pub const AGENT_HORIZON_S: f32 = 2.0;
@@ -46,7 +46,7 @@ pub struct AgentNeighbours {
     /// The rows of the agents `rows_for` was asked about.
     rows: Rows,
     /// The pairs of the first tick (found here; later ticks use Account's `NeighbourPairs`).
-    first_pairs: Vec<(u32, u32, Vec2)>,
+    first_pairs: Vec<IdPair>,
     /// Whether this tick's pairs are `first_pairs`.
     own_pairs: bool,
     /// What each agent's latest beacon says of it now, by agent id: dead-reckoned once per tick.
@@ -186,15 +186,14 @@ impl AgentNeighbours {
     /// Lists the neighbours of each agent `wanted` holds true for (by agent id), from this tick's
     /// pairs (`near` after the first tick): in each row, in the pairs' order, as a full listing
     /// would.
-    pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs, swarm: &SwarmParams) {
-        let reach = agent_reach_m(swarm);
-        let parts = if self.own_pairs { std::slice::from_ref(&self.first_pairs) } else { near.pairs.parts() };
-        self.rows.fill_in_shares(wanted, parts, reach * reach, crate::spatial::runs_for(parts));
+    pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs) {
+        let parts = if self.own_pairs { std::slice::from_ref(&self.first_pairs) } else { near.avoid.parts() };
+        self.rows.fill_in_shares(wanted, parts, crate::spatial::runs_for(parts));
     }
 
     /// Frees the first tick's pairs once its agents are steered (`steer_agents`, after its second
     /// pass): later ticks use Account's `NeighbourPairs`, and the two lists would otherwise be
-    /// held together (16 B per pair).
+    /// held together (8 B per pair).
     pub fn release_own_pairs(&mut self) {
         if self.own_pairs {
             self.first_pairs = Vec::new();
@@ -202,12 +201,12 @@ impl AgentNeighbours {
         }
     }
 
-    /// Sums up the pairs `(a, b, p_a − p_b)` among ids below `ids` (in parts) that are at most
-    /// `sqrt(reach_m2)` apart, each agent's beacon against its neighbour's. With threads, each
+    /// Sums up the pairs `(a, b)` within avoidance reach among ids below `ids` (in parts), each
+    /// agent's beacon against its neighbour's. With threads, each
     /// thread sums up its own run of the pairs, and the runs' summaries are merged (minima and
     /// `or`: the same on any number of threads).
-    fn summarise(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges) {
-        self.summarise_in_shares(ids, parts, reach_m2, tau_s, swarms, crate::spatial::runs_for(parts));
+    fn summarise(&mut self, ids: usize, parts: &[Vec<IdPair>], tau_s: f32, swarms: &SwarmRanges) {
+        self.summarise_in_shares(ids, parts, tau_s, swarms, crate::spatial::runs_for(parts));
     }
 
     /// [`Self::summarise`] with the pairs cut into `shares` runs (one loop each, on the pool's
@@ -215,7 +214,7 @@ impl AgentNeighbours {
     /// one into summaries of its own (`partial`, kept from tick to tick), merged afterwards.
     /// The merge gives the one loop's summary to the bit: `Nearby::add` keeps the least of
     /// values that are never −0 (NaN never taken), and `listed` is an `or`.
-    fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, shares: usize) {
+    fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<IdPair>], tau_s: f32, swarms: &SwarmRanges, shares: usize) {
         let shares = shares.max(1);
         let several = !swarms.is_single();
         let fresh = |v: &mut Vec<Nearby>, len: usize| {
@@ -226,7 +225,7 @@ impl AgentNeighbours {
         fresh(&mut self.foreign, if several { ids } else { 0 });
         if shares == 1 && !several {
             for part in parts {
-                sum_pairs_of_one_swarm(part, &self.heard, reach_m2, tau_s, swarms, &mut self.nearby);
+                sum_pairs_of_one_swarm(part, &self.heard, tau_s, swarms, &mut self.nearby);
             }
             return;
         }
@@ -240,9 +239,9 @@ impl AgentNeighbours {
         crate::parallel::map_each(crate::spatial::pair_runs(parts, shares).into_iter().zip(sums).collect(), |(run, (near, foreign))| {
             for pairs in run {
                 if several {
-                    sum_pairs(pairs, heard, reach_m2, tau_s, swarms, 0, near, foreign);
+                    sum_pairs(pairs, heard, tau_s, swarms, 0, near, foreign);
                 } else {
-                    sum_pairs_of_one_swarm(pairs, heard, reach_m2, tau_s, swarms, near);
+                    sum_pairs_of_one_swarm(pairs, heard, tau_s, swarms, near);
                 }
             }
         });
@@ -267,27 +266,17 @@ fn merge_into(into: &mut [Nearby], from: &[Nearby]) {
 }
 
 /// One share of [`AgentNeighbours::summarise`], the summaries of agents `first ..` (`near`, and
-/// `foreign` with several swarms): each pair within reach lists both agents, and where both
+/// `foreign` with several swarms): each pair (all within reach) lists both agents, and where both
 /// beacons are known, each is the other's neighbour (and `foreign` when of other swarms). Only
 /// the share's own agents are written.
-#[allow(clippy::too_many_arguments)]
-fn sum_pairs(
-    pairs: &[(u32, u32, Vec2)],
-    heard: &[Heard],
-    reach_m2: f32,
-    tau_s: f32,
-    swarms: &SwarmRanges,
-    first: usize,
-    near: &mut [Nearby],
-    foreign: &mut [Nearby],
-) {
+fn sum_pairs(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms: &SwarmRanges, first: usize, near: &mut [Nearby], foreign: &mut [Nearby]) {
     let several = !swarms.is_single();
     let held = near.len();
-    for &(a, b, delta) in pairs {
+    for &(a, b) in pairs {
         // Ids below `first` wrap round to far beyond the share: one comparison per end.
         let (i, j) = ((a as usize).wrapping_sub(first), (b as usize).wrapping_sub(first));
         let (mine_a, mine_b) = (i < held, j < held);
-        if !(mine_a || mine_b) || delta.length_squared() > reach_m2 {
+        if !(mine_a || mine_b) {
             continue;
         }
         // Listed whether heard or not (an agent never heard, or lost, may lie past `heard`).
@@ -318,22 +307,19 @@ fn sum_pairs(
 /// foreign and both ends of a pair are the share's, so each pair is summed up with the fewest
 /// checks. A pair with an id past `near` (none, as the summary's ids are the pairs') goes
 /// the general way.
-fn sum_pairs_of_one_swarm(pairs: &[(u32, u32, Vec2)], heard: &[Heard], reach_m2: f32, tau_s: f32, swarms: &SwarmRanges, near: &mut [Nearby]) {
+fn sum_pairs_of_one_swarm(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms: &SwarmRanges, near: &mut [Nearby]) {
     let held = near.len();
     // Every agent of the summary heard of or not (as when each has a beacon slot): one bound
     // check per end serves both tables.
     if heard.len() < held {
-        sum_pairs(pairs, heard, reach_m2, tau_s, swarms, 0, near, &mut []);
+        sum_pairs(pairs, heard, tau_s, swarms, 0, near, &mut []);
         return;
     }
     let heard = &heard[..held];
-    for pair @ &(a, b, delta) in pairs {
+    for pair @ &(a, b) in pairs {
         let (i, j) = (a as usize, b as usize);
         if i >= held || j >= held {
-            sum_pairs(std::slice::from_ref(pair), heard, reach_m2, tau_s, swarms, 0, near, &mut []);
-            continue;
-        }
-        if delta.length_squared() > reach_m2 {
+            sum_pairs(std::slice::from_ref(pair), heard, tau_s, swarms, 0, near, &mut []);
             continue;
         }
         near[i].listed = true;
@@ -373,24 +359,24 @@ struct Rows {
 }
 
 impl Rows {
-    /// Rebuilds the rows of the agents `wanted` holds true for, from the pairs `(a, b, p_a − p_b)`
-    /// (in parts, walked part after part) at most `sqrt(reach_m2)` apart, each row in the pairs'
+    /// Rebuilds the rows of the agents `wanted` holds true for, from the pairs `(a, b)` within
+    /// avoidance reach (in parts, walked part after part), each row in the pairs'
     /// order whatever the threads (`shares`). Up to an eighth of the agents wanted (or a few
     /// thousand) are filled from runs of the pairs ([`Self::fill_from_runs`]: one walk, and a
     /// list of their placements about as long as their rows); more, by ranges of ids
     /// ([`Self::fill_by_id_ranges`]: two walks per thread, and no list as long as every pair).
-    fn fill_in_shares(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
+    fn fill_in_shares(&mut self, wanted: &[bool], parts: &[Vec<IdPair>], shares: usize) {
         let asked = wanted.iter().filter(|&&w| w).count();
         if asked < crate::parallel::PARALLEL_MIN_ITEMS || asked <= wanted.len() / 8 {
-            self.fill_from_runs(wanted, parts, reach_m2, shares);
+            self.fill_from_runs(wanted, parts, shares);
         } else {
-            self.fill_by_id_ranges(wanted, parts, reach_m2, shares);
+            self.fill_by_id_ranges(wanted, parts, shares);
         }
     }
 
     /// [`Self::fill_in_shares`] with each of `shares` threads filling the rows of its own range
     /// of ids (walking every pair, writing only its rows).
-    fn fill_by_id_ranges(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, shares: usize) {
+    fn fill_by_id_ranges(&mut self, wanted: &[bool], parts: &[Vec<IdPair>], shares: usize) {
         let ids = wanted.len();
         let shares = shares.clamp(1, ids.max(1));
         let bounds: Vec<usize> = (0..=shares).map(|k| k * ids / shares).collect();
@@ -414,7 +400,7 @@ impl Rows {
                     rows[i] += 1;
                 }
             };
-            for_each_within(parts, reach_m2, |a, b| {
+            for_each_pair(parts, |a, b| {
                 count(a);
                 count(b);
             });
@@ -443,7 +429,7 @@ impl Rows {
                     cursors[i] += 1;
                 }
             };
-            for_each_within(parts, reach_m2, |a, b| {
+            for_each_pair(parts, |a, b| {
                 place(a, b);
                 place(b, a);
             });
@@ -455,20 +441,18 @@ impl Rows {
     /// [`Self::fill_in_shares`] for a few agents wanted: each thread walks its own run of the
     /// pairs once and lists what it would place (the agent, its neighbour); the runs' lists,
     /// one after another, are every placement in the pairs' order, and fill the rows.
-    fn fill_from_runs(&mut self, wanted: &[bool], parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, runs: usize) {
+    fn fill_from_runs(&mut self, wanted: &[bool], parts: &[Vec<IdPair>], runs: usize) {
         let ids = wanted.len();
         let is_wanted = |id: u32| wanted.get(id as usize).copied().unwrap_or(false);
         let placed = crate::parallel::map_each(crate::spatial::pair_runs(parts, runs), |run| {
             let mut placed = Vec::new();
             for pairs in run {
-                for &(a, b, delta) in pairs {
-                    if delta.length_squared() <= reach_m2 {
-                        if is_wanted(a) {
-                            placed.push((a, b));
-                        }
-                        if is_wanted(b) {
-                            placed.push((b, a));
-                        }
+                for &(a, b) in pairs {
+                    if is_wanted(a) {
+                        placed.push((a, b));
+                    }
+                    if is_wanted(b) {
+                        placed.push((b, a));
                     }
                 }
             }
@@ -497,14 +481,11 @@ impl Rows {
     }
 }
 
-/// `f(a, b)` for each pair `(a, b, p_a − p_b)` of `parts` at most `sqrt(reach_m2)` apart, in
-/// order: plain loops over each part's slice.
-fn for_each_within(parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32, mut f: impl FnMut(u32, u32)) {
+/// `f(a, b)` for each pair `(a, b)` of `parts`, in order: plain loops over each part's slice.
+fn for_each_pair(parts: &[Vec<IdPair>], mut f: impl FnMut(u32, u32)) {
     for part in parts {
-        for &(a, b, delta) in part {
-            if delta.length_squared() <= reach_m2 {
-                f(a, b);
-            }
+        for &(a, b) in part {
+            f(a, b);
         }
     }
 }
@@ -529,19 +510,19 @@ pub(crate) fn list_agent_neighbours(
     Heard::table(&beacons, &clock, &mut neighbours.heard);
     let (reach, tau) = (agent_reach_m(&swarm), agent_horizon_s(&swarm));
     let reach2 = reach * reach;
-    if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, reach)) {
+    if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.avoid_for(last, reach)) {
         neighbours.own_pairs = false;
-        neighbours.summarise(near.ids, pairs.parts(), reach2, tau, &push.swarms);
+        neighbours.summarise(near.ids, pairs.parts(), tau, &push.swarms);
         return;
     }
     let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
     let mut within = Vec::new();
     for_each_near_pair(&positions, SEPARATION_CELL_M.max(reach), |a, b, delta| {
         if delta.length_squared() <= reach2 {
-            within.push((a, b, delta));
+            within.push((a, b));
         }
     });
-    neighbours.summarise(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, std::slice::from_ref(&within), reach2, tau, &push.swarms);
+    neighbours.summarise(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, std::slice::from_ref(&within), tau, &push.swarms);
     neighbours.first_pairs = within;
     neighbours.own_pairs = true;
 }
@@ -649,19 +630,26 @@ mod tests {
         (n, vec![pairs.0, pairs.1], agents, SwarmRanges::new(&[1, 901]))
     }
 
+    /// The pairs of `parts` at most `sqrt(reach_m2)` apart, by ids, part by part: what Account
+    /// lists for avoidance with that reach.
+    fn within(parts: &[Vec<(u32, u32, Vec2)>], reach_m2: f32) -> Vec<Vec<IdPair>> {
+        parts.iter().map(|part| part.iter().filter(|p| p.2.length_squared() <= reach_m2).map(|&(a, b, _)| (a, b)).collect()).collect()
+    }
+
     /// Summaries made by several threads, each of its own range of ids, are the summary one
     /// loop makes.
     #[test]
     fn summaries_in_shares_are_the_summary_of_one_loop() {
         let (mut one, parts, _, swarms) = scattered(12);
+        let parts = within(&parts, 7.0 * 7.0);
         let ids = one.heard.len();
-        one.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, 1);
+        one.summarise_in_shares(ids, &parts, 2.0, &swarms, 1);
         let listed = one.nearby.iter().filter(|n| n.listed).count();
         let foreign = one.foreign.iter().filter(|n| n.nearest_m2.is_finite()).count();
         assert!(listed > 600 && foreign > 20, "the test needs neighbours: {listed}, {foreign}");
         for shares in [2, 3, 7] {
             let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
-            split.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, shares);
+            split.summarise_in_shares(ids, &parts, 2.0, &swarms, shares);
             assert_eq!((&split.nearby, &split.foreign), (&one.nearby, &one.foreign), "{shares} shares");
         }
     }
@@ -671,16 +659,17 @@ mod tests {
     #[test]
     fn one_swarm_in_one_share_is_summed_up_as_in_shares() {
         let (mut one, parts, _, _) = scattered(12);
+        let parts = within(&parts, 7.0 * 7.0);
         let swarms = SwarmRanges::new(&[1]);
         let ids = one.heard.len();
-        one.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, 1);
+        one.summarise_in_shares(ids, &parts, 2.0, &swarms, 1);
         let listed = one.nearby.iter().filter(|n| n.listed).count();
         let known = one.nearby.iter().filter(|n| n.nearest_m2.is_finite()).count();
         assert!(listed > 600 && known > 500 && listed > known, "the test needs neighbours, some unheard: {listed}, {known}");
         assert!(one.foreign.is_empty());
         for shares in [2, 3] {
             let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
-            split.summarise_in_shares(ids, &parts, 7.0 * 7.0, 2.0, &swarms, shares);
+            split.summarise_in_shares(ids, &parts, 2.0, &swarms, shares);
             assert_eq!(split.nearby, one.nearby, "{shares} shares");
         }
     }
@@ -697,11 +686,12 @@ mod tests {
         let reach = agent_reach_m(&swarm);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let (mut n, parts, agents, swarms) = scattered(5);
+        let parts = within(&parts, reach * reach);
         let ids = n.heard.len();
-        n.summarise_in_shares(ids, &parts, reach * reach, agent_horizon_s(&swarm), &swarms, 2);
+        n.summarise_in_shares(ids, &parts, agent_horizon_s(&swarm), &swarms, 2);
         n.first_pairs = parts.concat();
         n.own_pairs = true;
-        n.rows_for(&vec![true; ids], &NeighbourPairs::default(), &swarm);
+        n.rows_for(&vec![true; ids], &NeighbourPairs::default());
         let mut settled = [0usize; 3];
         for &(id, position, velocity) in &agents {
             for off in [0.0, 0.3] {
@@ -739,13 +729,13 @@ mod tests {
         let swarms = SwarmRanges::default();
         let check_moving = |d: f32, e: f32, f: f32, vb: f32| {
             // Within reach by their true positions, whatever their beacons say.
-            let mut n = AgentNeighbours { first_pairs: vec![(1, 2, Vec2::new(-1.0, 0.0))], own_pairs: true, ..Default::default() };
+            let mut n = AgentNeighbours { first_pairs: vec![(1, 2)], own_pairs: true, ..Default::default() };
             n.heard = vec![Heard::default(); 3];
             for (id, x, v) in [(1, 0.0, 1.0), (2, d, vb)] {
                 n.heard[id] = Heard { position: Vec2::new(x, 0.0), velocity: Vec2::new(v, 0.0), known: true, leads: false, turning: false };
             }
-            n.summarise_in_shares(3, &[n.first_pairs.clone()], reach * reach, tau, &swarms, 1);
-            n.rows_for(&[false, true, false], &NeighbourPairs::default(), &swarm);
+            n.summarise_in_shares(3, &[n.first_pairs.clone()], tau, &swarms, 1);
+            n.rows_for(&[false, true, false], &NeighbourPairs::default());
             let a = Avoider { id: 1, me: Mover { position: Vec2::new(e, 0.0), velocity: Vec2::new(1.0 + f, 0.0) }, leads: false, swarms: &swarms };
             let mut planes = Vec::new();
             agent_planes(a, n.row(1).unwrap(), &n.heard, 0.1, &swarm, &mut planes);
@@ -777,12 +767,13 @@ mod tests {
         let ids = 2 * 900 + 3;
         let wanted: Vec<bool> = (0..ids).map(|id| id % 3 != 1).collect();
         let mut one = Rows::default();
-        one.fill_by_id_ranges(&wanted, &parts, 7.0 * 7.0, 1);
+        let parts = within(&parts, 7.0 * 7.0);
+        one.fill_by_id_ranges(&wanted, &parts, 1);
         assert!(one.ids.len() > 2000 && agents.len() == 900, "the test needs neighbours: {}", one.ids.len());
         for shares in [1, 2, 3, 7] {
             let (mut by_ids, mut by_runs) = (Rows::default(), Rows::default());
-            by_ids.fill_by_id_ranges(&wanted, &parts, 7.0 * 7.0, shares);
-            by_runs.fill_from_runs(&wanted, &parts, 7.0 * 7.0, shares);
+            by_ids.fill_by_id_ranges(&wanted, &parts, shares);
+            by_runs.fill_from_runs(&wanted, &parts, shares);
             assert_eq!((&by_ids.start, &by_ids.ids, &by_ids.asked), (&one.start, &one.ids, &one.asked), "{shares} shares by ids");
             assert_eq!((&by_runs.start, &by_runs.ids, &by_runs.asked), (&one.start, &one.ids, &one.asked), "{shares} runs");
         }
@@ -790,13 +781,8 @@ mod tests {
 
     #[test]
     fn rows_list_each_pair_both_ways_in_pair_order() {
-        let swarm = params();
-        let mut n = AgentNeighbours {
-            first_pairs: [(1, 2), (3, 1), (2, 4), (3, 4)].map(|(a, b)| (a, b, Vec2::ZERO)).to_vec(),
-            own_pairs: true,
-            ..Default::default()
-        };
-        n.rows_for(&[false, true, true, false, true], &NeighbourPairs::default(), &swarm);
+        let mut n = AgentNeighbours { first_pairs: vec![(1, 2), (3, 1), (2, 4), (3, 4)], own_pairs: true, ..Default::default() };
+        n.rows_for(&[false, true, true, false, true], &NeighbourPairs::default());
         assert_eq!(n.row(1), Some(&[2, 3][..]));
         assert_eq!(n.row(2), Some(&[1, 4][..]));
         assert_eq!(n.row(4), Some(&[2, 3][..]));

@@ -119,11 +119,11 @@ pub(crate) fn push_apart(
     mut push: ResMut<SeparationPush>,
 ) {
     let r2 = swarm.min_separation * swarm.min_separation;
-    if clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, swarm.min_separation)).is_some() {
+    if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.complete_for(last, swarm.min_separation)) {
         push.reset(near.ids);
         // The few pairs that push are picked out on every thread, each from its own run of the
-        // close pairs, and added in the pairs' order (the sums are those of one loop).
-        let runs = near.within(r2).runs();
+        // pairs, and added in the pairs' order (the sums are those of one loop).
+        let runs = pairs.runs();
         let pushing = crate::parallel::map_each(runs, |run| {
             run.iter().flat_map(|part| part.iter()).filter(|(_, _, delta)| delta.length_squared() < r2).copied().collect::<Vec<_>>()
         });
@@ -418,7 +418,7 @@ pub(crate) fn steer_agents(
         }
     );
     if let Some((wanted, few)) = deferred.taken() {
-        neighbours.rows_for(&wanted, &near, &swarm);
+        neighbours.rows_for(&wanted, &near);
         // Many (a swarm setting off, or meeting an obstacle): every agent's loop again, on every
         // thread, the others passed over; a few: each by itself.
         if let Some(deferred) = few {

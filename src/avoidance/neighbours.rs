@@ -83,30 +83,49 @@ impl Heard {
 /// pairs within avoidance reach by true position: enough to certify that none of their planes
 /// can bind (`AgentNeighbours::settle`) without listing them. Of two beacons (dead-reckoned to
 /// now) `d` m apart, `p` from the agent to its neighbour and `Δv` the agent's velocity less
-/// the neighbour's (m/s):
+/// the neighbour's (m/s). 12 bytes: whether any pair lists the agent is in `nearest_m2`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nearby {
     /// Least `d − τ Δv·p / d` (the same for both agents of a pair), m; ∞: none known.
     pub closing_m: f32,
     /// Least `d − τ |Δv|`, m; ∞: none known.
     pub apart_m: f32,
-    /// Least `d²`, m², computed as the full check computes it; ∞: none known.
+    /// Least `d²`, m², computed as the full check computes it (at most `LISTED_M2`);
+    /// `LISTED_M2`: listed, none known; ∞: not listed.
     pub nearest_m2: f32,
-    /// Whether any pair lists the agent at all, known or not (its row is not empty).
-    pub listed: bool,
+}
+
+/// The least `d²` of a summary whose agent some pair lists but none of whose neighbours is
+/// known (never heard, or lost), m²: beyond any reach.
+const LISTED_M2: f32 = f32::MAX;
+
+/// The lesser, a NaN never taken: the same whatever the order.
+#[inline(always)]
+fn least(m: f32, x: f32) -> f32 {
+    if x < m { x } else { m }
 }
 
 impl Nearby {
-    pub const NONE: Nearby = Nearby { closing_m: f32::INFINITY, apart_m: f32::INFINITY, nearest_m2: f32::INFINITY, listed: false };
+    pub const NONE: Nearby = Nearby { closing_m: f32::INFINITY, apart_m: f32::INFINITY, nearest_m2: f32::INFINITY };
 
-    /// One more neighbour, as above.
+    /// Whether any pair lists the agent at all, known or not (its row is not empty).
+    pub fn listed(&self) -> bool {
+        self.nearest_m2 <= LISTED_M2
+    }
+
+    /// Listed by a pair whose other agent is not known.
+    #[inline]
+    fn list(&mut self) {
+        self.nearest_m2 = least(self.nearest_m2, LISTED_M2);
+    }
+
+    /// One more neighbour, as above (listed whatever its distance: one beyond `LISTED_M2`, or
+    /// NaN, counts as `LISTED_M2`).
     #[inline]
     fn add(&mut self, closing_m: f32, apart_m: f32, distance_m2: f32) {
-        // The lesser, a NaN never taken: the same whatever the order.
-        let least = |m: f32, x: f32| if x < m { x } else { m };
         self.closing_m = least(self.closing_m, closing_m);
         self.apart_m = least(self.apart_m, apart_m);
-        self.nearest_m2 = least(self.nearest_m2, distance_m2);
+        self.nearest_m2 = least(self.nearest_m2, distance_m2.min(LISTED_M2));
     }
 }
 
@@ -213,7 +232,8 @@ impl AgentNeighbours {
     /// threads): the first run is summed up into `nearby` and `foreign` themselves, each other
     /// one into summaries of its own (`partial`, kept from tick to tick), merged afterwards.
     /// The merge gives the one loop's summary to the bit: `Nearby::add` keeps the least of
-    /// values that are never −0 (NaN never taken), and `listed` is an `or`.
+    /// values that are never −0 (NaN never taken; being listed is the least `d²` at most
+    /// `LISTED_M2`).
     fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<IdPair>], tau_s: f32, swarms: &SwarmRanges, shares: usize) {
         let shares = shares.max(1);
         let several = !swarms.is_single();
@@ -258,8 +278,9 @@ fn merge_into(into: &mut [Nearby], from: &[Nearby]) {
     let chunk = into.len().div_ceil(crate::parallel::chunks()).max(crate::parallel::PARALLEL_MIN_ITEMS);
     let merge = |(into, from): (&mut [Nearby], &[Nearby])| {
         for (n, m) in into.iter_mut().zip(from) {
-            n.listed |= m.listed;
-            n.add(m.closing_m, m.apart_m, m.nearest_m2);
+            n.closing_m = least(n.closing_m, m.closing_m);
+            n.apart_m = least(n.apart_m, m.apart_m);
+            n.nearest_m2 = least(n.nearest_m2, m.nearest_m2);
         }
     };
     crate::parallel::map_each(into.chunks_mut(chunk).zip(from.chunks(chunk)).collect(), merge);
@@ -280,16 +301,16 @@ fn sum_pairs(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms: &SwarmRanges
             continue;
         }
         // Listed whether heard or not (an agent never heard, or lost, may lie past `heard`).
-        if mine_a {
-            near[i].listed = true;
-        }
-        if mine_b {
-            near[j].listed = true;
-        }
-        let (Some(ha), Some(hb)) = (heard.get(a as usize), heard.get(b as usize)) else { continue };
-        if !(ha.known && hb.known) {
+        let known = heard.get(a as usize).zip(heard.get(b as usize)).filter(|(ha, hb)| ha.known && hb.known);
+        let Some((ha, hb)) = known else {
+            if mine_a {
+                near[i].list();
+            }
+            if mine_b {
+                near[j].list();
+            }
             continue;
-        }
+        };
         let (closing, apart, distance2) = pair_terms(ha, hb, tau_s);
         let foreign_pair = several && swarms.of(a) != swarms.of(b);
         for (k, mine) in [(i, mine_a), (j, mine_b)] {
@@ -322,10 +343,10 @@ fn sum_pairs_of_one_swarm(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms:
             sum_pairs(std::slice::from_ref(pair), heard, tau_s, swarms, 0, near, &mut []);
             continue;
         }
-        near[i].listed = true;
-        near[j].listed = true;
         let (ha, hb) = (&heard[i], &heard[j]);
         if !(ha.known && hb.known) {
+            near[i].list();
+            near[j].list();
             continue;
         }
         let (closing, apart, distance2) = pair_terms(ha, hb, tau_s);
@@ -644,8 +665,8 @@ mod tests {
         let parts = within(&parts, 7.0 * 7.0);
         let ids = one.heard.len();
         one.summarise_in_shares(ids, &parts, 2.0, &swarms, 1);
-        let listed = one.nearby.iter().filter(|n| n.listed).count();
-        let foreign = one.foreign.iter().filter(|n| n.nearest_m2.is_finite()).count();
+        let listed = one.nearby.iter().filter(|n| n.listed()).count();
+        let foreign = one.foreign.iter().filter(|n| n.nearest_m2 < LISTED_M2).count();
         assert!(listed > 600 && foreign > 20, "the test needs neighbours: {listed}, {foreign}");
         for shares in [2, 3, 7] {
             let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
@@ -663,8 +684,8 @@ mod tests {
         let swarms = SwarmRanges::new(&[1]);
         let ids = one.heard.len();
         one.summarise_in_shares(ids, &parts, 2.0, &swarms, 1);
-        let listed = one.nearby.iter().filter(|n| n.listed).count();
-        let known = one.nearby.iter().filter(|n| n.nearest_m2.is_finite()).count();
+        let listed = one.nearby.iter().filter(|n| n.listed()).count();
+        let known = one.nearby.iter().filter(|n| n.nearest_m2 < LISTED_M2).count();
         assert!(listed > 600 && known > 500 && listed > known, "the test needs neighbours, some unheard: {listed}, {known}");
         assert!(one.foreign.is_empty());
         for shares in [2, 3] {
@@ -699,7 +720,7 @@ mod tests {
                 let me = Mover { position: position + shift(&mut rng), velocity: velocity + shift(&mut rng) };
                 let a = Avoider { id, me, leads: id % 97 == 0, swarms: &swarms };
                 let row = n.row(id).unwrap_or(&[]);
-                assert_eq!(n.nearby(id).listed, !row.is_empty(), "agent {id}");
+                assert_eq!(n.nearby(id).listed(), !row.is_empty(), "agent {id}");
                 let slack = rng.random_range(0.0..0.5);
                 let settle = n.settle(a, &swarm, slack);
                 match settle {

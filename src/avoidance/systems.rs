@@ -539,7 +539,7 @@ impl Surroundings<'_> {
             swarms: &push.swarms,
         };
         // The agent's neighbours (empty when no pair lists it); unlisted before the second pass.
-        let listed = neighbours.nearby(id.0).listed;
+        let listed = neighbours.nearby(id.0).listed();
         let row = || match (listed, rows) {
             (false, _) => Ok(&[][..]),
             (true, true) => Ok(neighbours.row(id.0).unwrap_or(&[])),

@@ -52,6 +52,27 @@ fn settling_neighbours_by_their_summary_changes_no_byte() {
     assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
 }
 
+/// Beacons every third tick: two ticks in three an agent's own beacon is older than the tick, so
+/// its summary also sums up how far each neighbour is less what their velocities could close
+/// (`Nearby::apart_m`), which it goes by there. A crosser through a V of five and two swarms
+/// crossing, each way.
+#[test]
+fn settling_neighbours_with_beacons_every_third_tick_changes_no_byte() {
+    for rel in ["scenarios/crossing/v5-left-1.0.ron", "scenarios/scale/two_swarms.ron"] {
+        let run = |skip: bool| {
+            let mut loaded = common::load_path(rel);
+            loaded.scenario.radio.beacon_period_s = 3.0 / loaded.scenario.ticks_per_second as f32;
+            let mut sim = Simulation::new(&loaded, Some(Policy::Adaptive), None);
+            sim.world.resource_mut::<AvoidSettings>().skip_clear_neighbours = skip;
+            sim.run();
+            sim.outputs().unwrap()
+        };
+        let (fast, full) = (run(true), run(false));
+        assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
+        assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
+    }
+}
+
 /// The outputs of `loaded` under the adaptive policy, with relay-link replies the round-off bound
 /// passes left unchecked (`skip`) or all checked.
 fn relay_outputs(loaded: &ecoswarm::scenario::LoadedScenario, skip: bool) -> RunOutputs {

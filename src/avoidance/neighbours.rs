@@ -54,6 +54,19 @@ pub struct AgentNeighbours {
     /// The summaries (`nearby`, `foreign`) of each thread's run of pairs but the first, merged
     /// into those (`summarise_in_shares`); kept from tick to tick.
     partial: Vec<(Vec<Nearby>, Vec<Nearby>)>,
+    /// Whether the summaries hold `Nearby::apart_m`: only when an agent's own beacon can be
+    /// older than this tick by design (beacons less often than every tick). Otherwise it is
+    /// where the agent believes it is, but for a beacon lost to a fault, and `settle` leaves
+    /// such an agent to the full check.
+    apart_summed: bool,
+}
+
+/// How the pairs are summed up: the agent–agent horizon τ (s), and whether `Nearby::apart_m`
+/// is.
+#[derive(Debug, Clone, Copy)]
+struct Terms {
+    tau_s: f32,
+    apart: bool,
 }
 
 /// An agent as its latest beacon tells it at this tick: position dead-reckoned to now m (the
@@ -88,7 +101,7 @@ impl Heard {
 pub struct Nearby {
     /// Least `d − τ Δv·p / d` (the same for both agents of a pair), m; ∞: none known.
     pub closing_m: f32,
-    /// Least `d − τ |Δv|`, m; ∞: none known.
+    /// Least `d − τ |Δv|`, m; ∞: none known, or not summed up (`AgentNeighbours::apart_summed`).
     pub apart_m: f32,
     /// Least `d²`, m², computed as the full check computes it (at most `LISTED_M2`);
     /// `LISTED_M2`: listed, none known; ∞: not listed.
@@ -120,11 +133,13 @@ impl Nearby {
     }
 
     /// One more neighbour, as above (listed whatever its distance: one beyond `LISTED_M2`, or
-    /// NaN, counts as `LISTED_M2`).
+    /// NaN, counts as `LISTED_M2`), its `apart_m` only with `APART`.
     #[inline]
-    fn add(&mut self, closing_m: f32, apart_m: f32, distance_m2: f32) {
+    fn add<const APART: bool>(&mut self, closing_m: f32, apart_m: f32, distance_m2: f32) {
         self.closing_m = least(self.closing_m, closing_m);
-        self.apart_m = least(self.apart_m, apart_m);
+        if APART {
+            self.apart_m = least(self.apart_m, apart_m);
+        }
         self.nearest_m2 = least(self.nearest_m2, distance_m2.min(LISTED_M2));
     }
 }
@@ -177,6 +192,9 @@ impl AgentNeighbours {
             }
             (summary.nearest_m2 <= reach * reach, summary.closing_m - tau * f)
         } else {
+            if !self.apart_summed {
+                return Settled::Unsure;
+            }
             // Some neighbour certainly within reach, or none, by a margin far above round-off.
             let (nearest, e) = (summary.nearest_m2.sqrt(), own.position.distance(a.me.position));
             if nearest - e >= reach * (1.0 + 1e-4) + 1e-4 {
@@ -221,11 +239,12 @@ impl AgentNeighbours {
     }
 
     /// Sums up the pairs `(a, b)` within avoidance reach among ids below `ids` (in parts), each
-    /// agent's beacon against its neighbour's. With threads, each
-    /// thread sums up its own run of the pairs, and the runs' summaries are merged (minima and
-    /// `or`: the same on any number of threads).
-    fn summarise(&mut self, ids: usize, parts: &[Vec<IdPair>], tau_s: f32, swarms: &SwarmRanges) {
-        self.summarise_in_shares(ids, parts, tau_s, swarms, crate::spatial::runs_for(parts));
+    /// agent's beacon against its neighbour's, `apart_m` too when `stale_own_beacons` (beacons
+    /// less often than every tick). With threads, each thread sums up its own run of the pairs,
+    /// and the runs' summaries are merged (minima: the same on any number of threads).
+    fn summarise(&mut self, ids: usize, parts: &[Vec<IdPair>], tau_s: f32, swarms: &SwarmRanges, stale_own_beacons: bool) {
+        let terms = Terms { tau_s, apart: stale_own_beacons };
+        self.summarise_in_shares(ids, parts, terms, swarms, crate::spatial::runs_for(parts));
     }
 
     /// [`Self::summarise`] with the pairs cut into `shares` runs (one loop each, on the pool's
@@ -234,8 +253,9 @@ impl AgentNeighbours {
     /// The merge gives the one loop's summary to the bit: `Nearby::add` keeps the least of
     /// values that are never −0 (NaN never taken; being listed is the least `d²` at most
     /// `LISTED_M2`).
-    fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<IdPair>], tau_s: f32, swarms: &SwarmRanges, shares: usize) {
+    fn summarise_in_shares(&mut self, ids: usize, parts: &[Vec<IdPair>], terms: Terms, swarms: &SwarmRanges, shares: usize) {
         let shares = shares.max(1);
+        self.apart_summed = terms.apart;
         let several = !swarms.is_single();
         let fresh = |v: &mut Vec<Nearby>, len: usize| {
             v.clear();
@@ -245,7 +265,7 @@ impl AgentNeighbours {
         fresh(&mut self.foreign, if several { ids } else { 0 });
         if shares == 1 && !several {
             for part in parts {
-                sum_pairs_of_one_swarm(part, &self.heard, tau_s, swarms, &mut self.nearby);
+                sum_pairs_of_one_swarm(part, &self.heard, terms, swarms, &mut self.nearby);
             }
             return;
         }
@@ -259,9 +279,9 @@ impl AgentNeighbours {
         crate::parallel::map_each(crate::spatial::pair_runs(parts, shares).into_iter().zip(sums).collect(), |(run, (near, foreign))| {
             for pairs in run {
                 if several {
-                    sum_pairs(pairs, heard, tau_s, swarms, 0, near, foreign);
+                    sum_pairs(pairs, heard, terms, swarms, 0, near, foreign);
                 } else {
-                    sum_pairs_of_one_swarm(pairs, heard, tau_s, swarms, near);
+                    sum_pairs_of_one_swarm(pairs, heard, terms, swarms, near);
                 }
             }
         });
@@ -290,7 +310,7 @@ fn merge_into(into: &mut [Nearby], from: &[Nearby]) {
 /// `foreign` with several swarms): each pair (all within reach) lists both agents, and where both
 /// beacons are known, each is the other's neighbour (and `foreign` when of other swarms). Only
 /// the share's own agents are written.
-fn sum_pairs(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms: &SwarmRanges, first: usize, near: &mut [Nearby], foreign: &mut [Nearby]) {
+fn sum_pairs(pairs: &[IdPair], heard: &[Heard], terms: Terms, swarms: &SwarmRanges, first: usize, near: &mut [Nearby], foreign: &mut [Nearby]) {
     let several = !swarms.is_single();
     let held = near.len();
     for &(a, b) in pairs {
@@ -311,13 +331,14 @@ fn sum_pairs(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms: &SwarmRanges
             }
             continue;
         };
-        let (closing, apart, distance2) = pair_terms(ha, hb, tau_s);
+        // (`apart` even when not asked for: the general way, for several swarms.)
+        let (closing, apart, distance2) = pair_terms::<true>(ha, hb, terms.tau_s);
         let foreign_pair = several && swarms.of(a) != swarms.of(b);
         for (k, mine) in [(i, mine_a), (j, mine_b)] {
             if mine {
-                near[k].add(closing, apart, distance2);
+                near[k].add::<true>(closing, apart, distance2);
                 if foreign_pair {
-                    foreign[k].add(closing, apart, distance2);
+                    foreign[k].add::<true>(closing, apart, distance2);
                 }
             }
         }
@@ -328,19 +349,26 @@ fn sum_pairs(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms: &SwarmRanges
 /// foreign and both ends of a pair are the share's, so each pair is summed up with the fewest
 /// checks. A pair with an id past `near` (none, as the summary's ids are the pairs') goes
 /// the general way.
-fn sum_pairs_of_one_swarm(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms: &SwarmRanges, near: &mut [Nearby]) {
-    let held = near.len();
+fn sum_pairs_of_one_swarm(pairs: &[IdPair], heard: &[Heard], terms: Terms, swarms: &SwarmRanges, near: &mut [Nearby]) {
     // Every agent of the summary heard of or not (as when each has a beacon slot): one bound
     // check per end serves both tables.
-    if heard.len() < held {
-        sum_pairs(pairs, heard, tau_s, swarms, 0, near, &mut []);
-        return;
+    if heard.len() < near.len() {
+        sum_pairs(pairs, heard, terms, swarms, 0, near, &mut []);
+    } else if terms.apart {
+        sum_heard_pairs_of_one_swarm::<true>(pairs, &heard[..near.len()], terms, swarms, near);
+    } else {
+        sum_heard_pairs_of_one_swarm::<false>(pairs, &heard[..near.len()], terms, swarms, near);
     }
-    let heard = &heard[..held];
+}
+
+/// [`sum_pairs_of_one_swarm`] with a beacon slot for every agent of the summary, `apart_m`
+/// summed up only with `APART` (one loop each way, no choice per pair).
+fn sum_heard_pairs_of_one_swarm<const APART: bool>(pairs: &[IdPair], heard: &[Heard], terms: Terms, swarms: &SwarmRanges, near: &mut [Nearby]) {
+    let held = near.len();
     for pair @ &(a, b) in pairs {
         let (i, j) = (a as usize, b as usize);
         if i >= held || j >= held {
-            sum_pairs(std::slice::from_ref(pair), heard, tau_s, swarms, 0, near, &mut []);
+            sum_pairs(std::slice::from_ref(pair), heard, terms, swarms, 0, near, &mut []);
             continue;
         }
         let (ha, hb) = (&heard[i], &heard[j]);
@@ -349,23 +377,24 @@ fn sum_pairs_of_one_swarm(pairs: &[IdPair], heard: &[Heard], tau_s: f32, swarms:
             near[j].list();
             continue;
         }
-        let (closing, apart, distance2) = pair_terms(ha, hb, tau_s);
-        near[i].add(closing, apart, distance2);
-        near[j].add(closing, apart, distance2);
+        let (closing, apart, distance2) = pair_terms::<APART>(ha, hb, terms.tau_s);
+        near[i].add::<APART>(closing, apart, distance2);
+        near[j].add::<APART>(closing, apart, distance2);
     }
 }
 
 /// Of two known beacons `a` and `b` (dead-reckoned to now): `d − τ Δv·p / d` (−∞ when they
 /// coincide), `d − τ |Δv|` (m) and `d²` (m²), with `p` from `a` to `b`, as `each_neighbour`
 /// measures it, and `Δv` a's velocity less b's (m/s): the same for both agents of the pair.
+/// (`d − τ |Δv|` only with `APART`, else ∞).
 #[inline]
-fn pair_terms(ha: &Heard, hb: &Heard, tau_s: f32) -> (f32, f32, f32) {
+fn pair_terms<const APART: bool>(ha: &Heard, hb: &Heard, tau_s: f32) -> (f32, f32, f32) {
     let p = hb.position - ha.position;
     let distance2 = p.length_squared();
     let distance = distance2.sqrt();
     let dv = ha.velocity - hb.velocity;
     let closing = if distance > 0.0 { distance - tau_s * dv.dot(p) / distance } else { f32::NEG_INFINITY };
-    let apart = distance - tau_s * dv.length();
+    let apart = if APART { distance - tau_s * dv.length() } else { f32::INFINITY };
     (closing, apart, distance2)
 }
 
@@ -531,9 +560,12 @@ pub(crate) fn list_agent_neighbours(
     Heard::table(&beacons, &clock, &mut neighbours.heard);
     let (reach, tau) = (agent_reach_m(&swarm), agent_horizon_s(&swarm));
     let reach2 = reach * reach;
+    // With a beacon every tick an agent's own is of this tick (sent from where it believes it
+    // is) but for one lost to a fault.
+    let stale = beacons.period_ticks > 1;
     if let Some(pairs) = clock.tick.checked_sub(1).and_then(|last| near.avoid_for(last, reach)) {
         neighbours.own_pairs = false;
-        neighbours.summarise(near.ids, pairs.parts(), tau, &push.swarms);
+        neighbours.summarise(near.ids, pairs.parts(), tau, &push.swarms, stale);
         return;
     }
     let positions: Vec<(u32, Vec2)> = agents.iter().map(|(id, p)| (id.0, p.position)).collect();
@@ -543,7 +575,7 @@ pub(crate) fn list_agent_neighbours(
             within.push((a, b));
         }
     });
-    neighbours.summarise(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, std::slice::from_ref(&within), tau, &push.swarms);
+    neighbours.summarise(positions.iter().map(|p| p.0 as usize).max().unwrap_or(0) + 1, std::slice::from_ref(&within), tau, &push.swarms, stale);
     neighbours.first_pairs = within;
     neighbours.own_pairs = true;
 }
@@ -664,13 +696,14 @@ mod tests {
         let (mut one, parts, _, swarms) = scattered(12);
         let parts = within(&parts, 7.0 * 7.0);
         let ids = one.heard.len();
-        one.summarise_in_shares(ids, &parts, 2.0, &swarms, 1);
+        let terms = Terms { tau_s: 2.0, apart: true };
+        one.summarise_in_shares(ids, &parts, terms, &swarms, 1);
         let listed = one.nearby.iter().filter(|n| n.listed()).count();
         let foreign = one.foreign.iter().filter(|n| n.nearest_m2 < LISTED_M2).count();
         assert!(listed > 600 && foreign > 20, "the test needs neighbours: {listed}, {foreign}");
         for shares in [2, 3, 7] {
             let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
-            split.summarise_in_shares(ids, &parts, 2.0, &swarms, shares);
+            split.summarise_in_shares(ids, &parts, terms, &swarms, shares);
             assert_eq!((&split.nearby, &split.foreign), (&one.nearby, &one.foreign), "{shares} shares");
         }
     }
@@ -683,14 +716,15 @@ mod tests {
         let parts = within(&parts, 7.0 * 7.0);
         let swarms = SwarmRanges::new(&[1]);
         let ids = one.heard.len();
-        one.summarise_in_shares(ids, &parts, 2.0, &swarms, 1);
+        let terms = Terms { tau_s: 2.0, apart: true };
+        one.summarise_in_shares(ids, &parts, terms, &swarms, 1);
         let listed = one.nearby.iter().filter(|n| n.listed()).count();
         let known = one.nearby.iter().filter(|n| n.nearest_m2 < LISTED_M2).count();
         assert!(listed > 600 && known > 500 && listed > known, "the test needs neighbours, some unheard: {listed}, {known}");
         assert!(one.foreign.is_empty());
         for shares in [2, 3] {
             let mut split = AgentNeighbours { heard: one.heard.clone(), ..Default::default() };
-            split.summarise_in_shares(ids, &parts, 2.0, &swarms, shares);
+            split.summarise_in_shares(ids, &parts, terms, &swarms, shares);
             assert_eq!(split.nearby, one.nearby, "{shares} shares");
         }
     }
@@ -699,9 +733,16 @@ mod tests {
     /// only where [`all_clear`] counts a neighbour and finds each slack, `NoPlane` only where
     /// [`agent_planes`] gives none. Agents believe themselves where their beacon says, or up to
     /// 0.3 m off it, and flew their beacon's velocity or up to 0.3 m/s off it; the summary must
-    /// settle most of them.
+    /// settle most of them. Without `apart_m` (beacons every tick) it settles the same agents
+    /// that are where their beacon says, and leaves the others to the full check.
     #[test]
     fn what_the_summary_settles_the_full_check_confirms() {
+        for apart in [true, false] {
+            summary_settles_what_the_full_check_confirms(apart);
+        }
+    }
+
+    fn summary_settles_what_the_full_check_confirms(apart: bool) {
         use rand::{RngExt, SeedableRng};
         let swarm = params();
         let reach = agent_reach_m(&swarm);
@@ -709,7 +750,9 @@ mod tests {
         let (mut n, parts, agents, swarms) = scattered(5);
         let parts = within(&parts, reach * reach);
         let ids = n.heard.len();
-        n.summarise_in_shares(ids, &parts, agent_horizon_s(&swarm), &swarms, 2);
+        let mut with_apart = AgentNeighbours { heard: n.heard.clone(), ..Default::default() };
+        with_apart.summarise_in_shares(ids, &parts, Terms { tau_s: agent_horizon_s(&swarm), apart: true }, &swarms, 2);
+        n.summarise_in_shares(ids, &parts, Terms { tau_s: agent_horizon_s(&swarm), apart }, &swarms, 2);
         n.first_pairs = parts.concat();
         n.own_pairs = true;
         n.rows_for(&vec![true; ids], &NeighbourPairs::default());
@@ -723,6 +766,12 @@ mod tests {
                 assert_eq!(n.nearby(id).listed(), !row.is_empty(), "agent {id}");
                 let slack = rng.random_range(0.0..0.5);
                 let settle = n.settle(a, &swarm, slack);
+                let own = n.heard[id as usize];
+                if !apart && own.known && own.position != me.position {
+                    assert_eq!(settle, Settled::Unsure, "agent {id} off its beacon");
+                } else if !apart {
+                    assert_eq!(settle, with_apart.settle(a, &swarm, slack), "agent {id} at its beacon");
+                }
                 match settle {
                     Settled::AllClear => assert!(all_clear(a, row, &n.heard, &swarm, slack).is_some_and(|c| c > 0), "agent {id} off {off}"),
                     Settled::NoPlane => {
@@ -735,7 +784,8 @@ mod tests {
                 settled[settle as usize] += 1;
             }
         }
-        assert!(settled[0] >= 10 && settled[1] >= 800, "{settled:?}");
+        let (no_plane, all_clear) = if apart { (10, 800) } else { (5, 400) };
+        assert!(settled[0] >= no_plane && settled[1] >= all_clear, "{settled:?}");
     }
 
     /// Two agents 1 and 2, heard at the origin and `d` m east, both flying 1 m/s east (agent 2
@@ -755,7 +805,7 @@ mod tests {
             for (id, x, v) in [(1, 0.0, 1.0), (2, d, vb)] {
                 n.heard[id] = Heard { position: Vec2::new(x, 0.0), velocity: Vec2::new(v, 0.0), known: true, leads: false, turning: false };
             }
-            n.summarise_in_shares(3, &[n.first_pairs.clone()], tau, &swarms, 1);
+            n.summarise_in_shares(3, &[n.first_pairs.clone()], Terms { tau_s: tau, apart: true }, &swarms, 1);
             n.rows_for(&[false, true, false], &NeighbourPairs::default());
             let a = Avoider { id: 1, me: Mover { position: Vec2::new(e, 0.0), velocity: Vec2::new(1.0 + f, 0.0) }, leads: false, swarms: &swarms };
             let mut planes = Vec::new();

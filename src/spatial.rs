@@ -243,14 +243,13 @@ impl DenseGrid {
     }
 }
 
-/// The pairs `for_each_near_pair` gives at most `sqrt(close_m2)` apart, `(id_a, id_b, p_a −
-/// p_b)`, into `close`, and those at most `sqrt(avoid_m2)` apart, `(id_a, id_b)`, into
-/// `avoid`, each in the walk's order. Over a dense grid of many agents the cells are walked in
+/// The pairs `for_each_near_pair` gives, with `reach = (close_m2, avoid_m2)` (m²): those at
+/// most `sqrt(close_m2)` apart, `(id_a, id_b, p_a − p_b)`, into `close`, and those at most
+/// `sqrt(avoid_m2)` apart, `(id_a, id_b)`, into `avoid`, each in the walk's order. Over a dense grid of many agents the cells are walked in
 /// contiguous chunks, on every thread of the compute pool when the agents are enough to wake
 /// it, each into its own parts in cell order, so the pairs are the same on any number of
 /// threads.
 pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach: (f32, f32), close: &mut Pairs, avoid: &mut Pairs<IdPair>) {
-    let (close_m2, avoid_m2) = reach;
     let grid = if agents.len() <= SMALL_SWARM { None } else { DenseGrid::over(agents, cell_m) };
     let Some(grid) = grid else {
         let (close_part, avoid_part) = (&mut close.cleared(1)[0], &mut avoid.cleared(1)[0]);
@@ -268,7 +267,7 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach: (f32, f32), close:
     let ranges = grid.chunks(if parallel { crate::parallel::chunks() } else { 1 });
     let parts = close.cleared(ranges.len()).iter_mut().zip(avoid.cleared(ranges.len()).iter_mut());
     crate::parallel::map_each(ranges.into_iter().zip(parts).collect(), |(cells, (close_part, avoid_part))| {
-        grid.walk_within(cells, (close_m2, avoid_m2), close_part, avoid_part)
+        grid.walk_within(cells, reach, close_part, avoid_part)
     });
     close.trimmed();
     avoid.trimmed();

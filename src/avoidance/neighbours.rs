@@ -132,6 +132,14 @@ impl Nearby {
         self.nearest_m2 = least(self.nearest_m2, LISTED_M2);
     }
 
+    /// This summary and `other`'s as one: the least of each.
+    #[inline]
+    fn merge(&mut self, other: &Nearby) {
+        self.closing_m = least(self.closing_m, other.closing_m);
+        self.apart_m = least(self.apart_m, other.apart_m);
+        self.nearest_m2 = least(self.nearest_m2, other.nearest_m2);
+    }
+
     /// One more neighbour, as above (listed whatever its distance: one beyond `LISTED_M2`, or
     /// NaN, counts as `LISTED_M2`), its `apart_m` only with `APART`.
     #[inline]
@@ -298,9 +306,7 @@ fn merge_into(into: &mut [Nearby], from: &[Nearby]) {
     let chunk = into.len().div_ceil(crate::parallel::chunks()).max(crate::parallel::PARALLEL_MIN_ITEMS);
     let merge = |(into, from): (&mut [Nearby], &[Nearby])| {
         for (n, m) in into.iter_mut().zip(from) {
-            n.closing_m = least(n.closing_m, m.closing_m);
-            n.apart_m = least(n.apart_m, m.apart_m);
-            n.nearest_m2 = least(n.nearest_m2, m.nearest_m2);
+            n.merge(m);
         }
     };
     crate::parallel::map_each(into.chunks_mut(chunk).zip(from.chunks(chunk)).collect(), merge);

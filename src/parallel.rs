@@ -27,6 +27,50 @@ impl<T> Reports<T> {
     }
 }
 
+/// What the batches of a parallel loop produce, in batch-sized lists: each batch gathers into
+/// its own [`Batch`] (a loop's per-batch state) and hands the list over when it ends. The
+/// lists come back in an order that depends on the threads, so this serves only results that
+/// do not depend on their order (writes to distinct slots, say).
+pub struct Gathered<T>(std::sync::Mutex<Vec<Vec<T>>>);
+
+impl<T> Default for Gathered<T> {
+    fn default() -> Self {
+        Self(std::sync::Mutex::new(Vec::new()))
+    }
+}
+
+impl<T> Gathered<T> {
+    /// A new batch's list.
+    pub fn batch(&self) -> Batch<'_, T> {
+        Batch { items: Vec::new(), into: self }
+    }
+
+    /// Everything gathered, batch after batch in no set order.
+    pub fn into_lists(self) -> Vec<Vec<T>> {
+        self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// One batch's list of a [`Gathered`]: handed over when the batch ends (dropped).
+pub struct Batch<'a, T> {
+    items: Vec<T>,
+    into: &'a Gathered<T>,
+}
+
+impl<T> Batch<'_, T> {
+    pub fn push(&mut self, item: T) {
+        self.items.push(item);
+    }
+}
+
+impl<T> Drop for Batch<'_, T> {
+    fn drop(&mut self) {
+        if !self.items.is_empty() {
+            self.into.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push(std::mem::take(&mut self.items));
+        }
+    }
+}
+
 /// The thread count set by [`init`] (0 before).
 static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
 

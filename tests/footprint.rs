@@ -6,7 +6,7 @@ use ecoswarm::agent::MountedOn;
 use ecoswarm::faults::SensorFault;
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::FormationSpec;
-use ecoswarm::sensing::{RangingSensor, SensorState};
+use ecoswarm::sensing::SensorState;
 use ecoswarm::spawn::table_footprints;
 
 fn world(formation: FormationSpec, followers: u32) -> Simulation {
@@ -42,10 +42,8 @@ fn a_row_holds_the_bytes_of_the_components_listed() {
     let sensors = tables.iter().find(|t| t.rows == 40 && t.components.iter().any(|c| c == "SensorState")).expect("a table of the followers' sensors");
     let mut names = sensors.components.clone();
     names.sort();
-    assert_eq!(names, ["MountedOn", "SensorFault", "SensorState", "Shared<RangingParams>"]);
-    let size = std::mem::size_of::<RangingSensor>()
-        + std::mem::size_of::<SensorState>()
-        + std::mem::size_of::<SensorFault>()
-        + std::mem::size_of::<MountedOn>();
+    // The sensor's fixed parameters are the run's (a resource), not a column.
+    assert_eq!(names, ["MountedOn", "SensorFault", "SensorState"]);
+    let size = std::mem::size_of::<SensorState>() + std::mem::size_of::<SensorFault>() + std::mem::size_of::<MountedOn>();
     assert_eq!(sensors.data_bytes_per_row, size);
 }

@@ -4,7 +4,7 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use ecoswarm::agent::{AgentId, Devices, Pose};
-use ecoswarm::cross_check::ReplyOutbox;
+use ecoswarm::cross_check::{RepliesInFlight, TranslationReply};
 use ecoswarm::frames::{AgentFrame, TranslatedDetections};
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::{FormationSpec, Waypoint};
@@ -43,7 +43,7 @@ fn relayed_coordinates_at_depth_3_equal_the_leaders_own() {
             q.iter(world).find(|(_, a)| a.0 == id).unwrap().0
         };
         // What it translated in the last tick, as its reply carries it (d_ff).
-        let reply = &world.get::<ReplyOutbox>(entity).unwrap().reply;
+        let reply = reply_of(world, entity);
         let items: Vec<_> = reply.items().collect();
         assert_eq!(items.len(), leader_scan.list.len(), "agent {id} hears every detection");
         for (t, d) in items.iter().zip(&leader_scan.list) {
@@ -112,7 +112,7 @@ fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leader
         let translated = world.get::<TranslatedDetections>(*entity).unwrap();
         assert_eq!(translated.count as usize, scan.list.len(), "agent {id}");
         assert!((now - translated.origin_s - 0.7).abs() < 1e-6, "agent {id}: data from {} s", translated.origin_s);
-        let reply = &world.get::<ReplyOutbox>(*entity).unwrap().reply;
+        let reply = reply_of(world, *entity);
         assert_eq!(reply.origin_s(), Some(translated.origin_s), "agent {id}: the reply carries this tick's translation");
         for (t, d) in reply.items().zip(&scan.list) {
             let relayed = AgentFrame::new(reply.position, reply.heading).world(t.left);
@@ -120,6 +120,11 @@ fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leader
             assert!(relayed.distance(direct) < 1e-3, "agent {id}: relayed {relayed} vs direct {direct}");
         }
     }
+}
+
+/// The reply `follower` sent in the last tick, delivered to the agent it follows.
+fn reply_of(world: &World, follower: Entity) -> &TranslationReply {
+    world.resource::<RepliesInFlight>().replies.iter().find(|(from, _)| *from == follower).map(|(_, r)| r).expect("a delivered reply")
 }
 
 /// (agent, reason) of every Set-Dynamic in an events.jsonl.

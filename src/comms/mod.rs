@@ -19,12 +19,10 @@ use glam::Vec2;
 use crate::agent::AgentId;
 use crate::sensing::Detection;
 
-/// A radio: its fixed parameters, shared by every radio built the same (copy-on-write).
-/// Written by `spawn`.
-pub type Radio = crate::shared::Shared<RadioParams>;
-
-/// A radio's fixed parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Every radio's fixed parameters. Every radio is built from the run's one hardware profile, so
+/// they are a resource, not a copy (or a shared handle) on each of a million radio entities.
+/// Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
 pub struct RadioParams {
     pub range_m: f32,
     pub tx_w: f64,

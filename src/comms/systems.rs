@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 
 use std::sync::Arc;
 
-use super::{Airwaves, Channel, Inbox, LeaderBroadcast, Radio, RadioLedger, RelayedRecently, ScanReport};
+use super::{Airwaves, Channel, Inbox, LeaderBroadcast, RadioLedger, RadioParams, RelayedRecently, ScanReport};
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, Velocity};
 use crate::formation::Broadcaster;
 use crate::formation::FormationSlot;
@@ -38,13 +38,18 @@ pub(crate) fn broadcast_leader_state(
         With<Broadcaster>,
     >,
     detections: Query<&Detections>,
-    mut radios: Query<(&Radio, &mut RadioLedger)>,
+    radio: Res<RadioParams>,
+    mut radios: Query<&mut RadioLedger>,
 ) {
-    let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
-    for (entity, id, role, pose, vel, devices, health, translated, heard, recent) in &mut broadcasters {
+    // Each broadcaster builds its broadcast and writes only its own relay memory; the radios'
+    // airtime is paid below, in id order.
+    let gathered = crate::parallel::Gathered::default();
+    let latency_ticks = air.latency_ticks as usize;
+    crate::parallel::for_each_init!(mut broadcasters, || gathered.batch(), |sent, item| {
+        let (entity, id, role, pose, vel, devices, health, translated, heard, recent) = item;
         // A lost agent's radio is silent (an `AgentLoss` is a silence too; a landed one is not).
         if channel.is_silent(*id, clock.t_s) || health.is_lost() {
-            continue;
+            return;
         }
         let report = match (role, translated) {
             (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
@@ -70,16 +75,17 @@ pub(crate) fn broadcast_leader_state(
             && !b.report.detections.is_empty()
         {
             recent.entries.push_back(b.report.clone());
-            while recent.entries.len() > air.latency_ticks as usize + 3 {
+            while recent.entries.len() > latency_ticks + 3 {
                 recent.entries.pop_front();
             }
         }
         sent.push((b, devices.radio));
-    }
+    });
+    let mut sent: Vec<(LeaderBroadcast, Entity)> = gathered.into_lists().into_iter().flatten().collect();
     sent.sort_by_key(|(b, _)| b.from);
     // A broadcast that does not fit in its radio's airtime this tick is not sent.
     sent.retain(|(b, radio_entity)| {
-        radios.get_mut(*radio_entity).is_ok_and(|(radio, mut ledger)| ledger.try_send(radio, b.bytes, clock.tick, channel.airtime_budget_s))
+        radios.get_mut(*radio_entity).is_ok_and(|mut ledger| ledger.try_send(&radio, b.bytes, clock.tick, channel.airtime_budget_s))
     });
     air.send(sent.into_iter().map(|(b, _)| b).collect());
 }
@@ -103,17 +109,16 @@ pub(crate) fn deliver_broadcasts(
     channel: Res<Channel>,
     air: Res<Airwaves>,
     followers: Query<(&AgentId, &Pose, &FormationSlot)>,
-    senders: Query<(&AgentId, &Devices)>,
-    ranges: Query<&Radio>,
-    mut radios: Query<(&MountedOn, &Radio, &mut Inbox, &mut RadioLedger)>,
+    senders: Query<&AgentId>,
+    radio: Res<RadioParams>,
+    mut radios: Query<(&MountedOn, &mut Inbox, &mut RadioLedger)>,
 ) {
     // Each radio writes only its own inbox and ledger, and every draw is keyed by receiver and
-    // tick: the same on any number of threads. The sender's id and radio range are looked up
-    // once per run of siblings (per batch).
-    crate::parallel::for_each_init!(mut radios, crate::formation::SiblingRun::default, |sender, (mount, radio, mut inbox, mut ledger)| {
+    // tick: the same on any number of threads. The sender's id is looked up once per run of
+    // siblings (per batch).
+    crate::parallel::for_each_init!(mut radios, crate::formation::SiblingRun::default, |sender, (mount, mut inbox, mut ledger)| {
         let Ok((id, pose, slot)) = followers.get(mount.0) else { return };
-        let from = sender
-            .get(slot.leader, || senders.get(slot.leader).ok().map(|(sender_id, d)| (*sender_id, ranges.get(d.radio).map_or(0.0, |r| r.range_m))));
+        let from = sender.get(slot.leader, || senders.get(slot.leader).ok().map(|sender_id| (*sender_id, radio.range_m)));
         let in_range = from.and_then(|(sender_id, tx_range)| {
             let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
             (pose.position.distance(air.sent_ago(age)[i as usize].position) <= tx_range.min(radio.range_m)).then_some((age, i))

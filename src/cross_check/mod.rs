@@ -33,8 +33,7 @@ use crate::frames::{AgentFrame, TranslatedDetection};
 /// they are read, with the same arithmetic the follower would have used.
 #[derive(Debug, Clone)]
 pub struct TranslationReply {
-    /// The agent it went to (its leader when it was sent). Who sent it is the entity whose
-    /// `ReplyOutbox` holds it.
+    /// The agent it went to (its leader when it was sent).
     pub leader: Entity,
     /// The follower's position and heading as it believes them, used for the translation.
     pub position: Vec2,
@@ -75,15 +74,17 @@ impl Default for TranslationReply {
     }
 }
 
-/// On a follower: its latest reply, on its way to the agent it follows — sent in one tick's
-/// CrossCheck stage, checked in the next one's (one buffer per follower, reused every tick).
-/// Written by `send_translation_replies`; read by `cross_check_replies`.
-#[derive(Component, Debug, Clone, Default)]
-pub struct ReplyOutbox {
-    /// Tick it was sent ([`crate::time::SimClock::stamp`]), if it reached its receiver (range and
-    /// channel).
-    pub delivered_tick: Option<u32>,
-    pub reply: TranslationReply,
+/// The replies that reached the agents they went to in one tick, on their way to be checked:
+/// sent in that tick's CrossCheck stage, checked in the next one's. A reply is a message on the
+/// air, not a follower's state: the few followers that translated detections send one, so the
+/// check walks these, not every follower. Written by `send_translation_replies`; read by
+/// `cross_check_replies`.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct RepliesInFlight {
+    /// The tick they were sent in ([`crate::time::SimClock::stamp`]).
+    pub sent_tick: Option<u32>,
+    /// Each reply with the follower that sent it, in the senders' entity order.
+    pub replies: Vec<(Entity, TranslationReply)>,
 }
 
 /// Cross-check tolerances and whether replies are sent at all (the adaptive policy only).

@@ -2,9 +2,9 @@
 
 use bevy_ecs::prelude::*;
 
-use super::{CrossCheckParams, DynamicReason, ReplyOutbox, SetDynamic, TranslationReply};
+use super::{CrossCheckParams, DynamicReason, RepliesInFlight, SetDynamic, TranslationReply};
 use crate::agent::{AgentId, Devices, Pose, Role};
-use crate::comms::{Channel, Radio, RadioLedger, RelayedRecently, ScanReport};
+use crate::comms::{Channel, RadioLedger, RadioParams, RelayedRecently, ScanReport};
 use crate::formation::FormationSlot;
 use crate::frames::{AgentFrame, TranslatedDetections};
 use crate::geometry::wrap_angle;
@@ -131,52 +131,79 @@ pub fn relay_reply_deltas(reply: &TranslationReply, relay: &Pose, sent: &ScanRep
 pub(crate) fn cross_check_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
-    outboxes: Query<(Entity, &ReplyOutbox)>,
-    senders: Query<&AgentId>,
+    replies: Res<RepliesInFlight>,
+    senders: Query<&AgentId, With<FormationSlot>>,
     checkers: Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
 ) {
-    // Each reply is checked on its own (a parallel loop); the few mismatches are written in
-    // follower-id order, whatever the threads.
+    if replies.sent_tick.is_none_or(|k| u64::from(k) + 1 != clock.tick) {
+        return;
+    }
+    // Each reply is checked on its own (a parallel loop over runs of them); the few mismatches
+    // are written in follower-id order, whatever the threads.
     let mismatches = crate::parallel::Reports::default();
-    let runs = || (crate::formation::SiblingRun::default(), crate::formation::SiblingRun::default());
-    crate::parallel::for_each_init!(outboxes, runs, |(checker, spans), (from_entity, outbox)| {
-        if outbox.delivered_tick.is_none_or(|k| u64::from(k) + 1 != clock.tick) {
-            return;
-        }
-        let reply = &outbox.reply;
-        // The checker, looked up once per run of siblings.
-        let Some((pose, role, devices, relayed)) = checker.get(reply.leader, || checkers.get(reply.leader).ok()) else { return };
-        let deltas = match (role, relayed) {
-            (Role::Leader, _) => {
-                let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.stamp())) else { return };
-                reply_deltas(reply, pose, scan, tracks)
-            }
-            (Role::Follower, Some(r)) => {
-                let Some(sent) = reply.origin_s().and_then(|t| r.from_scan_at(t)) else { return };
-                // Siblings' replies go to one relay, mostly of one report: its span is taken once.
-                let mut span = || spans.get((reply.leader, std::ptr::from_ref(sent).addr()), || super::bound::EdgeSpan::of(sent, pose.position));
-                if params.skip_certain_relay_replies
-                    && let Some(span) = span()
-                    && super::bound::relay_reply_within_thresholds(reply, pose.position, sent, span, &params)
-                {
-                    return;
-                }
-                relay_reply_deltas(reply, pose, sent)
-            }
-            (Role::Follower, None) => return,
-        };
-        if let Some((dc, da)) = deltas
-            && (dc > params.threshold_c_m || da > params.threshold_a_rad)
-        {
-            // Who sent it is looked up only for a mismatch (rare).
-            let Ok(from) = senders.get(from_entity) else { return };
-            let m = SetDynamic { follower: from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
-            mismatches.push((*from, m));
+    let parts = if crate::parallel::is_parallel(replies.replies.len(), crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::chunks() } else { 1 };
+    let runs: Vec<&[(Entity, TranslationReply)]> = replies.replies.chunks(replies.replies.len().div_ceil(parts).max(1)).collect();
+    crate::parallel::map_each(runs, |run| {
+        let (mut checker, mut spans) = (crate::formation::SiblingRun::default(), crate::formation::SiblingRun::default());
+        for (from_entity, reply) in run {
+            check_reply(&clock, &params, (*from_entity, reply), (&mut checker, &mut spans), (&senders, &checkers, &scans), &mismatches);
         }
     });
     set.write_batch(mismatches.sorted_by_key(|(from, _)| *from).into_iter().map(|(_, m)| m));
+}
+
+/// A checker's pose, role, devices and relay memory, looked up once per run of siblings.
+type CheckerRun<'a> = crate::formation::SiblingRun<Entity, Option<(&'a Pose, &'a Role, &'a Devices, Option<&'a RelayedRecently>)>>;
+
+/// The relay memory's span of one report, by (relay, report address), once per run of siblings.
+type SpanRun = crate::formation::SiblingRun<(Entity, usize), Option<super::bound::EdgeSpan>>;
+
+/// Checks one reply of last tick from `from_entity` against what its checker saw or relayed,
+/// and reports a mismatch. A sender that is no longer a follower (it took over the lead since)
+/// has no reply checked.
+#[allow(clippy::type_complexity)]
+fn check_reply<'a>(
+    clock: &SimClock,
+    params: &CrossCheckParams,
+    (from_entity, reply): (Entity, &TranslationReply),
+    (checker, spans): (&mut CheckerRun<'a>, &mut SpanRun),
+    (senders, checkers, scans): (
+        &Query<&AgentId, With<FormationSlot>>,
+        &'a Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
+        &Query<(&Detections, &Tracks)>,
+    ),
+    mismatches: &crate::parallel::Reports<(AgentId, SetDynamic)>,
+) {
+    let Ok(from) = senders.get(from_entity) else { return };
+    // The checker, looked up once per run of siblings.
+    let Some((pose, role, devices, relayed)) = checker.get(reply.leader, || checkers.get(reply.leader).ok()) else { return };
+    let deltas = match (role, relayed) {
+        (Role::Leader, _) => {
+            let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.stamp())) else { return };
+            reply_deltas(reply, pose, scan, tracks)
+        }
+        (Role::Follower, Some(r)) => {
+            let Some(sent) = reply.origin_s().and_then(|t| r.from_scan_at(t)) else { return };
+            // Siblings' replies go to one relay, mostly of one report: its span is taken once.
+            let mut span = || spans.get((reply.leader, std::ptr::from_ref(sent).addr()), || super::bound::EdgeSpan::of(sent, pose.position));
+            if params.skip_certain_relay_replies
+                && let Some(span) = span()
+                && super::bound::relay_reply_within_thresholds(reply, pose.position, sent, span, params)
+            {
+                return;
+            }
+            relay_reply_deltas(reply, pose, sent)
+        }
+        (Role::Follower, None) => return,
+    };
+    if let Some((dc, da)) = deltas
+        && (dc > params.threshold_c_m || da > params.threshold_a_rad)
+    {
+        let m = SetDynamic { follower: from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
+        mismatches.push((*from, m));
+    }
 }
 
 /// The position check on each beacon (beyond the paper's Algorithm 1, which needs an obstacle
@@ -191,9 +218,9 @@ pub(crate) fn check_beaconed_positions(
     params: Res<CrossCheckParams>,
     beacons: Res<crate::comms::Beacons>,
     faults: Res<crate::faults::FaultPlan>,
-    followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices)>,
-    parents: Query<(&Pose, &crate::faults::Health, &Devices)>,
-    radios: Query<&Radio>,
+    followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot)>,
+    parents: Query<(&Pose, &crate::faults::Health)>,
+    radio: Res<RadioParams>,
     mut set: MessageWriter<SetDynamic>,
 ) {
     // Only a GPS drift moves a belief off the truth: without one, no follower is walked.
@@ -201,16 +228,15 @@ pub(crate) fn check_beaconed_positions(
         return;
     }
     let threshold2 = params.threshold_c_m * params.threshold_c_m;
-    for (entity, id, pose, health, slot, devices) in &followers {
+    for (entity, id, pose, health, slot) in &followers {
         // A beacon's error is the sender's position error: most agents have none, and are
         // passed before any lookup.
         if health.position_error.length_squared() <= threshold2 {
             continue;
         }
         let Some(beacon) = beacons.of(id.0).filter(|b| b.sent_now(&clock)) else { continue };
-        let Ok((parent, parent_health, parent_devices)) = parents.get(slot.leader) else { continue };
-        let range = |d: &Devices| radios.get(d.radio).map_or(0.0, |r| r.range_m);
-        if parent_health.is_lost() || pose.position.distance(parent.position) > range(devices).min(range(parent_devices)) {
+        let Ok((parent, parent_health)) = parents.get(slot.leader) else { continue };
+        if parent_health.is_lost() || pose.position.distance(parent.position) > radio.range_m {
             continue;
         }
         let delta_c_m = beacon.position.distance(pose.position);
@@ -223,11 +249,17 @@ pub(crate) fn check_beaconed_positions(
 /// A broadcast that reports a moving obstacle declares the environment dynamic for every
 /// follower that heard it.
 pub(crate) fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(Entity, &TranslatedDetections)>, mut set: MessageWriter<SetDynamic>) {
-    for (entity, translated) in &followers {
+    // Found in parallel, told in entity order: `take_set_dynamic` handles each follower on
+    // its own, and each follower is told at most once here.
+    let flagged = crate::parallel::Gathered::default();
+    crate::parallel::for_each_init!(followers, || flagged.batch(), |flagged, (entity, translated)| {
         if translated.tick == Some(clock.stamp()) && translated.any_moving {
-            set.write(SetDynamic { follower: entity, reason: DynamicReason::Motion });
+            flagged.push(entity);
         }
-    }
+    });
+    let mut flagged: Vec<Entity> = flagged.into_lists().into_iter().flatten().collect();
+    flagged.sort_unstable();
+    set.write_batch(flagged.into_iter().map(|follower| SetDynamic { follower, reason: DynamicReason::Motion }));
 }
 
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back
@@ -238,48 +270,67 @@ pub(crate) fn send_translation_replies(
     params: Res<CrossCheckParams>,
     link: Res<Channel>,
     air: Res<crate::comms::Airwaves>,
-    mut followers: Query<(&AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections, &mut ReplyOutbox)>,
+    mut in_flight: ResMut<RepliesInFlight>,
+    followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections)>,
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<(&crate::sensing::SensorState, &crate::faults::SensorFault)>,
-    mut radios: Query<(&Radio, &mut RadioLedger, &crate::comms::Inbox)>,
+    radio: Res<RadioParams>,
+    mut radios: Query<(&mut RadioLedger, &crate::comms::Inbox)>,
 ) {
     if !params.enabled {
         return;
     }
-    // The parent's (position, radio range) — `None` when no reply goes to it — looked up once
-    // per run of siblings.
-    let mut parent = crate::formation::SiblingRun::default();
-    for (id, pose, health, slot, devices, translated, mut outbox) in &mut followers {
-        // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
-        // battery ran out, is silent too) sends nothing.
-        if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
-            continue;
+    let in_flight = &mut *in_flight;
+    in_flight.sent_tick = Some(clock.stamp());
+    in_flight.replies.clear();
+    // Few followers translated detections this tick: they are found by a parallel pass, then
+    // each sends its reply. A reply writes only its sender's radio's ledger, and
+    // its loss draw is keyed by sender and tick, so the order they are sent in does not matter.
+    // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose battery
+    // ran out, is silent too) sends nothing.
+    let senders = crate::parallel::Gathered::default();
+    crate::parallel::for_each_init!(followers, || senders.batch(), |senders, (entity, id, _, health, _, _, translated)| {
+        if translated.tick == Some(clock.stamp()) && translated.count > 0 && !link.is_silent(*id, clock.t_s) && !health.is_lost() {
+            senders.push(entity);
         }
+    });
+    let mut senders: Vec<Entity> = senders.into_lists().into_iter().flatten().collect();
+    // Siblings next to each other again, so that the parent's lookup serves a run of them.
+    senders.sort_unstable();
+    // The parent's position — `None` when no reply goes to it — looked up once per run of
+    // siblings.
+    let mut parent = crate::formation::SiblingRun::default();
+    for entity in senders {
+        let Ok((_, id, pose, health, slot, devices, translated)) = followers.get(entity) else { continue };
         let checker = parent.get(slot.leader, || {
             leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
                 // The leader checks a reply against its scan, so none goes to it while its sensor
                 // is off; a sub-leader checks against what it relayed.
                 let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
-                listening.then(|| (leader_pose.position, radios.get(leader_devices.radio).map_or(0.0, |(r, ..)| r.range_m)))
+                listening.then_some(leader_pose.position)
             })
         });
-        let Some((leader_position, leader_range)) = checker else { continue };
-        let Ok((radio, mut ledger, inbox)) = radios.get_mut(devices.radio) else { continue };
-        let ReplyOutbox { delivered_tick, reply } = &mut *outbox;
-        reply.leader = slot.leader;
-        // What the follower believes, and where the leader's ranging puts it.
-        reply.position = pose.position + health.position_error;
-        reply.heading = pose.heading;
-        reply.ranged_position = pose.position;
-        // The report it translated is still on the air this tick.
-        reply.report = air.heard(inbox).map(|b| b.report.clone());
-        reply.bytes = TranslationReply::payload_bytes(translated.count as usize);
-        if !ledger.try_send(radio, reply.bytes, clock.tick, link.airtime_budget_s) {
-            *delivered_tick = None;
+        let Some(leader_position) = checker else { continue };
+        let Ok((mut ledger, inbox)) = radios.get_mut(devices.radio) else { continue };
+        let bytes = TranslationReply::payload_bytes(translated.count as usize);
+        if !ledger.try_send(&radio, bytes, clock.tick, link.airtime_budget_s) {
             continue;
         }
-        let in_range = pose.position.distance(leader_position) <= radio.range_m.min(leader_range);
-        *delivered_tick = (in_range && !link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad)).then_some(clock.stamp());
+        let in_range = pose.position.distance(leader_position) <= radio.range_m;
+        if !in_range || link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad) {
+            continue;
+        }
+        let reply = TranslationReply {
+            leader: slot.leader,
+            // What the follower believes, and where the leader's ranging puts it.
+            position: pose.position + health.position_error,
+            heading: pose.heading,
+            ranged_position: pose.position,
+            // The report it translated is still on the air this tick.
+            report: air.heard(inbox).map(|b| b.report.clone()),
+            bytes,
+        };
+        in_flight.replies.push((entity, reply));
     }
 }
 
@@ -289,6 +340,7 @@ pub struct CrossCheckPlugin;
 impl SimPlugin for CrossCheckPlugin {
     fn build(&self, world: &mut World, stages: &mut crate::schedule::Stages) {
         world.init_resource::<CrossCheckParams>();
+        world.init_resource::<RepliesInFlight>();
         bevy_ecs::message::MessageRegistry::register_message::<SetDynamic>(world);
         stages
             .add(SimSystems::CrossCheck, (cross_check_replies, check_beaconed_positions, flag_dynamic_environment, send_translation_replies).chain());

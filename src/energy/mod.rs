@@ -40,14 +40,12 @@ pub struct EnergyLedger {
     pub propulsion_j: f64,
 }
 
-/// An agent's power draws, shared by every agent built the same (copy-on-write). Written by
-/// `spawn` from the hardware profile.
-pub type PowerProfile = crate::shared::Shared<PowerParams>;
-
-/// An agent's power draws. Compute follows the role: whoever leads draws `leader_compute_w`
+/// Every agent's power draws. Compute follows the role: whoever leads draws `leader_compute_w`
 /// (the leader role always processes its sensor data), a follower `compute_active_w` or
-/// `compute_idle_w`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// `compute_idle_w`. Every agent is built from the run's one hardware profile, so the draws are
+/// a resource, not a copy (or a shared handle) in each of a million agent rows. Inserted by
+/// `spawn` from the hardware profile.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
 pub struct PowerParams {
     pub sensor_w: f64,
     /// The leader role's computer, W.
@@ -130,17 +128,18 @@ impl EnergyLedger {
 #[allow(clippy::type_complexity)]
 pub(crate) fn account_energy(
     clock: Res<SimClock>,
-    mut agents: Query<(&AgentId, &Mode, &Devices, &Health, &Velocity, &PowerProfile, &mut EnergyLedger)>,
+    power: Res<PowerParams>,
+    mut agents: Query<(&AgentId, &Mode, &Devices, &Health, &Velocity, &mut EnergyLedger)>,
     sensors: Query<&SensorState>,
     radios: Query<&RadioLedger>,
     mut batteries: ResMut<Batteries>,
     mut emptied: MessageWriter<BatteryEmpty>,
 ) {
-    let dt_s = clock.dt_s;
+    let (dt_s, power) = (clock.dt_s, &*power);
     let empty = crate::parallel::Reports::default();
     // Each agent writes only its own ledger (integer counts; its own propulsion sum): the same
     // on any number of threads.
-    crate::parallel::for_each!(mut agents, |(id, mode, devices, health, velocity, power, mut ledger)| {
+    crate::parallel::for_each!(mut agents, |(id, mode, devices, health, velocity, mut ledger)| {
         if health.is_lost() {
             return;
         }

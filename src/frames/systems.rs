@@ -267,11 +267,12 @@ pub(crate) fn map_own_detections(
     sensors: Query<(&SensorState, &SensorFault, &Detections, &Tracks, &crate::sensing::WatchTracks)>,
     mut agents: Query<(&Pose, &crate::faults::Health, &Devices, &mut ObstacleMap)>,
 ) {
-    for (pose, health, devices, mut map) in &mut agents {
+    // Each agent writes only its own map: the same on any number of threads.
+    crate::parallel::for_each!(mut agents, |(pose, health, devices, mut map)| {
         let believed = pose.position + health.position_error;
-        let Ok((state, fault, detections, tracks, watch)) = sensors.get(devices.sensor) else { continue };
+        let Ok((state, fault, detections, tracks, watch)) = sensors.get(devices.sensor) else { return };
         if !scanning(state, fault) || detections.tick != Some(clock.stamp()) {
-            continue;
+            return;
         }
         for d in &detections.list {
             // A detection's track is the crop's or the motion watch's (ids apart: `WATCH_TRACK_IDS`).
@@ -279,7 +280,7 @@ pub(crate) fn map_own_detections(
             let points = [d.right, d.nearest, d.left].map(|e| e.to_world(believed, pose.heading));
             memory.map_detection(&mut map, believed, points, clock.t_s, TrackKey::Own(d.track), velocity);
         }
-    }
+    });
 }
 
 /// Forgets static obstacles not observed for `memory_s` and moving ones for `moving_memory_s`,
@@ -293,11 +294,12 @@ pub(crate) fn forget_stale_obstacles(
 ) {
     let (static_cutoff, moving_cutoff) = (clock.t_s - memory.memory_s, clock.t_s - memory.moving_memory_s);
     let closing_cutoff = clock.t_s - memory.closing_memory_s;
-    // Maps shared before are shared after: the last few results are kept by what they came from.
-    let mut done: Vec<(ObstacleMap, ObstacleMap)> = Vec::new();
-    for (pose, health, devices, mut map) in &mut maps {
+    // Maps shared before are shared after: each batch keeps its last few results by what they
+    // came from. A result is a pure function of its map, so the maps are the same on any number
+    // of threads; each agent writes only its own.
+    crate::parallel::for_each_init!(mut maps, Vec::<(ObstacleMap, ObstacleMap)>::new, |done, (pose, health, devices, mut map)| {
         if !map.has_stale(static_cutoff, moving_cutoff) {
-            continue;
+            return;
         }
         // While its sensor scans, a mover it no longer sees is out of view or gone, and dead
         // reckoning it on would only make a ghost; with the sensor off, it is kept while it is on
@@ -310,11 +312,11 @@ pub(crate) fn forget_stale_obstacles(
             if map.obstacles.iter().enumerate().any(|(i, o)| o.is_stale(static_cutoff, moving_cutoff) && kept.binary_search(&i).is_err()) {
                 map.forget_before_keeping(static_cutoff, moving_cutoff, &kept);
             }
-            continue;
+            return;
         }
         if let Some((_, to)) = done.iter().find(|(from, _)| from.shares(&map)) {
             *map = to.clone();
-            continue;
+            return;
         }
         let from = map.clone();
         map.forget_before(static_cutoff, moving_cutoff);
@@ -322,7 +324,7 @@ pub(crate) fn forget_stale_obstacles(
         if done.len() > MEMO_ENTRIES {
             done.remove(0);
         }
-    }
+    });
 }
 
 /// Translation and obstacle maps, in the Translate stage.

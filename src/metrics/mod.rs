@@ -128,6 +128,17 @@ fn min_opt(a: Option<f32>, b: f32) -> Option<f32> {
     Some(a.map_or(b, |a| a.min(b)))
 }
 
+/// What one agent's clearance probe found this tick (`measure_safety`): the clearance, m, and
+/// whether it newly touched an obstacle, newly came within half `safe_dist`, and was a follower
+/// within `safe_dist` with its sensor off.
+struct Clearance {
+    agent: AgentId,
+    clearance_m: f32,
+    touched: bool,
+    near_miss: bool,
+    danger: bool,
+}
+
 /// Clearance, separation and contacts of this tick's poses.
 #[allow(clippy::type_complexity)]
 pub(crate) fn measure_safety(
@@ -141,26 +152,35 @@ pub(crate) fn measure_safety(
     mut collisions: MessageWriter<Collision>,
 ) {
     let touch = swarm.body_radius;
-    for (id, pose, role, devices, mut record) in &mut agents {
+    // Only a clearance under safe_dist counts an event, and one under the run's minimum changes
+    // that minimum: nothing farther needs to be searched for. Every agent probes as far as the
+    // minimum before this tick, so what it finds does not depend on the others; each writes
+    // only its own contact state, and the few clearances found are folded in below.
+    let probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
+    let found = crate::parallel::Gathered::default();
+    crate::parallel::for_each_init!(mut agents, || found.batch(), |found, (id, pose, role, devices, mut record)| {
         let contact = &mut record.contact;
-        // Only a clearance under safe_dist counts an event, and one under the run's minimum so
-        // far changes that minimum: nothing farther needs to be searched for.
-        let probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
-        if let Some(c) = index.clearance(pose.position, probe_m) {
-            ledger.min_clearance_m = min_opt(ledger.min_clearance_m, c);
-            let now = c < touch;
-            if now && !contact.0 {
-                ledger.collisions += 1;
-                collisions.write(Collision { agent: *id, other: None });
-            }
-            let near = !now && c < 0.5 * swarm.safe_distance;
-            ledger.near_misses += u64::from(near && !contact.1);
-            if *role == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on) {
-                ledger.danger_sensor_off_s += clock.dt_s;
-            }
-            *contact = ObstacleContact(now, near);
-        } else {
+        let Some(c) = index.clearance(pose.position, probe_m) else {
             *contact = ObstacleContact(false, false);
+            return;
+        };
+        let now = c < touch;
+        let near = !now && c < 0.5 * swarm.safe_distance;
+        let danger = *role == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on);
+        found.push(Clearance { agent: *id, clearance_m: c, touched: now && !contact.0, near_miss: near && !contact.1, danger });
+        *contact = ObstacleContact(now, near);
+    });
+    let mut found: Vec<Clearance> = found.into_lists().into_iter().flatten().collect();
+    found.sort_unstable_by_key(|f| f.agent);
+    for f in &found {
+        ledger.min_clearance_m = min_opt(ledger.min_clearance_m, f.clearance_m);
+        if f.touched {
+            ledger.collisions += 1;
+            collisions.write(Collision { agent: f.agent, other: None });
+        }
+        ledger.near_misses += u64::from(f.near_miss);
+        if f.danger {
+            ledger.danger_sensor_off_s += clock.dt_s;
         }
     }
     let metric_m2 = neighbours::metric_reach_m2(&ledger, near.agents);
@@ -228,7 +248,10 @@ pub(crate) fn track_deviation(
     mut agents: Query<(&AgentId, &Role, &Pose, &Steering, Option<&LeaderEstimate>, &mut SafetyRecord)>,
     mut ended: MessageWriter<DeviationEnded>,
 ) {
-    for (id, role, pose, steering, reference, mut record) in &mut agents {
+    // Each agent writes only its own record; the episodes that ended are told in id order
+    // (events are ordered by agent).
+    let done = crate::parallel::Gathered::default();
+    crate::parallel::for_each_init!(mut agents, || done.batch(), |done, (id, role, pose, steering, reference, mut record)| {
         let dev = &mut record.deviation;
         let avoiding = steering.avoidance.decision.is_avoiding();
         if avoiding && !dev.active {
@@ -238,7 +261,7 @@ pub(crate) fn track_deviation(
             dev.start = pose.position;
         }
         if !dev.active {
-            continue;
+            return;
         }
         let off = match (role, reference) {
             (Role::Follower, Some(r)) => pose.position.distance(r.reference),
@@ -247,9 +270,12 @@ pub(crate) fn track_deviation(
         dev.max_deviation_m = dev.max_deviation_m.max(off);
         if !avoiding && off <= tolerance.0 {
             dev.active = false;
-            ended.write(DeviationEnded { agent: *id, max_deviation_m: dev.max_deviation_m });
+            done.push(DeviationEnded { agent: *id, max_deviation_m: dev.max_deviation_m });
         }
-    }
+    });
+    let mut done: Vec<DeviationEnded> = done.into_lists().into_iter().flatten().collect();
+    done.sort_unstable_by_key(|d| d.agent);
+    ended.write_batch(done);
 }
 
 /// Distance from the slot within which an agent has rejoined, m. Inserted by `spawn`.

@@ -8,8 +8,7 @@ use bevy_ecs::prelude::*;
 use super::{LeaderLink, Mode, ModeChanged};
 use crate::agent::{AgentId, Devices, Role};
 use crate::comms::{RadioLedger, RelayedRecently};
-use crate::cross_check::ReplyOutbox;
-use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
+use crate::energy::{EnergyLedger, PowerParams, agent_energy};
 use crate::faults::Health;
 use crate::formation::{Broadcaster, FormationSlot};
 use crate::frames::LeaderEstimate;
@@ -23,7 +22,6 @@ type Agent<'a> = (
     Option<&'a LeaderLink>,
     &'a Devices,
     &'a EnergyLedger,
-    &'a PowerProfile,
     &'a mut Role,
     &'a mut Mode,
 );
@@ -38,6 +36,7 @@ type Agent<'a> = (
 pub(crate) fn elect_new_leaders(
     mut commands: Commands,
     clock: Res<SimClock>,
+    power: Res<PowerParams>,
     mut agents: Query<Agent>,
     radios: Query<&RadioLedger>,
     mut mode_changes: MessageWriter<ModeChanged>,
@@ -53,15 +52,15 @@ pub(crate) fn elect_new_leaders(
         let mut followers: Vec<(AgentId, Entity, bool, glam::Vec2, f64)> = agents
             .iter()
             .filter(|a| !a.2.is_lost() && a.3.as_ref().is_some_and(|s| s.leader == vacant))
-            .map(|(e, id, _, slot, link, devices, ledger, power, ..)| {
-                let used = agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total;
+            .map(|(e, id, _, slot, link, devices, ledger, ..)| {
+                let used = agent_energy(&clock, ledger, &power, radios.get(devices.radio).ok()).total;
                 (*id, e, link.is_some_and(|l| !l.alive), slot.map_or(glam::Vec2::ZERO, |s| s.offset), power.battery_mwh - used)
             })
             .collect();
         if !followers.iter().all(|f| f.2) {
             continue;
         }
-        if let Ok((.., mut health, _, _, _, _, _, _, _)) = agents.get_mut(vacant) {
+        if let Ok((_, _, mut health, ..)) = agents.get_mut(vacant) {
             health.succeeded = true;
         }
         followers.sort_by(|a, b| b.4.total_cmp(&a.4).then(a.0.cmp(&b.0)));
@@ -72,7 +71,7 @@ pub(crate) fn elect_new_leaders(
                 slot.offset -= moved_by;
             }
         }
-        let Ok((_, _, _, slot, _, _, _, _, mut role, mut mode)) = agents.get_mut(successor) else { continue };
+        let Ok((_, _, _, slot, _, _, _, mut role, mut mode)) = agents.get_mut(successor) else { continue };
         match vacant_slot {
             None => {
                 *role = Role::Leader;
@@ -80,7 +79,7 @@ pub(crate) fn elect_new_leaders(
                 *mode = Mode::Leader;
                 // Its sensor is switched on by `apply_sensing_policy`, next in Adapt, as every
                 // leader's is.
-                commands.entity(successor).remove::<(FormationSlot, LeaderLink, LeaderEstimate, ReplyOutbox)>().insert(Broadcaster);
+                commands.entity(successor).remove::<(FormationSlot, LeaderLink, LeaderEstimate)>().insert(Broadcaster);
             }
             Some(inherited) => {
                 if let Some(mut slot) = slot {

@@ -27,9 +27,8 @@ use bevy_ecs::prelude::*;
 use super::leadership::{Rotation, due};
 use super::{AdaptState, Dynamic, LeaderLink, Mode, ModeChanged};
 use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
-use crate::comms::{Airwaves, Channel, Radio, RadioLedger, RelayedRecently};
-use crate::cross_check::ReplyOutbox;
-use crate::energy::{EnergyLedger, PowerProfile, agent_energy, battery_left_pct};
+use crate::comms::{Airwaves, Channel, RadioLedger, RadioParams, RelayedRecently};
+use crate::energy::{EnergyLedger, PowerParams, agent_energy, battery_left_pct};
 use crate::faults::Health;
 use crate::formation::{Broadcaster, FormationSlot};
 use crate::frames::{LeaderEstimate, ObstacleMotion, TranslatedDetections};
@@ -137,7 +136,6 @@ type Agent<'a> = (
     &'a Velocity,
     &'a Devices,
     &'a EnergyLedger,
-    &'a PowerProfile,
     &'a mut Role,
     &'a mut Mode,
     Option<&'a mut FormationSlot>,
@@ -175,8 +173,10 @@ pub(crate) fn hand_over_leadership(
     swarm: Res<crate::agent::SwarmParams>,
     params: Res<super::ModeParams>,
     mut handovers: ResMut<Handovers>,
+    power: Res<PowerParams>,
     mut agents: Query<Agent>,
-    mut radios: Query<(&Radio, &mut RadioLedger)>,
+    radio: Res<RadioParams>,
+    mut radios: Query<&mut RadioLedger>,
     mut ended: MessageWriter<Handover>,
     mut mode_changes: MessageWriter<ModeChanged>,
 ) {
@@ -190,7 +190,7 @@ pub(crate) fn hand_over_leadership(
     // Only a swarm that may offer now needs its standing (two passes over the agents).
     let may_offer = handovers.by_swarm.iter().any(|(_, step)| matches!(step, Step::Idle { not_before_s } if t_s >= not_before_s - 1e-9));
     let standings = if may_offer {
-        standings(&clock, &swarm, &destinations, &agents, &radios, handovers.by_swarm.len())
+        standings(&clock, (&swarm, &power), &destinations, &agents, &radios, handovers.by_swarm.len())
     } else {
         (0..handovers.by_swarm.len()).map(|_| None).collect()
     };
@@ -205,9 +205,9 @@ pub(crate) fn hand_over_leadership(
         };
         let mut send = |from: Party| {
             if let Ok(devices) = agents.get(from.entity).map(|a| *a.5)
-                && let Ok((radio, mut ledger)) = radios.get_mut(devices.radio)
+                && let Ok(mut ledger) = radios.get_mut(devices.radio)
             {
-                ledger.try_send(radio, HANDOVER_BYTES, tick, channel.airtime_budget_s);
+                ledger.try_send(&radio, HANDOVER_BYTES, tick, channel.airtime_budget_s);
             }
         };
         let next = match step {
@@ -302,29 +302,27 @@ pub(crate) fn hand_over_leadership(
 /// destination.
 fn standings(
     clock: &SimClock,
-    swarm: &crate::agent::SwarmParams,
+    (swarm, power): (&crate::agent::SwarmParams, &PowerParams),
     destinations: &crate::script::Destinations,
     agents: &Query<Agent>,
-    radios: &Query<(&Radio, &mut RadioLedger)>,
+    radios: &Query<&mut RadioLedger>,
     swarms: usize,
 ) -> Vec<Option<Standing>> {
     let ranges = &destinations.swarms;
-    let pct = |devices: &Devices, ledger: &EnergyLedger, power: &PowerProfile| {
-        battery_left_pct(&agent_energy(clock, ledger, power, radios.get(devices.radio).ok().map(|r| r.1)), power)
-    };
+    let pct = |devices: &Devices, ledger: &EnergyLedger| battery_left_pct(&agent_energy(clock, ledger, power, radios.get(devices.radio).ok()), power);
     let mut leaders: Vec<Option<(Party, f64)>> = vec![None; swarms];
     // Each leader's distance from its destination, m.
     let mut to_go = vec![0.0f32; swarms];
-    for (entity, id, health, pose, _, devices, ledger, power, role, ..) in agents.iter() {
+    for (entity, id, health, pose, _, devices, ledger, role, ..) in agents.iter() {
         let k = ranges.of(id.0);
         if *role == Role::Leader && !health.is_lost() && leaders[k].is_none_or(|(p, _)| *id < p.id) {
-            leaders[k] = Some((Party { entity, id: *id }, pct(devices, ledger, power)));
+            leaders[k] = Some((Party { entity, id: *id }, pct(devices, ledger)));
             to_go[k] = pose.position.distance(destinations.of(*id).current);
         }
     }
     let mut best: Vec<Option<(Party, f64, f32)>> = vec![None; swarms];
     let mut settled = vec![true; swarms];
-    for (entity, id, health, pose, _, devices, ledger, power, _, mode, slot, link, _, estimate) in agents.iter() {
+    for (entity, id, health, pose, _, devices, ledger, _, mode, slot, link, _, estimate) in agents.iter() {
         let k = ranges.of(id.0);
         let (Some(slot), Some((leader, _))) = (slot, leaders[k]) else { continue };
         if slot.leader != leader.entity || health.is_lost() {
@@ -336,7 +334,7 @@ fn standings(
         if !link.is_some_and(|l| l.alive) || *mode == Mode::SelfLeader {
             continue;
         }
-        let left = pct(devices, ledger, power);
+        let left = pct(devices, ledger);
         if best[k].is_none_or(|(b, most, _)| left > most || (left == most && *id < b.id)) {
             best[k] = Some((Party { entity, id: *id }, left, slot.offset.length()));
         }
@@ -359,12 +357,12 @@ fn promote(
     tick: u64,
     mode_changes: &mut MessageWriter<ModeChanged>,
 ) -> Option<Promotion> {
-    let (entity, id, _, _, _, _, _, _, mut role, mut mode, slot, _, relayed, _) = agents.get_mut(candidate.entity).ok()?;
+    let (entity, id, _, _, _, _, _, mut role, mut mode, slot, _, relayed, _) = agents.get_mut(candidate.entity).ok()?;
     let slot = *slot?;
     *role = Role::Leader;
     mode_changes.write(ModeChanged { agent: *id, from: *mode, to: Mode::Leader });
     *mode = Mode::Leader;
-    commands.entity(entity).remove::<(FormationSlot, LeaderLink, LeaderEstimate, ReplyOutbox)>().insert(Broadcaster);
+    commands.entity(entity).remove::<(FormationSlot, LeaderLink, LeaderEstimate)>().insert(Broadcaster);
     Some(Promotion { tick, slot, relayed })
 }
 
@@ -392,7 +390,7 @@ fn stand_down(
         }
     }
     let Ok((_, _, _, &new_pose, &new_velocity, ..)) = agents.get(candidate.entity) else { return };
-    let Ok((entity, id, _, pose, _, _, _, _, mut role, mut mode, ..)) = agents.get_mut(leader.entity) else { return };
+    let Ok((entity, id, _, pose, _, _, _, mut role, mut mode, ..)) = agents.get_mut(leader.entity) else { return };
     *role = Role::Follower;
     mode_changes.write(ModeChanged { agent: *id, from: *mode, to: Mode::LowConscious });
     *mode = Mode::LowConscious;
@@ -412,7 +410,6 @@ fn stand_down(
         TranslatedDetections::default(),
         ObstacleMotion::default(),
         Dynamic::default(),
-        ReplyOutbox::default(),
         AdaptState::default(),
     ));
     if p.relayed {

@@ -6,12 +6,12 @@ use super::{Dynamic, LeaderLink, Mode, ModeChanged, SensorSwitched, decide, thre
 use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::AvoidSettings;
 use crate::comms::{Inbox, RadioLedger};
-use crate::energy::{EnergyLedger, PowerProfile};
+use crate::energy::{EnergyLedger, PowerParams};
 use crate::faults::SensorFault;
 use crate::frames::{LeaderEstimate, ObstacleMap, ObstacleMotion, TranslatedDetections};
 use crate::policy::{FollowerView, Memory, Observation, Observations, SensingRule};
 use crate::schedule::{AdaptSystems, SimPlugin};
-use crate::sensing::{COVERAGE_CELL_M, Coverage, RangingSensor, SensorState, Tracks, WatchTracks};
+use crate::sensing::{COVERAGE_CELL_M, Coverage, RangingParams, SensorState, Tracks, WatchTracks};
 use crate::time::SimClock;
 
 /// The sensing rule's and fail-safes' parameters. Inserted by `spawn`.
@@ -52,7 +52,8 @@ pub(crate) fn update_leader_links(
     inboxes: Query<&Inbox>,
     mut links: Query<(Entity, &Devices, &mut LeaderLink)>,
 ) {
-    for (entity, devices, mut link) in &mut links {
+    // Each follower writes only its own link: the same on any number of threads.
+    crate::parallel::for_each!(mut links, |(entity, devices, mut link)| {
         let heard = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard).map_or(0.0, |k| clock.time_of(k));
         // An old leader that stood down counts from then (a handover, `handover.rs`).
         let last = handovers.stood_down_s(entity).map_or(heard, |t| heard.max(t));
@@ -60,7 +61,7 @@ pub(crate) fn update_leader_links(
         if link.alive != alive {
             link.alive = alive;
         }
-    }
+    });
 }
 
 /// Whether a moving obstacle at `centre` (radius m) moving at `v_obs` has not been passed yet by
@@ -114,7 +115,6 @@ struct FollowerParts<'a> {
     map: &'a ObstacleMap,
     slot: glam::Vec2,
     ledger: &'a EnergyLedger,
-    power: &'a PowerProfile,
     /// Its radio (read only if the policy asks for the battery or the link's age).
     radio: Entity,
     mode: Mode,
@@ -141,6 +141,8 @@ pub(crate) struct ViewContext<'w> {
     settings: Res<'w, AvoidSettings>,
     coverage: Res<'w, Coverage>,
     handovers: Res<'w, super::Handovers>,
+    power: Res<'w, PowerParams>,
+    ranging: Res<'w, RangingParams>,
 }
 
 impl ViewContext<'_> {
@@ -181,8 +183,8 @@ impl ViewContext<'_> {
                 || reports_busy(p.motion, pose, velocity, range, swarm.safe_distance, clock.t_s)
         };
         let battery = || {
-            let energy = crate::energy::agent_energy(clock, p.ledger, p.power, radios.get(p.radio).ok().map(|r| r.1));
-            crate::energy::battery_left_pct(&energy, p.power)
+            let energy = crate::energy::agent_energy(clock, p.ledger, &self.power, radios.get(p.radio).ok().map(|r| r.1));
+            crate::energy::battery_left_pct(&energy, &self.power)
         };
         let heard = || radios.get(p.radio).ok().and_then(|r| r.0.last_heard).map(|k| clock.time_of(k));
         let view = FollowerView {
@@ -230,7 +232,6 @@ type FollowerRead = (
     &'static ObstacleMap,
     &'static LeaderEstimate,
     &'static EnergyLedger,
-    &'static PowerProfile,
 );
 
 #[allow(clippy::type_complexity)]
@@ -246,13 +247,12 @@ fn parts<'a>(
         &'a ObstacleMap,
         &'a LeaderEstimate,
         &'a EnergyLedger,
-        &'a PowerProfile,
     ),
     dynamic: &Dynamic,
     adapt: &AdaptState,
     mode: Mode,
 ) -> FollowerParts<'a> {
-    let (id, pose, velocity, link, devices, translated, motion, map, leader, ledger, power) = item;
+    let (id, pose, velocity, link, devices, translated, motion, map, leader, ledger) = item;
     FollowerParts {
         id: *id,
         pose,
@@ -263,7 +263,6 @@ fn parts<'a>(
         map,
         slot: leader.reference,
         ledger,
-        power,
         radio: devices.radio,
         mode,
         memory: Memory { dynamic: dynamic.on, quiet_since_s: adapt.quiet_since_s },
@@ -271,9 +270,10 @@ fn parts<'a>(
     }
 }
 
-fn sensor_parts<'a>(item: (&'a SensorState, &'a SensorFault, &'a RangingSensor, Option<&'a Tracks>, Option<&'a WatchTracks>)) -> SensorParts<'a> {
-    let (state, fault, ranging, tracks, watch) = item;
-    SensorParts { on: state.on, failed: fault.failed, range_m: ranging.range_m, tracks, watch }
+/// A sensor's parts, its range `range_m` (m) among them.
+fn sensor_parts<'a>(item: (&'a SensorState, &'a SensorFault, Option<&'a Tracks>, Option<&'a WatchTracks>), range_m: f32) -> SensorParts<'a> {
+    let (state, fault, tracks, watch) = item;
+    SensorParts { on: state.on, failed: fault.failed, range_m, tracks, watch }
 }
 
 /// Sets each follower's mode and sensor from the run's policy (`SensingRule`):
@@ -299,7 +299,7 @@ pub(crate) fn apply_sensing_policy(
     rule: Res<SensingRule>,
     mut followers: Query<(FollowerRead, &mut Dynamic, &mut AdaptState, &mut Mode)>,
     leaders: Query<(&AgentId, &Role, &Devices), Without<LeaderLink>>,
-    mut sensors: Query<(&mut SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
+    mut sensors: Query<(&mut SensorState, &SensorFault, Option<&Tracks>, Option<&WatchTracks>)>,
     radios: RadioQuery,
     mut mode_changes: MessageWriter<ModeChanged>,
     mut switches: MessageWriter<SensorSwitched>,
@@ -326,7 +326,7 @@ pub(crate) fn apply_sensing_policy(
     crate::parallel::for_each!(mut followers, |(read, mut dynamic, mut adapt, mut mode)| {
         let devices = *read.4;
         let Ok(sensor) = sensors.get(devices.sensor) else { return };
-        let sensor = sensor_parts(sensor);
+        let sensor = sensor_parts(sensor, ctx.ranging.range_m);
         let follower = parts(read, &dynamic, &adapt, *mode);
         let decision = ctx.with_view(&follower, &sensor, &radios, |view, memory, safe| decide::decide(policy, view, memory, safe));
         if adapt.quiet_since_s != decision.memory.quiet_since_s {
@@ -359,7 +359,7 @@ pub(crate) fn observe_followers(
     ctx: ViewContext,
     mut observations: ResMut<Observations>,
     followers: Query<(FollowerRead, &Dynamic, &AdaptState, &Mode)>,
-    sensors: Query<(&SensorState, &SensorFault, &RangingSensor, Option<&Tracks>, Option<&WatchTracks>)>,
+    sensors: Query<(&SensorState, &SensorFault, Option<&Tracks>, Option<&WatchTracks>)>,
     radios: RadioQuery,
 ) {
     observations.rows.clear();
@@ -367,7 +367,9 @@ pub(crate) fn observe_followers(
         let devices = *read.4;
         let Ok(sensor) = sensors.get(devices.sensor) else { continue };
         let follower = parts(read, dynamic, adapt, *mode);
-        let row = ctx.with_view(&follower, &sensor_parts(sensor), &radios, |view, memory, safe| Observation::of(view, memory, safe.link_alive));
+        let row = ctx.with_view(&follower, &sensor_parts(sensor, ctx.ranging.range_m), &radios, |view, memory, safe| {
+            Observation::of(view, memory, safe.link_alive)
+        });
         observations.rows.push(row);
     }
     observations.rows.sort_by_key(|o| o.agent);

@@ -157,7 +157,7 @@ pub struct Outcome {
 /// Account stage's safety pass and the obstacles' true shapes).
 pub fn outcomes(world: &mut World) -> Vec<Outcome> {
     use crate::agent::{AgentId, Devices, Pose, SwarmParams};
-    use crate::energy::PowerProfile;
+    use crate::energy::PowerParams;
     use crate::faults::Health;
     use crate::metrics::{SafetyLedger, SafetyRecord};
     use crate::mode::LeaderLink;
@@ -166,19 +166,20 @@ pub fn outcomes(world: &mut World) -> Vec<Outcome> {
 
     let dt_s = world.resource::<crate::time::SimClock>().dt_s;
     let safe_m = world.resource::<SwarmParams>().safe_distance;
+    let sensor_w = world.resource::<PowerParams>().sensor_w;
     let mut in_contact: Vec<u32> = world.resource::<SafetyLedger>().agent_contacts().iter().flat_map(|&(a, b)| [a, b]).collect();
     in_contact.sort_unstable();
-    let mut followers = world.query_filtered::<(&AgentId, &Pose, &Devices, &SafetyRecord, &Health, &PowerProfile), With<LeaderLink>>();
+    let mut followers = world.query_filtered::<(&AgentId, &Pose, &Devices, &SafetyRecord, &Health), With<LeaderLink>>();
     let index = world.resource::<ObstacleIndex>();
     let mut out: Vec<Outcome> = followers
         .iter(world)
-        .map(|(id, pose, devices, record, health, power)| {
+        .map(|(id, pose, devices, record, health)| {
             let sensor_on = world.get::<SensorState>(devices.sensor).is_some_and(|s| s.on);
             let close = index.clearance(pose.position, safe_m).is_some_and(|c| c < safe_m);
             Outcome {
                 agent: id.0,
                 sensor_on,
-                sensor_mwh: if sensor_on { power.sensor_w * dt_s / crate::energy::J_PER_MWH } else { 0.0 },
+                sensor_mwh: if sensor_on { sensor_w * dt_s / crate::energy::J_PER_MWH } else { 0.0 },
                 obstacle_contact: record.contact.0,
                 agent_contact: in_contact.binary_search(&id.0).is_ok(),
                 near_miss: record.contact.1,

@@ -2,12 +2,10 @@
 
 use bevy_ecs::prelude::*;
 
-/// A ranging sensor: its fixed parameters, shared by every sensor built the same
-/// (copy-on-write). Written by `spawn`.
-pub type RangingSensor = crate::shared::Shared<RangingParams>;
-
-/// A ranging sensor's fixed parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Every ranging sensor's fixed parameters. Every sensor is built from the run's one hardware
+/// profile, so they are a resource, not a copy (or a shared handle) on each of a million
+/// sensor entities. Inserted by `spawn`.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
 pub struct RangingParams {
     /// Maximum range, m.
     pub range_m: f32,

@@ -8,7 +8,7 @@ mod lidar;
 mod systems;
 mod track;
 
-pub use components::{Detection, Detections, Edge, RangingParams, RangingSensor, SensorState, scanning};
+pub use components::{Detection, Detections, Edge, RangingParams, SensorState, scanning};
 pub use coverage::{COVERAGE_CELL_M, Coverage};
 pub use lidar::{Cluster, ScanPoint, cluster_points, scan, watch_scan};
 pub use systems::{RunSeed, SensingPlugin};

@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{Coverage, Detection, Detections, RangingSensor, SensorState, TrackerParams, Tracks, WatchTracks, cluster_points, scan, watch_scan};
+use super::{Coverage, Detection, Detections, RangingParams, SensorState, TrackerParams, Tracks, WatchTracks, cluster_points, scan, watch_scan};
 use crate::agent::AgentId;
 use crate::agent::{MountedOn, Pose, Role};
 use crate::geometry::unit;
@@ -35,14 +35,16 @@ pub(crate) fn scan_obstacles(
     seed: Res<RunSeed>,
     poses: Query<(&Pose, &AgentId, &Role, Option<&crate::frames::ObstacleMotion>)>,
     mut coverage: ResMut<Coverage>,
-    mut sensors: Query<(&RangingSensor, &SensorState, &crate::faults::SensorFault, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
+    sensor: Res<RangingParams>,
+    mut sensors: Query<(&SensorState, &crate::faults::SensorFault, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
 ) {
     // Each sensor writes only its own components and draws from its own stream; the leaders'
     // coverage marks are set afterwards (bits set in any order give the same grid), so the
     // result is the same on any number of threads.
+    let sensor = &*sensor;
     let keeps_coverage = coverage.is_kept();
     let marks = crate::parallel::Reports::default();
-    crate::parallel::for_each!(mut sensors, heavy = true, |(sensor, state, fault, mount, mut detections, mut tracks, mut watch)| {
+    crate::parallel::for_each!(mut sensors, heavy = true, |(state, fault, mount, mut detections, mut tracks, mut watch)| {
         if !super::scanning(state, fault) {
             if !detections.list.is_empty() || !tracks.list.is_empty() || !watch.0.list.is_empty() {
                 detections.list.clear();

@@ -11,9 +11,9 @@ use parry2d::math::Pose as ShapePose;
 
 use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
-use crate::comms::{Airwaves, Channel, Inbox, Radio, RadioLedger, RadioParams, RelayedRecently};
-use crate::cross_check::{CrossCheckParams, ReplyOutbox};
-use crate::energy::{EnergyLedger, PowerParams, PowerProfile};
+use crate::comms::{Airwaves, Channel, Inbox, RadioLedger, RadioParams, RelayedRecently};
+use crate::cross_check::CrossCheckParams;
+use crate::energy::{EnergyLedger, PowerParams};
 use crate::faults::{FaultPlan, Health, SensorFault};
 use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, TranslatedDetections};
@@ -24,7 +24,7 @@ use crate::obstacles::{Appears, ObstacleId, ObstacleIndex, ObstaclePath, Obstacl
 use crate::policy::SensingRule;
 use crate::scenario::LoadedScenario;
 use crate::script::Destinations;
-use crate::sensing::{Detections, RangingParams, RangingSensor, SensorState, Tracks, WatchTracks};
+use crate::sensing::{Detections, RangingParams, SensorState, Tracks, WatchTracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
 
@@ -81,17 +81,18 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     // place (no archetype move: spawning 10^6 followers is mostly this), in batches: each goes
     // into storage reserved once, no table grows by doubling and copying, and the order in each
     // table is slot order (swarm after swarm).
-    let (sensor, radio) = (RangingSensor::new(sensor), Radio::new(radio));
+    world.insert_resource(sensor);
+    world.insert_resource(radio);
     let spawn_devices = |world: &mut World, count: usize, on: bool| -> Vec<Devices> {
         let mount = MountedOn(Entity::PLACEHOLDER);
         // A sensor holds its memory from the first time it is on (`fit_sensor_memory`).
-        let device = || (sensor.clone(), SensorState { on }, SensorFault::default(), mount);
+        let device = || (SensorState { on }, SensorFault::default(), mount);
         let sensors: Vec<Entity> = if on {
             world.spawn_batch((0..count).map(|_| (device(), Detections::default(), Tracks::default(), WatchTracks::default()))).collect()
         } else {
             world.spawn_batch((0..count).map(|_| device())).collect()
         };
-        let radios: Vec<Entity> = world.spawn_batch((0..count).map(|_| (radio.clone(), Inbox::default(), RadioLedger::default(), mount))).collect();
+        let radios: Vec<Entity> = world.spawn_batch((0..count).map(|_| (Inbox::default(), RadioLedger::default(), mount))).collect();
         sensors.into_iter().zip(radios).map(|(sensor, radio)| Devices { sensor, radio }).collect()
     };
     let mount = |world: &mut World, devices: Devices, agent: Entity| {
@@ -103,18 +104,18 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     };
     // Every agent starts from one shared empty map (copy-on-write: see `ObstacleMap`).
     let (empty_map, empty_motion) = (ObstacleMap::default(), ObstacleMotion::default());
-    let common = |id: u32, position: Vec2, heading: f32, power: PowerProfile| {
+    let common = |id: u32, position: Vec2, heading: f32| {
         (
             AgentId(id),
             Pose { position, heading },
             Velocity::default(),
             empty_map.clone(),
             Steering { heading, speed: 0.0, avoidance: AvoidanceState::default() },
-            (EnergyLedger::default(), power, SafetyRecord::default(), Health::default()),
+            (EnergyLedger::default(), SafetyRecord::default(), Health::default()),
         )
     };
-    // Compute power follows the role (`PowerParams`): every agent carries the same profile.
-    let power = PowerProfile::new(
+    // Compute power follows the role (`PowerParams`): every agent is built to the same profile.
+    world.insert_resource(
         PowerParams {
             sensor_w: hw.lidar.power_w,
             leader_compute_w: hw.leader_compute.active_w,
@@ -128,7 +129,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         }
         .with_peak(f64::from(swarm.max_speed)),
     );
-    let (leader_power, follower_power) = (power.clone(), power);
 
     let always_on = rule.0.senses_from_start();
     world.insert_resource(rule);
@@ -149,7 +149,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         for slot in &slots {
             broadcasts[slot.parent] = true;
         }
-        let leader_bundle = (common(layout.first_id, start, heading, leader_power.clone()), Role::Leader, Mode::Leader, devices);
+        let leader_bundle = (common(layout.first_id, start, heading), Role::Leader, Mode::Leader, devices);
         let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
         mount(world, devices, leader);
         let first = plans.len();
@@ -177,7 +177,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     let follower_mode = if always_on { Mode::HighConscious } else { Mode::LowConscious };
     let bundle = |p: &FollowerPlan| {
         (
-            common(p.id, p.position, p.heading, follower_power.clone()),
+            common(p.id, p.position, p.heading),
             Role::Follower,
             follower_mode,
             p.devices,
@@ -195,7 +195,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
                 TranslatedDetections::default(),
                 empty_motion.clone(),
                 Dynamic::default(),
-                ReplyOutbox::default(),
                 AdaptState::default(),
                 LeaderLink { alive: true },
             ),

@@ -7,7 +7,7 @@ use crate::agent::{AgentId, Devices, Pose};
 use crate::avoidance::{AvoidanceChanged, Decision, Side};
 use crate::comms::RadioLedger;
 use crate::cross_check::DynamicReason;
-use crate::energy::{EnergyLedger, PowerProfile, agent_energy};
+use crate::energy::{EnergyLedger, PowerParams, agent_energy};
 use crate::frames::LeaderEstimate;
 use crate::metrics::{Collision, DeviationEnded};
 use crate::mode::DynamicDeclared;
@@ -149,7 +149,8 @@ pub struct Recorder {
 pub(crate) fn record_rows(
     clock: Res<SimClock>,
     mut recorder: ResMut<Recorder>,
-    agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, &PowerProfile, Option<&LeaderEstimate>)>,
+    power: Res<PowerParams>,
+    agents: Query<(&AgentId, &Pose, &Mode, &Devices, &EnergyLedger, Option<&LeaderEstimate>)>,
     sensors: Query<&SensorState>,
     radios: Query<&RadioLedger>,
 ) {
@@ -162,7 +163,7 @@ pub(crate) fn record_rows(
     let recorder = &mut *recorder;
     let first = recorder.rows.len();
     recorder.rows.reserve_exact(agents.iter().len());
-    recorder.rows.extend(agents.iter().map(|(id, pose, mode, devices, ledger, power, leader)| {
+    recorder.rows.extend(agents.iter().map(|(id, pose, mode, devices, ledger, leader)| {
         AgentRow {
             t_s,
             agent: id.0,
@@ -175,7 +176,7 @@ pub(crate) fn record_rows(
             battery_pct: 0.0,
             slot_error_m: leader.map(|l| pose.position.distance(l.reference)),
         }
-        .with_energy(&agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()), power)
+        .with_energy(&agent_energy(&clock, ledger, &power, radios.get(devices.radio).ok()), &power)
     }));
     // Agent ids are unique, so an unstable sort gives the one order.
     recorder.rows[first..].sort_unstable_by_key(|r| r.agent);

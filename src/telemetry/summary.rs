@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::agent::{AgentId, Devices, Pose, Role};
 use crate::comms::RadioLedger;
-use crate::energy::{EnergyLedger, EnergyMwh, PowerProfile, agent_energy};
+use crate::energy::{EnergyLedger, EnergyMwh, PowerParams, agent_energy};
 use crate::faults::Health;
 use crate::metrics::{LatencyLedger, SafetyLedger, SafetyRecord};
 use crate::script::Destinations;
@@ -286,14 +286,13 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         }
     }
     let mut agents: Vec<AgentSummary> = Vec::new();
-    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &PowerProfile, &SafetyRecord, &Health)>();
+    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &SafetyRecord, &Health)>();
     let rows: Vec<_> = q
         .iter(world)
-        .map(|(id, role, pose, devices, ledger, power, record, health)| {
-            (*id, *role, *pose, *devices, ledger.clone(), **power, record.deviation, health.is_lost())
-        })
+        .map(|(id, role, pose, devices, ledger, record, health)| (*id, *role, *pose, *devices, ledger.clone(), record.deviation, health.is_lost()))
         .collect();
-    for (id, role, pose, devices, ledger, power, dev, lost) in rows {
+    let power = *world.resource::<PowerParams>();
+    for (id, role, pose, devices, ledger, dev, lost) in rows {
         let radio = world.get::<RadioLedger>(devices.radio).cloned();
         let energy = agent_energy(&clock, &ledger, &power, radio.as_ref());
         let sensor_on_s = f64::from(ledger.sensor_on_ticks) / f64::from(clock.ticks_per_second);

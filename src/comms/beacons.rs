@@ -10,7 +10,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use super::{Channel, RadioLedger, RadioParams};
-use crate::agent::{AgentId, MountedOn, Pose, Role, Velocity};
+use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
 use crate::time::SimClock;
 
 /// Beacon payload: id (4 B), position (2 × 4 B), velocity (2 × 4 B), send time (4 B), role and
@@ -79,48 +79,38 @@ impl Beacons {
 
 /// Each agent that is due and whose radio works (not lost, not silenced) sends its beacon from
 /// the pose Move gave it last tick, paying the airtime; a lost agent's beacon is forgotten.
-/// The loop runs over the radios, each writing only its own ledger; the beacons each batch
-/// sent are then put in their senders' slots, one slot per agent, so in any order.
 pub(crate) fn send_beacons(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut beacons: ResMut<Beacons>,
-    agents: Query<(&AgentId, &Role, &Pose, &Velocity, &crate::avoidance::Steering, &crate::faults::Health)>,
+    agents: Query<(&AgentId, &Role, &Pose, &Velocity, &crate::avoidance::Steering, &crate::faults::Health, &Devices)>,
     radio: Res<RadioParams>,
-    mut radios: Query<(&MountedOn, &mut RadioLedger)>,
+    mut radios: Query<&mut RadioLedger>,
 ) {
     if beacons.period_ticks == 0 {
         return;
     }
-    let sent = crate::parallel::Gathered::default();
-    let schedule = &*beacons;
-    crate::parallel::for_each_init!(mut radios, || sent.batch(), |sent, (mount, mut ledger)| {
-        let Ok((id, role, pose, velocity, steering, health)) = agents.get(mount.0) else { return };
-        if health.is_lost() {
-            sent.push((id.0, None));
-            return;
-        }
-        if !schedule.sends(id.0, clock.tick) || channel.is_silent(*id, clock.t_s) {
-            return;
-        }
-        if ledger.try_send(&radio, BEACON_BYTES, clock.tick, channel.airtime_budget_s) {
-            sent.push((
-                id.0,
-                Some(Beacon {
-                    position: pose.position + health.position_error,
-                    velocity: velocity.0,
-                    sent_tick: clock.stamp(),
-                    leads: *role == Role::Leader,
-                    turning: crate::geometry::wrap_angle(steering.heading - pose.heading).abs() >= std::f32::consts::FRAC_PI_2,
-                }),
-            ));
-        }
-    });
-    for (id, beacon) in sent.into_lists().into_iter().flatten() {
-        let slot = id as usize;
+    for (id, role, pose, velocity, steering, health, devices) in &agents {
+        let slot = id.0 as usize;
         if beacons.by_id.len() <= slot {
             beacons.by_id.resize(slot + 1, None);
         }
-        beacons.by_id[slot] = beacon;
+        if health.is_lost() {
+            beacons.by_id[slot] = None;
+            continue;
+        }
+        if !beacons.sends(id.0, clock.tick) || channel.is_silent(*id, clock.t_s) {
+            continue;
+        }
+        let Ok(mut ledger) = radios.get_mut(devices.radio) else { continue };
+        if ledger.try_send(&radio, BEACON_BYTES, clock.tick, channel.airtime_budget_s) {
+            beacons.by_id[slot] = Some(Beacon {
+                position: pose.position + health.position_error,
+                velocity: velocity.0,
+                sent_tick: clock.stamp(),
+                leads: *role == Role::Leader,
+                turning: crate::geometry::wrap_angle(steering.heading - pose.heading).abs() >= std::f32::consts::FRAC_PI_2,
+            });
+        }
     }
 }

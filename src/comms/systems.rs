@@ -41,15 +41,11 @@ pub(crate) fn broadcast_leader_state(
     radio: Res<RadioParams>,
     mut radios: Query<&mut RadioLedger>,
 ) {
-    // Each broadcaster builds its broadcast and writes only its own relay memory; the radios'
-    // airtime is paid below, in id order.
-    let gathered = crate::parallel::Gathered::default();
-    let latency_ticks = air.latency_ticks as usize;
-    crate::parallel::for_each_init!(mut broadcasters, || gathered.batch(), |sent, item| {
-        let (entity, id, role, pose, vel, devices, health, translated, heard, recent) = item;
+    let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
+    for (entity, id, role, pose, vel, devices, health, translated, heard, recent) in &mut broadcasters {
         // A lost agent's radio is silent (an `AgentLoss` is a silence too; a landed one is not).
         if channel.is_silent(*id, clock.t_s) || health.is_lost() {
-            return;
+            continue;
         }
         let report = match (role, translated) {
             (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
@@ -75,14 +71,13 @@ pub(crate) fn broadcast_leader_state(
             && !b.report.detections.is_empty()
         {
             recent.entries.push_back(b.report.clone());
-            while recent.entries.len() > latency_ticks + 3 {
+            while recent.entries.len() > air.latency_ticks as usize + 3 {
                 recent.entries.pop_front();
             }
         }
         sent.push((b, devices.radio));
-    });
-    let mut sent: Vec<(LeaderBroadcast, Entity)> = gathered.into_lists().into_iter().flatten().collect();
-    sent.sort_by_key(|(b, _)| b.from);
+    }
+    sent.sort_unstable_by_key(|(b, _)| b.from);
     // A broadcast that does not fit in its radio's airtime this tick is not sent.
     sent.retain(|(b, radio_entity)| {
         radios.get_mut(*radio_entity).is_ok_and(|mut ledger| ledger.try_send(&radio, b.bytes, clock.tick, channel.airtime_budget_s))
@@ -118,10 +113,11 @@ pub(crate) fn deliver_broadcasts(
     // siblings (per batch).
     crate::parallel::for_each_init!(mut radios, crate::formation::SiblingRun::default, |sender, (mount, mut inbox, mut ledger)| {
         let Ok((id, pose, slot)) = followers.get(mount.0) else { return };
-        let from = sender.get(slot.leader, || senders.get(slot.leader).ok().map(|sender_id| (*sender_id, radio.range_m)));
-        let in_range = from.and_then(|(sender_id, tx_range)| {
+        let from = sender.get(slot.leader, || senders.get(slot.leader).ok().copied());
+        // Both radios are built the same: the link reaches as far as either does.
+        let in_range = from.and_then(|sender_id| {
             let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
-            (pose.position.distance(air.sent_ago(age)[i as usize].position) <= tx_range.min(radio.range_m)).then_some((age, i))
+            (pose.position.distance(air.sent_ago(age)[i as usize].position) <= radio.range_m).then_some((age, i))
         });
         inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
         let bad = inbox.burst_bad;

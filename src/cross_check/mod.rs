@@ -76,15 +76,24 @@ impl Default for TranslationReply {
 
 /// The replies that reached the agents they went to in one tick, on their way to be checked:
 /// sent in that tick's CrossCheck stage, checked in the next one's. A reply is a message on the
-/// air, not a follower's state: the few followers that translated detections send one, so the
-/// check walks these, not every follower. Written by `send_translation_replies`; read by
-/// `cross_check_replies`.
+/// air, not a follower's state: only the followers that translated detections send one, so the
+/// check walks these, not every follower. Written by `send_translation_replies` (a sender that
+/// takes over the lead withdraws its own: `withdraw`, from the election and the handover); read
+/// by `cross_check_replies`.
 #[derive(Resource, Debug, Clone, Default)]
 pub struct RepliesInFlight {
     /// The tick they were sent in ([`crate::time::SimClock::stamp`]).
     pub sent_tick: Option<u32>,
-    /// Each reply with the follower that sent it, in the senders' entity order.
+    /// Each reply with the follower that sent it, in the order they were sent.
     pub replies: Vec<(Entity, TranslationReply)>,
+}
+
+impl RepliesInFlight {
+    /// Withdraws the replies of `sender`, which takes over the lead (elected or handed it): a
+    /// leader's reply is not checked.
+    pub fn withdraw(&mut self, sender: Entity) {
+        self.replies.retain(|(from, _)| *from != sender);
+    }
 }
 
 /// Cross-check tolerances and whether replies are sent at all (the adaptive policy only).

@@ -132,7 +132,7 @@ pub(crate) fn cross_check_replies(
     clock: Res<SimClock>,
     params: Res<CrossCheckParams>,
     replies: Res<RepliesInFlight>,
-    senders: Query<&AgentId, With<FormationSlot>>,
+    senders: Query<&AgentId>,
     checkers: Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
@@ -161,22 +161,16 @@ type CheckerRun<'a> = crate::formation::SiblingRun<Entity, Option<(&'a Pose, &'a
 type SpanRun = crate::formation::SiblingRun<(Entity, usize), Option<super::bound::EdgeSpan>>;
 
 /// Checks one reply of last tick from `from_entity` against what its checker saw or relayed,
-/// and reports a mismatch. A sender that is no longer a follower (it took over the lead since)
-/// has no reply checked.
+/// and reports a mismatch.
 #[allow(clippy::type_complexity)]
 fn check_reply<'a>(
     clock: &SimClock,
     params: &CrossCheckParams,
     (from_entity, reply): (Entity, &TranslationReply),
     (checker, spans): (&mut CheckerRun<'a>, &mut SpanRun),
-    (senders, checkers, scans): (
-        &Query<&AgentId, With<FormationSlot>>,
-        &'a Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
-        &Query<(&Detections, &Tracks)>,
-    ),
+    (senders, checkers, scans): (&Query<&AgentId>, &'a Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>, &Query<(&Detections, &Tracks)>),
     mismatches: &crate::parallel::Reports<(AgentId, SetDynamic)>,
 ) {
-    let Ok(from) = senders.get(from_entity) else { return };
     // The checker, looked up once per run of siblings.
     let Some((pose, role, devices, relayed)) = checker.get(reply.leader, || checkers.get(reply.leader).ok()) else { return };
     let deltas = match (role, relayed) {
@@ -201,6 +195,8 @@ fn check_reply<'a>(
     if let Some((dc, da)) = deltas
         && (dc > params.threshold_c_m || da > params.threshold_a_rad)
     {
+        // Who sent it is looked up only for a mismatch (rare).
+        let Ok(from) = senders.get(from_entity) else { return };
         let m = SetDynamic { follower: from_entity, reason: DynamicReason::Mismatch { delta_c_m: dc, delta_a_rad: da } };
         mismatches.push((*from, m));
     }
@@ -283,25 +279,15 @@ pub(crate) fn send_translation_replies(
     let in_flight = &mut *in_flight;
     in_flight.sent_tick = Some(clock.stamp());
     in_flight.replies.clear();
-    // Few followers translated detections this tick: they are found by a parallel pass, then
-    // each sends its reply. A reply writes only its sender's radio's ledger, and
-    // its loss draw is keyed by sender and tick, so the order they are sent in does not matter.
-    // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose battery
-    // ran out, is silent too) sends nothing.
-    let senders = crate::parallel::Gathered::default();
-    crate::parallel::for_each_init!(followers, || senders.batch(), |senders, (entity, id, _, health, _, _, translated)| {
-        if translated.tick == Some(clock.stamp()) && translated.count > 0 && !link.is_silent(*id, clock.t_s) && !health.is_lost() {
-            senders.push(entity);
-        }
-    });
-    let mut senders: Vec<Entity> = senders.into_lists().into_iter().flatten().collect();
-    // Siblings next to each other again, so that the parent's lookup serves a run of them.
-    senders.sort_unstable();
     // The parent's position — `None` when no reply goes to it — looked up once per run of
     // siblings.
     let mut parent = crate::formation::SiblingRun::default();
-    for entity in senders {
-        let Ok((_, id, pose, health, slot, devices, translated)) = followers.get(entity) else { continue };
+    for (entity, id, pose, health, slot, devices, translated) in &followers {
+        // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
+        // battery ran out, is silent too) sends nothing.
+        if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
+            continue;
+        }
         let checker = parent.get(slot.leader, || {
             leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
                 // The leader checks a reply against its scan, so none goes to it while its sensor

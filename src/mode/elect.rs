@@ -40,6 +40,7 @@ pub(crate) fn elect_new_leaders(
     mut agents: Query<Agent>,
     radios: Query<&RadioLedger>,
     mut mode_changes: MessageWriter<ModeChanged>,
+    mut replies: ResMut<crate::cross_check::RepliesInFlight>,
 ) {
     let mut vacancies: Vec<(AgentId, Entity, Option<FormationSlot>)> =
         agents.iter().filter(|a| a.2.is_lost() && !a.2.succeeded).map(|a| (*a.1, a.0, a.3.copied())).collect();
@@ -80,6 +81,7 @@ pub(crate) fn elect_new_leaders(
                 // Its sensor is switched on by `apply_sensing_policy`, next in Adapt, as every
                 // leader's is.
                 commands.entity(successor).remove::<(FormationSlot, LeaderLink, LeaderEstimate)>().insert(Broadcaster);
+                replies.withdraw(successor);
             }
             Some(inherited) => {
                 if let Some(mut slot) = slot {

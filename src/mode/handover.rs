@@ -179,6 +179,7 @@ pub(crate) fn hand_over_leadership(
     mut radios: Query<&mut RadioLedger>,
     mut ended: MessageWriter<Handover>,
     mut mode_changes: MessageWriter<ModeChanged>,
+    mut replies: ResMut<crate::cross_check::RepliesInFlight>,
 ) {
     if handovers.rule == Leadership::Fixed {
         return;
@@ -252,7 +253,7 @@ pub(crate) fn hand_over_leadership(
             }
             Step::Going { leader, candidate, try_no, sent_tick, promoted: None } => {
                 if tick == sent_tick + hop && heard(leader, candidate, sent_tick, Purpose::HandoverGo) {
-                    let promotion = promote(&mut commands, &mut agents, candidate, tick, &mut mode_changes);
+                    let promotion = promote((&mut commands, &mut replies), &mut agents, candidate, tick, &mut mode_changes);
                     Step::Going { leader, candidate, try_no, sent_tick, promoted: promotion }
                 } else if tick >= sent_tick + 2 * hop + RETRY_TICKS {
                     if try_no < MAX_TRIES {
@@ -351,7 +352,7 @@ fn standings(
 /// The candidate takes the lead, as an elected successor to the root does: it leads, broadcasts
 /// and flies to the destination (its sensor is on already). `None` if it cannot (no slot).
 fn promote(
-    commands: &mut Commands,
+    (commands, replies): (&mut Commands, &mut crate::cross_check::RepliesInFlight),
     agents: &mut Query<Agent>,
     candidate: Party,
     tick: u64,
@@ -363,6 +364,7 @@ fn promote(
     mode_changes.write(ModeChanged { agent: *id, from: *mode, to: Mode::Leader });
     *mode = Mode::Leader;
     commands.entity(entity).remove::<(FormationSlot, LeaderLink, LeaderEstimate)>().insert(Broadcaster);
+    replies.withdraw(entity);
     Some(Promotion { tick, slot, relayed })
 }
 

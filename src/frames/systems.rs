@@ -294,12 +294,13 @@ pub(crate) fn forget_stale_obstacles(
 ) {
     let (static_cutoff, moving_cutoff) = (clock.t_s - memory.memory_s, clock.t_s - memory.moving_memory_s);
     let closing_cutoff = clock.t_s - memory.closing_memory_s;
-    // Maps shared before are shared after: each batch keeps its last few results by what they
-    // came from. A result is a pure function of its map, so the maps are the same on any number
-    // of threads; each agent writes only its own.
-    crate::parallel::for_each_init!(mut maps, Vec::<(ObstacleMap, ObstacleMap)>::new, |done, (pose, health, devices, mut map)| {
+    // Maps shared before are shared after: the last few results are kept by what they came from.
+    // One serial loop, so one memo over all agents: a memo per parallel batch would leave each
+    // batch its own copy, and the Translate memo (by shared copies) would then match less.
+    let mut done: Vec<(ObstacleMap, ObstacleMap)> = Vec::new();
+    for (pose, health, devices, mut map) in &mut maps {
         if !map.has_stale(static_cutoff, moving_cutoff) {
-            return;
+            continue;
         }
         // While its sensor scans, a mover it no longer sees is out of view or gone, and dead
         // reckoning it on would only make a ghost; with the sensor off, it is kept while it is on
@@ -312,11 +313,11 @@ pub(crate) fn forget_stale_obstacles(
             if map.obstacles.iter().enumerate().any(|(i, o)| o.is_stale(static_cutoff, moving_cutoff) && kept.binary_search(&i).is_err()) {
                 map.forget_before_keeping(static_cutoff, moving_cutoff, &kept);
             }
-            return;
+            continue;
         }
         if let Some((_, to)) = done.iter().find(|(from, _)| from.shares(&map)) {
             *map = to.clone();
-            return;
+            continue;
         }
         let from = map.clone();
         map.forget_before(static_cutoff, moving_cutoff);
@@ -324,7 +325,7 @@ pub(crate) fn forget_stale_obstacles(
         if done.len() > MEMO_ENTRIES {
             done.remove(0);
         }
-    });
+    }
 }
 
 /// Translation and obstacle maps, in the Translate stage.

@@ -153,17 +153,19 @@ pub(crate) fn measure_safety(
 ) {
     let touch = swarm.body_radius;
     // Only a clearance under safe_dist counts an event, and one under the run's minimum changes
-    // that minimum: nothing farther needs to be searched for. Every agent probes as far as the
-    // minimum before this tick, so what it finds does not depend on the others; each writes
-    // only its own contact state, and the few clearances found are folded in below.
-    let probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
+    // that minimum: nothing farther needs to be searched for. Each batch of agents probes as far
+    // as the least of that minimum and what the batch found so far, never under safe_dist, so
+    // an event is found whatever the batches; each agent writes only its own contact state, and
+    // the clearances found are folded in below, in id order.
+    let start_probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
     let found = crate::parallel::Gathered::default();
-    crate::parallel::for_each_init!(mut agents, || found.batch(), |found, (id, pose, role, devices, mut record)| {
+    crate::parallel::for_each_init!(mut agents, || (found.batch(), start_probe_m), |(found, probe_m), (id, pose, role, devices, mut record)| {
         let contact = &mut record.contact;
-        let Some(c) = index.clearance(pose.position, probe_m) else {
+        let Some(c) = index.clearance(pose.position, *probe_m) else {
             *contact = ObstacleContact(false, false);
             return;
         };
+        *probe_m = probe_m.min(c).max(swarm.safe_distance);
         let now = c < touch;
         let near = !now && c < 0.5 * swarm.safe_distance;
         let danger = *role == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on);

@@ -30,7 +30,7 @@ impl<T> Reports<T> {
 /// What the batches of a parallel loop produce, in batch-sized lists: each batch gathers into
 /// its own [`Batch`] (a loop's per-batch state) and hands the list over when it ends. The
 /// lists come back in an order that depends on the threads, so this serves only results that
-/// do not depend on their order (writes to distinct slots, say).
+/// do not depend on their order or are sorted afterwards (by agent id, say).
 pub struct Gathered<T>(std::sync::Mutex<Vec<Vec<T>>>);
 
 impl<T> Default for Gathered<T> {

@@ -197,3 +197,22 @@ macro_rules! for_each {
 }
 
 pub(crate) use {for_each, for_each_init};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_batch_hands_over_its_list_when_it_ends_and_an_empty_one_hands_over_none() {
+        let gathered = Gathered::default();
+        {
+            let (mut a, mut b, _empty) = (gathered.batch(), gathered.batch(), gathered.batch());
+            a.push(1);
+            b.push(2);
+            a.push(3);
+        }
+        let mut lists = gathered.into_lists();
+        lists.sort();
+        assert_eq!(lists, vec![vec![1, 3], vec![2]]);
+    }
+}

@@ -3,7 +3,9 @@
 
 mod common;
 
+use bevy_ecs::entity::Entity;
 use ecoswarm::agent::{AgentId, Devices, Role};
+use ecoswarm::cross_check::RepliesInFlight;
 use ecoswarm::faults::Health;
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::{Leadership, Until, UntilBatteryEmpty};
@@ -108,19 +110,27 @@ fn rotating(loss: f32, every_s: f64) -> LoadedScenario {
 }
 
 /// Steps `loaded` to its end, asserting after every tick that each swarm has a leader that is
-/// up and sensing.
+/// up and sensing, and that no reply on its way to be checked is a leader's (one that took the
+/// lead withdraws its own).
 fn run_checking_a_sensing_leader(loaded: &LoadedScenario) -> Simulation {
     let mut sim = Simulation::new(loaded, None, None);
     let total = sim.total_ticks();
+    let mut ticks_with_replies = 0;
     for tick in 0..total {
         sim.step();
         let world = &mut sim.world;
+        let senders: Vec<Entity> = world.resource::<RepliesInFlight>().replies.iter().map(|(from, _)| *from).collect();
+        ticks_with_replies += usize::from(!senders.is_empty());
+        for from in senders {
+            assert_eq!(world.get::<Role>(from), Some(&Role::Follower), "tick {tick}: a reply in flight from a leader");
+        }
         let mut q = world.query::<(&AgentId, &Role, &Health, &Devices)>();
         let leaders: Vec<(AgentId, ecoswarm::agent::Devices)> =
             q.iter(world).filter(|(_, role, health, _)| **role == Role::Leader && !health.is_lost()).map(|(id, _, _, d)| (*id, *d)).collect();
         let sensing = leaders.iter().any(|(_, d)| world.get::<SensorState>(d.sensor).is_some_and(|s| s.on));
         assert!(sensing, "tick {tick}: no sensing leader among {leaders:?}");
     }
+    assert!(ticks_with_replies > 0, "no reply was ever in flight");
     sim
 }
 

@@ -145,3 +145,20 @@ impl CrossCheckParams {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_withdrawn_sender_leaves_the_others_replies_in_their_order() {
+        let mut world = World::new();
+        let [a, b, c] = [(); 3].map(|_| world.spawn_empty().id());
+        let reply = |bytes| TranslationReply { bytes, ..Default::default() };
+        let mut in_flight = RepliesInFlight { sent_tick: Some(7), replies: vec![(a, reply(1)), (b, reply(2)), (c, reply(3))] };
+        in_flight.withdraw(b);
+        let left: Vec<(Entity, u32)> = in_flight.replies.iter().map(|(e, r)| (*e, r.bytes)).collect();
+        assert_eq!(left, [(a, 1), (c, 3)]);
+        assert_eq!(in_flight.sent_tick, Some(7));
+    }
+}

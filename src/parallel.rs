@@ -28,9 +28,10 @@ impl<T> Reports<T> {
 }
 
 /// What the batches of a parallel loop produce, in batch-sized lists: each batch gathers into
-/// its own [`Batch`] (a loop's per-batch state) and hands the list over when it ends. The
-/// lists come back in an order that depends on the threads, so this serves only results that
-/// do not depend on their order or are sorted afterwards (by agent id, say).
+/// its own [`Batch`] (a loop's per-batch state) and hands the list over when it ends, so items
+/// are pushed without a lock (a [`Reports`] takes one per item). The lists come back in an
+/// order that depends on the threads: the items are taken sorted by a key that tells any two
+/// apart.
 pub struct Gathered<T>(std::sync::Mutex<Vec<Vec<T>>>);
 
 impl<T> Default for Gathered<T> {
@@ -45,8 +46,15 @@ impl<T> Gathered<T> {
         Batch { items: Vec::new(), into: self }
     }
 
-    /// Everything gathered, batch after batch in no set order.
-    pub fn into_lists(self) -> Vec<Vec<T>> {
+    /// Everything gathered, ordered by `key` (which tells any two items apart).
+    pub fn sorted_by_key<K: Ord>(self, key: impl FnMut(&T) -> K) -> Vec<T> {
+        let mut all: Vec<T> = self.into_lists().into_iter().flatten().collect();
+        all.sort_unstable_by_key(key);
+        all
+    }
+
+    /// The batches' lists, in no set order.
+    fn into_lists(self) -> Vec<Vec<T>> {
         self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 }
@@ -214,5 +222,17 @@ mod tests {
         let mut lists = gathered.into_lists();
         lists.sort();
         assert_eq!(lists, vec![vec![1, 3], vec![2]]);
+    }
+
+    #[test]
+    fn what_the_batches_gathered_is_taken_in_key_order() {
+        let gathered = Gathered::default();
+        {
+            let (mut a, mut b) = (gathered.batch(), gathered.batch());
+            b.push(4);
+            a.push(9);
+            b.push(1);
+        }
+        assert_eq!(gathered.sorted_by_key(|&x| x), [1, 4, 9]);
     }
 }

@@ -253,9 +253,7 @@ pub(crate) fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(E
             flagged.push(entity);
         }
     });
-    let mut flagged: Vec<Entity> = flagged.into_lists().into_iter().flatten().collect();
-    flagged.sort_unstable();
-    set.write_batch(flagged.into_iter().map(|follower| SetDynamic { follower, reason: DynamicReason::Motion }));
+    set.write_batch(flagged.sorted_by_key(|&follower| follower).into_iter().map(|follower| SetDynamic { follower, reason: DynamicReason::Motion }));
 }
 
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back

@@ -172,9 +172,7 @@ pub(crate) fn measure_safety(
         found.push(Clearance { agent: *id, clearance_m: c, touched: now && !contact.0, near_miss: near && !contact.1, danger });
         *contact = ObstacleContact(now, near);
     });
-    let mut found: Vec<Clearance> = found.into_lists().into_iter().flatten().collect();
-    found.sort_unstable_by_key(|f| f.agent);
-    for f in &found {
+    for f in &found.sorted_by_key(|f| f.agent) {
         ledger.min_clearance_m = min_opt(ledger.min_clearance_m, f.clearance_m);
         if f.touched {
             ledger.collisions += 1;
@@ -275,9 +273,7 @@ pub(crate) fn track_deviation(
             done.push(DeviationEnded { agent: *id, max_deviation_m: dev.max_deviation_m });
         }
     });
-    let mut done: Vec<DeviationEnded> = done.into_lists().into_iter().flatten().collect();
-    done.sort_unstable_by_key(|d| d.agent);
-    ended.write_batch(done);
+    ended.write_batch(done.sorted_by_key(|d| d.agent));
 }
 
 /// Distance from the slot within which an agent has rejoined, m. Inserted by `spawn`.

@@ -159,32 +159,11 @@ pub fn map_each<I: Send, T: Send + 'static>(items: Vec<I>, f: impl Fn(I) -> T + 
     })
 }
 
-/// The plain loop of [`for_each_init!`]: `f(&mut state, item)` for every item, in order.
+/// The plain loop of [`for_each_chunk!`] with `init`: `f(&mut state, item)` for every item, in order.
 pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl FnMut(&mut S, I)) {
     for item in items {
         f(&mut state, item);
     }
-}
-
-/// `for_each_init(query, init, f)`: `f(&mut state, item)` for every item of a query, with one
-/// `state = init()` per batch (one in all on one thread). `mut` before the query iterates it
-/// mutably.
-macro_rules! for_each_init {
-    (mut $query:expr, $init:expr, $f:expr $(,)?) => {{
-        // The closure is written out in each branch, so each infers its item type.
-        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
-            $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
-        } else {
-            $crate::parallel::run_each($query.iter_mut(), ($init)(), $f);
-        }
-    }};
-    ($query:expr, $init:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
-            $query.par_iter().batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
-        } else {
-            $crate::parallel::run_each($query.iter(), ($init)(), $f);
-        }
-    }};
 }
 
 /// `for_each(query, f)`: `f(item)` for every item of a query, in parallel when there are threads.
@@ -204,7 +183,47 @@ macro_rules! for_each {
     }};
 }
 
-pub(crate) use {for_each, for_each_init};
+/// `for_each_chunk!(query, f)`: `f(chunk)` for each contiguous run of a query's rows, the run's
+/// columns as slices (`&[T]` for `&T`; [`bevy_ecs::change_detection::ContiguousMut`] for
+/// `&mut T`, whose `&mut *` marks the whole run changed once), in batches on every thread when
+/// there are threads and enough rows. Beside [`for_each!`], no per-row item is built and moved
+/// through bevy's per-row fold: the loop over a run is the caller's own. The query must be
+/// dense (table components, archetype filters), which every agent query is; a sparse one is a
+/// bug that the first run of the system shows.
+macro_rules! for_each_chunk {
+    (mut $query:expr, $f:expr $(,)?) => {{
+        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
+            $query.contiguous_par_iter_mut().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each($f);
+        } else {
+            $query.contiguous_iter_mut().expect("a dense query").for_each($f);
+        }
+    }};
+    // `init = ..`: `f(&mut state, chunk)`, with one `state = init()` per batch, as bevy's
+    // `for_each_init`.
+    (mut $query:expr, init = $init:expr, $f:expr $(,)?) => {{
+        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
+            $query.contiguous_par_iter_mut().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
+        } else {
+            $crate::parallel::run_each($query.contiguous_iter_mut().expect("a dense query"), ($init)(), $f);
+        }
+    }};
+    ($query:expr, init = $init:expr, $f:expr $(,)?) => {{
+        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
+            $query.contiguous_par_iter().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
+        } else {
+            $crate::parallel::run_each($query.contiguous_iter().expect("a dense query"), ($init)(), $f);
+        }
+    }};
+    ($query:expr, $f:expr $(,)?) => {{
+        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
+            $query.contiguous_par_iter().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each($f);
+        } else {
+            $query.contiguous_iter().expect("a dense query").for_each($f);
+        }
+    }};
+}
+
+pub(crate) use {for_each, for_each_chunk};
 
 #[cfg(test)]
 mod tests {

@@ -401,22 +401,23 @@ pub(crate) fn steer_agents(
     let changed = crate::parallel::Reports::default();
     let deferred = super::deferred::Deferred::new(push.by_id.len());
     let world = Surroundings { clock: &clock, push: &push, destinations: &destinations, swarm: &swarm, settings: &settings };
-    let write = |(steering, change): Steered, mut to: Mut<Steering>| {
+    let write = |(steering, change): Steered, to: &mut Steering| {
         *to = steering;
         if let Some(change) = change {
             changed.push(change);
         }
     };
-    crate::parallel::for_each_init!(
-        mut agents,
-        Scratch::default,
-        |scratch: &mut Scratch, (entity, id, pose, flown, health, mode, map, follow, steering)| {
-            match world.steer(&neighbours, false, scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance) {
+    crate::parallel::for_each_chunk!(mut agents, init = Scratch::default, |scratch: &mut Scratch, chunk| {
+        let (entities, ids, poses, flown, healths, modes, maps, follows, mut steerings) = chunk;
+        let steerings = &mut *steerings;
+        for (row, steering) in steerings.iter_mut().enumerate() {
+            let agent = (&ids[row], &poses[row], &flown[row], &healths[row], &modes[row], &maps[row], follows.map(|f| &f[row]));
+            match world.steer(&neighbours, false, scratch, agent, &steering.avoidance) {
                 Ok(steered) => write(steered, steering),
-                Err(NeedsRow) => deferred.add(*id, entity),
+                Err(NeedsRow) => deferred.add(ids[row], entities[row]),
             }
         }
-    );
+    });
     if let Some((wanted, few)) = deferred.taken() {
         neighbours.rows_for(&wanted, &near);
         // Many (a swarm setting off, or meeting an obstacle): every agent's loop again, on every
@@ -424,24 +425,23 @@ pub(crate) fn steer_agents(
         if let Some(deferred) = few {
             let mut scratch = Scratch::default();
             for &(_, entity) in &deferred {
-                let Ok((_, id, pose, flown, health, mode, map, follow, steering)) = agents.get_mut(entity) else { continue };
+                let Ok((_, id, pose, flown, health, mode, map, follow, mut steering)) = agents.get_mut(entity) else { continue };
                 if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance) {
-                    write(steered, steering);
+                    write(steered, &mut steering);
                 }
             }
         } else {
-            crate::parallel::for_each_init!(
-                mut agents,
-                Scratch::default,
-                |scratch: &mut Scratch, (_, id, pose, flown, health, mode, map, follow, steering)| {
-                    if wanted.get(id.0 as usize).copied().unwrap_or(false)
-                        && let Ok(steered) =
-                            world.steer(&neighbours, true, scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance)
+            crate::parallel::for_each_chunk!(mut agents, init = Scratch::default, |scratch: &mut Scratch, chunk| {
+                let (_, ids, poses, flown, healths, modes, maps, follows, mut steerings) = chunk;
+                for (row, steering) in steerings.iter_mut().enumerate() {
+                    let agent = (&ids[row], &poses[row], &flown[row], &healths[row], &modes[row], &maps[row], follows.map(|f| &f[row]));
+                    if wanted.get(ids[row].0 as usize).copied().unwrap_or(false)
+                        && let Ok(steered) = world.steer(&neighbours, true, scratch, agent, &steering.avoidance)
                     {
                         write(steered, steering);
                     }
                 }
-            );
+            });
         }
     }
     neighbours.release_own_pairs();

@@ -111,25 +111,27 @@ pub(crate) fn deliver_broadcasts(
     // Each radio writes only its own inbox and ledger, and every draw is keyed by receiver and
     // tick: the same on any number of threads. The sender's id is looked up once per run of
     // siblings (per batch).
-    crate::parallel::for_each_init!(mut radios, crate::formation::SiblingRun::default, |sender, (mount, mut inbox, mut ledger)| {
-        let Ok((id, pose, slot)) = followers.get(mount.0) else { return };
-        let from = sender.get(slot.leader, || senders.get(slot.leader).ok().copied());
-        // Both radios are built the same: the link reaches as far as either does.
-        let in_range = from.and_then(|sender_id| {
-            let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
-            (pose.position.distance(air.sent_ago(age)[i as usize].position) <= radio.range_m).then_some((age, i))
-        });
-        inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
-        let bad = inbox.burst_bad;
-        let heard = in_range.filter(|_| {
-            let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss, bad);
-            ledger.messages_lost += u32::from(lost);
-            !lost
-        });
-        inbox.this_tick = heard;
-        if heard.is_some() {
-            inbox.last_heard = Some(clock.stamp());
-            ledger.messages_heard += 1;
+    crate::parallel::for_each_chunk!(mut radios, init = crate::formation::SiblingRun::default, |sender, (mounts, mut inboxes, mut ledgers)| {
+        for ((mount, inbox), ledger) in mounts.iter().zip(inboxes.iter_mut()).zip(ledgers.iter_mut()) {
+            let Ok((id, pose, slot)) = followers.get(mount.0) else { continue };
+            let from = sender.get(slot.leader, || senders.get(slot.leader).ok().copied());
+            // Both radios are built the same: the link reaches as far as either does.
+            let in_range = from.and_then(|sender_id| {
+                let (age, i) = air.arriving(&channel, *id, sender_id, clock.tick)?;
+                (pose.position.distance(air.sent_ago(age)[i as usize].position) <= radio.range_m).then_some((age, i))
+            });
+            inbox.burst_bad = channel.next_burst_state(*id, clock.tick, inbox.burst_bad);
+            let bad = inbox.burst_bad;
+            let heard = in_range.filter(|_| {
+                let lost = channel.lost(*id, clock.tick, crate::rng::Purpose::RadioLoss, bad);
+                ledger.messages_lost += u32::from(lost);
+                !lost
+            });
+            inbox.this_tick = heard;
+            if heard.is_some() {
+                inbox.last_heard = Some(clock.stamp());
+                ledger.messages_heard += 1;
+            }
         }
     });
 }

@@ -248,9 +248,11 @@ pub(crate) fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(E
     // Found in parallel, told in entity order: `take_set_dynamic` handles each follower on
     // its own, and each follower is told at most once here.
     let flagged = crate::parallel::Gathered::default();
-    crate::parallel::for_each_init!(followers, || flagged.batch(), |flagged, (entity, translated)| {
-        if translated.tick == Some(clock.stamp()) && translated.any_moving {
-            flagged.push(entity);
+    crate::parallel::for_each_chunk!(followers, init = || flagged.batch(), |flagged, (entities, translations)| {
+        for (&entity, translated) in entities.iter().zip(translations) {
+            if translated.tick == Some(clock.stamp()) && translated.any_moving {
+                flagged.push(entity);
+            }
         }
     });
     set.write_batch(flagged.sorted_by_key(|&follower| follower).into_iter().map(|follower| SetDynamic { follower, reason: DynamicReason::Motion }));

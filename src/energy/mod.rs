@@ -139,26 +139,29 @@ pub(crate) fn account_energy(
     let empty = crate::parallel::Reports::default();
     // Each agent writes only its own ledger (integer counts; its own propulsion sum): the same
     // on any number of threads.
-    crate::parallel::for_each!(mut agents, |(id, mode, devices, health, velocity, mut ledger)| {
-        if health.is_lost() {
-            return;
-        }
-        let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
-        let leading = *mode == Mode::Leader;
-        ledger.ticks += 1;
-        ledger.sensor_on_ticks += u32::from(sensor_on);
-        ledger.compute_active_ticks += u32::from(sensor_on || leading || mode.is_high_conscious());
-        ledger.leading_ticks += u32::from(leading);
-        ledger.high_conscious_ticks += u32::from(mode.is_high_conscious());
-        if let Some(model) = power.propulsion {
-            ledger.propulsion_j += model.power_w(f64::from(velocity.0.length())) * dt_s;
-        }
-        // Nothing drawn at the most it could have been yet fills the battery: no exact sum.
-        if f64::from(ledger.ticks) * dt_s * power.peak_w / J_PER_MWH < power.battery_mwh {
-            return;
-        }
-        if agent_energy(&clock, &ledger, power, radios.get(devices.radio).ok()).total >= power.battery_mwh {
-            empty.push(BatteryEmpty { agent: *id });
+    crate::parallel::for_each_chunk!(mut agents, |(ids, modes, devices, healths, velocities, mut ledgers)| {
+        let rows = ids.iter().zip(modes).zip(devices).zip(healths).zip(velocities).zip(ledgers.iter_mut());
+        for (((((id, mode), devices), health), velocity), ledger) in rows {
+            if health.is_lost() {
+                continue;
+            }
+            let sensor_on = sensors.get(devices.sensor).is_ok_and(|s| s.on);
+            let leading = *mode == Mode::Leader;
+            ledger.ticks += 1;
+            ledger.sensor_on_ticks += u32::from(sensor_on);
+            ledger.compute_active_ticks += u32::from(sensor_on || leading || mode.is_high_conscious());
+            ledger.leading_ticks += u32::from(leading);
+            ledger.high_conscious_ticks += u32::from(mode.is_high_conscious());
+            if let Some(model) = power.propulsion {
+                ledger.propulsion_j += model.power_w(f64::from(velocity.0.length())) * dt_s;
+            }
+            // Nothing drawn at the most it could have been yet fills the battery: no exact sum.
+            if f64::from(ledger.ticks) * dt_s * power.peak_w / J_PER_MWH < power.battery_mwh {
+                continue;
+            }
+            if agent_energy(&clock, ledger, power, radios.get(devices.radio).ok()).total >= power.battery_mwh {
+                empty.push(BatteryEmpty { agent: *id });
+            }
         }
     });
     let empty = empty.sorted_by_key(|e| e.agent);

@@ -224,35 +224,38 @@ pub(crate) fn translate_detections(
 ) {
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
-    crate::parallel::for_each_init!(mut followers, || (BeliefMemo::default(), SiblingRun::default()), |(memo, turn), follower| {
-        let (slot, devices, mut leader, mut translated, mut motion, mut map, relays) = follower;
-        let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
-        let Some(b) = heard else {
-            if motion.has_stale(clock.t_s) {
-                motion.forget_stale(clock.t_s);
+    crate::parallel::for_each_chunk!(mut followers, init = || (BeliefMemo::default(), SiblingRun::default()), |(memo, turn), chunk| {
+        let (slots, devices, mut leaders, mut translations, mut motions, mut maps, relays) = chunk;
+        let rows = slots.iter().zip(devices).zip(leaders.iter_mut()).zip(translations.iter_mut()).zip(motions.iter_mut()).zip(maps.iter_mut());
+        for (((((slot, devices), leader), translated), motion), map) in rows {
+            let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
+            let Some(b) = heard else {
+                if motion.has_stale(clock.t_s) {
+                    motion.forget_stale(clock.t_s);
+                }
+                continue;
+            };
+            // Siblings hear one broadcast: its formation heading is turned into a rotation once.
+            let rotation = turn.get(b.formation_heading.to_bits(), || Rotation::new(b.formation_heading));
+            *leader = LeaderEstimate {
+                position: b.position,
+                heading: b.heading,
+                formation_heading: b.formation_heading,
+                velocity: b.velocity,
+                heard: Some(clock.stamp()),
+                reference: b.position + rotation.apply(slot.offset),
+            };
+            let report = &*b.report;
+            translated.tick = Some(clock.stamp());
+            translated.any_moving = report.any_moving();
+            translated.origin_s = report.origin_s;
+            // Only a relay passes the report on; the rest need not hold it.
+            translated.heard = relays.then(|| b.report.clone());
+            translated.count = report.detections.len() as u32;
+            let mapping = !sensors.get(devices.sensor).is_ok_and(|(s, f)| scanning(s, f));
+            if let Some(advanced) = memo.advance(&memory, (map, motion), report, mapping, clock.t_s) {
+                (*map, *motion) = advanced;
             }
-            return;
-        };
-        // Siblings hear one broadcast: its formation heading is turned into a rotation once.
-        let rotation = turn.get(b.formation_heading.to_bits(), || Rotation::new(b.formation_heading));
-        *leader = LeaderEstimate {
-            position: b.position,
-            heading: b.heading,
-            formation_heading: b.formation_heading,
-            velocity: b.velocity,
-            heard: Some(clock.stamp()),
-            reference: b.position + rotation.apply(slot.offset),
-        };
-        let report = &*b.report;
-        translated.tick = Some(clock.stamp());
-        translated.any_moving = report.any_moving();
-        translated.origin_s = report.origin_s;
-        // Only a relay passes the report on; the rest need not hold it.
-        translated.heard = relays.then(|| b.report.clone());
-        translated.count = report.detections.len() as u32;
-        let mapping = !sensors.get(devices.sensor).is_ok_and(|(s, f)| scanning(s, f));
-        if let Some(advanced) = memo.advance(&memory, (&map, &motion), report, mapping, clock.t_s) {
-            (*map, *motion) = advanced;
         }
     });
 }
@@ -268,17 +271,26 @@ pub(crate) fn map_own_detections(
     mut agents: Query<(&Pose, &crate::faults::Health, &Devices, &mut ObstacleMap)>,
 ) {
     // Each agent writes only its own map: the same on any number of threads.
-    crate::parallel::for_each!(mut agents, |(pose, health, devices, mut map)| {
-        let believed = pose.position + health.position_error;
-        let Ok((state, fault, detections, tracks, watch)) = sensors.get(devices.sensor) else { return };
-        if !scanning(state, fault) || detections.tick != Some(clock.stamp()) {
-            return;
+    // A run's maps are marked changed (all at once) when some agent of it mapped its own detections.
+    crate::parallel::for_each_chunk!(mut agents, |(poses, healths, devices, mut maps)| {
+        let (column, mut mapped) = (maps.bypass_change_detection(), false);
+        for (row, (pose, health)) in poses.iter().zip(healths).enumerate() {
+            let believed = pose.position + health.position_error;
+            let Ok((state, fault, detections, tracks, watch)) = sensors.get(devices[row].sensor) else { continue };
+            if !scanning(state, fault) || detections.tick != Some(clock.stamp()) {
+                continue;
+            }
+            let map = &mut column[row];
+            mapped = true;
+            for d in &detections.list {
+                // A detection's track is the crop's or the motion watch's (ids apart: `WATCH_TRACK_IDS`).
+                let velocity = d.moving.then(|| tracks.list.iter().chain(&watch.0.list).find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
+                let points = [d.right, d.nearest, d.left].map(|e| e.to_world(believed, pose.heading));
+                memory.map_detection(map, believed, points, clock.t_s, TrackKey::Own(d.track), velocity);
+            }
         }
-        for d in &detections.list {
-            // A detection's track is the crop's or the motion watch's (ids apart: `WATCH_TRACK_IDS`).
-            let velocity = d.moving.then(|| tracks.list.iter().chain(&watch.0.list).find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
-            let points = [d.right, d.nearest, d.left].map(|e| e.to_world(believed, pose.heading));
-            memory.map_detection(&mut map, believed, points, clock.t_s, TrackKey::Own(d.track), velocity);
+        if mapped {
+            maps.mark_all_as_changed();
         }
     });
 }

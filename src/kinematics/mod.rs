@@ -21,15 +21,18 @@ pub(crate) fn integrate_poses(
     // Each agent writes only its own pose; of several non-finite poses the lowest id is named,
     // whatever the number of threads.
     let failed = crate::parallel::Reports::default();
-    crate::parallel::for_each!(mut agents, |(id, steering, mut pose, mut velocity)| {
-        let (heading, remaining) = next_heading(pose.heading, steering.heading, max_turn);
-        let speed = steering.speed * remaining.cos().max(0.0);
-        let v = unit(heading) * speed;
-        pose.heading = heading;
-        pose.position += v * dt;
-        velocity.0 = v;
-        if !(pose.position.is_finite() && pose.heading.is_finite()) {
-            failed.push(*id);
+    crate::parallel::for_each_chunk!(mut agents, |(ids, steerings, mut poses, mut velocities)| {
+        let rows = ids.iter().zip(steerings).zip(poses.iter_mut()).zip(velocities.iter_mut());
+        for (((id, steering), pose), velocity) in rows {
+            let (heading, remaining) = next_heading(pose.heading, steering.heading, max_turn);
+            let speed = steering.speed * remaining.cos().max(0.0);
+            let v = unit(heading) * speed;
+            pose.heading = heading;
+            pose.position += v * dt;
+            velocity.0 = v;
+            if !(pose.position.is_finite() && pose.heading.is_finite()) {
+                failed.push(*id);
+            }
         }
     });
     if fault.first.is_none()

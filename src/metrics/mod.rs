@@ -159,18 +159,21 @@ pub(crate) fn measure_safety(
     // the clearances found are folded in below, in id order.
     let start_probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
     let found = crate::parallel::Gathered::default();
-    crate::parallel::for_each_init!(mut agents, || (found.batch(), start_probe_m), |(found, probe_m), (id, pose, role, devices, mut record)| {
-        let contact = &mut record.contact;
-        let Some(c) = index.clearance(pose.position, *probe_m) else {
-            *contact = ObstacleContact(false, false);
-            return;
-        };
-        *probe_m = probe_m.min(c).max(swarm.safe_distance);
-        let now = c < touch;
-        let near = !now && c < 0.5 * swarm.safe_distance;
-        let danger = *role == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on);
-        found.push(Clearance { agent: *id, clearance_m: c, touched: now && !contact.0, near_miss: near && !contact.1, danger });
-        *contact = ObstacleContact(now, near);
+    crate::parallel::for_each_chunk!(mut agents, init = || (found.batch(), start_probe_m), |(found, probe_m), chunk| {
+        let (ids, poses, roles, devices, mut records) = chunk;
+        for ((((id, pose), role), devices), record) in ids.iter().zip(poses).zip(roles).zip(devices).zip(records.iter_mut()) {
+            let contact = &mut record.contact;
+            let Some(c) = index.clearance(pose.position, *probe_m) else {
+                *contact = ObstacleContact(false, false);
+                continue;
+            };
+            *probe_m = probe_m.min(c).max(swarm.safe_distance);
+            let now = c < touch;
+            let near = !now && c < 0.5 * swarm.safe_distance;
+            let danger = *role == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on);
+            found.push(Clearance { agent: *id, clearance_m: c, touched: now && !contact.0, near_miss: near && !contact.1, danger });
+            *contact = ObstacleContact(now, near);
+        }
     });
     for f in &found.sorted_by_key(|f| f.agent) {
         ledger.min_clearance_m = min_opt(ledger.min_clearance_m, f.clearance_m);
@@ -251,26 +254,29 @@ pub(crate) fn track_deviation(
     // Each agent writes only its own record; the episodes that ended are told in id order
     // (events are ordered by agent).
     let done = crate::parallel::Gathered::default();
-    crate::parallel::for_each_init!(mut agents, || done.batch(), |done, (id, role, pose, steering, reference, mut record)| {
-        let dev = &mut record.deviation;
-        let avoiding = steering.avoidance.decision.is_avoiding();
-        if avoiding && !dev.active {
-            dev.active = true;
-            dev.deviated = true;
-            dev.episodes += 1;
-            dev.start = pose.position;
-        }
-        if !dev.active {
-            return;
-        }
-        let off = match (role, reference) {
-            (Role::Follower, Some(r)) => pose.position.distance(r.reference),
-            _ => point_segment_distance(pose.position, dev.start, destinations.of(*id).current),
-        };
-        dev.max_deviation_m = dev.max_deviation_m.max(off);
-        if !avoiding && off <= tolerance.0 {
-            dev.active = false;
-            done.push(DeviationEnded { agent: *id, max_deviation_m: dev.max_deviation_m });
+    crate::parallel::for_each_chunk!(mut agents, init = || done.batch(), |done, (ids, roles, poses, steerings, references, mut records)| {
+        for (row, record) in records.iter_mut().enumerate() {
+            let (id, pose) = (ids[row], &poses[row]);
+            let dev = &mut record.deviation;
+            let avoiding = steerings[row].avoidance.decision.is_avoiding();
+            if avoiding && !dev.active {
+                dev.active = true;
+                dev.deviated = true;
+                dev.episodes += 1;
+                dev.start = pose.position;
+            }
+            if !dev.active {
+                continue;
+            }
+            let off = match (roles[row], references) {
+                (Role::Follower, Some(r)) => pose.position.distance(r[row].reference),
+                _ => point_segment_distance(pose.position, dev.start, destinations.of(id).current),
+            };
+            dev.max_deviation_m = dev.max_deviation_m.max(off);
+            if !avoiding && off <= tolerance.0 {
+                dev.active = false;
+                done.push(DeviationEnded { agent: id, max_deviation_m: dev.max_deviation_m });
+            }
         }
     });
     ended.write_batch(done.sorted_by_key(|d| d.agent));

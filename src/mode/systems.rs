@@ -53,13 +53,12 @@ pub(crate) fn update_leader_links(
     mut links: Query<(Entity, &Devices, &mut LeaderLink)>,
 ) {
     // Each follower writes only its own link: the same on any number of threads.
-    crate::parallel::for_each!(mut links, |(entity, devices, mut link)| {
-        let heard = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard).map_or(0.0, |k| clock.time_of(k));
-        // An old leader that stood down counts from then (a handover, `handover.rs`).
-        let last = handovers.stood_down_s(entity).map_or(heard, |t| heard.max(t));
-        let alive = clock.t_s - last <= params.timeout_s + 1e-9;
-        if link.alive != alive {
-            link.alive = alive;
+    crate::parallel::for_each_chunk!(mut links, |(entities, devices, mut links)| {
+        for ((&entity, devices), link) in entities.iter().zip(devices).zip(links.iter_mut()) {
+            let heard = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard).map_or(0.0, |k| clock.time_of(k));
+            // An old leader that stood down counts from then (a handover, `handover.rs`).
+            let last = handovers.stood_down_s(entity).map_or(heard, |t| heard.max(t));
+            link.alive = clock.t_s - last <= params.timeout_s + 1e-9;
         }
     });
 }
@@ -323,25 +322,38 @@ pub(crate) fn apply_sensing_policy(
     // on any number of threads.
     let mode_reports = crate::parallel::Reports::default();
     let switch_reports = crate::parallel::Reports::default();
-    crate::parallel::for_each!(mut followers, |(read, mut dynamic, mut adapt, mut mode)| {
-        let devices = *read.4;
-        let Ok(sensor) = sensors.get(devices.sensor) else { return };
-        let sensor = sensor_parts(sensor, ctx.ranging.range_m);
-        let follower = parts(read, &dynamic, &adapt, *mode);
-        let decision = ctx.with_view(&follower, &sensor, &radios, |view, memory, safe| decide::decide(policy, view, memory, safe));
-        if adapt.quiet_since_s != decision.memory.quiet_since_s {
+    crate::parallel::for_each_chunk!(mut followers, |(reads, mut dynamics, mut adapts, mut modes)| {
+        let (ids, poses, velocities, links, carried, translated, motions, maps, leaders, ledgers) = reads;
+        let (dynamics, adapts, modes) = (&mut *dynamics, &mut *adapts, &mut *modes);
+        for row in 0..ids.len() {
+            let devices = carried[row];
+            let Ok(sensor) = sensors.get(devices.sensor) else { continue };
+            let sensor = sensor_parts(sensor, ctx.ranging.range_m);
+            let read = (
+                &ids[row],
+                &poses[row],
+                &velocities[row],
+                &links[row],
+                &devices,
+                &translated[row],
+                &motions[row],
+                &maps[row],
+                &leaders[row],
+                &ledgers[row],
+            );
+            let (dynamic, adapt, mode) = (&mut dynamics[row], &mut adapts[row], &mut modes[row]);
+            let follower = parts(read, dynamic, adapt, *mode);
+            let decision = ctx.with_view(&follower, &sensor, &radios, |view, memory, safe| decide::decide(policy, view, memory, safe));
             adapt.quiet_since_s = decision.memory.quiet_since_s;
-        }
-        if dynamic.on != decision.memory.dynamic {
             dynamic.on = decision.memory.dynamic;
-        }
-        let next = decision.mode;
-        if *mode != next {
-            mode_reports.push(ModeChanged { agent: follower.id, from: *mode, to: next });
-            *mode = next;
-        }
-        if sensor.on != decision.sensor_on {
-            switch_reports.push((SensorSwitched { agent: follower.id, on: decision.sensor_on }, devices.sensor));
+            let next = decision.mode;
+            if *mode != next {
+                mode_reports.push(ModeChanged { agent: follower.id, from: *mode, to: next });
+                *mode = next;
+            }
+            if sensor.on != decision.sensor_on {
+                switch_reports.push((SensorSwitched { agent: follower.id, on: decision.sensor_on }, devices.sensor));
+            }
         }
     });
     mode_changes.write_batch(mode_reports.sorted_by_key(|m| m.agent));

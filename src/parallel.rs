@@ -225,6 +225,17 @@ macro_rules! for_each_chunk {
 
 pub(crate) use {for_each, for_each_chunk};
 
+/// The contiguous runs of a query's rows for a plain loop, each run's columns as slices (see
+/// [`for_each_chunk!`]).
+pub fn runs<'a, 's, D, F>(query: &'a bevy_ecs::system::Query<'_, 's, D, F>) -> bevy_ecs::query::QueryContiguousIter<'a, 's, D::ReadOnly, F>
+where
+    D: bevy_ecs::query::QueryData,
+    D::ReadOnly: bevy_ecs::query::ContiguousQueryData,
+    F: bevy_ecs::query::ArchetypeFilter,
+{
+    query.contiguous_iter().expect("a dense query")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -90,7 +90,10 @@ pub(crate) fn send_beacons(
     if beacons.period_ticks == 0 {
         return;
     }
-    for (id, role, pose, velocity, steering, health, devices) in &agents {
+    let rows = crate::parallel::runs(&agents).flat_map(|(ids, roles, poses, velocities, steerings, healths, devices)| {
+        ids.iter().zip(roles).zip(poses).zip(velocities).zip(steerings).zip(healths).zip(devices)
+    });
+    for ((((((id, role), pose), velocity), steering), health), devices) in rows {
         let slot = id.0 as usize;
         if beacons.by_id.len() <= slot {
             beacons.by_id.resize(slot + 1, None);

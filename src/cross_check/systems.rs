@@ -282,7 +282,10 @@ pub(crate) fn send_translation_replies(
     // The parent's position — `None` when no reply goes to it — looked up once per run of
     // siblings.
     let mut parent = crate::formation::SiblingRun::default();
-    for (entity, id, pose, health, slot, devices, translated) in &followers {
+    let rows = crate::parallel::runs(&followers).flat_map(|(entities, ids, poses, healths, slots, devices, translations)| {
+        entities.iter().zip(ids).zip(poses).zip(healths).zip(slots).zip(devices).zip(translations)
+    });
+    for ((((((&entity, id), pose), health), slot), devices), translated) in rows {
         // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
         // battery ran out, is silent too) sends nothing.
         if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {

@@ -310,32 +310,44 @@ pub(crate) fn forget_stale_obstacles(
     // One serial loop, so one memo over all agents: a memo per parallel batch would leave each
     // batch its own copy, and the Translate memo (by shared copies) would then match less.
     let mut done: Vec<(ObstacleMap, ObstacleMap)> = Vec::new();
-    for (pose, health, devices, mut map) in &mut maps {
-        if !map.has_stale(static_cutoff, moving_cutoff) {
-            continue;
-        }
-        // While its sensor scans, a mover it no longer sees is out of view or gone, and dead
-        // reckoning it on would only make a ghost; with the sensor off, it is kept while it is on
-        // course to run into the agent, by where this agent believes it is (rare: per agent).
-        let blind = sensors.get(devices.sensor).is_ok_and(|(state, fault)| !scanning(state, fault));
-        let at = pose.position + health.position_error;
-        let kept: Vec<usize> =
-            if blind { map.closing_unseen(at, clock.t_s, (moving_cutoff, closing_cutoff), memory.closing_margin_m).collect() } else { Vec::new() };
-        if !kept.is_empty() {
-            if map.obstacles.iter().enumerate().any(|(i, o)| o.is_stale(static_cutoff, moving_cutoff) && kept.binary_search(&i).is_err()) {
-                map.forget_before_keeping(static_cutoff, moving_cutoff, &kept);
+    for (poses, healths, devices, mut maps) in maps.contiguous_iter_mut().expect("a dense query") {
+        // A run's maps are marked changed (all at once) when some map of it forgot something.
+        let (column, mut forgot) = (maps.bypass_change_detection(), false);
+        for (row, map) in column.iter_mut().enumerate() {
+            if !map.has_stale(static_cutoff, moving_cutoff) {
+                continue;
             }
-            continue;
+            // While its sensor scans, a mover it no longer sees is out of view or gone, and dead
+            // reckoning it on would only make a ghost; with the sensor off, it is kept while it is
+            // on course to run into the agent, by where this agent believes it is (rare: per agent).
+            let blind = sensors.get(devices[row].sensor).is_ok_and(|(state, fault)| !scanning(state, fault));
+            let at = poses[row].position + healths[row].position_error;
+            let kept: Vec<usize> = if blind {
+                map.closing_unseen(at, clock.t_s, (moving_cutoff, closing_cutoff), memory.closing_margin_m).collect()
+            } else {
+                Vec::new()
+            };
+            if !kept.is_empty() {
+                if map.obstacles.iter().enumerate().any(|(i, o)| o.is_stale(static_cutoff, moving_cutoff) && kept.binary_search(&i).is_err()) {
+                    map.forget_before_keeping(static_cutoff, moving_cutoff, &kept);
+                    forgot = true;
+                }
+                continue;
+            }
+            forgot = true;
+            if let Some((_, to)) = done.iter().find(|(from, _)| from.shares(map)) {
+                *map = to.clone();
+                continue;
+            }
+            let from = map.clone();
+            map.forget_before(static_cutoff, moving_cutoff);
+            done.push((from, map.clone()));
+            if done.len() > MEMO_ENTRIES {
+                done.remove(0);
+            }
         }
-        if let Some((_, to)) = done.iter().find(|(from, _)| from.shares(&map)) {
-            *map = to.clone();
-            continue;
-        }
-        let from = map.clone();
-        map.forget_before(static_cutoff, moving_cutoff);
-        done.push((from, map.clone()));
-        if done.len() > MEMO_ENTRIES {
-            done.remove(0);
+        if forgot {
+            maps.mark_all_as_changed();
         }
     }
 }

@@ -30,7 +30,8 @@ pub(crate) fn find_neighbour_pairs(
     agents: Query<(&AgentId, &Pose), With<SafetyRecord>>,
     mut near: ResMut<NeighbourPairs>,
 ) {
-    let agents_xy: Vec<(u32, glam::Vec2)> = agents.iter().map(|(id, pose)| (id.0, pose.position)).collect();
+    let agents_xy: Vec<(u32, glam::Vec2)> =
+        crate::parallel::runs(&agents).flat_map(|(ids, poses)| ids.iter().zip(poses).map(|(id, pose)| (id.0, pose.position))).collect();
     let small = agents_xy.len() <= SMALL_SWARM;
     let touch = swarm.body_radius;
     let push_m2 = if swarm.min_separation <= SEPARATION_CELL_M || small { swarm.min_separation * swarm.min_separation } else { 0.0 };

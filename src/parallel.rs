@@ -254,6 +254,57 @@ mod tests {
         assert_eq!(lists, vec![vec![1, 3], vec![2]]);
     }
 
+    #[derive(bevy_ecs::component::Component)]
+    struct Count(u32);
+
+    #[derive(bevy_ecs::component::Component)]
+    struct Marked;
+
+    /// Adds 1 to every row's count through the chunk loop, and tells how many runs it saw.
+    fn count_once(mut rows: bevy_ecs::system::Query<&mut Count>, runs: bevy_ecs::system::ResMut<Runs>) {
+        let seen = std::sync::atomic::AtomicUsize::new(0);
+        for_each_chunk!(mut rows, |mut counts| {
+            seen.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            for c in counts.iter_mut() {
+                c.0 += 1;
+            }
+        });
+        runs.into_inner().0 = seen.into_inner();
+    }
+
+    #[derive(bevy_ecs::resource::Resource, Default)]
+    struct Runs(usize);
+
+    #[test]
+    fn a_chunk_loop_visits_every_row_of_every_table_once_and_marks_it_changed() {
+        // Two threads (unless another test of this process set the count first: then the plain
+        // loop is what is checked).
+        let threads = init(2);
+        let mut world = bevy_ecs::world::World::new();
+        world.init_resource::<Runs>();
+        let plain: Vec<_> = world.spawn_batch((0..5000).map(|_| Count(0))).collect();
+        let marked: Vec<_> = world.spawn_batch((0..3000).map(|_| (Count(0), Marked))).collect();
+        let mut schedule = bevy_ecs::schedule::Schedule::default();
+        schedule.add_systems(count_once);
+        // The system runs a tick after the spawn.
+        world.increment_change_tick();
+        schedule.run(&mut world);
+        use bevy_ecs::change_detection::DetectChanges;
+        for &e in plain.iter().chain(&marked) {
+            let count = world.entity(e).get_ref::<Count>().expect("a count");
+            assert_eq!(count.0, 1);
+            // Written by the system, after the spawn that added it.
+            assert!(count.last_changed().get() > count.added().get(), "{:?} {:?}", count.last_changed(), count.added());
+        }
+        // Both tables, each of them cut into batches when the loop ran on two threads.
+        let runs = world.resource::<Runs>().0;
+        if threads > 1 && is_parallel(8000, PARALLEL_MIN_ITEMS) {
+            assert!(runs > 2, "{runs} runs");
+        } else {
+            assert_eq!(runs, 2);
+        }
+    }
+
     #[test]
     fn what_the_batches_gathered_is_taken_in_key_order() {
         let gathered = Gathered::default();

@@ -40,11 +40,12 @@ impl ObstacleIndex {
     }
 
     /// The world bearings (rad) a ray from `origin` must point near to hit anything within
-    /// `range_m`: one (centre bearing, half-width) per obstacle whose AABB is in reach, the cone
-    /// around its AABB's bounding circle widened by 1 mrad. `None` when `origin` is inside one of
-    /// those circles (any ray may hit). A ray outside every cone misses: that is what lets a scan
-    /// skip it with the same answer as casting it.
-    pub fn bearing_cones(&self, origin: Vec2, range_m: f32) -> Option<Vec<(f32, f32)>> {
+    /// `range_m`: one (centre bearing, half-width, obstacle index) per obstacle whose AABB is in
+    /// reach, in the `Bvh`'s order, the cone around its AABB's bounding circle widened by 1 mrad.
+    /// `None` when `origin` is inside one of those circles (any ray may hit). A ray outside an
+    /// obstacle's cone misses it: that is what lets a scan cast each ray only at the obstacles
+    /// whose cones it is in, with the same answer as casting it at all of them.
+    pub fn cones_of_obstacles(&self, origin: Vec2, range_m: f32) -> Option<Vec<(f32, f32, u32)>> {
         if self.shapes.is_empty() {
             return Some(Vec::new());
         }
@@ -58,9 +59,16 @@ impl ObstacleIndex {
             if distance <= radius {
                 return None;
             }
-            cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3));
+            cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3, leaf));
         }
         Some(cones)
+    }
+
+    /// Where a ray from `origin` along unit `dir` first hits obstacle `i` within `max_range_m`,
+    /// m: the cast the `Bvh` makes at that leaf ([`cast_ray`](Self::cast_ray)).
+    pub fn cast_ray_at(&self, i: u32, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<f32> {
+        let i = i as usize;
+        self.shapes[i].cast_ray(&self.poses[i], &Ray::new(origin, dir), max_range_m, true)
     }
 
     /// Same answer as [`cast_ray`](Self::cast_ray), testing every obstacle (reference for tests).

@@ -1,5 +1,7 @@
-//! The scan itself: rays of a 360° sweep that fall in the ±FoV crop, cast through the obstacle
-//! `Bvh`, with Gaussian range noise; then clustering of consecutive hits into detections.
+//! The scan itself: rays of a 360° sweep that fall in the ±FoV crop, each cast at the obstacles
+//! in range whose bearing cones it falls in (through the obstacle `Bvh` when the sensor is too
+//! close to one for cones), with Gaussian range noise; then clustering of consecutive hits into
+//! detections.
 //!
 //! The paper discards the points outside the crop before any use (Section 4). Here the rest of
 //! the sweep (up to `watch_half_rad`) is cast too, but only to watch for moving obstacles: the
@@ -20,16 +22,32 @@ pub struct ScanPoint {
     pub range_m: Option<f32>,
 }
 
-/// Casts the rays of one scan's field-of-view crop from `origin` at `heading`, clockwise-most first.
-pub fn scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<ScanPoint> {
+/// What one scan from `origin` can hit, found once for all its rays (the crop and the watch):
+/// each obstacle in range with the bearing cone a ray must point into to hit it
+/// ([`ObstacleIndex::cones_of_obstacles`]), or `None` when `origin` is so close to one that any
+/// ray may hit (then each ray is cast through the `Bvh`).
+pub struct InView<'a> {
+    index: &'a ObstacleIndex,
+    origin: Vec2,
+    cones: Option<Vec<(f32, f32, u32)>>,
+}
+
+impl<'a> InView<'a> {
+    pub fn new(index: &'a ObstacleIndex, origin: Vec2, range_m: f32) -> Self {
+        Self { index, origin, cones: index.cones_of_obstacles(origin, range_m) }
+    }
+}
+
+/// Casts the rays of one scan's field-of-view crop from the view's origin at `heading`, clockwise-most first.
+pub fn scan(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<ScanPoint> {
     let half_rays = (sensor.fov_half_rad / sensor.resolution_rad + 1e-4).floor() as i32;
-    cast_rays(index, origin, heading, sensor, -half_rays..=half_rays, rng)
+    cast_rays(view, heading, sensor, -half_rays..=half_rays, rng)
 }
 
 /// The arcs of the sweep outside the crop, up to `watch_half_rad` on each side, each clockwise-most
 /// first: one arc through the back when the watch covers the whole sweep, else left and right.
 /// Cast after the crop, from the same noise stream.
-pub fn watch_scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<Vec<ScanPoint>> {
+pub fn watch_scan(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<Vec<ScanPoint>> {
     let res = sensor.resolution_rad;
     let crop = (sensor.fov_half_rad / res + 1e-4).floor() as i32;
     let half_turn = (std::f32::consts::PI / res).round() as i32;
@@ -38,60 +56,68 @@ pub fn watch_scan(index: &ObstacleIndex, origin: Vec2, heading: f32, sensor: &Ra
         return Vec::new();
     }
     if watch >= half_turn {
-        return vec![cast_rays(index, origin, heading, sensor, crop + 1..=2 * half_turn - crop - 1, rng)];
+        return vec![cast_rays(view, heading, sensor, crop + 1..=2 * half_turn - crop - 1, rng)];
     }
-    vec![cast_rays(index, origin, heading, sensor, -watch..=-crop - 1, rng), cast_rays(index, origin, heading, sensor, crop + 1..=watch, rng)]
+    vec![cast_rays(view, heading, sensor, -watch..=-crop - 1, rng), cast_rays(view, heading, sensor, crop + 1..=watch, rng)]
 }
 
-/// Casts rays `k·resolution` from the heading for each `k` in `rays`.
-fn cast_rays(
-    index: &ObstacleIndex,
-    origin: Vec2,
-    heading: f32,
-    sensor: &RangingParams,
-    rays: std::ops::RangeInclusive<i32>,
-    rng: &mut impl Rng,
-) -> Vec<ScanPoint> {
+/// Casts rays `k·resolution` from the heading for each `k` in `rays`: each ray only at the
+/// obstacles whose cone it points into (one ray widened on each side), the nearest hit kept, so
+/// a ray outside every cone is not cast at all (the same points as casting every ray through
+/// the `Bvh`; only hits draw noise, in ray order, so the draws are the same too).
+fn cast_rays(view: &InView, heading: f32, sensor: &RangingParams, rays: std::ops::RangeInclusive<i32>, rng: &mut impl Rng) -> Vec<ScanPoint> {
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
-    // Rays outside every obstacle's bearing cone miss: they are not cast (same points, same noise
-    // draws, since only hits draw noise).
-    let may_hit = rays_in_cones(index.bearing_cones(origin, sensor.range_m).as_deref(), heading, sensor.resolution_rad, &rays);
-    let first = *rays.start();
-    rays.map(|k| {
-        let bearing = k as f32 * sensor.resolution_rad;
-        let cast = may_hit.as_ref().is_none_or(|m| m[(k - first) as usize]);
-        let hit = if cast { index.cast_ray(origin, unit(heading + bearing), sensor.range_m) } else { None };
-        let range_m = hit.map(|(toi, _)| {
-            let n = match noise {
-                Some(d) if sensor.noise_sigma_m > 0.0 => d.sample(rng),
-                _ => 0.0,
-            };
-            (toi + n).max(0.0)
-        });
-        ScanPoint { bearing_rad: bearing, range_m }
-    })
-    .collect()
-}
-
-/// Which of `rays` (ray `k` at `heading + k·resolution`) point into a bearing cone, one ray
-/// widened on each side; `None` (cast them all) when `cones` is. Every turn of the sweep is
-/// covered, so a ray's world bearing may be any multiple of 2π away from a cone's centre.
-fn rays_in_cones(cones: Option<&[(f32, f32)]>, heading: f32, resolution: f32, rays: &std::ops::RangeInclusive<i32>) -> Option<Vec<bool>> {
-    let cones = cones?;
     let (first, last) = (*rays.start(), *rays.end());
-    let mut mask = vec![false; (last - first + 1).max(0) as usize];
-    for &(centre, half) in cones {
-        let offset = wrap_angle(centre - heading);
-        for turn in -1..=2 {
-            let k_centre = (offset + turn as f32 * std::f32::consts::TAU) / resolution;
-            let from = ((k_centre - half / resolution).floor() as i32 - 1).max(first);
-            let to = ((k_centre + half / resolution).ceil() as i32 + 1).min(last);
-            for k in from..=to {
-                mask[(k - first) as usize] = true;
+    let direction = |k: i32| unit(heading + k as f32 * sensor.resolution_rad);
+    let (index, origin) = (view.index, view.origin);
+    // Each ray's nearest hit first (its range before noise), then the noise in ray order.
+    let mut points: Vec<ScanPoint> = match &view.cones {
+        None => rays
+            .map(|k| ScanPoint {
+                bearing_rad: k as f32 * sensor.resolution_rad,
+                range_m: index.cast_ray(origin, direction(k), sensor.range_m).map(|(toi, _)| toi),
+            })
+            .collect(),
+        Some(cones) => {
+            let mut points: Vec<ScanPoint> = rays.map(|k| ScanPoint { bearing_rad: k as f32 * sensor.resolution_rad, range_m: None }).collect();
+            for &(centre, half, obstacle) in cones {
+                for k in rays_in_cone(centre, half, heading, sensor.resolution_rad, (first, last)) {
+                    let hit = &mut points[(k - first) as usize].range_m;
+                    if let Some(toi) = index.cast_ray_at(obstacle, origin, direction(k), sensor.range_m)
+                        && hit.is_none_or(|best| toi < best)
+                    {
+                        *hit = Some(toi);
+                    }
+                }
             }
+            points
+        }
+    };
+    if let Some(d) = noise.filter(|_| sensor.noise_sigma_m > 0.0) {
+        for range in points.iter_mut().filter_map(|p| p.range_m.as_mut()) {
+            *range = (*range + d.sample(rng)).max(0.0);
+        }
+    } else {
+        for range in points.iter_mut().filter_map(|p| p.range_m.as_mut()) {
+            *range = (*range + 0.0).max(0.0);
         }
     }
-    Some(mask)
+    points
+}
+
+/// The rays `first ..= last` (ray `k` at `heading + k·resolution`) that point into the bearing
+/// cone (`centre`, `half`), one ray widened on each side, each once. Every turn of the sweep is
+/// covered, so a ray's world bearing may be any multiple of 2π away from the cone's centre.
+fn rays_in_cone(centre: f32, half: f32, heading: f32, resolution: f32, (first, last): (i32, i32)) -> impl Iterator<Item = i32> {
+    let offset = wrap_angle(centre - heading);
+    let mut next = first;
+    (-1..=2).flat_map(move |turn| {
+        let k_centre = (offset + turn as f32 * std::f32::consts::TAU) / resolution;
+        let from = ((k_centre - half / resolution).floor() as i32 - 1).max(first).max(next);
+        let to = ((k_centre + half / resolution).ceil() as i32 + 1).min(last);
+        next = next.max(to + 1);
+        from..=to
+    })
 }
 
 /// An edge this close to the sensor's range may be where the surface leaves range, not its end, m.
@@ -185,7 +211,7 @@ mod tests {
         let poses = vec![Pose::new(Vec2::new(50.0, 10.0), 0.0), Pose::new(Vec2::new(50.0, -10.0), 0.0)];
         let index = ObstacleIndex::new(shapes, poses);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let points = scan(&index, Vec2::ZERO, 0.0, &sensor(), &mut rng);
+        let points = scan(&InView::new(&index, Vec2::ZERO, sensor().range_m), 0.0, &sensor(), &mut rng);
         assert_eq!(points.len(), 301);
         let dets: Vec<Detection> = cluster_points(&points, 2.0, 100.0).into_iter().map(|c| c.detection).collect();
         assert_eq!(dets.len(), 2, "{dets:?}");
@@ -209,7 +235,8 @@ mod tests {
     #[test]
     fn skipping_rays_outside_the_obstacles_cones_changes_no_point() {
         // A field of discs, boxes and thin walls; sensors inside, beside and far from them, at
-        // every heading: each ray of the full sweep gives the range of a brute-force cast.
+        // every heading: each ray of the full sweep gives the range of a brute-force cast, to the
+        // bit.
         use rand::RngExt;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut shapes = Vec::new();
@@ -229,16 +256,15 @@ mod tests {
         for _ in 0..300 {
             let origin = Vec2::new(rng.random_range(-50.0..250.0), rng.random_range(-50.0..250.0));
             let heading: f32 = rng.random_range(-7.0..7.0);
-            let mut points = scan(&index, origin, heading, &s, &mut rng);
-            points.extend(watch_scan(&index, origin, heading, &s, &mut rng).into_iter().flatten());
+            let view = InView::new(&index, origin, s.range_m);
+            let mut points = scan(&view, heading, &s, &mut rng);
+            points.extend(watch_scan(&view, heading, &s, &mut rng).into_iter().flatten());
             assert_eq!(points.len(), 1800);
             for p in points {
                 let want = index.cast_ray_brute_force(origin, unit(heading + p.bearing_rad), s.range_m).map(|(t, _)| t);
-                match (p.range_m, want) {
-                    (Some(a), Some(b)) => assert!((a - b).abs() < 1e-4, "{a} vs {b} at {origin} bearing {}", heading + p.bearing_rad),
-                    (None, None) => {}
-                    other => panic!("{other:?} at {origin} bearing {}", heading + p.bearing_rad),
-                }
+                // Exactly: each ray is cast at each obstacle whose cone it is in, as the brute
+                // force casts it at every obstacle (no noise here).
+                assert_eq!(p.range_m, want, "at {origin} bearing {}", heading + p.bearing_rad);
                 if p.range_m.is_some() { hits += 1 } else { misses += 1 }
             }
         }
@@ -271,7 +297,8 @@ mod tests {
         s.noise_sigma_m = 0.03;
         s.fov_half_rad = 0.0;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let errs: Vec<f32> = (0..4000).map(|_| scan(&index, Vec2::ZERO, 0.0, &s, &mut rng)[0].range_m.unwrap() - 40.0).collect();
+        let errs: Vec<f32> =
+            (0..4000).map(|_| scan(&InView::new(&index, Vec2::ZERO, s.range_m), 0.0, &s, &mut rng)[0].range_m.unwrap() - 40.0).collect();
         let mean = errs.iter().sum::<f32>() / errs.len() as f32;
         let sd = (errs.iter().map(|e| (e - mean).powi(2)).sum::<f32>() / errs.len() as f32).sqrt();
         assert!(mean.abs() < 0.003, "mean {mean}");

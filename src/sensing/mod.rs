@@ -10,6 +10,6 @@ mod track;
 
 pub use components::{Detection, Detections, Edge, RangingParams, SensorState, scanning};
 pub use coverage::{COVERAGE_CELL_M, Coverage};
-pub use lidar::{Cluster, ScanPoint, cluster_points, scan, watch_scan};
+pub use lidar::{Cluster, InView, ScanPoint, cluster_points, scan, watch_scan};
 pub use systems::{RunSeed, SensingPlugin};
 pub use track::{Track, TrackScan, TrackerParams, Tracks, WATCH_TRACK_IDS, WatchTracks};

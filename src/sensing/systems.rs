@@ -3,7 +3,9 @@
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use super::{Coverage, Detection, Detections, RangingParams, SensorState, TrackerParams, Tracks, WatchTracks, cluster_points, scan, watch_scan};
+use super::{
+    Coverage, Detection, Detections, InView, RangingParams, SensorState, TrackerParams, Tracks, WatchTracks, cluster_points, scan, watch_scan,
+};
 use crate::agent::AgentId;
 use crate::agent::{MountedOn, Pose, Role};
 use crate::geometry::unit;
@@ -59,7 +61,8 @@ pub(crate) fn scan_obstacles(
         let told_moving: Vec<(Vec2, f32)> =
             motion.map(|m| m.tracks.iter().filter(|t| t.moving).map(|t| (t.predicted(clock.t_s), t.radius)).collect()).unwrap_or_default();
         let mut rng = stream_at(seed.0, id.0, Purpose::RangeNoise, clock.tick);
-        let points = scan(&index, pose.position, pose.heading, sensor, &mut rng);
+        let view = InView::new(&index, pose.position, sensor.range_m);
+        let points = scan(&view, pose.heading, sensor, &mut rng);
         let is_leader = *role == Role::Leader && keeps_coverage;
         let mark = |arc: &[super::ScanPoint]| {
             if is_leader {
@@ -82,7 +85,7 @@ pub(crate) fn scan_obstacles(
         detections.list = clusters.into_iter().zip(ids).map(|(c, (track, moving))| Detection { track, moving, ..c.detection }).collect();
         // The motion watch: the rest of the sweep, tracked apart; only what moves is reported.
         let mut watched: Vec<(Detection, Vec<Vec2>)> = Vec::new();
-        for arc in watch_scan(&index, pose.position, pose.heading, sensor, &mut rng) {
+        for arc in watch_scan(&view, pose.heading, sensor, &mut rng) {
             mark(&arc);
             for c in cluster_points(&arc, sensor.cluster_gap_m, sensor.range_m) {
                 let pts: Vec<Vec2> =

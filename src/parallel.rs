@@ -1,8 +1,10 @@
 //! The parallel loops: a system that works on each agent alone runs its loop on every thread of
 //! the compute pool (`--threads`), or as a plain loop when there is one. Results never depend
 //! on which way or in how many batches the loop ran (the systems that use it make sure of that:
-//! tested by the 1-vs-2-thread byte test); the plain loop only saves the batching's cost
-//! (~150 instructions per follower in Translate, measured with callgrind).
+//! tested by the 1-vs-2-thread byte test); the plain loop only saves the batching's cost. A
+//! loop walks contiguous runs of table rows ([`for_each_chunk!`]): bevy's per-row parallel
+//! fold cost about 500 instructions per follower-step at 10^5 on two threads (callgrind,
+//! benches/README.md).
 
 /// What the items of a parallel loop report (rarely: a message, a failure), pushed from any
 /// thread and taken afterwards in an order that does not depend on the threads.
@@ -191,36 +193,29 @@ macro_rules! for_each {
 /// dense (table components, archetype filters), which every agent query is; a sparse one is a
 /// bug that the first run of the system shows.
 macro_rules! for_each_chunk {
-    (mut $query:expr, $f:expr $(,)?) => {{
+    // The two ways to run it, by the query's methods for the parallel and the plain loop.
+    (@runs $query:expr, $par:ident, $plain:ident, $f:expr) => {{
         if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
-            $query.contiguous_par_iter_mut().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each($f);
+            $query.$par().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each($f);
         } else {
-            $query.contiguous_iter_mut().expect("a dense query").for_each($f);
+            $query.$plain().expect("a dense query").for_each($f);
+        }
+    }};
+    (@runs_init $query:expr, $par:ident, $plain:ident, $init:expr, $f:expr) => {{
+        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
+            $query.$par().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
+        } else {
+            $crate::parallel::run_each($query.$plain().expect("a dense query"), ($init)(), $f);
         }
     }};
     // `init = ..`: `f(&mut state, chunk)`, with one `state = init()` per batch, as bevy's
     // `for_each_init`.
     (mut $query:expr, init = $init:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
-            $query.contiguous_par_iter_mut().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
-        } else {
-            $crate::parallel::run_each($query.contiguous_iter_mut().expect("a dense query"), ($init)(), $f);
-        }
+        $crate::parallel::for_each_chunk!(@runs_init $query, contiguous_par_iter_mut, contiguous_iter_mut, $init, $f)
     }};
-    ($query:expr, init = $init:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
-            $query.contiguous_par_iter().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
-        } else {
-            $crate::parallel::run_each($query.contiguous_iter().expect("a dense query"), ($init)(), $f);
-        }
-    }};
-    ($query:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
-            $query.contiguous_par_iter().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each($f);
-        } else {
-            $query.contiguous_iter().expect("a dense query").for_each($f);
-        }
-    }};
+    ($query:expr, init = $init:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs_init $query, contiguous_par_iter, contiguous_iter, $init, $f) }};
+    (mut $query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs $query, contiguous_par_iter_mut, contiguous_iter_mut, $f) }};
+    ($query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs $query, contiguous_par_iter, contiguous_iter, $f) }};
 }
 
 pub(crate) use {for_each, for_each_chunk};

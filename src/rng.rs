@@ -44,10 +44,60 @@ pub fn stream_at(seed: u64, agent_id: u32, purpose: Purpose, tick: u64) -> ChaCh
     rng
 }
 
+/// [`stream_at`], made on its first draw: making one costs a ChaCha block (about 300
+/// instructions), which a scan with nothing in range, that draws no noise, never needs. Its
+/// draws are those of the stream itself.
+pub struct LazyStream {
+    key: (u64, u32, Purpose, u64),
+    rng: Option<ChaCha8Rng>,
+}
+
+impl LazyStream {
+    pub fn new(seed: u64, agent_id: u32, purpose: Purpose, tick: u64) -> Self {
+        Self { key: (seed, agent_id, purpose, tick), rng: None }
+    }
+
+    fn rng(&mut self) -> &mut ChaCha8Rng {
+        let (seed, agent_id, purpose, tick) = self.key;
+        self.rng.get_or_insert_with(|| stream_at(seed, agent_id, purpose, tick))
+    }
+}
+
+impl rand::TryRng for LazyStream {
+    type Error = std::convert::Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        self.rng().try_next_u32()
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        self.rng().try_next_u64()
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        self.rng().try_fill_bytes(dst)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::Rng;
+
+    #[test]
+    fn a_lazy_stream_draws_what_its_stream_draws() {
+        let (mut lazy, mut eager) = (LazyStream::new(7, 3, Purpose::RangeNoise, 10), stream_at(7, 3, Purpose::RangeNoise, 10));
+        for _ in 0..100 {
+            assert_eq!(lazy.next_u32(), eager.next_u32());
+            assert_eq!(lazy.next_u64(), eager.next_u64());
+        }
+        let (mut a, mut b) = ([0u8; 37], [0u8; 37]);
+        lazy.fill_bytes(&mut a);
+        eager.fill_bytes(&mut b);
+        assert_eq!(a, b);
+        // Made only when drawn from.
+        assert!(LazyStream::new(7, 3, Purpose::RangeNoise, 10).rng.is_none());
+    }
 
     #[test]
     fn streams_differ_by_agent_purpose_and_tick_and_repeat_exactly() {

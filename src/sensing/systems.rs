@@ -10,7 +10,7 @@ use crate::agent::AgentId;
 use crate::agent::{MountedOn, Pose, Role};
 use crate::geometry::unit;
 use crate::obstacles::ObstacleIndex;
-use crate::rng::{Purpose, stream_at};
+use crate::rng::{LazyStream, Purpose};
 use crate::schedule::{AdaptSystems, SimPlugin, SimSystems};
 use crate::time::SimClock;
 
@@ -60,7 +60,8 @@ pub(crate) fn scan_obstacles(
         // tick's reports): its own tracks of them are known to move.
         let told_moving: Vec<(Vec2, f32)> =
             motion.map(|m| m.tracks.iter().filter(|t| t.moving).map(|t| (t.predicted(clock.t_s), t.radius)).collect()).unwrap_or_default();
-        let mut rng = stream_at(seed.0, id.0, Purpose::RangeNoise, clock.tick);
+        // Made only if some ray hits (only hits draw noise).
+        let mut rng = LazyStream::new(seed.0, id.0, Purpose::RangeNoise, clock.tick);
         let view = InView::new(&index, pose.position, sensor.range_m);
         let points = scan(&view, pose.heading, sensor, &mut rng);
         let is_leader = *role == Role::Leader && keeps_coverage;
@@ -82,7 +83,9 @@ pub(crate) fn scan_obstacles(
             })
             .collect();
         let ids = tracks.update(&world, clock.t_s, &tracker, &told_moving);
-        detections.list = clusters.into_iter().zip(ids).map(|(c, (track, moving))| Detection { track, moving, ..c.detection }).collect();
+        // Refilled in place: the list keeps its room from tick to tick.
+        detections.list.clear();
+        detections.list.extend(clusters.into_iter().zip(ids).map(|(c, (track, moving))| Detection { track, moving, ..c.detection }));
         // The motion watch: the rest of the sweep, tracked apart; only what moves is reported.
         let mut watched: Vec<(Detection, Vec<Vec2>)> = Vec::new();
         for arc in watch_scan(&view, pose.heading, sensor, &mut rng) {

@@ -63,8 +63,9 @@ pub fn watch_scan(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut
 
 /// Casts rays `k·resolution` from the heading for each `k` in `rays`: each ray only at the
 /// obstacles whose cone it points into (one ray widened on each side), the nearest hit kept, so
-/// a ray outside every cone is not cast at all (the same points as casting every ray through
-/// the `Bvh`; only hits draw noise, in ray order, so the draws are the same too).
+/// a ray outside every cone is not cast at all. The points are those of a brute-force cast at
+/// every obstacle (the `Bvh`'s slab test can miss a ray that grazes a shape); only hits draw
+/// noise, in ray order.
 fn cast_rays(view: &InView, heading: f32, sensor: &RangingParams, rays: std::ops::RangeInclusive<i32>, rng: &mut impl Rng) -> Vec<ScanPoint> {
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
     let (first, last) = (*rays.start(), *rays.end());
@@ -98,6 +99,7 @@ fn cast_rays(view: &InView, heading: f32, sensor: &RangingParams, rays: std::ops
             *range = (*range + d.sample(rng)).max(0.0);
         }
     } else {
+        // `+ 0.0` as with a zero draw: the same bits.
         for range in points.iter_mut().filter_map(|p| p.range_m.as_mut()) {
             *range = (*range + 0.0).max(0.0);
         }

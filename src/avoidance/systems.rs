@@ -358,6 +358,14 @@ pub struct AvoidSettings {
 /// What `steer` reads of one agent.
 type AgentView<'a> = (&'a AgentId, &'a Pose, &'a Velocity, &'a Health, &'a Mode, &'a ObstacleMap, Option<&'a LeaderEstimate>);
 
+/// The columns of a run of `steer_agents`' rows that `steer` reads.
+type RunView<'a> = (&'a [AgentId], &'a [Pose], &'a [Velocity], &'a [Health], &'a [Mode], &'a [ObstacleMap], Option<&'a [LeaderEstimate]>);
+
+/// Row `row` of a run, as `steer` reads it.
+fn row_of<'a>((ids, poses, flown, healths, modes, maps, follows): RunView<'a>, row: usize) -> AgentView<'a> {
+    (&ids[row], &poses[row], &flown[row], &healths[row], &modes[row], &maps[row], follows.map(|f| &f[row]))
+}
+
 /// An agent whose neighbours' planes count, or might, and whose row of neighbours was not
 /// listed: it is steered again once it is (`steer_agents`' second pass).
 struct NeedsRow;
@@ -409,10 +417,9 @@ pub(crate) fn steer_agents(
     };
     crate::parallel::for_each_chunk!(mut agents, init = Scratch::default, |scratch: &mut Scratch, chunk| {
         let (entities, ids, poses, flown, healths, modes, maps, follows, mut steerings) = chunk;
-        let steerings = &mut *steerings;
+        let run = (ids, poses, flown, healths, modes, maps, follows);
         for (row, steering) in steerings.iter_mut().enumerate() {
-            let agent = (&ids[row], &poses[row], &flown[row], &healths[row], &modes[row], &maps[row], follows.map(|f| &f[row]));
-            match world.steer(&neighbours, false, scratch, agent, &steering.avoidance) {
+            match world.steer(&neighbours, false, scratch, row_of(run, row), &steering.avoidance) {
                 Ok(steered) => write(steered, steering),
                 Err(NeedsRow) => deferred.add(ids[row], entities[row]),
             }
@@ -433,10 +440,10 @@ pub(crate) fn steer_agents(
         } else {
             crate::parallel::for_each_chunk!(mut agents, init = Scratch::default, |scratch: &mut Scratch, chunk| {
                 let (_, ids, poses, flown, healths, modes, maps, follows, mut steerings) = chunk;
+                let run = (ids, poses, flown, healths, modes, maps, follows);
                 for (row, steering) in steerings.iter_mut().enumerate() {
-                    let agent = (&ids[row], &poses[row], &flown[row], &healths[row], &modes[row], &maps[row], follows.map(|f| &f[row]));
                     if wanted.get(ids[row].0 as usize).copied().unwrap_or(false)
-                        && let Ok(steered) = world.steer(&neighbours, true, scratch, agent, &steering.avoidance)
+                        && let Ok(steered) = world.steer(&neighbours, true, scratch, row_of(run, row), &steering.avoidance)
                     {
                         write(steered, steering);
                     }

@@ -5,22 +5,35 @@ use bevy_ecs::prelude::Resource;
 use glam::Vec2;
 
 /// Pairs of agents near each other in the poses Move produced at tick `for_tick`, each pair
-/// once, in the grid's order, in two lists cut at two reaches: `pairs`, `(id_a, id_b, p_a −
-/// p_b)`, for the separation metric, contacts and separation keeping (a few m), and `avoid`,
-/// `(id_a, id_b)`, for agent–agent avoidance (its reach, 10 m: many more pairs in a dense
-/// swarm, so each is half the bytes). Written by `find_neighbour_pairs` (first in Account);
-/// read by `measure_safety` (Account) and by the next tick's `push_apart` and
-/// `list_agent_neighbours` (Avoid), so the grid is walked once per tick.
+/// once as `(id_a, id_b)`, in the grid's order, with the positions they were found at (by id:
+/// a pair's offset is [`Self::offset`], to the bit what the walk measured). Two consumers cut
+/// them at two reaches: the separation metric, contacts and separation keeping (a few m) and
+/// agent–agent avoidance (its reach, up to 10 m). `within` lists the pairs of the longer
+/// reach; those of the shorter are listed apart (`inner`) unless the shorter is the close
+/// reach and more than half of avoidance's: then the close consumers read `within` (they test
+/// each pair's distance anyway) rather than pairs held twice. (A close list far shorter than
+/// avoidance's is not walked in full by its consumers, nor are avoidance's pairs picked out of
+/// a longer close list.) The longer reach's pairs stay in `within` tick after tick, so its
+/// buffer is reused. Written by `find_neighbour_pairs` (first in Account); read by
+/// `measure_safety` (Account) and by the next tick's `push_apart` and `list_agent_neighbours`
+/// (Avoid), so the grid is walked once per tick.
 #[derive(Resource, Debug, Default)]
 pub struct NeighbourPairs {
-    pub pairs: Pairs,
-    /// Every pair whose squared distance is at most this is in `pairs`, m².
+    /// Every pair within the longer of the two reaches and no other, in the walk's order.
+    pub within: Pairs,
+    /// Every pair within the shorter reach and no other, when listed apart (`close_reads_inner`
+    /// or `avoid_reads_inner`).
+    pub inner: Pairs,
+    /// The close consumers' pairs are `inner`, else `within`.
+    pub close_reads_inner: bool,
+    /// Avoidance's pairs are `inner`, else `within`.
+    pub avoid_reads_inner: bool,
+    /// Every pair whose squared distance is at most this is in the close consumers' list, m².
     pub complete_m2: f32,
-    /// Every pair whose squared distance is at most `avoid_m2` and no other, in the order of
-    /// the grid's walk.
-    pub avoid: Pairs<IdPair>,
-    /// `avoid`'s reach, m²; −∞: not listed (beacons off, or a reach beyond the grid's cell).
+    /// Avoidance's reach, m²; −∞: not listed (beacons off, or a reach beyond the grid's cell).
     pub avoid_m2: f32,
+    /// Each agent's position when the pairs were found, by id (m); unused ids hold zero.
+    pub positions: Vec<Vec2>,
     /// One more than the largest agent id.
     pub ids: usize,
     /// Agents the pairs were found among.
@@ -28,30 +41,67 @@ pub struct NeighbourPairs {
     pub for_tick: Option<u64>,
 }
 
-/// Two agents' ids, `(id_a, id_b)`: a pair of [`NeighbourPairs::avoid`].
+/// Two agents' ids, `(id_a, id_b)`: a pair of [`NeighbourPairs`].
 pub type IdPair = (u32, u32);
 
-/// Two agents' ids and the offset between them, `(id_a, id_b, p_a − p_b)` (m).
-pub type NearPair = (u32, u32, Vec2);
-
 impl NeighbourPairs {
-    /// The pairs, if they are those of the poses of tick `tick` and hold every pair closer than
-    /// `radius_m`.
+    /// The close consumers' pairs, if they are those of the poses of tick `tick` and hold every
+    /// pair closer than `radius_m` (maybe farther ones too).
     pub fn complete_for(&self, tick: u64, radius_m: f32) -> Option<&Pairs> {
-        (self.for_tick == Some(tick) && radius_m * radius_m <= self.complete_m2).then_some(&self.pairs)
+        (self.for_tick == Some(tick) && radius_m * radius_m <= self.complete_m2).then_some(self.close_pairs())
     }
 
-    /// The pairs within agent–agent avoidance's reach, if they are those of the poses of tick
-    /// `tick` and that reach is `reach_m` (m).
-    pub fn avoid_for(&self, tick: u64, reach_m: f32) -> Option<&Pairs<IdPair>> {
-        (self.for_tick == Some(tick) && reach_m * reach_m == self.avoid_m2).then_some(&self.avoid)
+    /// The pairs within agent–agent avoidance's reach and no other, if they are those of the
+    /// poses of tick `tick` and that reach is `reach_m` (m).
+    pub fn avoid_for(&self, tick: u64, reach_m: f32) -> Option<&Pairs> {
+        (self.for_tick == Some(tick) && reach_m * reach_m == self.avoid_m2).then_some(self.avoid_pairs())
+    }
+
+    /// The close consumers' pairs: every pair within `complete_m2`, maybe farther ones too.
+    pub fn close_pairs(&self) -> &Pairs {
+        if self.close_reads_inner { &self.inner } else { &self.within }
+    }
+
+    /// Avoidance's pairs: every pair within `avoid_m2` and no other.
+    pub fn avoid_pairs(&self) -> &Pairs {
+        if self.avoid_reads_inner { &self.inner } else { &self.within }
+    }
+
+    /// Finds the pairs of `agents` (their ids below `ids`) within `close_m2` and `avoid_m2`
+    /// (m²) over cells of `cell_m` ([`near_pairs`]) into the lists as the type's doc says, and
+    /// keeps the agents' positions.
+    pub fn find(&mut self, agents: &[(u32, Vec2)], ids: usize, cell_m: f32, (close_m2, avoid_m2): (f32, f32)) {
+        let close_longer = avoid_m2 < close_m2;
+        self.close_reads_inner = !close_longer && 4.0 * close_m2 <= avoid_m2;
+        self.avoid_reads_inner = close_longer;
+        if close_longer {
+            near_pairs(agents, cell_m, (close_m2, avoid_m2), &mut self.within, &mut self.inner);
+        } else {
+            let close_m2 = if self.close_reads_inner { close_m2 } else { f32::NEG_INFINITY };
+            near_pairs(agents, cell_m, (close_m2, avoid_m2), &mut self.inner, &mut self.within);
+        }
+        self.avoid_m2 = avoid_m2;
+        self.ids = ids;
+        self.positions.clear();
+        self.positions.resize(ids, Vec2::ZERO);
+        for &(id, p) in agents {
+            self.positions[id as usize] = p;
+        }
+        self.agents = agents.len();
+    }
+
+    /// `p_a − p_b` for a pair `(a, b)`, from the positions the pairs were found at (m): the
+    /// offset the walk measured, to the bit.
+    #[inline]
+    pub fn offset(&self, (a, b): IdPair) -> Vec2 {
+        self.positions[a as usize] - self.positions[b as usize]
     }
 }
 
-/// A list of pairs (`NearPair` or `IdPair`) kept as the consecutive parts that threads
-/// filled (one part on one thread); each part's buffer is kept from tick to tick.
+/// A list of pairs kept as the consecutive parts that threads filled (one part on one thread);
+/// each part's buffer is kept from tick to tick.
 #[derive(Debug)]
-pub struct Pairs<T = NearPair> {
+pub struct Pairs<T = IdPair> {
     parts: Vec<Vec<T>>,
 }
 
@@ -203,7 +253,7 @@ impl DenseGrid {
 
     /// The pairs [`Self::walk`] gives over `cells`, in the same order, into `close` and `avoid`
     /// by their reaches (m², [`keep_pair`]).
-    fn walk_within(&self, cells: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<NearPair>, avoid: &mut Vec<IdPair>) {
+    fn walk_within(&self, cells: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<IdPair>, avoid: &mut Vec<IdPair>) {
         for n in cells {
             let (here, here_and_up_end, right) = self.runs(n);
             for i in here {
@@ -219,7 +269,7 @@ impl DenseGrid {
     /// (Writing every candidate and keeping those within reach, without a branch, was slower:
     /// benches/README.md.)
     #[inline(always)]
-    fn within_of(&self, id: u32, p: Vec2, run: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<NearPair>, avoid: &mut Vec<IdPair>) {
+    fn within_of(&self, id: u32, p: Vec2, run: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<IdPair>, avoid: &mut Vec<IdPair>) {
         let (ids, xs, ys) = (&self.ids[run.clone()], &self.xs[run.clone()], &self.ys[run]);
         for ((&other, &x), &y) in ids.iter().zip(xs).zip(ys) {
             keep_pair(id, other, p - Vec2::new(x, y), reach, close, avoid);
@@ -243,13 +293,13 @@ impl DenseGrid {
     }
 }
 
-/// The pairs `for_each_near_pair` gives, with `reach = (close_m2, avoid_m2)` (m²): those at
-/// most `sqrt(close_m2)` apart, `(id_a, id_b, p_a − p_b)`, into `close`, and those at most
-/// `sqrt(avoid_m2)` apart, `(id_a, id_b)`, into `avoid`, each in the walk's order. Over a dense grid of many agents the cells are walked in
-/// contiguous chunks, on every thread of the compute pool when the agents are enough to wake
+/// The pairs `for_each_near_pair` gives, with `reach = (close_m2, avoid_m2)` (m²), as
+/// `(id_a, id_b)`: those at most `sqrt(close_m2)` apart into `close`, and those at most
+/// `sqrt(avoid_m2)` apart into `avoid`, each in the walk's order (a reach of −∞ fills no list).
+/// Over a dense grid of many agents the cells are walked in contiguous chunks, on every thread of the compute pool when the agents are enough to wake
 /// it, each into its own parts in cell order, so the pairs are the same on any number of
 /// threads.
-pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach: (f32, f32), close: &mut Pairs, avoid: &mut Pairs<IdPair>) {
+pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach: (f32, f32), close: &mut Pairs, avoid: &mut Pairs) {
     let grid = if agents.len() <= SMALL_SWARM { None } else { DenseGrid::over(agents, cell_m) };
     let Some(grid) = grid else {
         let (close_part, avoid_part) = (&mut close.cleared(1)[0], &mut avoid.cleared(1)[0]);
@@ -273,17 +323,17 @@ pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach: (f32, f32), close:
     avoid.trimmed();
 }
 
-/// Puts one pair `delta = p_a − p_b` apart into `close` and `avoid` by their reaches (m²): one
+/// Puts one pair `delta = p_a − p_b` apart (m) into `close` and `avoid` by their reaches (m²): one
 /// comparison for a pair beyond both (most candidates of a grid's cells).
 #[inline(always)]
-fn keep_pair(a: u32, b: u32, delta: Vec2, (close_m2, avoid_m2): (f32, f32), close: &mut Vec<NearPair>, avoid: &mut Vec<IdPair>) {
+fn keep_pair(a: u32, b: u32, delta: Vec2, (close_m2, avoid_m2): (f32, f32), close: &mut Vec<IdPair>, avoid: &mut Vec<IdPair>) {
     let d2 = delta.length_squared();
     if d2 <= close_m2.max(avoid_m2) {
         if d2 <= avoid_m2 {
             avoid.push((a, b));
         }
         if d2 <= close_m2 {
-            close.push((a, b, delta));
+            close.push((a, b));
         }
     }
 }
@@ -425,8 +475,8 @@ mod tests {
         assert!(shares.iter().all(|&n| n > 150 && n < 300), "{shares:?}");
     }
 
-    /// `near_pairs` gives the pairs of the whole walk within each reach, in its order (with its
-    /// deltas to the bit for the close ones), in one part or in chunks, the close reach longer
+    /// `near_pairs` gives the pairs of the whole walk within each reach, in its order (and the
+    /// positions kept give the walk's deltas to the bit), in one part or in chunks, the close reach longer
     /// or shorter than avoidance's; and the floor it uses is `f32::floor`'s.
     #[test]
     fn pairs_within_reach_are_the_walks_pairs_within_reach() {
@@ -434,15 +484,21 @@ mod tests {
         let agents: Vec<(u32, Vec2)> = (0..900).map(|i| (i, Vec2::new(rng.random_range(-80.0..80.0), rng.random_range(-30.0..50.0)))).collect();
         let mut whole = Vec::new();
         for_each_near_pair(&agents, 10.0, |a, b, d| whole.push((a, b, d)));
-        let within = |pairs: &[NearPair], m2: f32| -> Vec<NearPair> { pairs.iter().filter(|p| p.2.length_squared() <= m2).copied().collect() };
-        let ids = |pairs: Vec<NearPair>| -> Vec<IdPair> { pairs.into_iter().map(|(a, b, _)| (a, b)).collect() };
+        let within =
+            |pairs: &[(u32, u32, Vec2)], m2: f32| -> Vec<(u32, u32, Vec2)> { pairs.iter().filter(|p| p.2.length_squared() <= m2).copied().collect() };
+        let ids = |pairs: Vec<(u32, u32, Vec2)>| -> Vec<IdPair> { pairs.into_iter().map(|(a, b, _)| (a, b)).collect() };
         let thin: Vec<(u32, Vec2)> = (0..99).map(|i| (i, Vec2::new((i / 3) as f32 * 1.0e4 + (i % 3) as f32 * 2.0, 0.0))).collect();
         assert!(DenseGrid::over(&thin, 10.0).is_none(), "the test needs a thin spread");
         let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
         for (close_m2, avoid_m2) in [(2.5f32 * 2.5, 6.5f32 * 6.5), (6.5 * 6.5, 2.5 * 2.5), (6.5 * 6.5, f32::NEG_INFINITY)] {
-            let (close_want, avoid_want) = (within(&whole, close_m2), ids(within(&whole, avoid_m2)));
+            let (close_want, avoid_want) = (ids(within(&whole, close_m2)), ids(within(&whole, avoid_m2)));
             assert!(close_want.len() > 20 && (avoid_m2 < 0.0 || avoid_want.len() > 20), "the test needs pairs");
             assert_ne!(close_want.len(), avoid_want.len());
+            let mut held = NeighbourPairs::default();
+            held.find(&agents, agents.len(), 10.0, (close_m2, avoid_m2));
+            for &(a, b, delta) in &within(&whole, close_m2) {
+                assert_eq!(held.offset((a, b)).to_array().map(f32::to_bits), delta.to_array().map(f32::to_bits));
+            }
             let (mut close, mut avoid) = (Pairs::default(), Pairs::default());
             near_pairs(&agents, 10.0, (close_m2, avoid_m2), &mut close, &mut avoid);
             assert_eq!(close.parts().concat(), close_want);
@@ -460,7 +516,7 @@ mod tests {
                 for_each_near_pair(spread, 10.0, |a, b, d| all.push((a, b, d)));
                 near_pairs(spread, 10.0, (close_m2, avoid_m2), &mut close, &mut avoid);
                 assert!(!within(&all, close_m2).is_empty(), "the test needs close pairs");
-                assert_eq!(close.parts().concat(), within(&all, close_m2));
+                assert_eq!(close.parts().concat(), ids(within(&all, close_m2)));
                 assert_eq!(avoid.parts().concat(), ids(within(&all, avoid_m2)));
             }
         }

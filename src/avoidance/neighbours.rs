@@ -232,7 +232,7 @@ impl AgentNeighbours {
     /// pairs (`near` after the first tick): in each row, in the pairs' order, as a full listing
     /// would.
     pub fn rows_for(&mut self, wanted: &[bool], near: &NeighbourPairs) {
-        let parts = if self.own_pairs { std::slice::from_ref(&self.first_pairs) } else { near.avoid.parts() };
+        let parts = if self.own_pairs { std::slice::from_ref(&self.first_pairs) } else { near.avoid_pairs().parts() };
         self.rows.fill_in_shares(wanted, parts, crate::spatial::runs_for(parts));
     }
 

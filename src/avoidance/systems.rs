@@ -125,7 +125,11 @@ pub(crate) fn push_apart(
         // pairs, and added in the pairs' order (the sums are those of one loop).
         let runs = pairs.runs();
         let pushing = crate::parallel::map_each(runs, |run| {
-            run.iter().flat_map(|part| part.iter()).filter(|(_, _, delta)| delta.length_squared() < r2).copied().collect::<Vec<_>>()
+            run.iter()
+                .flat_map(|part| part.iter())
+                .map(|&(a, b)| (a, b, near.offset((a, b))))
+                .filter(|(_, _, delta)| delta.length_squared() < r2)
+                .collect::<Vec<_>>()
         });
         for &(a, b, delta) in pushing.iter().flatten() {
             push.add(a, b, delta, &swarm);

@@ -190,11 +190,11 @@ pub(crate) fn measure_safety(
     let contact_m2 = 4.0 * touch * touch;
     // Each thread walks its own run of the pairs; the least distance is the same whatever the
     // runs, and the contacts are sorted below.
-    let runs = near.pairs.runs();
+    let runs = near.close_pairs().runs();
     let found = crate::parallel::map_each(runs, |run| {
         let (mut closest_m2, mut contacts) = (f32::INFINITY, Vec::new());
-        for &(a, b, delta) in run.iter().flat_map(|part| part.iter()) {
-            let d2 = delta.length_squared();
+        for &(a, b) in run.iter().flat_map(|part| part.iter()) {
+            let d2 = near.offset((a, b)).length_squared();
             if d2 <= metric_m2 {
                 closest_m2 = closest_m2.min(d2);
             }

@@ -17,6 +17,16 @@ pub struct ObstacleIndex {
     pub bvh: Bvh,
 }
 
+/// What a scan from one place can hit ([`ObstacleIndex::in_reach`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum InReach {
+    /// Each obstacle in reach with its bearing cone, (centre bearing rad, half-width rad,
+    /// obstacle index).
+    Cones(Vec<(f32, f32, u32)>),
+    /// The origin is inside an obstacle's bounding circle: every obstacle in reach, by index.
+    Around(Vec<u32>),
+}
+
 impl ObstacleIndex {
     /// Builds the index from shapes and poses (leaf `i` is obstacle `i`).
     pub fn new(shapes: Vec<SharedShape>, poses: Vec<Pose>) -> Self {
@@ -25,53 +35,42 @@ impl ObstacleIndex {
         Self { shapes, poses, bvh }
     }
 
-    /// First hit of a ray from `origin` along unit `dir` within `max_range_m`: (range m, obstacle index).
-    pub fn cast_ray(&self, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<(f32, u32)> {
+    /// What a ray from `origin` can hit within `range_m`, for a scan to cast each ray only at
+    /// those: every obstacle whose AABB is in reach, in the `Bvh`'s order, each with the world
+    /// bearings (rad) a ray must point near to hit it, (centre bearing, half-width, obstacle
+    /// index): the cone around its AABB's bounding circle widened by 1 mrad. A ray outside an
+    /// obstacle's cone misses it. When `origin` is inside one of those circles (any ray may hit
+    /// it), the obstacles in reach without cones ([`InReach::Around`]).
+    pub fn in_reach(&self, origin: Vec2, range_m: f32) -> InReach {
         if self.shapes.is_empty() {
-            return None;
-        }
-        let ray = Ray::new(origin, dir);
-        self.bvh
-            .cast_ray(&ray, max_range_m, |leaf, best| {
-                let i = leaf as usize;
-                self.shapes[i].cast_ray(&self.poses[i], &ray, best, true)
-            })
-            .map(|(leaf, toi)| (toi, leaf))
-    }
-
-    /// The world bearings (rad) a ray from `origin` must point near to hit anything within
-    /// `range_m`: one (centre bearing, half-width, obstacle index) per obstacle whose AABB is in
-    /// reach, in the `Bvh`'s order, the cone around its AABB's bounding circle widened by 1 mrad.
-    /// `None` when `origin` is inside one of those circles (any ray may hit). A ray outside an
-    /// obstacle's cone misses it: that is what lets a scan cast each ray only at the obstacles
-    /// whose cones it is in, with the same answer as casting it at all of them.
-    pub fn cones_of_obstacles(&self, origin: Vec2, range_m: f32) -> Option<Vec<(f32, f32, u32)>> {
-        if self.shapes.is_empty() {
-            return Some(Vec::new());
+            return InReach::Cones(Vec::new());
         }
         let reach = Aabb::new(origin - Vec2::splat(range_m), origin + Vec2::splat(range_m));
-        let mut cones = Vec::new();
-        for leaf in self.bvh.intersect_aabb(&reach) {
+        let leaves: Vec<u32> = self.bvh.intersect_aabb(&reach).collect();
+        let mut cones = Vec::with_capacity(leaves.len());
+        for &leaf in &leaves {
             let i = leaf as usize;
             let aabb = self.shapes[i].compute_aabb(&self.poses[i]);
             let to_centre = aabb.center() - origin;
             let (distance, radius) = (to_centre.length(), aabb.half_extents().length() * (1.0 + 1e-5) + 1e-4);
             if distance <= radius {
-                return None;
+                return InReach::Around(leaves);
             }
             cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3, leaf));
         }
-        Some(cones)
+        InReach::Cones(cones)
     }
 
-    /// Where a ray from `origin` along unit `dir` first hits obstacle `i` within `max_range_m`,
-    /// m: the cast the `Bvh` makes at that leaf ([`cast_ray`](Self::cast_ray)).
+    /// Where a ray from `origin` along unit `dir` first hits obstacle `i` within `max_range_m`, m
+    /// (parry's exact cast at the shape; no bounding-box test before it, whose slab test can
+    /// miss a ray that grazes a shape).
     pub fn cast_ray_at(&self, i: u32, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<f32> {
         let i = i as usize;
         self.shapes[i].cast_ray(&self.poses[i], &Ray::new(origin, dir), max_range_m, true)
     }
 
-    /// Same answer as [`cast_ray`](Self::cast_ray), testing every obstacle (reference for tests).
+    /// The first hit of a ray at every obstacle, (range m, obstacle index): the reference a
+    /// scan's rays are tested against.
     pub fn cast_ray_brute_force(&self, origin: Vec2, dir: Vec2, max_range_m: f32) -> Option<(f32, u32)> {
         let ray = Ray::new(origin, dir);
         let mut best: Option<(f32, u32)> = None;
@@ -109,8 +108,10 @@ mod tests {
     use crate::obstacles::{ShapeSpec, build_shape};
     use rand::{RngExt, SeedableRng};
 
+    /// Every obstacle a ray hits within range is among those `in_reach` lists, and where they
+    /// have cones, the ray points into its cone: what lets a scan cast each ray only there.
     #[test]
-    fn bvh_ray_cast_agrees_with_brute_force() {
+    fn every_obstacle_a_ray_hits_is_in_reach_and_in_its_cone() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
         let mut shapes = Vec::new();
         let mut poses = Vec::new();
@@ -132,26 +133,31 @@ mod tests {
                 .push(Pose::new(Vec2::new(rng.random_range(0.0..300.0), rng.random_range(0.0..300.0)), rng.random_range(0.0..std::f32::consts::TAU)));
         }
         let index = ObstacleIndex::new(shapes, poses);
-        let mut hits = 0;
+        let (mut hits, mut around) = (0, 0);
         for _ in 0..5000 {
             let origin = Vec2::new(rng.random_range(-20.0..320.0), rng.random_range(-20.0..320.0));
             let a: f32 = rng.random_range(0.0..std::f32::consts::TAU);
-            let dir = Vec2::new(a.cos(), a.sin());
-            let fast = index.cast_ray(origin, dir, 100.0);
-            let slow = index.cast_ray_brute_force(origin, dir, 100.0);
-            match (fast, slow) {
-                (Some((t1, i1)), Some((t2, i2))) => {
-                    assert!((t1 - t2).abs() < 1e-4, "{t1} vs {t2}");
-                    assert!(i1 == i2 || (t1 - t2).abs() < 1e-4);
-                    hits += 1;
+            let ray = Ray::new(origin, Vec2::new(a.cos(), a.sin()));
+            let reach = index.in_reach(origin, 100.0);
+            for (i, (shape, pose)) in index.shapes.iter().zip(&index.poses).enumerate() {
+                if shape.cast_ray(pose, &ray, 100.0, true).is_none() {
+                    continue;
                 }
-                (None, None) => {}
-                other => {
-                    panic!("Bvh and brute force disagree: {other:?} from {origin} along {dir}")
+                hits += 1;
+                match &reach {
+                    InReach::Around(obstacles) => {
+                        around += 1;
+                        assert!(obstacles.contains(&(i as u32)), "obstacle {i} hit from {origin} but not in reach");
+                    }
+                    InReach::Cones(cones) => {
+                        let &(centre, half, _) = cones.iter().find(|c| c.2 == i as u32).expect("an obstacle hit has a cone");
+                        let off = crate::geometry::wrap_angle(a - centre).abs();
+                        assert!(off <= half, "obstacle {i} hit from {origin} at {off} rad off its cone's centre, half-width {half}");
+                    }
                 }
             }
         }
-        assert!(hits > 500, "only {hits} hits: the test would not exercise the Bvh");
+        assert!(hits > 500 && around > 20, "{hits} hits, {around} from inside a bounding circle: too few to test both");
     }
 
     #[test]

@@ -5,7 +5,7 @@ mod index;
 mod shape;
 mod systems;
 
-pub use index::ObstacleIndex;
+pub use index::{InReach, ObstacleIndex};
 pub use shape::{Point, ShapeSpec, build_shape};
 pub use systems::ObstaclesPlugin;
 

@@ -1,5 +1,5 @@
 //! The scan itself: rays of a 360° sweep that fall in the ±FoV crop, each cast at the obstacles
-//! in range whose bearing cones it falls in (through the obstacle `Bvh` when the sensor is too
+//! in range whose bearing cones it falls in (at every obstacle in range when the sensor is too
 //! close to one for cones), with Gaussian range noise; then clustering of consecutive hits into
 //! detections.
 //!
@@ -13,7 +13,7 @@ use rand_distr::{Distribution, Normal};
 
 use super::{Detection, Edge, RangingParams};
 use crate::geometry::{unit, wrap_angle};
-use crate::obstacles::ObstacleIndex;
+use crate::obstacles::{InReach, ObstacleIndex};
 
 /// One ray of a scan: its bearing from the heading (rad) and the noisy range if it hit (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,18 +23,18 @@ pub struct ScanPoint {
 }
 
 /// What one scan from `origin` can hit, found once for all its rays (the crop and the watch):
-/// each obstacle in range with the bearing cone a ray must point into to hit it
-/// ([`ObstacleIndex::cones_of_obstacles`]), or `None` when `origin` is so close to one that any
-/// ray may hit (then each ray is cast through the `Bvh`).
+/// each obstacle in range with the bearing cone a ray must point into to hit it, or every
+/// obstacle in range when `origin` is so close to one that any ray may hit it
+/// ([`ObstacleIndex::in_reach`]).
 pub struct InView<'a> {
     index: &'a ObstacleIndex,
     origin: Vec2,
-    cones: Option<Vec<(f32, f32, u32)>>,
+    in_reach: InReach,
 }
 
 impl<'a> InView<'a> {
     pub fn new(index: &'a ObstacleIndex, origin: Vec2, range_m: f32) -> Self {
-        Self { index, origin, cones: index.cones_of_obstacles(origin, range_m) }
+        Self { index, origin, in_reach: index.in_reach(origin, range_m) }
     }
 }
 
@@ -62,38 +62,37 @@ pub fn watch_scan(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut
 }
 
 /// Casts rays `k·resolution` from the heading for each `k` in `rays`: each ray only at the
-/// obstacles whose cone it points into (one ray widened on each side), the nearest hit kept, so
-/// a ray outside every cone is not cast at all. The points are those of a brute-force cast at
-/// every obstacle (the `Bvh`'s slab test can miss a ray that grazes a shape); only hits draw
-/// noise, in ray order.
+/// obstacles whose cone it points into (one ray widened on each side), or at every obstacle in
+/// reach when the origin is too close to one for cones, the nearest hit kept, so a ray outside
+/// every cone is not cast at all. The points are those of a brute-force cast at every obstacle
+/// (each cast is parry's exact one at the shape); only hits draw noise, in ray order.
 fn cast_rays(view: &InView, heading: f32, sensor: &RangingParams, rays: std::ops::RangeInclusive<i32>, rng: &mut impl Rng) -> Vec<ScanPoint> {
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
     let (first, last) = (*rays.start(), *rays.end());
     let direction = |k: i32| unit(heading + k as f32 * sensor.resolution_rad);
     let (index, origin) = (view.index, view.origin);
     // Each ray's nearest hit first (its range before noise), then the noise in ray order.
-    let mut points: Vec<ScanPoint> = match &view.cones {
-        None => rays
-            .map(|k| ScanPoint {
-                bearing_rad: k as f32 * sensor.resolution_rad,
-                range_m: index.cast_ray(origin, direction(k), sensor.range_m).map(|(toi, _)| toi),
-            })
-            .collect(),
-        Some(cones) => {
-            let mut points: Vec<ScanPoint> = rays.map(|k| ScanPoint { bearing_rad: k as f32 * sensor.resolution_rad, range_m: None }).collect();
-            for &(centre, half, obstacle) in cones {
-                for k in rays_in_cone(centre, half, heading, sensor.resolution_rad, (first, last)) {
-                    let hit = &mut points[(k - first) as usize].range_m;
-                    if let Some(toi) = index.cast_ray_at(obstacle, origin, direction(k), sensor.range_m)
-                        && hit.is_none_or(|best| toi < best)
-                    {
-                        *hit = Some(toi);
-                    }
-                }
-            }
-            points
+    let mut points: Vec<ScanPoint> = rays.clone().map(|k| ScanPoint { bearing_rad: k as f32 * sensor.resolution_rad, range_m: None }).collect();
+    let mut cast = |k: i32, obstacle: u32| {
+        let hit = &mut points[(k - first) as usize].range_m;
+        if let Some(toi) = index.cast_ray_at(obstacle, origin, direction(k), sensor.range_m)
+            && hit.is_none_or(|best| toi < best)
+        {
+            *hit = Some(toi);
         }
     };
+    match &view.in_reach {
+        InReach::Around(obstacles) => {
+            for k in rays {
+                obstacles.iter().for_each(|&obstacle| cast(k, obstacle));
+            }
+        }
+        InReach::Cones(cones) => {
+            for &(centre, half, obstacle) in cones {
+                rays_in_cone(centre, half, heading, sensor.resolution_rad, (first, last)).for_each(|k| cast(k, obstacle));
+            }
+        }
+    }
     if let Some(d) = noise.filter(|_| sensor.noise_sigma_m > 0.0) {
         for range in points.iter_mut().filter_map(|p| p.range_m.as_mut()) {
             *range = (*range + d.sample(rng)).max(0.0);
@@ -254,11 +253,12 @@ mod tests {
         let index = ObstacleIndex::new(shapes, poses);
         let mut s = sensor();
         s.watch_half_rad = std::f32::consts::PI;
-        let (mut hits, mut misses) = (0, 0);
+        let (mut hits, mut misses, mut around) = (0, 0, 0);
         for _ in 0..300 {
             let origin = Vec2::new(rng.random_range(-50.0..250.0), rng.random_range(-50.0..250.0));
             let heading: f32 = rng.random_range(-7.0..7.0);
             let view = InView::new(&index, origin, s.range_m);
+            around += usize::from(matches!(view.in_reach, InReach::Around(_)));
             let mut points = scan(&view, heading, &s, &mut rng);
             points.extend(watch_scan(&view, heading, &s, &mut rng).into_iter().flatten());
             assert_eq!(points.len(), 1800);
@@ -271,6 +271,7 @@ mod tests {
             }
         }
         assert!(hits > 20_000 && misses > 20_000, "{hits} hits, {misses} misses: too few of one to test the cones");
+        assert!(around > 10, "only {around} scans from inside a bounding circle");
     }
 
     #[test]

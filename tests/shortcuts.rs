@@ -107,3 +107,34 @@ fn passing_relay_replies_by_their_round_off_bound_changes_no_byte() {
         assert!(found, "agent {agent}'s drift is not found");
     }
 }
+
+/// A scan with no obstacle in range casts no ray (`skip_scans_with_nothing_in_reach`): with
+/// every sensor on, a V of five crossed by a mover, a tree of a hundred through the paper's
+/// obstacles, and the paper's three followers meeting moving obstacles under the adaptive
+/// policy (sensors that come on in and out of reach).
+#[test]
+fn skipping_scans_with_nothing_in_reach_changes_no_byte() {
+    for (rel, policy) in [
+        ("scenarios/crossing/v5-left-1.0.ron", Policy::AlwaysOn),
+        ("scenarios/scale/tree_100.ron", Policy::AlwaysOn),
+        ("scenarios/paper/dynamic_s2.ron", Policy::Adaptive),
+    ] {
+        let run = |skip: bool| {
+            let loaded = common::load_path(rel);
+            let mut sim = Simulation::new(&loaded, Some(policy), None);
+            sim.world.resource_mut::<ecoswarm::sensing::RangingParams>().skip_scans_with_nothing_in_reach = skip;
+            // The shortcut is taken: some agent starts with nothing in range.
+            let range_m = sim.world.resource::<ecoswarm::sensing::RangingParams>().range_m;
+            let poses: Vec<glam::Vec2> = sim.world.query::<&ecoswarm::agent::Pose>().iter(&sim.world).map(|p| p.position).collect();
+            let index = sim.world.resource::<ecoswarm::obstacles::ObstacleIndex>();
+            let alone = poses.iter().filter(|&&p| index.in_reach(p, range_m) == ecoswarm::obstacles::InReach::Cones(Vec::new())).count();
+            assert!(alone > 0, "{rel}: every agent starts with an obstacle in range");
+            sim.run();
+            sim.outputs().unwrap()
+        };
+        let (fast, full) = (run(true), run(false));
+        assert!(fast.summary_json == full.summary_json, "{rel}: summary.json differs");
+        assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
+        assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
+    }
+}

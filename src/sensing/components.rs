@@ -22,6 +22,9 @@ pub struct RangingParams {
     pub cluster_gap_m: f32,
     /// Draw while on, W.
     pub power_w: f64,
+    /// A scan with no obstacle within range skips its rays, clusters and lists (they would all
+    /// come out empty); `false` casts every ray anyway (the shortcut's test compares the two).
+    pub skip_scans_with_nothing_in_reach: bool,
 }
 
 /// Whether the sensor is switched on. Written by `apply_sensing_policy` (Adapt) only; takes
@@ -98,6 +101,7 @@ impl RangingParams {
             noise_sigma_m: s.sensor.noise_sigma_m.unwrap_or(hw.lidar.range_noise_sigma_m),
             cluster_gap_m: s.sensor.cluster_gap_m,
             power_w: hw.lidar.power_w,
+            skip_scans_with_nothing_in_reach: true,
         }
     }
 }

@@ -36,6 +36,11 @@ impl<'a> InView<'a> {
     pub fn new(index: &'a ObstacleIndex, origin: Vec2, range_m: f32) -> Self {
         Self { index, origin, in_reach: index.in_reach(origin, range_m) }
     }
+
+    /// No obstacle is within range: every ray of the scan misses.
+    pub fn holds_nothing(&self) -> bool {
+        matches!(&self.in_reach, InReach::Cones(cones) if cones.is_empty())
+    }
 }
 
 /// Casts the rays of one scan's field-of-view crop from the view's origin at `heading`, clockwise-most first.
@@ -202,6 +207,7 @@ mod tests {
             noise_sigma_m: 0.0,
             cluster_gap_m: 2.0,
             power_w: 8.0,
+            skip_scans_with_nothing_in_reach: true,
         }
     }
 

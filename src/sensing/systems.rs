@@ -56,15 +56,27 @@ pub(crate) fn scan_obstacles(
             return;
         }
         let Ok((pose, id, role, motion)) = poses.get(mount.0) else { return };
+        let view = InView::new(&index, pose.position, sensor.range_m);
+        let is_leader = *role == Role::Leader && keeps_coverage;
+        // With nothing in range every ray misses: no point to cluster, no noise drawn, and the
+        // tracks only age (what the full scan below does then), so the rays are not cast. A
+        // leader keeping coverage marks its rays.
+        if view.holds_nothing() && !is_leader && sensor.skip_scans_with_nothing_in_reach {
+            tracks.update(&[], clock.t_s, &tracker, &[]);
+            if !watch.0.list.is_empty() {
+                watch.0.update(&[], clock.t_s, &tracker, &[]);
+            }
+            detections.list.clear();
+            detections.tick = Some(clock.stamp());
+            return;
+        }
         // Where the obstacles the agent was told are moving are now (dead-reckoned from last
         // tick's reports): its own tracks of them are known to move.
         let told_moving: Vec<(Vec2, f32)> =
             motion.map(|m| m.tracks.iter().filter(|t| t.moving).map(|t| (t.predicted(clock.t_s), t.radius)).collect()).unwrap_or_default();
         // Made only if some ray hits (only hits draw noise).
         let mut rng = LazyStream::new(seed.0, id.0, Purpose::RangeNoise, clock.tick);
-        let view = InView::new(&index, pose.position, sensor.range_m);
         let points = scan(&view, pose.heading, sensor, &mut rng);
-        let is_leader = *role == Role::Leader && keeps_coverage;
         let mark = |arc: &[super::ScanPoint]| {
             if is_leader {
                 for p in arc.iter().step_by(super::coverage::COVERAGE_RAY_STRIDE) {

@@ -161,6 +161,11 @@ impl Tracks {
     /// [`TOLD_MOVING_MARGIN_M`] is marked `ever_moving`. The agent then knows it moves even
     /// while its own scans cannot show it (a box sliding along the face it shows).
     pub fn update(&mut self, clusters: &[(Vec<Vec2>, bool)], t_s: f64, params: &TrackerParams, told_moving: &[(Vec2, f32)]) -> Vec<(u32, bool)> {
+        // No cluster (most scans): nothing to associate, the tracks only age.
+        if clusters.is_empty() {
+            self.list.retain(|t| t_s - t.latest.t_s <= params.lost_after_s);
+            return Vec::new();
+        }
         let scans: Vec<TrackScan> = clusters
             .iter()
             .map(|(pts, whole)| {

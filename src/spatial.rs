@@ -490,7 +490,7 @@ mod tests {
         let thin: Vec<(u32, Vec2)> = (0..99).map(|i| (i, Vec2::new((i / 3) as f32 * 1.0e4 + (i % 3) as f32 * 2.0, 0.0))).collect();
         assert!(DenseGrid::over(&thin, 10.0).is_none(), "the test needs a thin spread");
         let grid = DenseGrid::over(&agents, 10.0).expect("a dense grid");
-        for (close_m2, avoid_m2) in [(2.5f32 * 2.5, 6.5f32 * 6.5), (6.5 * 6.5, 2.5 * 2.5), (6.5 * 6.5, f32::NEG_INFINITY)] {
+        for (close_m2, avoid_m2) in [(2.5f32 * 2.5, 6.5f32 * 6.5), (5.0 * 5.0, 6.5 * 6.5), (6.5 * 6.5, 2.5 * 2.5), (6.5 * 6.5, f32::NEG_INFINITY)] {
             let (close_want, avoid_want) = (ids(within(&whole, close_m2)), ids(within(&whole, avoid_m2)));
             assert!(close_want.len() > 20 && (avoid_m2 < 0.0 || avoid_want.len() > 20), "the test needs pairs");
             assert_ne!(close_want.len(), avoid_want.len());
@@ -499,6 +499,14 @@ mod tests {
             for &(a, b, delta) in &within(&whole, close_m2) {
                 assert_eq!(held.offset((a, b)).to_array().map(f32::to_bits), delta.to_array().map(f32::to_bits));
             }
+            // Whichever lists hold them: avoidance reads its pairs and no other, the close
+            // consumers theirs among maybe farther ones (one list when the close reach is more
+            // than half of avoidance's).
+            assert_eq!(held.close_reads_inner, 4.0 * close_m2 <= avoid_m2);
+            assert_eq!(held.avoid_pairs().parts().concat(), avoid_want);
+            let close_held: Vec<IdPair> =
+                held.close_pairs().parts().concat().into_iter().filter(|&p| held.offset(p).length_squared() <= close_m2).collect();
+            assert_eq!(close_held, close_want);
             let (mut close, mut avoid) = (Pairs::default(), Pairs::default());
             near_pairs(&agents, 10.0, (close_m2, avoid_m2), &mut close, &mut avoid);
             assert_eq!(close.parts().concat(), close_want);

@@ -95,9 +95,11 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         let radios: Vec<Entity> = world.spawn_batch((0..count).map(|_| (Inbox::default(), RadioLedger::default(), mount))).collect();
         sensors.into_iter().zip(radios).map(|(sensor, radio)| Devices { sensor, radio }).collect()
     };
-    let mount = |world: &mut World, devices: Devices, agent: Entity| {
+    // Through one query state (a `World::get_mut` looks the component up again each time).
+    let mut mounts = world.query::<&mut MountedOn>();
+    let mut mount = |world: &mut World, devices: Devices, agent: Entity| {
         for entity in [devices.sensor, devices.radio] {
-            if let Some(mut m) = world.get_mut::<MountedOn>(entity) {
+            if let Ok(mut m) = mounts.get_mut(world, entity) {
                 m.0 = agent;
             }
         }
@@ -210,12 +212,13 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     let (mut relay_entities, mut plain_entities) = (relay_entities.into_iter(), plain_entities.into_iter());
     let entities: Vec<Entity> =
         plans.iter().map(|p| if p.relay { relay_entities.next() } else { plain_entities.next() }.expect("an entity per follower")).collect();
+    let mut formation_slots = world.query::<&mut FormationSlot>();
     for (plan, &follower) in plans.iter().zip(&entities) {
         let leader = match plan.parent {
             Parent::Leader(leader) => leader,
             Parent::Follower(k) => entities[k],
         };
-        if let Some(mut slot) = world.get_mut::<FormationSlot>(follower) {
+        if let Ok(mut slot) = formation_slots.get_mut(world, follower) {
             slot.leader = leader;
         }
         mount(world, plan.devices, follower);

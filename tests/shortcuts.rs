@@ -24,6 +24,13 @@ fn outputs_until(rel: &str, policy: Policy, skip: bool, until_s: Option<f64>) ->
     sim.outputs().unwrap()
 }
 
+/// Every output file of the run with the shortcut (`fast`) is the one without it, byte for byte.
+fn assert_same_outputs(what: &str, fast: &RunOutputs, full: &RunOutputs) {
+    assert!(fast.summary_json == full.summary_json, "{what}: summary.json differs");
+    assert!(fast.agents_csv == full.agents_csv, "{what}: agents.csv differs");
+    assert!(fast.events_jsonl == full.events_jsonl, "{what}: events.jsonl differs");
+}
+
 /// Two swarms crossing (agents giving way to each other and to the other swarm), a crosser
 /// cutting through a V of five, and a moving obstacle through the paper's three followers.
 #[test]
@@ -34,9 +41,7 @@ fn skipping_slack_neighbour_planes_changes_no_byte() {
         ("scenarios/paper/dynamic_s3.ron", Policy::Adaptive),
     ] {
         let (fast, full) = (outputs(rel, policy, true), outputs(rel, policy, false));
-        assert!(fast.summary_json == full.summary_json, "{rel}: summary.json differs");
-        assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
-        assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
+        assert_same_outputs(rel, &fast, &full);
     }
 }
 
@@ -96,9 +101,7 @@ fn passing_relay_replies_by_their_round_off_bound_changes_no_byte() {
     drifting.scenario.faults.push(FaultSpec::GpsDrift { agent: 30, from_s: 90.0, drift_x_m_s: 0.1, drift_y_m_s: 0.0 });
     for (name, loaded) in [("clean", &clean), ("drifting", &drifting)] {
         let (fast, full) = (relay_outputs(loaded, true), relay_outputs(loaded, false));
-        assert!(fast.summary_json == full.summary_json, "{name}: summary.json differs");
-        assert!(fast.agents_csv == full.agents_csv, "{name}: agents.csv differs");
-        assert!(fast.events_jsonl == full.events_jsonl, "{name}: events.jsonl differs");
+        assert_same_outputs(name, &fast, &full);
     }
     // The drifts are found on their relay links: Set-Dynamic for a mismatch on both agents.
     let events = String::from_utf8(relay_outputs(&drifting, true).events_jsonl).unwrap();
@@ -133,8 +136,6 @@ fn skipping_scans_with_nothing_in_reach_changes_no_byte() {
             sim.outputs().unwrap()
         };
         let (fast, full) = (run(true), run(false));
-        assert!(fast.summary_json == full.summary_json, "{rel}: summary.json differs");
-        assert!(fast.agents_csv == full.agents_csv, "{rel}: agents.csv differs");
-        assert!(fast.events_jsonl == full.events_jsonl, "{rel}: events.jsonl differs");
+        assert_same_outputs(rel, &fast, &full);
     }
 }

@@ -46,15 +46,15 @@ impl ObstacleIndex {
             return InReach::Cones(Vec::new());
         }
         let reach = Aabb::new(origin - Vec2::splat(range_m), origin + Vec2::splat(range_m));
-        let leaves: Vec<u32> = self.bvh.intersect_aabb(&reach).collect();
-        let mut cones = Vec::with_capacity(leaves.len());
-        for &leaf in &leaves {
+        let mut cones = Vec::new();
+        for leaf in self.bvh.intersect_aabb(&reach) {
             let i = leaf as usize;
             let aabb = self.shapes[i].compute_aabb(&self.poses[i]);
             let to_centre = aabb.center() - origin;
             let (distance, radius) = (to_centre.length(), aabb.half_extents().length() * (1.0 + 1e-5) + 1e-4);
             if distance <= radius {
-                return InReach::Around(leaves);
+                // Rare: listed again rather than listed on every scan.
+                return InReach::Around(self.bvh.intersect_aabb(&reach).collect());
             }
             cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3, leaf));
         }

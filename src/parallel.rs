@@ -168,28 +168,11 @@ pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl 
     }
 }
 
-/// `for_each(query, f)`: `f(item)` for every item of a query, in parallel when there are threads.
-macro_rules! for_each {
-    (mut $query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each!(mut $query, heavy = false, $f) }};
-    // `heavy = true`: items that each cost microseconds (a LiDAR scan) go parallel from
-    // `HEAVY_MIN_ITEMS` on.
-    (mut $query:expr, heavy = $heavy:expr, $f:expr $(,)?) => {{
-        if $crate::parallel::is_parallel(
-            $query.iter().len(),
-            if $heavy { $crate::parallel::HEAVY_MIN_ITEMS } else { $crate::parallel::PARALLEL_MIN_ITEMS },
-        ) {
-            $query.par_iter_mut().batching_strategy($crate::parallel::batching()).for_each($f);
-        } else {
-            $query.iter_mut().for_each($f);
-        }
-    }};
-}
-
 /// `for_each_chunk!(query, f)`: `f(chunk)` for each contiguous run of a query's rows, the run's
 /// columns as slices (`&[T]` for `&T`; [`bevy_ecs::change_detection::ContiguousMut`] for
 /// `&mut T`, whose `&mut *` marks the whole run changed once), in batches on every thread when
-/// there are threads and enough rows. Beside [`for_each!`], no per-row item is built and moved
-/// through bevy's per-row fold: the loop over a run is the caller's own. The query must be
+/// there are threads and enough rows. No per-row item is built and moved through bevy's
+/// per-row `par_iter` fold: the loop over a run is the caller's own. The query must be
 /// dense (table components, archetype filters), which every agent query is; a sparse one is a
 /// bug that the first run of the system shows.
 macro_rules! for_each_chunk {
@@ -202,7 +185,10 @@ macro_rules! for_each_chunk {
         }
     }};
     (@runs_init $query:expr, $par:ident, $plain:ident, $init:expr, $f:expr) => {{
-        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
+        $crate::parallel::for_each_chunk!(@runs_init_from $query, $crate::parallel::PARALLEL_MIN_ITEMS, $par, $plain, $init, $f)
+    }};
+    (@runs_init_from $query:expr, $min_items:expr, $par:ident, $plain:ident, $init:expr, $f:expr) => {{
+        if $crate::parallel::is_parallel($query.iter().len(), $min_items) {
             $query.$par().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
         } else {
             $crate::parallel::run_each($query.$plain().expect("a dense query"), ($init)(), $f);
@@ -213,12 +199,17 @@ macro_rules! for_each_chunk {
     (mut $query:expr, init = $init:expr, $f:expr $(,)?) => {{
         $crate::parallel::for_each_chunk!(@runs_init $query, contiguous_par_iter_mut, contiguous_iter_mut, $init, $f)
     }};
+    // `heavy`: rows that each cost microseconds (a LiDAR scan) go parallel from
+    // `HEAVY_MIN_ITEMS` on.
+    (mut $query:expr, heavy, init = $init:expr, $f:expr $(,)?) => {{
+        $crate::parallel::for_each_chunk!(@runs_init_from $query, $crate::parallel::HEAVY_MIN_ITEMS, contiguous_par_iter_mut, contiguous_iter_mut, $init, $f)
+    }};
     ($query:expr, init = $init:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs_init $query, contiguous_par_iter, contiguous_iter, $init, $f) }};
     (mut $query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs $query, contiguous_par_iter_mut, contiguous_iter_mut, $f) }};
     ($query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs $query, contiguous_par_iter, contiguous_iter, $f) }};
 }
 
-pub(crate) use {for_each, for_each_chunk};
+pub(crate) use for_each_chunk;
 
 /// The contiguous runs of a query's rows for a plain loop, each run's columns as slices (see
 /// [`for_each_chunk!`]).

@@ -42,11 +42,22 @@ impl ObstacleIndex {
     /// obstacle's cone misses it. When `origin` is inside one of those circles (any ray may hit
     /// it), the obstacles in reach without cones ([`InReach::Around`]).
     pub fn in_reach(&self, origin: Vec2, range_m: f32) -> InReach {
+        self.in_reach_in(origin, range_m, InReach::Cones(Vec::new()))
+    }
+
+    /// [`Self::in_reach`] in the room of an earlier answer, `room` (its list is reused).
+    pub fn in_reach_in(&self, origin: Vec2, range_m: f32, room: InReach) -> InReach {
+        let mut cones = match room {
+            InReach::Cones(mut cones) => {
+                cones.clear();
+                cones
+            }
+            InReach::Around(_) => Vec::new(),
+        };
         if self.shapes.is_empty() {
-            return InReach::Cones(Vec::new());
+            return InReach::Cones(cones);
         }
         let reach = Aabb::new(origin - Vec2::splat(range_m), origin + Vec2::splat(range_m));
-        let mut cones = Vec::new();
         for leaf in self.bvh.intersect_aabb(&reach) {
             let i = leaf as usize;
             let aabb = self.shapes[i].compute_aabb(&self.poses[i]);

@@ -34,7 +34,17 @@ pub struct InView<'a> {
 
 impl<'a> InView<'a> {
     pub fn new(index: &'a ObstacleIndex, origin: Vec2, range_m: f32) -> Self {
-        Self { index, origin, in_reach: index.in_reach(origin, range_m) }
+        Self::new_in(index, origin, range_m, InReach::Cones(Vec::new()))
+    }
+
+    /// [`Self::new`] in the room of an earlier view's list (`Self::into_room`).
+    pub fn new_in(index: &'a ObstacleIndex, origin: Vec2, range_m: f32, room: InReach) -> Self {
+        Self { index, origin, in_reach: index.in_reach_in(origin, range_m, room) }
+    }
+
+    /// The view's list, for the next view to reuse.
+    pub fn into_room(self) -> InReach {
+        self.in_reach
     }
 
     /// No obstacle is within range: every ray of the scan misses.
@@ -45,39 +55,67 @@ impl<'a> InView<'a> {
 
 /// Casts the rays of one scan's field-of-view crop from the view's origin at `heading`, clockwise-most first.
 pub fn scan(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<ScanPoint> {
+    let mut points = Vec::new();
+    scan_into(view, heading, sensor, rng, &mut points);
+    points
+}
+
+/// [`scan`] into `points` (cleared first), whose room is kept from scan to scan.
+pub fn scan_into(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut impl Rng, points: &mut Vec<ScanPoint>) {
     let half_rays = (sensor.fov_half_rad / sensor.resolution_rad + 1e-4).floor() as i32;
-    cast_rays(view, heading, sensor, -half_rays..=half_rays, rng)
+    cast_rays(view, heading, sensor, -half_rays..=half_rays, rng, points);
 }
 
 /// The arcs of the sweep outside the crop, up to `watch_half_rad` on each side, each clockwise-most
 /// first: one arc through the back when the watch covers the whole sweep, else left and right.
 /// Cast after the crop, from the same noise stream.
 pub fn watch_scan(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut impl Rng) -> Vec<Vec<ScanPoint>> {
+    let mut arcs = [Vec::new(), Vec::new()];
+    let n = watch_scan_into(view, heading, sensor, rng, &mut arcs);
+    arcs.into_iter().take(n).collect()
+}
+
+/// [`watch_scan`] into `arcs` (their room kept from scan to scan): how many of them it filled,
+/// in order (0, 1 or 2).
+pub fn watch_scan_into(view: &InView, heading: f32, sensor: &RangingParams, rng: &mut impl Rng, arcs: &mut [Vec<ScanPoint>; 2]) -> usize {
     let res = sensor.resolution_rad;
     let crop = (sensor.fov_half_rad / res + 1e-4).floor() as i32;
     let half_turn = (std::f32::consts::PI / res).round() as i32;
     let watch = ((sensor.watch_half_rad / res + 1e-4).floor() as i32).min(half_turn);
     if watch <= crop {
-        return Vec::new();
+        return 0;
     }
+    let [right, left] = arcs;
     if watch >= half_turn {
-        return vec![cast_rays(view, heading, sensor, crop + 1..=2 * half_turn - crop - 1, rng)];
+        cast_rays(view, heading, sensor, crop + 1..=2 * half_turn - crop - 1, rng, right);
+        return 1;
     }
-    vec![cast_rays(view, heading, sensor, -watch..=-crop - 1, rng), cast_rays(view, heading, sensor, crop + 1..=watch, rng)]
+    cast_rays(view, heading, sensor, -watch..=-crop - 1, rng, right);
+    cast_rays(view, heading, sensor, crop + 1..=watch, rng, left);
+    2
 }
 
 /// Casts rays `k·resolution` from the heading for each `k` in `rays`: each ray only at the
 /// obstacles whose cone it points into (one ray widened on each side), or at every obstacle in
 /// reach when the origin is too close to one for cones, the nearest hit kept, so a ray outside
 /// every cone is not cast at all. The points are those of a brute-force cast at every obstacle
-/// (each cast is parry's exact one at the shape); only hits draw noise, in ray order.
-fn cast_rays(view: &InView, heading: f32, sensor: &RangingParams, rays: std::ops::RangeInclusive<i32>, rng: &mut impl Rng) -> Vec<ScanPoint> {
+/// (each cast is parry's exact one at the shape); only hits draw noise, in ray order. Into
+/// `points`, cleared first.
+fn cast_rays(
+    view: &InView,
+    heading: f32,
+    sensor: &RangingParams,
+    rays: std::ops::RangeInclusive<i32>,
+    rng: &mut impl Rng,
+    points: &mut Vec<ScanPoint>,
+) {
     let noise = Normal::new(0.0f32, sensor.noise_sigma_m.max(0.0)).ok();
     let (first, last) = (*rays.start(), *rays.end());
     let direction = |k: i32| unit(heading + k as f32 * sensor.resolution_rad);
     let (index, origin) = (view.index, view.origin);
     // Each ray's nearest hit first (its range before noise), then the noise in ray order.
-    let mut points: Vec<ScanPoint> = rays.clone().map(|k| ScanPoint { bearing_rad: k as f32 * sensor.resolution_rad, range_m: None }).collect();
+    points.clear();
+    points.extend(rays.clone().map(|k| ScanPoint { bearing_rad: k as f32 * sensor.resolution_rad, range_m: None }));
     let mut cast = |k: i32, obstacle: u32| {
         let hit = &mut points[(k - first) as usize].range_m;
         if let Some(toi) = index.cast_ray_at(obstacle, origin, direction(k), sensor.range_m)
@@ -108,7 +146,6 @@ fn cast_rays(view: &InView, heading: f32, sensor: &RangingParams, rays: std::ops
             *range = (*range + 0.0).max(0.0);
         }
     }
-    points
 }
 
 /// The rays `first ..= last` (ray `k` at `heading + k·resolution`) that point into the bearing
@@ -142,7 +179,14 @@ pub struct Cluster {
 /// is clipped when the cluster reaches the end of the crop, a nearer hit borders it, or it lies
 /// at the edge of the sensor's range.
 pub fn cluster_points(points: &[ScanPoint], gap_m: f32, max_range_m: f32) -> Vec<Cluster> {
-    let mut out: Vec<Cluster> = Vec::new();
+    let mut out = Vec::new();
+    cluster_points_into(points, gap_m, max_range_m, &mut out);
+    out
+}
+
+/// [`cluster_points`] into `out` (cleared first), whose room is kept from scan to scan.
+pub fn cluster_points_into(points: &[ScanPoint], gap_m: f32, max_range_m: f32, out: &mut Vec<Cluster>) {
+    out.clear();
     let mut start: Option<usize> = None;
     let xy = |i: usize| points[i].range_m.map(|r| unit(points[i].bearing_rad) * r);
     let close = |i: usize| {
@@ -172,13 +216,13 @@ pub fn cluster_points(points: &[ScanPoint], gap_m: f32, max_range_m: f32) -> Vec
     for i in 0..points.len() {
         match (xy(i), start) {
             (None, Some(s)) => {
-                finish(s, i, &mut out);
+                finish(s, i, out);
                 start = None;
             }
             (None, None) => {}
             (Some(p), Some(s)) => {
                 if xy(i - 1).is_some_and(|q| q.distance(p) > gap_m) {
-                    finish(s, i, &mut out);
+                    finish(s, i, out);
                     start = Some(i);
                 }
             }
@@ -186,9 +230,8 @@ pub fn cluster_points(points: &[ScanPoint], gap_m: f32, max_range_m: f32) -> Vec
         }
     }
     if let Some(s) = start {
-        finish(s, points.len(), &mut out);
+        finish(s, points.len(), out);
     }
-    out
 }
 
 #[cfg(test)]

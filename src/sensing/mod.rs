@@ -10,6 +10,6 @@ mod track;
 
 pub use components::{Detection, Detections, Edge, RangingParams, SensorState, scanning};
 pub use coverage::{COVERAGE_CELL_M, Coverage};
-pub use lidar::{Cluster, InView, ScanPoint, cluster_points, scan, watch_scan};
+pub use lidar::{Cluster, InView, ScanPoint, cluster_points, cluster_points_into, scan, scan_into, watch_scan, watch_scan_into};
 pub use systems::{RunSeed, SensingPlugin};
-pub use track::{Track, TrackScan, TrackerParams, Tracks, WATCH_TRACK_IDS, WatchTracks};
+pub use track::{Track, TrackRoom, TrackScan, TrackerParams, Tracks, WATCH_TRACK_IDS, WatchTracks};

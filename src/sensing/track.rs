@@ -40,6 +40,25 @@ pub struct TrackScan {
 }
 
 /// One tracked obstacle.
+impl TrackScan {
+    /// A scan of no point, to be filled.
+    fn empty() -> Self {
+        Self { t_s: 0.0, points: Vec::new(), centre: Vec2::ZERO, whole: false }
+    }
+}
+
+/// The room [`Tracks::update_in`] works in, kept by its caller from scan to scan so that an
+/// update allocates nothing of its own: the scans as tracked, the candidate pairs (distance m,
+/// track, scan), which track each scan went to, which tracks are taken, and the ids given.
+#[derive(Debug, Default)]
+pub struct TrackRoom {
+    scans: Vec<TrackScan>,
+    pairs: Vec<(f32, usize, usize)>,
+    assigned: Vec<Option<usize>>,
+    used: Vec<bool>,
+    out: Vec<(u32, bool)>,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Track {
     pub id: u32,
@@ -93,12 +112,14 @@ impl Default for WatchTracks {
     }
 }
 
-fn subsample(points: &[Vec2]) -> Vec<Vec2> {
+fn subsample_into(points: &[Vec2], out: &mut Vec<Vec2>) {
+    out.clear();
     if points.len() <= MAX_TRACK_POINTS {
-        return points.to_vec();
+        out.extend_from_slice(points);
+        return;
     }
     let step = (points.len() - 1) as f32 / (MAX_TRACK_POINTS - 1) as f32;
-    (0..MAX_TRACK_POINTS).map(|k| points[((k as f32 * step).round() as usize).min(points.len() - 1)]).collect()
+    out.extend((0..MAX_TRACK_POINTS).map(|k| points[((k as f32 * step).round() as usize).min(points.len() - 1)]));
 }
 
 fn set_distance(a: &[Vec2], b: &[Vec2]) -> f32 {
@@ -161,20 +182,37 @@ impl Tracks {
     /// [`TOLD_MOVING_MARGIN_M`] is marked `ever_moving`. The agent then knows it moves even
     /// while its own scans cannot show it (a box sliding along the face it shows).
     pub fn update(&mut self, clusters: &[(Vec<Vec2>, bool)], t_s: f64, params: &TrackerParams, told_moving: &[(Vec2, f32)]) -> Vec<(u32, bool)> {
+        let mut room = TrackRoom::default();
+        self.update_in(clusters, t_s, params, told_moving, &mut room);
+        room.out
+    }
+
+    /// [`Self::update`] in `room`, which its caller keeps from scan to scan (nothing in it
+    /// outlives the update): the ids, in `room`.
+    pub fn update_in<'r>(
+        &mut self,
+        clusters: &[(Vec<Vec2>, bool)],
+        t_s: f64,
+        params: &TrackerParams,
+        told_moving: &[(Vec2, f32)],
+        room: &'r mut TrackRoom,
+    ) -> &'r [(u32, bool)] {
+        let TrackRoom { scans, pairs, assigned, used, out } = room;
+        out.clear();
         // No cluster (most scans): nothing to associate, the tracks only age.
         if clusters.is_empty() {
             self.list.retain(|t| t_s - t.latest.t_s <= params.lost_after_s);
-            return Vec::new();
+            return out;
         }
-        let scans: Vec<TrackScan> = clusters
-            .iter()
-            .map(|(pts, whole)| {
-                let points = subsample(pts);
-                let centre = (pts[0] + pts[pts.len() - 1]) * 0.5;
-                TrackScan { t_s, points, centre, whole: *whole }
-            })
-            .collect();
-        let mut pairs: Vec<(f32, usize, usize)> = Vec::new();
+        while scans.len() < clusters.len() {
+            scans.push(TrackScan::empty());
+        }
+        let scans = &mut scans[..clusters.len()];
+        for (scan, (pts, whole)) in scans.iter_mut().zip(clusters) {
+            subsample_into(pts, &mut scan.points);
+            (scan.t_s, scan.centre, scan.whole) = (t_s, (pts[0] + pts[pts.len() - 1]) * 0.5, *whole);
+        }
+        pairs.clear();
         for (ti, track) in self.list.iter().enumerate() {
             for (ci, scan) in scans.iter().enumerate() {
                 let d = set_distance(&scan.points, &track.latest.points);
@@ -184,16 +222,17 @@ impl Tracks {
             }
         }
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-        let mut assigned: Vec<Option<usize>> = vec![None; scans.len()];
-        let mut used = vec![false; self.list.len()];
-        for (_, ti, ci) in pairs {
+        assigned.clear();
+        assigned.resize(scans.len(), None);
+        used.clear();
+        used.resize(self.list.len(), false);
+        for &(_, ti, ci) in pairs.iter() {
             if !used[ti] && assigned[ci].is_none() {
                 used[ti] = true;
                 assigned[ci] = Some(ti);
             }
         }
-        let mut out = Vec::with_capacity(scans.len());
-        for (ci, scan) in scans.into_iter().enumerate() {
+        for (ci, scan) in scans.iter_mut().enumerate() {
             match assigned[ci] {
                 Some(ti) => {
                     let track = &mut self.list[ti];
@@ -223,15 +262,17 @@ impl Tracks {
                                 }
                             }
                         }
-                        track.baseline = scan.clone();
+                        track.baseline.clone_from(scan);
                     }
-                    track.latest = scan;
+                    // The scan becomes the latest; the room takes the old latest's to refill.
+                    std::mem::swap(&mut track.latest, scan);
                     if !track.ever_moving && is_told_moving(&track.latest.points, told_moving) {
                         track.ever_moving = true;
                     }
                     out.push((track.id, track.moving));
                 }
                 None => {
+                    let scan = std::mem::replace(scan, TrackScan::empty());
                     self.next_id += 1;
                     let id = self.next_id;
                     let ever_moving = is_told_moving(&scan.points, told_moving);
@@ -329,5 +370,31 @@ mod tests {
         assert_ne!(out[0].0, out[1].0);
         tracks.update(&[(face(20.0), true)], p.lost_after_s + 1.0, &p, &[]);
         assert_eq!(tracks.list.len(), 1);
+    }
+
+    /// One room shared by two trackers, scan after scan (one face approaching, one still, a
+    /// third appearing and both lost again), gives each the ids and tracks a fresh room gives.
+    #[test]
+    fn a_shared_room_tracks_as_a_fresh_one_does() {
+        let p = TrackerParams::default();
+        let (mut shared, mut fresh) = ([Tracks::default(), Tracks::with_ids_after(100)], [Tracks::default(), Tracks::with_ids_after(100)]);
+        let mut room = TrackRoom::default();
+        for tick in 0..40 {
+            let t = tick as f64 * 0.1;
+            let near: Vec<(Vec<Vec2>, bool)> = match tick {
+                0..10 => vec![(face(50.0 - 1.5 * t as f32), true), (face(80.0), false)],
+                10..20 => {
+                    vec![(face(50.0 - 1.5 * t as f32), true), (face(80.0), false), ((0..70).map(|k| Vec2::new(k as f32 * 0.2, 5.0)).collect(), true)]
+                }
+                20..25 => Vec::new(),
+                _ => vec![(face(60.0), true)],
+            };
+            for (k, clusters) in [near.clone(), near.iter().rev().cloned().collect()].iter().enumerate() {
+                let ids = shared[k].update_in(clusters, t, &p, &[], &mut room).to_vec();
+                assert_eq!(ids, fresh[k].update(clusters, t, &p, &[]), "tracker {k}, tick {tick}");
+                assert_eq!(shared[k].list, fresh[k].list, "tracker {k}, tick {tick}");
+            }
+        }
+        assert!(shared.iter().any(|t| t.list.iter().any(|track| track.moving)), "the approaching face is tracked as moving");
     }
 }

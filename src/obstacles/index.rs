@@ -1,21 +1,29 @@
-//! The obstacle index: a parry2d `Bvh` over every obstacle's AABB, rebuilt when obstacles move.
+//! The obstacle index: every obstacle's AABB with a parry2d `Bvh` over them, rebuilt when
+//! obstacles move.
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
-use parry2d::bounding_volume::Aabb;
+use parry2d::bounding_volume::{Aabb, BoundingVolume};
 use parry2d::math::Pose;
 use parry2d::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d::query::Ray;
 use parry2d::shape::SharedShape;
 
-/// Every obstacle's shape and pose, in `ObstacleId` order, with a `Bvh` over them.
+/// Every obstacle's shape, pose and AABB, in `ObstacleId` order, with a `Bvh` over the AABBs.
 /// Written by `rebuild_obstacle_index` (Script); read by sensing and accounting.
 #[derive(Resource, Default)]
 pub struct ObstacleIndex {
     pub shapes: Vec<SharedShape>,
     pub poses: Vec<Pose>,
+    /// Each obstacle's AABB at its pose (the `Bvh`'s leaves).
+    pub aabbs: Vec<Aabb>,
     pub bvh: Bvh,
 }
+
+/// Up to this many obstacles, the ones whose AABB meets a query are found by testing every AABB
+/// (a few comparisons each) rather than through the `Bvh` (about 200 instructions a query with
+/// the paper's three: callgrind, benches/README.md).
+pub const FEW_OBSTACLES: usize = 16;
 
 /// What a scan from one place can hit ([`ObstacleIndex::in_reach`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -32,11 +40,19 @@ impl ObstacleIndex {
     pub fn new(shapes: Vec<SharedShape>, poses: Vec<Pose>) -> Self {
         let aabbs: Vec<Aabb> = shapes.iter().zip(&poses).map(|(s, p)| s.compute_aabb(p)).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);
-        Self { shapes, poses, bvh }
+        Self { shapes, poses, aabbs, bvh }
+    }
+
+    /// The obstacles whose AABB meets `query` (touching counts, as in the `Bvh`), each AABB
+    /// tested in turn, in index order: how `in_reach` and `clearance` find them among up to
+    /// [`FEW_OBSTACLES`] (beyond, the `Bvh` does, in its order). Both take a minimum over them,
+    /// which the order does not change.
+    fn few_meeting<'a>(&'a self, query: &'a Aabb) -> impl Iterator<Item = u32> + 'a {
+        self.aabbs.iter().enumerate().filter(|(_, a)| a.intersects(query)).map(|(i, _)| i as u32)
     }
 
     /// What a ray from `origin` can hit within `range_m`, for a scan to cast each ray only at
-    /// those: every obstacle whose AABB is in reach, in the `Bvh`'s order, each with the world
+    /// those: every obstacle whose AABB is in reach (in no set order), each with the world
     /// bearings (rad) a ray must point near to hit it, (centre bearing, half-width, obstacle
     /// index): the cone around its AABB's bounding circle widened by 1 mrad. A ray outside an
     /// obstacle's cone misses it. When `origin` is inside one of those circles (any ray may hit
@@ -47,7 +63,7 @@ impl ObstacleIndex {
 
     /// [`Self::in_reach`] in the room of an earlier answer, `room` (its list is reused).
     pub fn in_reach_in(&self, origin: Vec2, range_m: f32, room: InReach) -> InReach {
-        let mut cones = match room {
+        let cones = match room {
             InReach::Cones(mut cones) => {
                 cones.clear();
                 cones
@@ -58,14 +74,22 @@ impl ObstacleIndex {
             return InReach::Cones(cones);
         }
         let reach = Aabb::new(origin - Vec2::splat(range_m), origin + Vec2::splat(range_m));
-        for leaf in self.bvh.intersect_aabb(&reach) {
-            let i = leaf as usize;
-            let aabb = self.shapes[i].compute_aabb(&self.poses[i]);
+        if self.aabbs.len() <= FEW_OBSTACLES {
+            self.cones_of(|| self.few_meeting(&reach), origin, cones)
+        } else {
+            self.cones_of(|| self.bvh.intersect_aabb(&reach), origin, cones)
+        }
+    }
+
+    /// [`Self::in_reach_in`] over the obstacles in reach, which `leaves()` lists, into `cones`.
+    fn cones_of<I: Iterator<Item = u32>>(&self, leaves: impl Fn() -> I, origin: Vec2, mut cones: Vec<(f32, f32, u32)>) -> InReach {
+        for leaf in leaves() {
+            let aabb = &self.aabbs[leaf as usize];
             let to_centre = aabb.center() - origin;
             let (distance, radius) = (to_centre.length(), aabb.half_extents().length() * (1.0 + 1e-5) + 1e-4);
             if distance <= radius {
                 // Rare: listed again rather than listed on every scan.
-                return InReach::Around(self.bvh.intersect_aabb(&reach).collect());
+                return InReach::Around(leaves().collect());
             }
             cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3, leaf));
         }
@@ -102,14 +126,16 @@ impl ObstacleIndex {
             return None;
         }
         let probe = Aabb::new(point - Vec2::splat(max_distance_m), point + Vec2::splat(max_distance_m));
-        self.bvh
-            .intersect_aabb(&probe)
-            .map(|leaf| {
-                let i = leaf as usize;
-                self.shapes[i].distance_to_point(&self.poses[i], point, true)
-            })
-            .filter(|d| *d <= max_distance_m)
-            .min_by(f32::total_cmp)
+        let nearest = |leaves: &mut dyn Iterator<Item = u32>| {
+            leaves
+                .map(|leaf| {
+                    let i = leaf as usize;
+                    self.shapes[i].distance_to_point(&self.poses[i], point, true)
+                })
+                .filter(|d| *d <= max_distance_m)
+                .min_by(f32::total_cmp)
+        };
+        if self.aabbs.len() <= FEW_OBSTACLES { nearest(&mut self.few_meeting(&probe)) } else { nearest(&mut self.bvh.intersect_aabb(&probe)) }
     }
 }
 
@@ -118,6 +144,35 @@ mod tests {
     use super::*;
     use crate::obstacles::{ShapeSpec, build_shape};
     use rand::{RngExt, SeedableRng};
+
+    /// With few obstacles, testing every AABB finds the very obstacles the `Bvh` finds, for
+    /// queries around, touching and missing them.
+    #[test]
+    fn few_obstacles_meet_a_query_as_the_bvh_finds_them() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let shapes: Vec<SharedShape> = (0..FEW_OBSTACLES).map(|k| SharedShape::cuboid(1.0 + k as f32 * 0.3, 2.0)).collect();
+        let poses: Vec<Pose> = (0..FEW_OBSTACLES).map(|k| Pose::new(Vec2::new(k as f32 * 7.0, (k % 4) as f32 * 9.0), k as f32 * 0.4)).collect();
+        let index = ObstacleIndex::new(shapes, poses);
+        let mut met = 0;
+        for q in 0..400 {
+            let centre = Vec2::new(rng.random_range(-20.0..130.0), rng.random_range(-20.0..50.0));
+            let half = Vec2::splat(rng.random_range(0.0..15.0));
+            // Every tenth query just touches obstacle q % n's box from its right.
+            let query = if q % 10 == 0 {
+                let aabb = index.aabbs[q % FEW_OBSTACLES];
+                Aabb::new(Vec2::new(aabb.maxs.x, aabb.mins.y), Vec2::new(aabb.maxs.x + 3.0, aabb.maxs.y))
+            } else {
+                Aabb::new(centre - half, centre + half)
+            };
+            let mut few: Vec<u32> = index.few_meeting(&query).collect();
+            let mut bvh: Vec<u32> = index.bvh.intersect_aabb(&query).collect();
+            few.sort_unstable();
+            bvh.sort_unstable();
+            assert_eq!(few, bvh, "query {query:?}");
+            met += few.len();
+        }
+        assert!(met > 100, "the queries meet obstacles: {met}");
+    }
 
     /// Every obstacle a ray hits within range is among those `in_reach` lists, and where they
     /// have cones, the ray points into its cone: what lets a scan cast each ray only there.

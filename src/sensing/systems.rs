@@ -146,10 +146,8 @@ impl Scene<'_> {
         // tracks only age (what the full scan below does then), so the rays are not cast. A
         // leader keeping coverage marks its rays.
         if view.holds_nothing() && !is_leader && sensor.skip_scans_with_nothing_in_reach {
-            tracks.update(&[], clock.t_s, tracker, &[]);
-            if !watch.0.list.is_empty() {
-                watch.0.update(&[], clock.t_s, tracker, &[]);
-            }
+            tracks.age(clock.t_s, tracker);
+            watch.0.age(clock.t_s, tracker);
             detections.list.clear();
             detections.tick = Some(clock.stamp());
             buffers.reach = Some(view.into_room());

@@ -174,6 +174,12 @@ fn is_told_moving(points: &[Vec2], told_moving: &[(Vec2, f32)]) -> bool {
 }
 
 impl Tracks {
+    /// A scan with no cluster: the tracks not seen for `lost_after_s` are forgotten (what
+    /// [`Self::update`] does with no cluster).
+    pub fn age(&mut self, t_s: f64, params: &TrackerParams) {
+        self.list.retain(|t| t_s - t.latest.t_s <= params.lost_after_s);
+    }
+
     /// Associates this scan's clusters (world points, whether whole) with tracks and returns
     /// each cluster's (track id, moving).
     ///
@@ -201,7 +207,7 @@ impl Tracks {
         out.clear();
         // No cluster (most scans): nothing to associate, the tracks only age.
         if clusters.is_empty() {
-            self.list.retain(|t| t_s - t.latest.t_s <= params.lost_after_s);
+            self.age(t_s, params);
             return out;
         }
         while scans.len() < clusters.len() {

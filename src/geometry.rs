@@ -151,6 +151,13 @@ pub fn point_hull_distance(p: Vec2, poly: &[Vec2]) -> f32 {
     hull_edges(poly).map(|(a, b)| point_segment_distance(p, a, b)).fold(f32::INFINITY, f32::min)
 }
 
+/// Whether `p` is within `limit` (m, at least 0) of a convex hull: `point_hull_distance(p, poly)
+/// <= limit`, decided at the first edge that is close enough (the minimum is within the limit
+/// exactly when one of the distances it is taken over is).
+pub fn point_within_hull(p: Vec2, poly: &[Vec2], limit: f32) -> bool {
+    convex_contains(poly, p) || hull_edges(poly).any(|(a, b)| point_segment_distance(p, a, b) <= limit)
+}
+
 /// Distance from segment `[a, b]` to a convex hull (0 if it touches or enters it).
 pub fn segment_hull_distance(a: Vec2, b: Vec2, poly: &[Vec2]) -> f32 {
     if convex_contains(poly, a) || convex_contains(poly, b) {
@@ -168,9 +175,17 @@ pub fn bounds_distance(p: &[Vec2], q: &[Vec2]) -> f32 {
     gap.length()
 }
 
-/// Whether two convex hulls are within `limit` of each other (bounding boxes first).
+/// Whether two convex hulls are within `limit` (m, at least 0) of each other: bounding boxes
+/// first, then `hull_hull_distance(p, q) <= limit`, decided at the first pair of edges that is
+/// close enough.
 pub fn hulls_within(p: &[Vec2], q: &[Vec2], limit: f32) -> bool {
-    bounds_distance(p, q) <= limit && hull_hull_distance(p, q) <= limit
+    if bounds_distance(p, q) > limit {
+        return false;
+    }
+    if p.iter().any(|&v| convex_contains(q, v)) || q.iter().any(|&v| convex_contains(p, v)) {
+        return true;
+    }
+    hull_edges(p).any(|(a, b)| hull_edges(q).any(|(c, d)| segment_segment_distance(a, b, c, d) <= limit))
 }
 
 /// Distance between two convex hulls (0 if they overlap).
@@ -233,6 +248,30 @@ mod tests {
         let h = convex_hull(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(2.0, 2.0)]);
         assert_eq!(h, vec![Vec2::new(0.0, 0.0), Vec2::new(2.0, 2.0)]);
         assert!((point_hull_distance(Vec2::new(2.0, 0.0), &h) - 2f32.sqrt()).abs() < 1e-6);
+    }
+
+    proptest::proptest! {
+        /// The early-exit tests decide as the distances they stand for, to the bit: hulls of
+        /// 1 to 9 points, limits around each distance itself.
+        #[test]
+        fn within_tests_decide_as_the_distances(
+            a in proptest::collection::vec((-10.0f32..10.0, -10.0f32..10.0), 1..9),
+            b in proptest::collection::vec((-10.0f32..10.0, -10.0f32..10.0), 1..9),
+            p in (-15.0f32..15.0, -15.0f32..15.0),
+            slack in -0.5f32..0.5,
+        ) {
+            let hull = |v: &[(f32, f32)]| convex_hull(&v.iter().map(|&(x, y)| Vec2::new(x, y)).collect::<Vec<_>>());
+            let (ha, hb, p) = (hull(&a), hull(&b), Vec2::new(p.0, p.1));
+            let to_point = point_hull_distance(p, &ha);
+            for limit in [to_point, (to_point + slack).max(0.0), 0.0, 0.1] {
+                proptest::prop_assert_eq!(point_within_hull(p, &ha, limit), to_point <= limit, "point {} limit {}", p, limit);
+            }
+            let between = hull_hull_distance(&ha, &hb);
+            for limit in [between, (between + slack).max(0.0), 0.0, 1.0] {
+                let expected = bounds_distance(&ha, &hb) <= limit && between <= limit;
+                proptest::prop_assert_eq!(hulls_within(&ha, &hb, limit), expected, "limit {}", limit);
+            }
+        }
     }
 
     #[test]

@@ -12,7 +12,9 @@
 
 use glam::Vec2;
 
-use crate::geometry::{convex_hull, hull_hull_distance, hulls_within, point_hull_distance, segment_hull_distance, unit, wrap_angle};
+use crate::geometry::{
+    convex_hull, hull_hull_distance, hulls_within, point_hull_distance, point_within_hull, segment_hull_distance, unit, wrap_angle,
+};
 
 /// Extra turn past an obstacle's inflated edge, rad.
 const EDGE_MARGIN_RAD: f32 = 0.02;
@@ -104,7 +106,7 @@ struct Group {
 /// Obstacles within detection range, with static neighbours closer than `safe_dist` joined.
 /// Moving obstacles stay single: a gap to a moving obstacle is not a fixed gap.
 fn group_obstacles(p: Vec2, obstacles: &[ObstacleView], params: &AvoidParams) -> Vec<Group> {
-    let near: Vec<ObstacleView> = obstacles.iter().copied().filter(|o| point_hull_distance(p, o.hull) <= params.detection_range_m).collect();
+    let near: Vec<ObstacleView> = obstacles.iter().copied().filter(|o| point_within_hull(p, o.hull, params.detection_range_m)).collect();
     // Union-find over the (few) obstacles in range; parents are the lowest index, so the
     // result does not depend on anything but the input order.
     let mut parent: Vec<usize> = (0..near.len()).collect();
@@ -192,7 +194,7 @@ pub fn plan_heading(p: Vec2, desired: f32, speed: f32, obstacles: &[ObstacleView
     // Fast path: a heading no single obstacle blocks is clear (a gap narrower than `safe_dist`
     // cannot be flown through without coming within safe_dist / 2 of one side).
     let single_blocks = |o: &ObstacleView| {
-        point_hull_distance(p, o.hull) <= params.detection_range_m && blocks(p, desired, speed, horizon_s, o.hull, o.velocity, params).is_some()
+        point_within_hull(p, o.hull, params.detection_range_m) && blocks(p, desired, speed, horizon_s, o.hull, o.velocity, params).is_some()
     };
     if !obstacles.iter().any(single_blocks) {
         return Plan { heading: desired, decision: Decision::Clear };

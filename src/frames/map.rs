@@ -8,7 +8,7 @@
 
 use glam::Vec2;
 
-use crate::geometry::{convex_hull, hulls_within, point_hull_distance};
+use crate::geometry::{convex_hull, hulls_within, point_within_hull};
 
 /// Most vertices kept per mapped obstacle; a larger hull loses its least significant vertex.
 pub const MAX_HULL_VERTICES: usize = 12;
@@ -75,9 +75,7 @@ impl MapState {
     /// Whether `p` lies within `margin_m` of a mapped static obstacle (its seen edges and the
     /// back assumed behind them): space the map accounts for, seen free or not.
     pub fn covers(&self, p: Vec2, margin_m: f32) -> bool {
-        self.obstacles
-            .iter()
-            .any(|o| o.velocity.is_none() && o.bounds_distance(p) <= margin_m && crate::geometry::point_hull_distance(p, &o.hull) <= margin_m)
+        self.obstacles.iter().any(|o| o.velocity.is_none() && o.bounds_distance(p) <= margin_m && point_within_hull(p, &o.hull, margin_m))
     }
 
     /// Whether [`Self::forget_before`] these times would drop anything.
@@ -91,7 +89,7 @@ impl MapState {
         // Fast path: the same track seen again within what is already mapped (the usual case,
         // a static surface scanned once more) only refreshes the entry.
         if let Some(o) = self.obstacles.iter_mut().find(|o| o.velocity.is_none() && track.is_some() && o.track == track)
-            && points.iter().all(|&p| point_hull_distance(p, &o.hull) <= INSIDE_TOLERANCE_M)
+            && points.iter().all(|&p| point_within_hull(p, &o.hull, INSIDE_TOLERANCE_M))
         {
             o.last_seen_s = t_s;
             return;

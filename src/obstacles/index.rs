@@ -21,8 +21,9 @@ pub struct ObstacleIndex {
 }
 
 /// Up to this many obstacles, the ones whose AABB meets a query are found by testing every AABB
-/// (a few comparisons each) rather than through the `Bvh` (about 200 instructions a query with
-/// the paper's three: callgrind, benches/README.md).
+/// (a few comparisons each) rather than through the `Bvh`: with the paper's three, `in_reach`
+/// went from 216 to 139 instructions a call and `clearance` from 113 to 96 (callgrind at 10^4
+/// always-on, benches/README.md).
 pub const FEW_OBSTACLES: usize = 16;
 
 /// What a scan from one place can hit ([`ObstacleIndex::in_reach`]).

@@ -39,7 +39,6 @@ pub struct TrackScan {
     pub whole: bool,
 }
 
-/// One tracked obstacle.
 impl TrackScan {
     /// A scan of no point, to be filled.
     fn empty() -> Self {
@@ -59,6 +58,7 @@ pub struct TrackRoom {
     out: Vec<(u32, bool)>,
 }
 
+/// One tracked obstacle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Track {
     pub id: u32,

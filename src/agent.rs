@@ -40,8 +40,7 @@ pub struct Pose {
 pub struct Velocity(pub Vec2);
 
 /// The device entities an agent carries, its own: no two agents share a device. Written by
-/// `spawn`, and immutable (no query can change it), so that loops over agents on several
-/// threads may each reach their own agent's radio (`send_translation_replies`).
+/// `spawn`, and immutable (no query can change it).
 #[derive(Component, Debug, Clone, Copy)]
 #[component(immutable)]
 pub struct Devices {

@@ -55,13 +55,6 @@ impl<T> Gathered<T> {
         all
     }
 
-    /// Everything gathered, in no set order (it depends on the threads): only for items whose
-    /// use does not depend on their order (each writes a slot of its own, or is looked at on
-    /// its own), which sorting would only slow down.
-    pub fn in_any_order(self) -> impl Iterator<Item = T> {
-        self.into_lists().into_iter().flatten()
-    }
-
     /// The batches' lists, in no set order.
     fn into_lists(self) -> Vec<Vec<T>> {
         self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner)

@@ -1,6 +1,5 @@
 //! Every agent carries devices of its own: no sensor or radio is shared by two agents, before or
-//! after a run with elections. Loops over agents on several threads rely on it to reach their own
-//! agent's radio (`send_translation_replies`).
+//! after a run with elections, and each device is mounted on its agent.
 
 mod common;
 

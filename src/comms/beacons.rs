@@ -78,58 +78,42 @@ impl Beacons {
 }
 
 /// Each agent that is due and whose radio works (not lost, not silenced) sends its beacon from
-/// the pose Move gave it last tick, paying the airtime; a lost agent's beacon is forgotten. A
-/// parallel loop over runs of agents, each paying on its own radio; each beacon then goes to its
-/// agent's own slot (in any order: no two agents share one).
-#[allow(clippy::type_complexity)]
+/// the pose Move gave it last tick, paying the airtime; a lost agent's beacon is forgotten.
 pub(crate) fn send_beacons(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut beacons: ResMut<Beacons>,
     agents: Query<(&AgentId, &Role, &Pose, &Velocity, &crate::avoidance::Steering, &crate::faults::Health, &Devices)>,
     radio: Res<RadioParams>,
-    radios: Query<&mut RadioLedger>,
+    mut radios: Query<&mut RadioLedger>,
 ) {
     if beacons.period_ticks == 0 {
         return;
     }
-    let due = &*beacons;
-    let updates = crate::parallel::Gathered::default();
-    crate::parallel::for_each_chunk!(agents, init = || updates.batch(), |updates, chunk| {
-        let (ids, roles, poses, velocities, steerings, healths, devices) = chunk;
-        for row in 0..ids.len() {
-            let (id, pose, health) = (ids[row], &poses[row], &healths[row]);
-            if health.is_lost() {
-                updates.push((id.0, None));
-                continue;
-            }
-            if !due.sends(id.0, clock.tick) || channel.is_silent(id, clock.t_s) {
-                continue;
-            }
-            // SAFETY: every agent has a radio of its own (`Devices` is set at spawn and immutable:
-            // `tests/devices.rs`), so each row of this loop, on whatever thread, is the only one
-            // to reach this radio's ledger, and no other system runs beside this one with the
-            // radios' ledgers.
-            let Ok(mut ledger) = (unsafe { radios.get_unchecked(devices[row].radio) }) else { continue };
-            if ledger.try_send(&radio, BEACON_BYTES, clock.tick, channel.airtime_budget_s) {
-                updates.push((
-                    id.0,
-                    Some(Beacon {
-                        position: pose.position + health.position_error,
-                        velocity: velocities[row].0,
-                        sent_tick: clock.stamp(),
-                        leads: roles[row] == Role::Leader,
-                        turning: crate::geometry::wrap_angle(steerings[row].heading - pose.heading).abs() >= std::f32::consts::FRAC_PI_2,
-                    }),
-                ));
-            }
-        }
+    let rows = crate::parallel::runs(&agents).flat_map(|(ids, roles, poses, velocities, steerings, healths, devices)| {
+        ids.iter().zip(roles).zip(poses).zip(velocities).zip(steerings).zip(healths).zip(devices)
     });
-    for (id, beacon) in updates.in_any_order() {
-        let slot = id as usize;
+    for ((((((id, role), pose), velocity), steering), health), devices) in rows {
+        let slot = id.0 as usize;
         if beacons.by_id.len() <= slot {
             beacons.by_id.resize(slot + 1, None);
         }
-        beacons.by_id[slot] = beacon;
+        if health.is_lost() {
+            beacons.by_id[slot] = None;
+            continue;
+        }
+        if !beacons.sends(id.0, clock.tick) || channel.is_silent(*id, clock.t_s) {
+            continue;
+        }
+        let Ok(mut ledger) = radios.get_mut(devices.radio) else { continue };
+        if ledger.try_send(&radio, BEACON_BYTES, clock.tick, channel.airtime_budget_s) {
+            beacons.by_id[slot] = Some(Beacon {
+                position: pose.position + health.position_error,
+                velocity: velocity.0,
+                sent_tick: clock.stamp(),
+                leads: *role == Role::Leader,
+                turning: crate::geometry::wrap_angle(steering.heading - pose.heading).abs() >= std::f32::consts::FRAC_PI_2,
+            });
+        }
     }
 }

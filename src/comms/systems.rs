@@ -16,8 +16,7 @@ use crate::time::SimClock;
 /// Each broadcaster whose radio is not silenced puts its pose, velocity and detections on the
 /// air and pays the airtime: the leader its own fresh scan, a sub-leader (a tree's inner
 /// follower) what it translated last tick, relayed in its own frame — one tick per hop plus
-/// the channel's per-hop latency. A parallel loop over runs of broadcasters, each paying on its
-/// own radio; the broadcasts go on the air in sender-id order.
+/// the channel's per-hop latency.
 #[allow(clippy::type_complexity)]
 pub(crate) fn broadcast_leader_state(
     clock: Res<SimClock>,
@@ -40,63 +39,50 @@ pub(crate) fn broadcast_leader_state(
     >,
     detections: Query<&Detections>,
     radio: Res<RadioParams>,
-    radios: Query<&mut RadioLedger>,
+    mut radios: Query<&mut RadioLedger>,
 ) {
-    let sent = crate::parallel::Gathered::default();
-    let kept = air.latency_ticks as usize + 3;
-    crate::parallel::for_each_chunk!(mut broadcasters, init = || sent.batch(), |sent, chunk| {
-        let (entities, ids, roles, poses, velocities, devices, healths, translations, estimates, mut recents) = chunk;
-        // The relays' memories as one slice (`&mut *` marks the run changed once, not per row).
-        let mut recents = recents.as_deref_mut();
-        for row in 0..entities.len() {
-            let (id, role, pose, health, devices) = (&ids[row], &roles[row], &poses[row], &healths[row], &devices[row]);
-            // A lost agent's radio is silent (an `AgentLoss` is a silence too; a landed one is not).
-            if channel.is_silent(*id, clock.t_s) || health.is_lost() {
-                continue;
+    let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
+    for (entity, id, role, pose, vel, devices, health, translated, heard, recent) in &mut broadcasters {
+        // A lost agent's radio is silent (an `AgentLoss` is a silence too; a landed one is not).
+        if channel.is_silent(*id, clock.t_s) || health.is_lost() {
+            continue;
+        }
+        let report = match (role, translated) {
+            (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
+            (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if u64::from(*k) + 1 == clock.tick => {
+                if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
             }
-            let report = match (role, translations.map(|t| &t[row])) {
-                (Role::Leader, _) => {
-                    Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s))
-                }
-                (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if u64::from(*k) + 1 == clock.tick => {
-                    if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
-                }
-                (Role::Follower, _) => Arc::new(ScanReport { origin_s: clock.t_s, seen_from: pose.position, ..Default::default() }),
-            };
-            let b = LeaderBroadcast {
-                from: *id,
-                from_entity: entities[row],
-                position: pose.position,
-                heading: pose.heading,
-                formation_heading: match (role, estimates.map(|e| &e[row])) {
-                    (Role::Follower, Some(h)) if h.heard.is_some() => h.formation_heading,
-                    _ => pose.heading,
-                },
-                velocity: velocities[row].0,
-                bytes: LeaderBroadcast::payload_bytes(report.detections.len()),
-                report,
-            };
-            if let Some(recent) = recents.as_mut().map(|r| &mut r[row])
-                && !b.report.detections.is_empty()
-            {
-                recent.entries.push_back(b.report.clone());
-                while recent.entries.len() > kept {
-                    recent.entries.pop_front();
-                }
-            }
-            // A broadcast that does not fit in its radio's airtime this tick is not sent.
-            // SAFETY: every agent has a radio of its own (`Devices` is set at spawn and immutable:
-            // `tests/devices.rs`), so each row of this loop, on whatever thread, is the only one
-            // to reach this radio's ledger, and no other system runs beside this one with the
-            // radios' ledgers.
-            let fits = unsafe { radios.get_unchecked(devices.radio) }
-                .is_ok_and(|mut ledger| ledger.try_send(&radio, b.bytes, clock.tick, channel.airtime_budget_s));
-            if fits {
-                sent.push(b);
+            (Role::Follower, _) => Arc::new(ScanReport { origin_s: clock.t_s, seen_from: pose.position, ..Default::default() }),
+        };
+        let b = LeaderBroadcast {
+            from: *id,
+            from_entity: entity,
+            position: pose.position,
+            heading: pose.heading,
+            formation_heading: match (role, heard) {
+                (Role::Follower, Some(h)) if h.heard.is_some() => h.formation_heading,
+                _ => pose.heading,
+            },
+            velocity: vel.0,
+            bytes: LeaderBroadcast::payload_bytes(report.detections.len()),
+            report,
+        };
+        if let Some(mut recent) = recent
+            && !b.report.detections.is_empty()
+        {
+            recent.entries.push_back(b.report.clone());
+            while recent.entries.len() > air.latency_ticks as usize + 3 {
+                recent.entries.pop_front();
             }
         }
+        sent.push((b, devices.radio));
+    }
+    sent.sort_unstable_by_key(|(b, _)| b.from);
+    // A broadcast that does not fit in its radio's airtime this tick is not sent.
+    sent.retain(|(b, radio_entity)| {
+        radios.get_mut(*radio_entity).is_ok_and(|mut ledger| ledger.try_send(&radio, b.bytes, clock.tick, channel.airtime_budget_s))
     });
-    air.send(sent.sorted_by_key(|b| b.from));
+    air.send(sent.into_iter().map(|(b, _)| b).collect());
 }
 
 /// A leader's report of its own scan this tick (empty when it did not scan).

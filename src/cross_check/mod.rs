@@ -84,8 +84,7 @@ impl Default for TranslationReply {
 pub struct RepliesInFlight {
     /// The tick they were sent in ([`crate::time::SimClock::stamp`]).
     pub sent_tick: Option<u32>,
-    /// Each reply with the follower that sent it, in no set order (it depends on the threads):
-    /// nothing reads it in order.
+    /// Each reply with the follower that sent it, in the order they were sent.
     pub replies: Vec<(Entity, TranslationReply)>,
 }
 

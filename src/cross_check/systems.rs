@@ -259,10 +259,7 @@ pub(crate) fn flag_dynamic_environment(clock: Res<SimClock>, followers: Query<(E
 }
 
 /// Algorithm 4, line 5: each follower that translated detections this tick sends them back
-/// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply. A
-/// parallel loop over runs of followers, each paying on its own radio; the replies in flight are
-/// in no set order (each is checked on its own, and the mismatches are told in follower-id
-/// order: `cross_check_replies`).
+/// (`Transfer_Coordinates → d_ff`), paying the airtime; the channel may lose the reply.
 #[allow(clippy::type_complexity)]
 pub(crate) fn send_translation_replies(
     clock: Res<SimClock>,
@@ -274,7 +271,7 @@ pub(crate) fn send_translation_replies(
     leaders: Query<(&Pose, &Role, &Devices)>,
     sensors: Query<(&crate::sensing::SensorState, &crate::faults::SensorFault)>,
     radio: Res<RadioParams>,
-    radios: Query<(&mut RadioLedger, &crate::comms::Inbox)>,
+    mut radios: Query<(&mut RadioLedger, &crate::comms::Inbox)>,
 ) {
     if !params.enabled {
         return;
@@ -282,56 +279,48 @@ pub(crate) fn send_translation_replies(
     let in_flight = &mut *in_flight;
     in_flight.sent_tick = Some(clock.stamp());
     in_flight.replies.clear();
-    let sent = crate::parallel::Gathered::default();
-    // Each batch looks the parent's position up once per run of siblings (`None` when no reply
-    // goes to it).
-    let init = || (crate::formation::SiblingRun::default(), sent.batch());
-    crate::parallel::for_each_chunk!(followers, init = init, |(parent, sent), chunk| {
-        let (entities, ids, poses, healths, slots, devices, translations) = chunk;
-        for row in 0..entities.len() {
-            let (id, pose, health, slot, translated) = (&ids[row], &poses[row], &healths[row], &slots[row], &translations[row]);
-            // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
-            // battery ran out, is silent too) sends nothing.
-            if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
-                continue;
-            }
-            let checker = parent.get(slot.leader, || {
-                leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
-                    // The leader checks a reply against its scan, so none goes to it while its
-                    // sensor is off; a sub-leader checks against what it relayed.
-                    let listening =
-                        *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
-                    listening.then_some(leader_pose.position)
-                })
-            });
-            let Some(leader_position) = checker else { continue };
-            // SAFETY: every agent has a radio of its own (`spawn` gives each agent its own pair of
-            // devices and nothing changes `Devices` afterwards: `tests/devices.rs`), so each row
-            // of this loop, on whatever thread, is the only one to reach this radio's ledger,
-            // and no other system runs beside this one with the radios' ledgers.
-            let Ok((mut ledger, inbox)) = (unsafe { radios.get_unchecked(devices[row].radio) }) else { continue };
-            let bytes = TranslationReply::payload_bytes(translated.count as usize);
-            if !ledger.try_send(&radio, bytes, clock.tick, link.airtime_budget_s) {
-                continue;
-            }
-            let in_range = pose.position.distance(leader_position) <= radio.range_m;
-            if !in_range || link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad) {
-                continue;
-            }
-            let reply = TranslationReply {
-                leader: slot.leader,
-                // What the follower believes, and where the leader's ranging puts it.
-                position: pose.position + health.position_error,
-                heading: pose.heading,
-                ranged_position: pose.position,
-                // The report it translated is still on the air this tick.
-                report: air.heard(inbox).map(|b| b.report.clone()),
-                bytes,
-            };
-            sent.push((entities[row], reply));
-        }
+    // The parent's position — `None` when no reply goes to it — looked up once per run of
+    // siblings.
+    let mut parent = crate::formation::SiblingRun::default();
+    let rows = crate::parallel::runs(&followers).flat_map(|(entities, ids, poses, healths, slots, devices, translations)| {
+        entities.iter().zip(ids).zip(poses).zip(healths).zip(slots).zip(devices).zip(translations)
     });
-    in_flight.replies.extend(sent.in_any_order());
+    for ((((((&entity, id), pose), health), slot), devices), translated) in rows {
+        // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
+        // battery ran out, is silent too) sends nothing.
+        if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
+            continue;
+        }
+        let checker = parent.get(slot.leader, || {
+            leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
+                // The leader checks a reply against its scan, so none goes to it while its sensor
+                // is off; a sub-leader checks against what it relayed.
+                let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
+                listening.then_some(leader_pose.position)
+            })
+        });
+        let Some(leader_position) = checker else { continue };
+        let Ok((mut ledger, inbox)) = radios.get_mut(devices.radio) else { continue };
+        let bytes = TranslationReply::payload_bytes(translated.count as usize);
+        if !ledger.try_send(&radio, bytes, clock.tick, link.airtime_budget_s) {
+            continue;
+        }
+        let in_range = pose.position.distance(leader_position) <= radio.range_m;
+        if !in_range || link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad) {
+            continue;
+        }
+        let reply = TranslationReply {
+            leader: slot.leader,
+            // What the follower believes, and where the leader's ranging puts it.
+            position: pose.position + health.position_error,
+            heading: pose.heading,
+            ranged_position: pose.position,
+            // The report it translated is still on the air this tick.
+            report: air.heard(inbox).map(|b| b.report.clone()),
+            bytes,
+        };
+        in_flight.replies.push((entity, reply));
+    }
 }
 
 /// The cross-check and Set-Dynamic, in the CrossCheck stage.

@@ -5,14 +5,15 @@ mod common;
 
 use std::collections::BTreeSet;
 
-use bevy_ecs::prelude::Entity;
+use bevy_ecs::prelude::{Entity, With};
 use ecoswarm::agent::{AgentId, Devices, MountedOn};
 use ecoswarm::prelude::*;
 
 /// Checks that the agents' devices are all different entities, each mounted on its agent, and
 /// returns how many agents there are.
 fn assert_own_devices(sim: &mut Simulation) -> usize {
-    let agents: Vec<(Entity, Devices)> = sim.world.query::<(Entity, &AgentId, &Devices)>().iter(&sim.world).map(|(e, _, d)| (e, *d)).collect();
+    let agents: Vec<(Entity, Devices)> =
+        sim.world.query_filtered::<(Entity, &Devices), With<AgentId>>().iter(&sim.world).map(|(e, d)| (e, *d)).collect();
     let mut seen = BTreeSet::new();
     for &(agent, devices) in &agents {
         for device in [devices.sensor, devices.radio] {
@@ -41,9 +42,7 @@ fn every_agent_has_devices_of_its_own_before_and_after_a_run() {
 fn devices_stay_their_agents_own_through_an_election() {
     // A battery that runs out lands the leader; its swarm elects a successor (as in
     // tests/mission_life.rs).
-    let mut loaded = common::load_static();
-    loaded.hardware.battery.capacity_mah = 12.7 * 100.0 / 3.6 / loaded.hardware.battery.voltage_v;
-    let mut sim = common::run(&loaded, None);
+    let mut sim = common::run(&common::small_battery(), None);
     let out = sim.outputs().expect("outputs");
     let successors = common::mode_changes(&out.events_jsonl).into_iter().filter(|(_, agent, to)| *agent != 1 && to == "leader").count();
     assert!(successors > 0, "the run elects a successor");

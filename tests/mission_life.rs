@@ -11,13 +11,7 @@ use ecoswarm::prelude::*;
 use ecoswarm::scenario::{Leadership, Until, UntilBatteryEmpty};
 use ecoswarm::sensing::SensorState;
 
-/// The paper's static field with a battery so small that the leader (about 12.7 W) runs out
-/// after about 100 s (its followers draw about 1.6 W until one of them leads).
-fn small_battery() -> LoadedScenario {
-    let mut loaded = common::load_static();
-    loaded.hardware.battery.capacity_mah = 12.7 * 100.0 / 3.6 / loaded.hardware.battery.voltage_v;
-    loaded
-}
+use common::small_battery;
 
 fn events(out: &RunOutputs, kind: &str) -> Vec<serde_json::Value> {
     String::from_utf8_lossy(&out.events_jsonl)

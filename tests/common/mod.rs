@@ -24,6 +24,14 @@ pub fn load_static() -> LoadedScenario {
     load(&scenario("scenarios/paper/static.ron"), &assets()).expect("static scenario loads")
 }
 
+/// The paper's static field with a battery so small that the leader (about 12.7 W) runs out
+/// after about 100 s (its followers draw about 1.6 W until one of them leads).
+pub fn small_battery() -> LoadedScenario {
+    let mut loaded = load_static();
+    loaded.hardware.battery.capacity_mah = 12.7 * 100.0 / 3.6 / loaded.hardware.battery.voltage_v;
+    loaded
+}
+
 /// Runs a loaded scenario to the end and returns the simulation.
 pub fn run(loaded: &LoadedScenario, policy: Option<Policy>) -> Simulation {
     let mut sim = Simulation::new(loaded, policy, None);

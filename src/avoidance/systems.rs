@@ -420,7 +420,7 @@ pub(crate) fn steer_agents(
         }
     };
     crate::parallel::for_each_chunk!(mut agents, init = Scratch::default, |scratch: &mut Scratch, chunk| {
-        let (entities, ids, poses, flown, healths, modes, maps, follows, mut steerings) = chunk;
+        let (entities, ids, poses, flown, healths, modes, maps, follows, steerings) = chunk;
         let run = (ids, poses, flown, healths, modes, maps, follows);
         for (row, steering) in steerings.iter_mut().enumerate() {
             match world.steer(&neighbours, false, scratch, row_of(run, row), &steering.avoidance) {
@@ -443,7 +443,7 @@ pub(crate) fn steer_agents(
             }
         } else {
             crate::parallel::for_each_chunk!(mut agents, init = Scratch::default, |scratch: &mut Scratch, chunk| {
-                let (_, ids, poses, flown, healths, modes, maps, follows, mut steerings) = chunk;
+                let (_, ids, poses, flown, healths, modes, maps, follows, steerings) = chunk;
                 let run = (ids, poses, flown, healths, modes, maps, follows);
                 for (row, steering) in steerings.iter_mut().enumerate() {
                     if wanted.get(ids[row].0 as usize).copied().unwrap_or(false)

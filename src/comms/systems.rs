@@ -111,7 +111,7 @@ pub(crate) fn deliver_broadcasts(
     // Each radio writes only its own inbox and ledger, and every draw is keyed by receiver and
     // tick: the same on any number of threads. The sender's id is looked up once per run of
     // siblings (per batch).
-    crate::parallel::for_each_chunk!(mut radios, init = crate::formation::SiblingRun::default, |sender, (mounts, mut inboxes, mut ledgers)| {
+    crate::parallel::for_each_chunk!(mut radios, init = crate::formation::SiblingRun::default, |sender, (mounts, inboxes, ledgers)| {
         for ((mount, inbox), ledger) in mounts.iter().zip(inboxes.iter_mut()).zip(ledgers.iter_mut()) {
             let Ok((id, pose, slot)) = followers.get(mount.0) else { continue };
             let from = sender.get(slot.leader, || senders.get(slot.leader).ok().copied());

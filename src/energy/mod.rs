@@ -139,7 +139,7 @@ pub(crate) fn account_energy(
     let empty = crate::parallel::Reports::default();
     // Each agent writes only its own ledger (integer counts; its own propulsion sum): the same
     // on any number of threads.
-    crate::parallel::for_each_chunk!(mut agents, |(ids, modes, devices, healths, velocities, mut ledgers)| {
+    crate::parallel::for_each_chunk!(mut agents, |(ids, modes, devices, healths, velocities, ledgers)| {
         let rows = ids.iter().zip(modes).zip(devices).zip(healths).zip(velocities).zip(ledgers.iter_mut());
         for (((((id, mode), devices), health), velocity), ledger) in rows {
             if health.is_lost() {

@@ -225,7 +225,7 @@ pub(crate) fn translate_detections(
     // Each follower writes only its own components, and a belief is a pure function of what it
     // came from: the result is the same on any number of threads and batches.
     crate::parallel::for_each_chunk!(mut followers, init = || (BeliefMemo::default(), SiblingRun::default()), |(memo, turn), chunk| {
-        let (slots, devices, mut leaders, mut translations, mut motions, mut maps, relays) = chunk;
+        let (slots, devices, leaders, translations, motions, maps, relays) = chunk;
         let rows = slots.iter().zip(devices).zip(leaders.iter_mut()).zip(translations.iter_mut()).zip(motions.iter_mut()).zip(maps.iter_mut());
         for (((((slot, devices), leader), translated), motion), map) in rows {
             let heard = inboxes.get(devices.radio).ok().and_then(|i| air.heard(i));
@@ -270,10 +270,9 @@ pub(crate) fn map_own_detections(
     sensors: Query<(&SensorState, &SensorFault, &Detections, &Tracks, &crate::sensing::WatchTracks)>,
     mut agents: Query<(&Pose, &crate::faults::Health, &Devices, &mut ObstacleMap)>,
 ) {
-    // Each agent writes only its own map: the same on any number of threads.
-    // A run's maps are marked changed (all at once) when some agent of it mapped its own detections.
-    crate::parallel::for_each_chunk!(mut agents, |(poses, healths, devices, mut maps)| {
-        let (column, mut mapped) = (maps.bypass_change_detection(), false);
+    // Each agent writes only its own map: the same on any number of threads. A run's maps are
+    // marked changed all at once as the loop takes them (nothing reads their change ticks).
+    crate::parallel::for_each_chunk!(mut agents, |(poses, healths, devices, column)| {
         for (row, (pose, health)) in poses.iter().zip(healths).enumerate() {
             let believed = pose.position + health.position_error;
             let Ok((state, fault, detections, tracks, watch)) = sensors.get(devices[row].sensor) else { continue };
@@ -281,16 +280,12 @@ pub(crate) fn map_own_detections(
                 continue;
             }
             let map = &mut column[row];
-            mapped = true;
             for d in &detections.list {
                 // A detection's track is the crop's or the motion watch's (ids apart: `WATCH_TRACK_IDS`).
                 let velocity = d.moving.then(|| tracks.list.iter().chain(&watch.0.list).find(|t| t.id == d.track).map_or(Vec2::ZERO, |t| t.velocity));
                 let points = [d.right, d.nearest, d.left].map(|e| e.to_world(believed, pose.heading));
                 memory.map_detection(map, believed, points, clock.t_s, TrackKey::Own(d.track), velocity);
             }
-        }
-        if mapped {
-            maps.mark_all_as_changed();
         }
     });
 }

@@ -21,7 +21,7 @@ pub(crate) fn integrate_poses(
     // Each agent writes only its own pose; of several non-finite poses the lowest id is named,
     // whatever the number of threads.
     let failed = crate::parallel::Reports::default();
-    crate::parallel::for_each_chunk!(mut agents, |(ids, steerings, mut poses, mut velocities)| {
+    crate::parallel::for_each_chunk!(mut agents, |(ids, steerings, poses, velocities)| {
         let rows = ids.iter().zip(steerings).zip(poses.iter_mut()).zip(velocities.iter_mut());
         for (((id, steering), pose), velocity) in rows {
             let (heading, remaining) = next_heading(pose.heading, steering.heading, max_turn);

@@ -160,7 +160,7 @@ pub(crate) fn measure_safety(
     let start_probe_m = ledger.min_clearance_m.unwrap_or(f32::INFINITY).clamp(swarm.safe_distance, METRIC_RADIUS_M);
     let found = crate::parallel::Gathered::default();
     crate::parallel::for_each_chunk!(mut agents, init = || (found.batch(), start_probe_m), |(found, probe_m), chunk| {
-        let (ids, poses, roles, devices, mut records) = chunk;
+        let (ids, poses, roles, devices, records) = chunk;
         for ((((id, pose), role), devices), record) in ids.iter().zip(poses).zip(roles).zip(devices).zip(records.iter_mut()) {
             let contact = &mut record.contact;
             let Some(c) = index.clearance(pose.position, *probe_m) else {
@@ -254,7 +254,7 @@ pub(crate) fn track_deviation(
     // Each agent writes only its own record; the episodes that ended are told in id order
     // (events are ordered by agent).
     let done = crate::parallel::Gathered::default();
-    crate::parallel::for_each_chunk!(mut agents, init = || done.batch(), |done, (ids, roles, poses, steerings, references, mut records)| {
+    crate::parallel::for_each_chunk!(mut agents, init = || done.batch(), |done, (ids, roles, poses, steerings, references, records)| {
         for (row, record) in records.iter_mut().enumerate() {
             let (id, pose) = (ids[row], &poses[row]);
             let dev = &mut record.deviation;

@@ -53,7 +53,7 @@ pub(crate) fn update_leader_links(
     mut links: Query<(Entity, &Devices, &mut LeaderLink)>,
 ) {
     // Each follower writes only its own link: the same on any number of threads.
-    crate::parallel::for_each_chunk!(mut links, |(entities, devices, mut links)| {
+    crate::parallel::for_each_chunk!(mut links, |(entities, devices, links)| {
         for ((&entity, devices), link) in entities.iter().zip(devices).zip(links.iter_mut()) {
             let heard = inboxes.get(devices.radio).ok().and_then(|i| i.last_heard).map_or(0.0, |k| clock.time_of(k));
             // An old leader that stood down counts from then (a handover, `handover.rs`).
@@ -322,7 +322,7 @@ pub(crate) fn apply_sensing_policy(
     // on any number of threads.
     let mode_reports = crate::parallel::Reports::default();
     let switch_reports = crate::parallel::Reports::default();
-    crate::parallel::for_each_chunk!(mut followers, |(reads, mut dynamics, mut adapts, mut modes)| {
+    crate::parallel::for_each_chunk!(mut followers, |(reads, dynamics, adapts, modes)| {
         let (ids, poses, velocities, links, carried, translated, motions, maps, leaders, ledgers) = reads;
         let (dynamics, adapts, modes) = (&mut *dynamics, &mut *adapts, &mut *modes);
         for row in 0..ids.len() {

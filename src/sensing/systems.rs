@@ -45,7 +45,7 @@ pub(crate) fn scan_obstacles(
     let marks = crate::parallel::Reports::default();
     let scene = Scene { clock: &clock, index: &index, tracker: &tracker, seed: seed.0, sensor: &sensor, keeps_coverage, marks: &marks };
     crate::parallel::for_each_chunk!(mut sensors, heavy, init = ScanBuffers::default, |buffers: &mut ScanBuffers, chunk| {
-        let (states, faults, mounts, mut detections, mut tracks, mut watches) = chunk;
+        let (states, faults, mounts, detections, tracks, watches) = chunk;
         let (detections, tracks, watches) = (&mut *detections, &mut *tracks, &mut *watches);
         for row in 0..states.len() {
             let memory = (&mut detections[row], &mut tracks[row], &mut watches[row]);

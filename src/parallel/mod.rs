@@ -1,10 +1,15 @@
 //! The parallel loops: a system that works on each agent alone runs its loop on every thread of
-//! the compute pool (`--threads`), or as a plain loop when there is one. Results never depend
-//! on which way or in how many batches the loop ran (the systems that use it make sure of that:
-//! tested by the 1-vs-2-thread byte test); the plain loop only saves the batching's cost. A
-//! loop walks contiguous runs of table rows ([`for_each_chunk!`]): bevy's per-row parallel
-//! fold cost about 500 instructions per follower-step at 10^5 on two threads (callgrind,
-//! benches/README.md).
+//! the pool (`--threads`, [`pool::Pool`]), or as a plain loop when there is one. Results never
+//! depend on which way or in how many pieces the loop ran (the systems that use it make sure of
+//! that: tested by the 1-vs-2-thread byte test); the plain loop only saves the split's cost. A
+//! loop walks contiguous runs of table rows as plain column slices ([`for_each_chunk!`],
+//! [`rows`]): bevy's per-row parallel fold cost about 500 instructions per follower-step at 10^5
+//! on two threads, and its task pool tens of µs per loop to wake (benches/README.md).
+
+mod pool;
+mod rows;
+
+pub use rows::{IntoRows, Rows};
 
 /// What the items of a parallel loop report (rarely: a message, a failure), pushed from any
 /// thread and taken afterwards in an order that does not depend on the threads.
@@ -84,12 +89,11 @@ impl<T> Drop for Batch<'_, T> {
 /// The thread count set by [`init`] (0 before).
 static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
 
-/// Loops over fewer items than this run as plain loops even with threads: waking the pool for
-/// each of a tick's dozen loops costs tens of µs, more than a thousand agents' work in the
-/// light stages (at 10^3 followers, Move took 90 ns per follower on two threads against 12 on
-/// one). `ECOSWARM_PARALLEL_MIN_ITEMS` overrides it (the 1-vs-2-thread byte test sets 1, so
-/// that its small scenarios are split).
-pub const PARALLEL_MIN_ITEMS: usize = 4096;
+/// Loops over fewer items than this run as plain loops even with threads: below it, waking the
+/// pool and cutting the loop cost more than half the work of the light stages saves. (On bevy's
+/// task pool, which cost tens of µs per loop to wake, this was 4,096.) `ECOSWARM_PARALLEL_MIN_ITEMS`
+/// overrides it (the 1-vs-2-thread byte test sets 1, so that its small scenarios are split).
+pub const PARALLEL_MIN_ITEMS: usize = 512;
 
 /// As [`PARALLEL_MIN_ITEMS`] for loops whose items each cost microseconds.
 pub const HEAVY_MIN_ITEMS: usize = 64;
@@ -97,14 +101,16 @@ pub const HEAVY_MIN_ITEMS: usize = 64;
 /// `ECOSWARM_PARALLEL_MIN_ITEMS`, read once: when set, it replaces both thresholds.
 static MIN_ITEMS_OVERRIDE: std::sync::OnceLock<Option<usize>> = std::sync::OnceLock::new();
 
+/// The pool of the parallel loops, made by [`init`].
+static POOL: std::sync::OnceLock<pool::Pool> = std::sync::OnceLock::new();
+
 /// Sets the number of threads the parallel loops use, once per process (later calls keep the
-/// first count), and returns the count in force. The compute pool gets that many workers (bevy
-/// runs a query's loop serially with fewer than two); the thread running the schedule works
-/// through the batches beside them.
+/// first count), and returns the count in force: the thread running the schedule and
+/// `threads − 1` workers of the pool beside it.
 pub fn init(threads: usize) -> usize {
     *THREADS.get_or_init(|| {
         let threads = threads.max(1);
-        bevy_tasks::ComputeTaskPool::get_or_init(|| bevy_tasks::TaskPoolBuilder::new().num_threads(threads).thread_name("ecoswarm".into()).build());
+        POOL.get_or_init(|| pool::Pool::new(threads));
         threads
     })
 }
@@ -116,20 +122,13 @@ pub fn is_parallel(items: usize, min_items: usize) -> bool {
     THREADS.get().is_some_and(|&t| t > 1) && items >= min
 }
 
-/// Batches per loop and thread: enough for one thread to take over another's share when that
-/// one is held up, few enough that a batch's cost (a task, ~1 µs) stays negligible.
+/// Pieces per loop and thread: enough for one thread to take over another's share when that
+/// one is held up, few enough that a piece's cost (claiming it, its `init`) stays negligible.
 const BATCHES_PER_THREAD: usize = 4;
 
-/// Fewest items in a batch. Small enough that the bundled scenarios of tens of agents are split
-/// into several batches on two threads (so the 1-vs-2-thread byte test splits them); a batch
-/// costs about a microsecond, which large swarms spread over thousands of items.
+/// Fewest rows in a piece. Small enough that the bundled scenarios of tens of agents are split
+/// into several pieces on two threads (so the 1-vs-2-thread byte test splits them).
 const MIN_BATCH: usize = 16;
-
-/// The batching of every parallel loop: `BATCHES_PER_THREAD` batches for each of the pool's
-/// threads, of at least `MIN_BATCH` items.
-pub fn batching() -> bevy_ecs::batching::BatchingStrategy {
-    bevy_ecs::batching::BatchingStrategy::new().min_batch_size(MIN_BATCH).batches_per_thread(BATCHES_PER_THREAD)
-}
 
 /// The thread count in force (1 before [`init`]).
 pub fn threads() -> usize {
@@ -146,67 +145,87 @@ pub fn chunks() -> usize {
 }
 
 /// `f(item)` for each item (a range of a loop split by hand, with its own output buffer), on
-/// every thread of the compute pool (in place with one item), the results in the order of
-/// `items`, so they do not depend on the threads.
-pub fn map_each<I: Send, T: Send + 'static>(items: Vec<I>, f: impl Fn(I) -> T + Sync) -> Vec<T> {
-    // One item, or no pool (before `init`): in place.
-    let Some(pool) = bevy_tasks::ComputeTaskPool::try_get().filter(|_| items.len() > 1) else {
+/// every thread of the pool (in place with one item), the results in the order of `items`, so
+/// they do not depend on the threads.
+pub fn map_each<I: Send, T: Send>(items: Vec<I>, f: impl Fn(I) -> T + Sync) -> Vec<T> {
+    let Some(pool) = POOL.get().filter(|p| p.threads() > 1 && items.len() > 1) else {
         return items.into_iter().map(f).collect();
     };
-    let f = &f;
-    pool.scope(|scope| {
-        for item in items {
-            scope.spawn(async move { f(item) });
-        }
-    })
+    let slots: Vec<std::sync::Mutex<(Option<I>, Option<T>)>> = items.into_iter().map(|i| std::sync::Mutex::new((Some(i), None))).collect();
+    let lock = |k: usize| slots[k].lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    pool.run(slots.len(), &|k| {
+        let item = lock(k).0.take().expect("each item once");
+        let out = f(item);
+        lock(k).1 = Some(out);
+    });
+    slots.into_iter().map(|s| s.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner).1.expect("every item ran")).collect()
 }
 
-/// The plain loop of [`for_each_chunk!`] with `init`: `f(&mut state, item)` for every item, in order.
-pub fn run_each<S, I>(items: impl Iterator<Item = I>, mut state: S, mut f: impl FnMut(&mut S, I)) {
-    for item in items {
-        f(&mut state, item);
-    }
+/// [`run_pieces`] with no state: `f(run)` for every run, parallel from `PARALLEL_MIN_ITEMS` rows.
+pub fn run_pieces_each<R: Rows>(rows: usize, runs: impl Iterator<Item = R>, f: impl Fn(R) + Sync) {
+    run_pieces(rows, PARALLEL_MIN_ITEMS, runs, || (), |_, run| f(run));
 }
 
-/// `for_each_chunk!(query, f)`: `f(chunk)` for each contiguous run of a query's rows, the run's
-/// columns as slices (`&[T]` for `&T`; [`bevy_ecs::change_detection::ContiguousMut`] for
-/// `&mut T`, whose `&mut *` marks the whole run changed once), in batches on every thread when
-/// there are threads and enough rows. No per-row item is built and moved through bevy's
-/// per-row `par_iter` fold: the loop over a run is the caller's own. The query must be
-/// dense (table components, archetype filters), which every agent query is; a sparse one is a
-/// bug that the first run of the system shows.
+/// The loop of [`for_each_chunk!`]: `f(&mut state, run)` for every run of `runs` (`rows` rows
+/// in all), with one `state = init()` per piece. From `min_items` rows on with threads, the
+/// runs are cut into pieces of about `rows / chunks()` rows (at least `MIN_BATCH`) that the
+/// pool's threads share; else one plain loop in order.
+pub fn run_pieces<R: Rows, S>(
+    rows: usize,
+    min_items: usize,
+    runs: impl Iterator<Item = R>,
+    init: impl Fn() -> S + Sync,
+    f: impl Fn(&mut S, R) + Sync,
+) {
+    let pool = POOL.get().filter(|p| p.threads() > 1 && is_parallel(rows, min_items));
+    let Some(pool) = pool else {
+        let mut state = init();
+        runs.for_each(|run| f(&mut state, run));
+        return;
+    };
+    let per = rows.div_ceil(chunks()).max(MIN_BATCH);
+    let slots: Vec<std::sync::Mutex<Option<R>>> = rows::pieces(runs.collect(), per).into_iter().map(|p| std::sync::Mutex::new(Some(p))).collect();
+    pool.run(slots.len(), &|k| {
+        let piece = slots[k].lock().unwrap_or_else(std::sync::PoisonError::into_inner).take().expect("each piece once");
+        f(&mut init(), piece);
+    });
+}
+
+/// `for_each_chunk!(query, f)`: `f(run)` for each contiguous run of a query's rows, the run's
+/// columns as plain slices ([`IntoRows`]: `&[T]` for `&T`, `&mut [T]` for `&mut T`, whose run is
+/// marked changed once), cut into pieces on every thread when there are threads and enough rows
+/// ([`run_pieces`]). No per-row item is built and moved through bevy's per-row fold: the loop
+/// over a run is the caller's own. The query must be dense (table components, archetype
+/// filters), which every agent query is; a sparse one is a bug that the first run of the system
+/// shows.
 macro_rules! for_each_chunk {
-    // The two ways to run it, by the query's methods for the parallel and the plain loop.
-    (@runs $query:expr, $par:ident, $plain:ident, $f:expr) => {{
-        if $crate::parallel::is_parallel($query.iter().len(), $crate::parallel::PARALLEL_MIN_ITEMS) {
-            $query.$par().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each($f);
-        } else {
-            $query.$plain().expect("a dense query").for_each($f);
-        }
+    (@runs $query:expr, $iter:ident, $min_items:expr, $init:expr, $f:expr) => {{
+        let rows = $query.iter().len();
+        let runs = $query.$iter().expect("a dense query").map($crate::parallel::IntoRows::into_rows);
+        $crate::parallel::run_pieces(rows, $min_items, runs, $init, $f)
     }};
-    (@runs_init $query:expr, $par:ident, $plain:ident, $init:expr, $f:expr) => {{
-        $crate::parallel::for_each_chunk!(@runs_init_from $query, $crate::parallel::PARALLEL_MIN_ITEMS, $par, $plain, $init, $f)
-    }};
-    (@runs_init_from $query:expr, $min_items:expr, $par:ident, $plain:ident, $init:expr, $f:expr) => {{
-        if $crate::parallel::is_parallel($query.iter().len(), $min_items) {
-            $query.$par().expect("a dense query").batching_strategy($crate::parallel::batching()).for_each_init($init, $f);
-        } else {
-            $crate::parallel::run_each($query.$plain().expect("a dense query"), ($init)(), $f);
-        }
-    }};
-    // `init = ..`: `f(&mut state, chunk)`, with one `state = init()` per batch, as bevy's
-    // `for_each_init`.
+    // `init = ..`: `f(&mut state, run)`, with one `state = init()` per piece.
     (mut $query:expr, init = $init:expr, $f:expr $(,)?) => {{
-        $crate::parallel::for_each_chunk!(@runs_init $query, contiguous_par_iter_mut, contiguous_iter_mut, $init, $f)
+        $crate::parallel::for_each_chunk!(@runs $query, contiguous_iter_mut, $crate::parallel::PARALLEL_MIN_ITEMS, $init, $f)
     }};
     // `heavy`: rows that each cost microseconds (a LiDAR scan) go parallel from
     // `HEAVY_MIN_ITEMS` on.
     (mut $query:expr, heavy, init = $init:expr, $f:expr $(,)?) => {{
-        $crate::parallel::for_each_chunk!(@runs_init_from $query, $crate::parallel::HEAVY_MIN_ITEMS, contiguous_par_iter_mut, contiguous_iter_mut, $init, $f)
+        $crate::parallel::for_each_chunk!(@runs $query, contiguous_iter_mut, $crate::parallel::HEAVY_MIN_ITEMS, $init, $f)
     }};
-    ($query:expr, init = $init:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs_init $query, contiguous_par_iter, contiguous_iter, $init, $f) }};
-    (mut $query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs $query, contiguous_par_iter_mut, contiguous_iter_mut, $f) }};
-    ($query:expr, $f:expr $(,)?) => {{ $crate::parallel::for_each_chunk!(@runs $query, contiguous_par_iter, contiguous_iter, $f) }};
+    ($query:expr, init = $init:expr, $f:expr $(,)?) => {{
+        $crate::parallel::for_each_chunk!(@runs $query, contiguous_iter, $crate::parallel::PARALLEL_MIN_ITEMS, $init, $f)
+    }};
+    (mut $query:expr, $f:expr $(,)?) => {{
+        let rows = $query.iter().len();
+        let runs = $query.contiguous_iter_mut().expect("a dense query").map($crate::parallel::IntoRows::into_rows);
+        $crate::parallel::run_pieces_each(rows, runs, $f)
+    }};
+    ($query:expr, $f:expr $(,)?) => {{
+        let rows = $query.iter().len();
+        let runs = $query.contiguous_iter().expect("a dense query").map($crate::parallel::IntoRows::into_rows);
+        $crate::parallel::run_pieces_each(rows, runs, $f)
+    }};
 }
 
 pub(crate) use for_each_chunk;
@@ -249,7 +268,7 @@ mod tests {
     /// Adds 1 to every row's count through the chunk loop, and tells how many runs it saw.
     fn count_once(mut rows: bevy_ecs::system::Query<&mut Count>, runs: bevy_ecs::system::ResMut<Runs>) {
         let seen = std::sync::atomic::AtomicUsize::new(0);
-        for_each_chunk!(mut rows, |mut counts| {
+        for_each_chunk!(mut rows, |counts| {
             seen.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             for c in counts.iter_mut() {
                 c.0 += 1;

@@ -296,7 +296,7 @@ impl DenseGrid {
 /// The pairs `for_each_near_pair` gives, with `reach = (close_m2, avoid_m2)` (m²), as
 /// `(id_a, id_b)`: those at most `sqrt(close_m2)` apart into `close`, and those at most
 /// `sqrt(avoid_m2)` apart into `avoid`, each in the walk's order (a reach of −∞ fills no list).
-/// Over a dense grid of many agents the cells are walked in contiguous chunks, on every thread of the compute pool when the agents are enough to wake
+/// Over a dense grid of many agents the cells are walked in contiguous chunks, on every thread of the pool when the agents are enough to wake
 /// it, each into its own parts in cell order, so the pairs are the same on any number of
 /// threads.
 pub fn near_pairs(agents: &[(u32, Vec2)], cell_m: f32, reach: (f32, f32), close: &mut Pairs, avoid: &mut Pairs) {

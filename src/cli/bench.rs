@@ -81,7 +81,8 @@ pub struct BenchReport {
     pub stage_ns: std::collections::BTreeMap<String, f64>,
     /// CPU time of all the process's threads in each stage, ns per follower-step: over
     /// `stage_ns` it is how many cores the stage kept busy (1 for a stage that runs on one
-    /// thread; at most `threads`). Absent where the process CPU clock cannot be read.
+    /// thread; at most `threads`), counting a worker's spinning for the next loop (up to about
+    /// 0.5 ms after each parallel loop). Absent where the process CPU clock cannot be read.
     pub stage_cpu_ns: Option<std::collections::BTreeMap<String, f64>>,
     /// What the entity tables hold just after spawning (data and change ticks over each
     /// table's capacity), per follower: the same on every machine.

@@ -8,9 +8,9 @@
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 
-/// How many times an idle worker looks for work before it sleeps: about 0.1–0.5 ms on the
-/// machines of `benches/README.md`, longer than the serial stretches between a tick's loops at
-/// 10^3 agents, far shorter than a tick at 10^6.
+/// How many times an idle worker looks for work before it sleeps: about 0.55 ms on the AMD EPYC
+/// of `benches/README.md`'s twelfth session (34 ns per `spin_loop`), longer than most serial
+/// stretches between a tick's loops at 10^3 agents, far shorter than a tick at 10^6.
 const SPINS_BEFORE_SLEEP: u32 = 1 << 14;
 
 /// The most pieces one loop is cut into (the claim word's 16 bits).
@@ -141,14 +141,14 @@ impl Pool {
 
     /// `job(k)` for every piece `k` in `0..pieces`, each once, on any of the threads; returns when
     /// all have ended. A panic in a piece is raised here once every piece has ended. With no
-    /// worker, one piece, or the pool busy with another caller's loop, the pieces run here in order.
+    /// worker, one piece or more than `MAX_PIECES`, or the pool busy with another caller's loop,
+    /// the pieces run here in order.
     pub fn run(&self, pieces: usize, job: &(dyn Fn(usize) + Sync)) {
-        let caller = if self.workers > 0 && pieces > 1 { self.caller.try_lock().ok() } else { None };
+        let caller = if self.workers > 0 && (2..=MAX_PIECES).contains(&pieces) { self.caller.try_lock().ok() } else { None };
         let Some(mut epoch) = caller else {
             (0..pieces).for_each(job);
             return;
         };
-        assert!(pieces <= MAX_PIECES, "a loop of {pieces} pieces (at most {MAX_PIECES})");
         let shared = &*self.shared;
         *epoch = epoch.wrapping_add(1);
         // SAFETY: no thread reads the job now: the last loop's pieces have all ended and the
@@ -193,7 +193,7 @@ mod tests {
     fn every_piece_runs_once_on_any_thread_count() {
         for threads in [1, 2, 3] {
             let pool = Pool::new(threads);
-            for pieces in [0, 1, 2, 7, 64, 1000] {
+            for pieces in [0, 1, 2, 7, 64, 1000, MAX_PIECES + 1] {
                 let runs: Vec<AtomicUsize> = (0..pieces).map(|_| AtomicUsize::new(0)).collect();
                 pool.run(pieces, &|k| {
                     runs[k].fetch_add(1, Ordering::Relaxed);

@@ -19,7 +19,7 @@ struct Cli {
     /// Folder holding `hardware/<profile>.ron` (default: $ECOSWARM_ASSETS, else the profiles built into ecoswarm).
     #[arg(long, global = true)]
     assets: Option<PathBuf>,
-    /// Worker threads for the stages' parallel loops (outputs are the same bytes for any count).
+    /// Threads for the stages' parallel loops: the one running the schedule and K − 1 workers beside it (outputs are the same bytes for any count).
     #[arg(long, global = true, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=256))]
     threads: u32,
 }

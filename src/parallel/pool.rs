@@ -1,10 +1,9 @@
 //! The fork–join pool every parallel loop runs on: `threads − 1` workers beside the calling
 //! thread, which share a loop's pieces through one atomic counter. A worker that finds no work
-//! spins for a while before it sleeps, so the dozen loops of a tick wake it in well under a
-//! microsecond where a task pool's wake cost tens (`cargo bench --bench pool`; `benches/README.md`,
-//! twelfth session). Which
-//! thread runs which piece never changes a result: the loops make sure of that (tested by the
-//! 1-vs-2-thread byte test).
+//! spins for a while before it sleeps, so starting a loop costs about a microsecond where bevy's
+//! task pool took 7–70 µs on the same machine (`cargo bench --bench pool`; benches/README.md,
+//! twelfth session). Which thread runs which piece never changes a result: the loops make sure of
+//! that (tested by the 1-vs-2-thread byte test).
 
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};

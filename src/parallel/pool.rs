@@ -115,7 +115,7 @@ pub struct Pool {
 
 impl Pool {
     /// A pool of `threads` threads in all: the caller and `threads − 1` workers, which live as
-    /// long as the process.
+    /// long as the process (fewer if the system refuses to start some).
     pub fn new(threads: usize) -> Self {
         let shared = Arc::new(Shared {
             claim: AtomicU64::new(0),
@@ -126,11 +126,13 @@ impl Pool {
             bed: Mutex::new(()),
             alarm: Condvar::new(),
         });
-        let workers = threads.max(1) - 1;
-        for k in 0..workers {
-            let shared = Arc::clone(&shared);
-            std::thread::Builder::new().name(format!("ecoswarm-{}", k + 1)).spawn(move || shared.serve()).expect("a worker thread");
-        }
+        // A worker the system refuses to start is one fewer: the loops run on those there are.
+        let workers = (1..threads.max(1))
+            .take_while(|k| {
+                let shared = Arc::clone(&shared);
+                std::thread::Builder::new().name(format!("ecoswarm-{k}")).spawn(move || shared.serve()).is_ok()
+            })
+            .count();
         Self { shared, workers, caller: Mutex::new(0) }
     }
 

@@ -51,8 +51,8 @@ fn unpack(claim: u64) -> (u32, usize, usize) {
 }
 
 impl Shared {
-    /// Claims and runs pieces of loop `epoch` until none is left; `false` when the loop was
-    /// already another.
+    /// Claims and runs pieces of loop `epoch` until none is left (at once if the loop running is
+    /// already another).
     fn work_on(&self, epoch: u32) {
         loop {
             let claim = self.claim.load(Ordering::Acquire);

@@ -1,7 +1,7 @@
 //! A contiguous run of a query's rows as plain column slices, and cutting it into pieces for the
 //! pool: what [`for_each_chunk!`](super::for_each_chunk) hands each piece.
 
-use bevy_ecs::change_detection::{ContiguousMut, ContiguousRef};
+use bevy_ecs::change_detection::ContiguousMut;
 
 /// A column of a run (or a tuple of them) that can be cut at a row.
 pub trait Rows: Sized + Send {
@@ -71,13 +71,6 @@ impl<'w, T: Sync> IntoRows for &'w [T] {
     type Rows = &'w [T];
     fn into_rows(self) -> Self::Rows {
         self
-    }
-}
-
-impl<'w, T: Sync> IntoRows for ContiguousRef<'w, T> {
-    type Rows = &'w [T];
-    fn into_rows(self) -> Self::Rows {
-        self.into_inner()
     }
 }
 

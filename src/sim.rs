@@ -284,8 +284,7 @@ impl Simulation {
                 return Ok(());
             }
             let result = rows(&recorder.rows);
-            // Cleared, not freed: the next record fills the same buffer.
-            recorder.rows.clear();
+            recorder.hand_off();
             result
         })
     }

@@ -212,7 +212,7 @@ pub fn run(args: &BenchArgs, assets: &Assets) -> Result<BenchReport, String> {
         });
         // Handed off as `ecoswarm run` hands them to agents.csv (kept nowhere here), so the
         // memory measured is what a run holds.
-        sim.world.resource_mut::<ecoswarm::telemetry::Recorder>().rows.clear();
+        sim.world.resource_mut::<ecoswarm::telemetry::Recorder>().hand_off();
     }
     bar.finish_and_clear();
     let wall_s = t1.elapsed().as_secs_f64();

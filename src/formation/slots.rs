@@ -110,14 +110,16 @@ fn tree_slots(branching: usize, spacing: f32, followers: usize) -> Vec<Slot> {
     let mut pos = vec![Vec2::ZERO; followers + 1];
     let mut level = vec![0usize; followers + 1];
     let mut out = Vec::with_capacity(followers);
+    // A child's cell at each level: its parent's region is g^(depth − level(parent)) leaf cells
+    // wide (worked out once per level, not once per slot).
+    let cells: Vec<f32> = (0..=depth).map(|l| spacing * (g as f32).powi((depth - l) as i32)).collect();
+    let half = (g as f32 - 1.0) / 2.0;
     for i in 1..=followers {
         let parent = (i - 1) / b;
         let child = (i - 1) % b;
         level[i] = level[parent] + 1;
-        // The parent's region is g^(depth − level(parent)) leaf cells wide.
-        let cell = spacing * (g as f32).powi((depth - level[i]) as i32);
+        let cell = cells[level[i]];
         let (column, row) = ((child % g) as f32, (child / g) as f32);
-        let half = (g as f32 - 1.0) / 2.0;
         pos[i] = pos[parent] + Vec2::new(-row * cell, (column - half) * cell);
         out.push(Slot { parent, offset: pos[i] - pos[parent] });
     }

@@ -144,6 +144,19 @@ pub struct Recorder {
     pub events: Vec<EventRow>,
 }
 
+impl Recorder {
+    /// Lets go of the rows once they are written out (`Simulation::run_streaming`): the buffer
+    /// is kept for the next tick when every tick is recorded, and freed otherwise, so that a
+    /// row per agent (48 B) is not held between recorded ticks.
+    pub fn hand_off(&mut self) {
+        if self.every_ticks > 1 {
+            self.rows = Vec::new();
+        } else {
+            self.rows.clear();
+        }
+    }
+}
+
 /// Appends one row per agent, in agent-id order, on recorded ticks.
 #[allow(clippy::type_complexity)]
 pub(crate) fn record_rows(
@@ -270,5 +283,21 @@ mod tests {
         };
         let text = String::from_utf8(crate::telemetry::csv_bytes([&row]).unwrap()).unwrap();
         assert_eq!(text.lines().nth(1), Some("0.5,2,1.0,2.0,0.0,high,true,3.0,99.5,"), "{text}");
+    }
+
+    #[test]
+    fn handing_off_frees_the_rows_unless_every_tick_is_recorded() {
+        let filled = |every_ticks| {
+            let mut recorder = Recorder { every_ticks, ..Default::default() };
+            recorder.rows.reserve_exact(1000);
+            recorder.hand_off();
+            (recorder.rows.len(), recorder.rows.capacity())
+        };
+        // Recorded every tick: the buffer is refilled next tick, so it is kept.
+        let (len, capacity) = filled(1);
+        assert_eq!(len, 0);
+        assert!(capacity >= 1000);
+        // Recorded every 100 ticks: nothing is held for the 99 ticks between.
+        assert_eq!(filled(100), (0, 0));
     }
 }

@@ -10,8 +10,9 @@ pub struct AgentId(pub u32);
 
 pub use crate::scenario::SwarmRanges;
 
-/// Leader (keeps its sensor on, broadcasts) or follower. Written by `spawn`.
-#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+/// Leader (keeps its sensor on, broadcasts) or follower: not a component of its own, but what
+/// the agent's `Mode` says ([`crate::mode::Mode::role`]), so the two cannot disagree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
     Leader,
     Follower,

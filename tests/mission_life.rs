@@ -7,6 +7,7 @@ use bevy_ecs::entity::Entity;
 use ecoswarm::agent::{AgentId, Devices, Role};
 use ecoswarm::cross_check::RepliesInFlight;
 use ecoswarm::faults::Health;
+use ecoswarm::mode::Mode;
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::{Leadership, Until, UntilBatteryEmpty};
 use ecoswarm::sensing::SensorState;
@@ -116,11 +117,11 @@ fn run_checking_a_sensing_leader(loaded: &LoadedScenario) -> Simulation {
         let senders: Vec<Entity> = world.resource::<RepliesInFlight>().replies.iter().map(|(from, _)| *from).collect();
         ticks_with_replies += usize::from(!senders.is_empty());
         for from in senders {
-            assert_eq!(world.get::<Role>(from), Some(&Role::Follower), "tick {tick}: a reply in flight from a leader");
+            assert_eq!(world.get::<Mode>(from).map(|m| m.role()), Some(Role::Follower), "tick {tick}: a reply in flight from a leader");
         }
-        let mut q = world.query::<(&AgentId, &Role, &Health, &Devices)>();
+        let mut q = world.query::<(&AgentId, &Mode, &Health, &Devices)>();
         let leaders: Vec<(AgentId, ecoswarm::agent::Devices)> =
-            q.iter(world).filter(|(_, role, health, _)| **role == Role::Leader && !health.is_lost()).map(|(id, _, _, d)| (*id, *d)).collect();
+            q.iter(world).filter(|(_, mode, health, _)| mode.role() == Role::Leader && !health.is_lost()).map(|(id, _, _, d)| (*id, *d)).collect();
         let sensing = leaders.iter().any(|(_, d)| world.get::<SensorState>(d.sensor).is_some_and(|s| s.on));
         assert!(sensing, "tick {tick}: no sensing leader among {leaders:?}");
     }

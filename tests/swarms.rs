@@ -8,6 +8,7 @@ use std::path::Path;
 use bevy_ecs::prelude::{Entity, World};
 use ecoswarm::agent::{AgentId, Role};
 use ecoswarm::formation::FormationSlot;
+use ecoswarm::mode::Mode;
 use ecoswarm::prelude::*;
 use ecoswarm::scenario::{FormationSpec, MoreSwarmSpec, PoseSpec, Waypoint, parse_scenario};
 
@@ -28,7 +29,7 @@ fn each_swarm_has_its_own_leader_and_links_stay_inside_it() {
     let mut sim = Simulation::new(&loaded, None, None);
     let by_entity = ids(&mut sim.world);
     let mut leaders: Vec<u32> =
-        sim.world.query::<(&AgentId, &Role)>().iter(&sim.world).filter(|(_, r)| **r == Role::Leader).map(|(id, _)| id.0).collect();
+        sim.world.query::<(&AgentId, &Mode)>().iter(&sim.world).filter(|(_, m)| m.role() == Role::Leader).map(|(id, _)| id.0).collect();
     leaders.sort();
     assert_eq!(leaders, vec![1, 22]);
     let links: Vec<(u32, u32)> =
@@ -173,9 +174,9 @@ fn the_bench_world_splits_into_side_by_side_swarms_that_each_see_their_obstacles
     }
     let leaders: Vec<(u32, ecoswarm::agent::Devices)> = sim
         .world
-        .query::<(&AgentId, &Role, &ecoswarm::agent::Devices)>()
+        .query::<(&AgentId, &Mode, &ecoswarm::agent::Devices)>()
         .iter(&sim.world)
-        .filter(|(_, r, _)| **r == Role::Leader)
+        .filter(|(_, m, _)| m.role() == Role::Leader)
         .map(|(id, _, d)| (id.0, *d))
         .collect();
     assert_eq!(leaders.len(), 3);

@@ -10,7 +10,8 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 use super::{Channel, RadioLedger, RadioParams};
-use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
+use crate::agent::{AgentId, Devices, Pose, Velocity};
+use crate::mode::Mode;
 use crate::time::SimClock;
 
 /// Beacon payload: id (4 B), position (2 × 4 B), velocity (2 × 4 B), send time (4 B), role and
@@ -83,7 +84,7 @@ pub(crate) fn send_beacons(
     clock: Res<SimClock>,
     channel: Res<Channel>,
     mut beacons: ResMut<Beacons>,
-    agents: Query<(&AgentId, &Role, &Pose, &Velocity, &crate::avoidance::Steering, &crate::faults::Health, &Devices)>,
+    agents: Query<(&AgentId, &Mode, &Pose, &Velocity, &crate::avoidance::Steering, &crate::faults::Health, &Devices)>,
     radio: Res<RadioParams>,
     mut radios: Query<&mut RadioLedger>,
 ) {
@@ -111,7 +112,7 @@ pub(crate) fn send_beacons(
                 position: pose.position + health.position_error,
                 velocity: velocity.0,
                 sent_tick: clock.stamp(),
-                leads: *role == Role::Leader,
+                leads: *role == Mode::Leader,
                 turning: crate::geometry::wrap_angle(steering.heading - pose.heading).abs() >= std::f32::consts::FRAC_PI_2,
             });
         }

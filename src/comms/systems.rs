@@ -26,7 +26,7 @@ pub(crate) fn broadcast_leader_state(
         (
             Entity,
             &AgentId,
-            &Role,
+            &crate::mode::Mode,
             &Pose,
             &Velocity,
             &Devices,
@@ -47,7 +47,7 @@ pub(crate) fn broadcast_leader_state(
         if channel.is_silent(*id, clock.t_s) || health.is_lost() {
             continue;
         }
-        let report = match (role, translated) {
+        let report = match (role.role(), translated) {
             (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
             (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if u64::from(*k) + 1 == clock.tick => {
                 if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
@@ -59,7 +59,7 @@ pub(crate) fn broadcast_leader_state(
             from_entity: entity,
             position: pose.position,
             heading: pose.heading,
-            formation_heading: match (role, heard) {
+            formation_heading: match (role.role(), heard) {
                 (Role::Follower, Some(h)) if h.heard.is_some() => h.formation_heading,
                 _ => pose.heading,
             },

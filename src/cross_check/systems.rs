@@ -8,6 +8,7 @@ use crate::comms::{Channel, RadioLedger, RadioParams, RelayedRecently, ScanRepor
 use crate::formation::FormationSlot;
 use crate::frames::{AgentFrame, TranslatedDetections};
 use crate::geometry::wrap_angle;
+use crate::mode::Mode;
 use crate::rng::Purpose;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::sensing::{Detections, Tracks};
@@ -133,7 +134,7 @@ pub(crate) fn cross_check_replies(
     params: Res<CrossCheckParams>,
     replies: Res<RepliesInFlight>,
     senders: Query<&AgentId>,
-    checkers: Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>,
+    checkers: Query<(&Pose, &Mode, &Devices, Option<&RelayedRecently>)>,
     scans: Query<(&Detections, &Tracks)>,
     mut set: MessageWriter<SetDynamic>,
 ) {
@@ -155,7 +156,7 @@ pub(crate) fn cross_check_replies(
 }
 
 /// A checker's pose, role, devices and relay memory, looked up once per run of siblings.
-type CheckerRun<'a> = crate::formation::SiblingRun<Entity, Option<(&'a Pose, &'a Role, &'a Devices, Option<&'a RelayedRecently>)>>;
+type CheckerRun<'a> = crate::formation::SiblingRun<Entity, Option<(&'a Pose, &'a Mode, &'a Devices, Option<&'a RelayedRecently>)>>;
 
 /// The relay memory's span of one report, by (relay, report address), once per run of siblings.
 type SpanRun = crate::formation::SiblingRun<(Entity, usize), Option<super::bound::EdgeSpan>>;
@@ -168,12 +169,12 @@ fn check_reply<'a>(
     params: &CrossCheckParams,
     (from_entity, reply): (Entity, &TranslationReply),
     (checker, spans): (&mut CheckerRun<'a>, &mut SpanRun),
-    (senders, checkers, scans): (&Query<&AgentId>, &'a Query<(&Pose, &Role, &Devices, Option<&RelayedRecently>)>, &Query<(&Detections, &Tracks)>),
+    (senders, checkers, scans): (&Query<&AgentId>, &'a Query<(&Pose, &Mode, &Devices, Option<&RelayedRecently>)>, &Query<(&Detections, &Tracks)>),
     mismatches: &crate::parallel::Reports<(AgentId, SetDynamic)>,
 ) {
     // The checker, looked up once per run of siblings.
     let Some((pose, role, devices, relayed)) = checker.get(reply.leader, || checkers.get(reply.leader).ok()) else { return };
-    let deltas = match (role, relayed) {
+    let deltas = match (role.role(), relayed) {
         (Role::Leader, _) => {
             let Some((scan, tracks)) = scans.get(devices.sensor).ok().filter(|(d, _)| d.tick == Some(clock.stamp())) else { return };
             reply_deltas(reply, pose, scan, tracks)
@@ -268,7 +269,7 @@ pub(crate) fn send_translation_replies(
     air: Res<crate::comms::Airwaves>,
     mut in_flight: ResMut<RepliesInFlight>,
     followers: Query<(Entity, &AgentId, &Pose, &crate::faults::Health, &FormationSlot, &Devices, &TranslatedDetections)>,
-    leaders: Query<(&Pose, &Role, &Devices)>,
+    leaders: Query<(&Pose, &Mode, &Devices)>,
     sensors: Query<(&crate::sensing::SensorState, &crate::faults::SensorFault)>,
     radio: Res<RadioParams>,
     mut radios: Query<(&mut RadioLedger, &crate::comms::Inbox)>,
@@ -295,7 +296,8 @@ pub(crate) fn send_translation_replies(
             leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
                 // The leader checks a reply against its scan, so none goes to it while its sensor
                 // is off; a sub-leader checks against what it relayed.
-                let listening = *leader_role != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
+                let listening =
+                    leader_role.role() != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
                 listening.then_some(leader_pose.position)
             })
         });

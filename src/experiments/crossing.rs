@@ -185,9 +185,9 @@ pub fn fly_suite(cases: &[(String, LoadedScenario)], stop: Stop, mut progress: i
 
 /// Followers whose sensor is on at the end of `sim`.
 fn followers_sensing(sim: &mut Simulation) -> u32 {
-    let mut agents = sim.world.query::<(&crate::agent::Role, &crate::agent::Devices)>();
+    let mut agents = sim.world.query::<(&crate::mode::Mode, &crate::agent::Devices)>();
     let sensors: Vec<bevy_ecs::entity::Entity> =
-        agents.iter(&sim.world).filter(|(role, _)| **role == crate::agent::Role::Follower).map(|(_, d)| d.sensor).collect();
+        agents.iter(&sim.world).filter(|(mode, _)| mode.role() == crate::agent::Role::Follower).map(|(_, d)| d.sensor).collect();
     sensors.iter().filter(|e| sim.world.get::<crate::sensing::SensorState>(**e).is_some_and(|s| s.on)).count() as u32
 }
 

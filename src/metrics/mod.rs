@@ -10,6 +10,7 @@ use crate::avoidance::Steering;
 use crate::formation::FormationSlot;
 use crate::frames::{LeaderEstimate, TranslatedDetections};
 use crate::geometry::point_segment_distance;
+use crate::mode::Mode;
 use crate::obstacles::ObstacleIndex;
 use crate::schedule::{SimPlugin, SimSystems};
 use crate::script::Destinations;
@@ -147,7 +148,7 @@ pub(crate) fn measure_safety(
     index: Res<ObstacleIndex>,
     mut ledger: ResMut<SafetyLedger>,
     near: Res<NeighbourPairs>,
-    mut agents: Query<(&AgentId, &Pose, &Role, &Devices, &mut SafetyRecord)>,
+    mut agents: Query<(&AgentId, &Pose, &Mode, &Devices, &mut SafetyRecord)>,
     sensors: Query<&SensorState>,
     mut collisions: MessageWriter<Collision>,
 ) {
@@ -170,7 +171,7 @@ pub(crate) fn measure_safety(
             *probe_m = probe_m.min(c).max(swarm.safe_distance);
             let now = c < touch;
             let near = !now && c < 0.5 * swarm.safe_distance;
-            let danger = *role == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on);
+            let danger = role.role() == Role::Follower && c < swarm.safe_distance && !sensors.get(devices.sensor).is_ok_and(|s| s.on);
             found.push(Clearance { agent: *id, clearance_m: c, touched: now && !contact.0, near_miss: near && !contact.1, danger });
             *contact = ObstacleContact(now, near);
         }
@@ -248,7 +249,7 @@ pub struct DeviationEnded {
 pub(crate) fn track_deviation(
     destinations: Res<Destinations>,
     tolerance: Res<RejoinTolerance>,
-    mut agents: Query<(&AgentId, &Role, &Pose, &Steering, Option<&LeaderEstimate>, &mut SafetyRecord)>,
+    mut agents: Query<(&AgentId, &Mode, &Pose, &Steering, Option<&LeaderEstimate>, &mut SafetyRecord)>,
     mut ended: MessageWriter<DeviationEnded>,
 ) {
     // Each agent writes only its own record; the episodes that ended are told in id order
@@ -268,7 +269,7 @@ pub(crate) fn track_deviation(
             if !dev.active {
                 continue;
             }
-            let off = match (roles[row], references) {
+            let off = match (roles[row].role(), references) {
                 (Role::Follower, Some(r)) => pose.position.distance(r[row].reference),
                 _ => point_segment_distance(pose.position, dev.start, destinations.of(id).current),
             };
@@ -340,7 +341,7 @@ mod tests {
             world.spawn((
                 AgentId(id),
                 Pose { position, heading: 0.0 },
-                if id == 1 { Role::Leader } else { Role::Follower },
+                if id == 1 { Mode::Leader } else { Mode::LowConscious },
                 Devices { sensor, radio: sensor },
                 SafetyRecord::default(),
             ));

@@ -6,7 +6,7 @@
 use bevy_ecs::prelude::*;
 
 use super::{LeaderLink, Mode, ModeChanged};
-use crate::agent::{AgentId, Devices, Role};
+use crate::agent::{AgentId, Devices};
 use crate::comms::{RadioLedger, RelayedRecently};
 use crate::energy::{EnergyLedger, PowerParams, agent_energy};
 use crate::faults::Health;
@@ -14,21 +14,12 @@ use crate::formation::{Broadcaster, FormationSlot};
 use crate::frames::LeaderEstimate;
 use crate::time::SimClock;
 
-type Agent<'a> = (
-    Entity,
-    &'a AgentId,
-    &'a mut Health,
-    Option<&'a mut FormationSlot>,
-    Option<&'a LeaderLink>,
-    &'a Devices,
-    &'a EnergyLedger,
-    &'a mut Role,
-    &'a mut Mode,
-);
+type Agent<'a> =
+    (Entity, &'a AgentId, &'a mut Health, Option<&'a mut FormationSlot>, Option<&'a LeaderLink>, &'a Devices, &'a EnergyLedger, &'a mut Mode);
 
 /// For each lost agent that others follow: once every one of its followers that is not lost
 /// itself has timed out (Algorithm 5), the one with the most battery left (mWh; ties to the
-/// lowest id) takes its place. A successor to the root leader becomes `Role::Leader` (the policy
+/// lowest id) takes its place. A successor to the root leader becomes `Mode::Leader` (the policy
 /// then switches its sensor on, as every leader's) and flies to the destination; a successor to a sub-leader takes its slot under its
 /// leader. The others follow the successor, their slot offsets moved by its old offset, so the
 /// formation keeps its shape.
@@ -72,10 +63,9 @@ pub(crate) fn elect_new_leaders(
                 slot.offset -= moved_by;
             }
         }
-        let Ok((_, _, _, slot, _, _, _, mut role, mut mode)) = agents.get_mut(successor) else { continue };
+        let Ok((_, _, _, slot, _, _, _, mut mode)) = agents.get_mut(successor) else { continue };
         match vacant_slot {
             None => {
-                *role = Role::Leader;
                 mode_changes.write(ModeChanged { agent: successor_id, from: *mode, to: Mode::Leader });
                 *mode = Mode::Leader;
                 // Its sensor is switched on by `apply_sensing_policy`, next in Adapt, as every

@@ -26,7 +26,7 @@ use bevy_ecs::prelude::*;
 
 use super::leadership::{Rotation, due};
 use super::{AdaptState, Dynamic, LeaderLink, Mode, ModeChanged};
-use crate::agent::{AgentId, Devices, Pose, Role, Velocity};
+use crate::agent::{AgentId, Devices, Pose, Velocity};
 use crate::comms::{Airwaves, Channel, RadioLedger, RadioParams, RelayedRecently};
 use crate::energy::{EnergyLedger, PowerParams, agent_energy, battery_left_pct};
 use crate::faults::Health;
@@ -136,7 +136,6 @@ type Agent<'a> = (
     &'a Velocity,
     &'a Devices,
     &'a EnergyLedger,
-    &'a mut Role,
     &'a mut Mode,
     Option<&'a mut FormationSlot>,
     Option<&'a LeaderLink>,
@@ -314,16 +313,16 @@ fn standings(
     let mut leaders: Vec<Option<(Party, f64)>> = vec![None; swarms];
     // Each leader's distance from its destination, m.
     let mut to_go = vec![0.0f32; swarms];
-    for (entity, id, health, pose, _, devices, ledger, role, ..) in agents.iter() {
+    for (entity, id, health, pose, _, devices, ledger, mode, ..) in agents.iter() {
         let k = ranges.of(id.0);
-        if *role == Role::Leader && !health.is_lost() && leaders[k].is_none_or(|(p, _)| *id < p.id) {
+        if *mode == Mode::Leader && !health.is_lost() && leaders[k].is_none_or(|(p, _)| *id < p.id) {
             leaders[k] = Some((Party { entity, id: *id }, pct(devices, ledger)));
             to_go[k] = pose.position.distance(destinations.of(*id).current);
         }
     }
     let mut best: Vec<Option<(Party, f64, f32)>> = vec![None; swarms];
     let mut settled = vec![true; swarms];
-    for (entity, id, health, pose, _, devices, ledger, _, mode, slot, link, _, estimate) in agents.iter() {
+    for (entity, id, health, pose, _, devices, ledger, mode, slot, link, _, estimate) in agents.iter() {
         let k = ranges.of(id.0);
         let (Some(slot), Some((leader, _))) = (slot, leaders[k]) else { continue };
         if slot.leader != leader.entity || health.is_lost() {
@@ -358,9 +357,8 @@ fn promote(
     tick: u64,
     mode_changes: &mut MessageWriter<ModeChanged>,
 ) -> Option<Promotion> {
-    let (entity, id, _, _, _, _, _, mut role, mut mode, slot, _, relayed, _) = agents.get_mut(candidate.entity).ok()?;
+    let (entity, id, _, _, _, _, _, mut mode, slot, _, relayed, _) = agents.get_mut(candidate.entity).ok()?;
     let slot = *slot?;
-    *role = Role::Leader;
     mode_changes.write(ModeChanged { agent: *id, from: *mode, to: Mode::Leader });
     *mode = Mode::Leader;
     commands.entity(entity).remove::<(FormationSlot, LeaderLink, LeaderEstimate)>().insert(Broadcaster);
@@ -392,8 +390,7 @@ fn stand_down(
         }
     }
     let Ok((_, _, _, &new_pose, &new_velocity, ..)) = agents.get(candidate.entity) else { return };
-    let Ok((entity, id, _, pose, _, _, _, mut role, mut mode, ..)) = agents.get_mut(leader.entity) else { return };
-    *role = Role::Follower;
+    let Ok((entity, id, _, pose, _, _, _, mut mode, ..)) = agents.get_mut(leader.entity) else { return };
     mode_changes.write(ModeChanged { agent: *id, from: *mode, to: Mode::LowConscious });
     *mode = Mode::LowConscious;
     let estimate = LeaderEstimate {

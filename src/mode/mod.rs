@@ -42,6 +42,12 @@ impl Mode {
         }
     }
 
+    /// Leader or follower: an agent leads exactly while its mode is `Leader` (spawn, the
+    /// election and the handover change the two together).
+    pub fn role(self) -> crate::agent::Role {
+        if self == Mode::Leader { crate::agent::Role::Leader } else { crate::agent::Role::Follower }
+    }
+
     /// High-conscious in the paper's sense: deciding on its own sensor data.
     pub fn is_high_conscious(self) -> bool {
         matches!(self, Mode::HighConscious | Mode::SelfLeader)

@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 
 use super::{Dynamic, LeaderLink, Mode, ModeChanged, SensorSwitched, decide, threat};
-use crate::agent::{AgentId, Devices, Pose, Role, SwarmParams, Velocity};
+use crate::agent::{AgentId, Devices, Pose, SwarmParams, Velocity};
 use crate::avoidance::AvoidSettings;
 use crate::comms::{Inbox, RadioLedger};
 use crate::energy::{EnergyLedger, PowerParams};
@@ -291,13 +291,13 @@ fn sensor_parts<'a>(item: (&'a SensorState, &'a SensorFault, Option<&'a Tracks>,
 /// (Algorithm 5, lines 8–11), and a link that comes back returns it to following (lines 3–6).
 /// Leaders keep their sensor on while it works. The decision itself is `decide::decide`; this
 /// system is the only writer of `SensorState`: a fault (`SensorFault`, Script) and the election
-/// (`Role`) are requests it answers here.
+/// (a successor's `Mode::Leader`) are requests it answers here.
 #[allow(clippy::type_complexity)]
 pub(crate) fn apply_sensing_policy(
     ctx: ViewContext,
     rule: Res<SensingRule>,
     mut followers: Query<(FollowerRead, &mut Dynamic, &mut AdaptState, &mut Mode)>,
-    leaders: Query<(&AgentId, &Role, &Devices), Without<LeaderLink>>,
+    leaders: Query<(&AgentId, &Mode, &Devices), Without<LeaderLink>>,
     mut sensors: Query<(&mut SensorState, &SensorFault, Option<&Tracks>, Option<&WatchTracks>)>,
     radios: RadioQuery,
     mut mode_changes: MessageWriter<ModeChanged>,
@@ -306,7 +306,7 @@ pub(crate) fn apply_sensing_policy(
     // A leader senses whenever its sensor can (a lost leader's cannot): the root from spawn, an
     // elected successor from the tick it takes over, any leader again once a failure ends.
     for (id, role, devices) in &leaders {
-        if *role != Role::Leader {
+        if *role != Mode::Leader {
             continue;
         }
         if let Ok((mut sensor, fault, ..)) = sensors.get_mut(devices.sensor)

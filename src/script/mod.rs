@@ -98,13 +98,13 @@ pub(crate) fn update_destination(
     clock: Res<SimClock>,
     swarm: Res<crate::agent::SwarmParams>,
     mut destinations: ResMut<Destinations>,
-    leaders: Query<(&AgentId, &crate::agent::Pose, &crate::agent::Role, &crate::faults::Health)>,
+    leaders: Query<(&AgentId, &crate::agent::Pose, &crate::mode::Mode, &crate::faults::Health)>,
     mut moved: MessageWriter<DestinationMoved>,
 ) {
     if destinations.by_swarm.iter().any(|d| d.route.is_some()) {
         let mut at: Vec<Option<(AgentId, Vec2)>> = vec![None; destinations.by_swarm.len()];
         for (id, pose, role, health) in &leaders {
-            if *role == crate::agent::Role::Leader && !health.is_lost() {
+            if *role == crate::mode::Mode::Leader && !health.is_lost() {
                 let slot = &mut at[destinations.swarms.of(id.0)];
                 if slot.is_none_or(|(best, _)| *id < best) {
                     *slot = Some((*id, pose.position));

@@ -5,8 +5,9 @@ use glam::Vec2;
 
 use super::{Coverage, Detection, Detections, InView, RangingParams, SensorState, TrackerParams, Tracks, WatchTracks};
 use crate::agent::AgentId;
-use crate::agent::{MountedOn, Pose, Role};
+use crate::agent::{MountedOn, Pose};
 use crate::geometry::unit;
+use crate::mode::Mode;
 use crate::obstacles::ObstacleIndex;
 use crate::rng::{LazyStream, Purpose};
 use crate::schedule::{AdaptSystems, SimPlugin, SimSystems};
@@ -33,7 +34,7 @@ pub(crate) fn scan_obstacles(
     index: Res<ObstacleIndex>,
     tracker: Res<TrackerParams>,
     seed: Res<RunSeed>,
-    poses: Query<(&Pose, &AgentId, &Role, Option<&crate::frames::ObstacleMotion>)>,
+    poses: Query<(&Pose, &AgentId, &Mode, Option<&crate::frames::ObstacleMotion>)>,
     mut coverage: ResMut<Coverage>,
     sensor: Res<RangingParams>,
     mut sensors: Query<(&SensorState, &crate::faults::SensorFault, &MountedOn, &mut Detections, &mut Tracks, &mut WatchTracks)>,
@@ -134,14 +135,14 @@ impl Scene<'_> {
     /// One scan of a sensor that is on, carried by the agent `(pose, id, role, motion)`.
     fn scan(
         &self,
-        (pose, id, role, motion): (&Pose, &AgentId, &Role, Option<&crate::frames::ObstacleMotion>),
+        (pose, id, role, motion): (&Pose, &AgentId, &Mode, Option<&crate::frames::ObstacleMotion>),
         (detections, tracks, watch): (&mut Detections, &mut Tracks, &mut WatchTracks),
         buffers: &mut ScanBuffers,
     ) {
         let Scene { clock, index, tracker, sensor, .. } = *self;
         let room = buffers.reach.take().unwrap_or(crate::obstacles::InReach::Cones(Vec::new()));
         let view = InView::new_in(index, pose.position, sensor.range_m, room);
-        let is_leader = *role == Role::Leader && self.keeps_coverage;
+        let is_leader = *role == Mode::Leader && self.keeps_coverage;
         // With nothing in range every ray misses: no point to cluster, no noise drawn, and the
         // tracks only age (what the full scan below does then), so the rays are not cast. A
         // leader keeping coverage marks its rays.

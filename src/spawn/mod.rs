@@ -9,7 +9,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 use parry2d::math::Pose as ShapePose;
 
-use crate::agent::{AgentId, Devices, MountedOn, Pose, Role, SwarmParams, Velocity};
+use crate::agent::{AgentId, Devices, MountedOn, Pose, SwarmParams, Velocity};
 use crate::avoidance::{AvoidSettings, AvoidanceState, Steering};
 use crate::comms::{Airwaves, Channel, Inbox, RadioLedger, RadioParams, RelayedRecently};
 use crate::cross_check::CrossCheckParams;
@@ -151,7 +151,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         for slot in &slots {
             broadcasts[slot.parent] = true;
         }
-        let leader_bundle = (common(layout.first_id, start, heading), Role::Leader, Mode::Leader, devices);
+        let leader_bundle = (common(layout.first_id, start, heading), Mode::Leader, devices);
         let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
         mount(world, devices, leader);
         let first = plans.len();
@@ -180,7 +180,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     let bundle = |p: &FollowerPlan| {
         (
             common(p.id, p.position, p.heading),
-            Role::Follower,
             follower_mode,
             p.devices,
             // Whom it follows is set below, once every follower has its entity.

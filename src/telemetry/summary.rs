@@ -8,6 +8,7 @@ use crate::comms::RadioLedger;
 use crate::energy::{EnergyLedger, EnergyMwh, PowerParams, agent_energy};
 use crate::faults::Health;
 use crate::metrics::{LatencyLedger, SafetyLedger, SafetyRecord};
+use crate::mode::Mode;
 use crate::script::Destinations;
 use crate::time::SimClock;
 
@@ -286,10 +287,12 @@ pub fn summarize(world: &mut World, ticks_run: u64) -> Summary {
         }
     }
     let mut agents: Vec<AgentSummary> = Vec::new();
-    let mut q = world.query::<(&AgentId, &Role, &Pose, &Devices, &EnergyLedger, &SafetyRecord, &Health)>();
+    let mut q = world.query::<(&AgentId, &Mode, &Pose, &Devices, &EnergyLedger, &SafetyRecord, &Health)>();
     let rows: Vec<_> = q
         .iter(world)
-        .map(|(id, role, pose, devices, ledger, record, health)| (*id, *role, *pose, *devices, ledger.clone(), record.deviation, health.is_lost()))
+        .map(|(id, role, pose, devices, ledger, record, health)| {
+            (*id, role.role(), *pose, *devices, ledger.clone(), record.deviation, health.is_lost())
+        })
         .collect();
     let power = *world.resource::<PowerParams>();
     for (id, role, pose, devices, ledger, dev, lost) in rows {

@@ -187,3 +187,29 @@ fn the_bench_world_splits_into_side_by_side_swarms_that_each_see_their_obstacles
     assert!(ecoswarm::experiments::split_into_swarms(&mut common::load_static(), 3).is_err(), "two followers cannot make three swarms");
     assert!(ecoswarm::experiments::split_into_swarms(&mut loaded, 0).is_err(), "zero swarms is refused");
 }
+
+#[test]
+fn the_spawned_map_memory_keeps_obstacles_until_the_deepest_swarm_has_passed() {
+    let mut loaded = common::load_static();
+    let formation = FormationSpec::Tree { branching: 4, spacing_m: 5.0 };
+    ecoswarm::experiments::crowd_paper_world(&mut loaded, "tree:4", formation, 301, 5).unwrap();
+    ecoswarm::experiments::split_into_swarms(&mut loaded, 3).unwrap();
+    let sim = Simulation::new(&loaded, None, None);
+    let range_m = sim.world.resource::<ecoswarm::sensing::RangingParams>().range_m;
+    // Spawn passes the depth of the slots it lays out; `MapMemory::new` lays them out again.
+    let spawned = *sim.world.resource::<ecoswarm::frames::MapMemory>();
+    let from_file = ecoswarm::frames::MapMemory::new(&loaded.scenario, range_m);
+    assert_eq!(spawned.memory_s.to_bits(), from_file.memory_s.to_bits());
+    assert_eq!(spawned.closing_memory_s.to_bits(), from_file.closing_memory_s.to_bits());
+    // The deepest swarm (102 agents in a tree of 5 m cells) is what sets it, not the file's least.
+    let deepest = loaded
+        .scenario
+        .swarms()
+        .iter()
+        .map(|s| ecoswarm::formation::deepest_m(&ecoswarm::formation::slots(s.formation, s.followers())))
+        .fold(0.0f32, f32::max);
+    assert!(deepest > 0.0);
+    let pass_s = f64::from((range_m + deepest + loaded.scenario.avoidance.horizon_m) / loaded.scenario.swarm.cruise_speed_m_s);
+    assert_eq!(spawned.memory_s, pass_s.max(f64::from(loaded.scenario.avoidance.memory_s)));
+    assert!(spawned.memory_s > f64::from(loaded.scenario.avoidance.memory_s), "{} s", spawned.memory_s);
+}

@@ -77,7 +77,10 @@ pub(crate) fn broadcast_leader_state(
         }
         sent.push((b, devices.radio));
     }
-    sent.sort_unstable_by_key(|(b, _)| b.from);
+    // Each table's rows are in id order, but the tables come in no set order (a leader's may
+    // come after its relays'): a stable sort merges such runs in linear time where an unstable
+    // one sorts them afresh. Ids are unique, so the order is the same.
+    sent.sort_by_key(|(b, _)| b.from);
     // A broadcast that does not fit in its radio's airtime this tick is not sent.
     sent.retain(|(b, radio_entity)| {
         radios.get_mut(*radio_entity).is_ok_and(|mut ledger| ledger.try_send(&radio, b.bytes, clock.tick, channel.airtime_budget_s))

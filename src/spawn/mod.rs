@@ -15,7 +15,7 @@ use crate::comms::{Airwaves, Channel, Inbox, RadioLedger, RadioParams, RelayedRe
 use crate::cross_check::CrossCheckParams;
 use crate::energy::{EnergyLedger, PowerParams};
 use crate::faults::{FaultPlan, Health, SensorFault};
-use crate::formation::{Broadcaster, FormationSlot, slots};
+use crate::formation::{Broadcaster, FormationSlot, deepest_m, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, TranslatedDetections};
 use crate::geometry::rotate;
 use crate::metrics::{RejoinTolerance, SafetyRecord};
@@ -40,6 +40,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     let hw = &loaded.hardware;
     let swarm = SwarmParams::from(s);
     let sensor = RangingParams::new(s, hw);
+    let range_m = sensor.range_m;
     let radio = RadioParams::new(s, hw);
     let swarms = s.swarms();
     let ranges = s.swarm_ranges();
@@ -70,7 +71,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         moving: s.avoidance.moving,
         skip_clear_neighbours: true,
     });
-    world.insert_resource(MapMemory::new(s, sensor.range_m));
     world.insert_resource(RejoinTolerance(s.avoidance.rejoin_tolerance_m));
     world.insert_resource(ModeParams::new(s));
     world.insert_resource(RunInfo { scenario: s.name.clone(), seed, policy: rule.name().to_string(), arrival_radius_m: s.swarm.arrival_radius_m });
@@ -141,11 +141,14 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     // come before their followers.
     let mut plans: Vec<FollowerPlan> = Vec::with_capacity(all_follower_devices.len());
     let mut follower_devices = all_follower_devices.iter();
+    // The deepest formation's depth behind its leader, m (`MapMemory`).
+    let mut depth_m = 0.0f32;
     for (layout, &devices) in swarms.iter().zip(&leader_devices) {
         let start = Vec2::new(layout.start.x, layout.start.y);
         let heading = layout.start.heading_deg.to_radians();
         let followers = layout.followers();
         let slots = slots(layout.formation, followers);
+        depth_m = depth_m.max(deepest_m(&slots));
         // Who others follow, by slot index (0 = the leader): they broadcast.
         let mut broadcasts = vec![false; followers + 1];
         for slot in &slots {
@@ -176,6 +179,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
             });
         }
     }
+    world.insert_resource(MapMemory::for_depth(s, range_m, depth_m));
     let follower_mode = if always_on { Mode::HighConscious } else { Mode::LowConscious };
     let bundle = |p: &FollowerPlan| {
         (
@@ -211,16 +215,26 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     let (mut relay_entities, mut plain_entities) = (relay_entities.into_iter(), plain_entities.into_iter());
     let entities: Vec<Entity> =
         plans.iter().map(|p| if p.relay { relay_entities.next() } else { plain_entities.next() }.expect("an entity per follower")).collect();
+    // Each fix-up through one borrow of its query (`QueryState::get_mut` checks the world
+    // again on every call).
     let mut formation_slots = world.query::<&mut FormationSlot>();
+    let mut slots_of = formation_slots.query_mut(&mut *world);
     for (plan, &follower) in plans.iter().zip(&entities) {
         let leader = match plan.parent {
             Parent::Leader(leader) => leader,
             Parent::Follower(k) => entities[k],
         };
-        if let Ok(mut slot) = formation_slots.get_mut(world, follower) {
+        if let Ok(mut slot) = slots_of.get_mut(follower) {
             slot.leader = leader;
         }
-        mount(world, plan.devices, follower);
+    }
+    let mut mounted = mounts.query_mut(&mut *world);
+    for (plan, &follower) in plans.iter().zip(&entities) {
+        for device in [plan.devices.sensor, plan.devices.radio] {
+            if let Ok(mut m) = mounted.get_mut(device) {
+                m.0 = follower;
+            }
+        }
     }
     drop(plans);
     let mut shapes = Vec::new();

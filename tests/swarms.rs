@@ -196,7 +196,7 @@ fn the_spawned_map_memory_keeps_obstacles_until_the_deepest_swarm_has_passed() {
     ecoswarm::experiments::split_into_swarms(&mut loaded, 3).unwrap();
     let sim = Simulation::new(&loaded, None, None);
     let range_m = sim.world.resource::<ecoswarm::sensing::RangingParams>().range_m;
-    // Spawn passes the depth of the slots it lays out; `MapMemory::new` lays them out again.
+    // Spawn adds up the slots as it places the followers; `MapMemory::new` lays them out again.
     let spawned = *sim.world.resource::<ecoswarm::frames::MapMemory>();
     let from_file = ecoswarm::frames::MapMemory::new(&loaded.scenario, range_m);
     assert_eq!(spawned.memory_s.to_bits(), from_file.memory_s.to_bits());
@@ -206,8 +206,8 @@ fn the_spawned_map_memory_keeps_obstacles_until_the_deepest_swarm_has_passed() {
         .scenario
         .swarms()
         .iter()
-        .map(|s| ecoswarm::formation::deepest_m(&ecoswarm::formation::slots(s.formation, s.followers())))
-        .fold(0.0f32, f32::max);
+        .flat_map(|s| ecoswarm::formation::slot_positions(s.formation, s.followers()))
+        .fold(0.0f32, |deepest, slot| deepest.max(-slot.x));
     assert!(deepest > 0.0);
     let pass_s = f64::from((range_m + deepest + loaded.scenario.avoidance.horizon_m) / loaded.scenario.swarm.cruise_speed_m_s);
     assert_eq!(spawned.memory_s, pass_s.max(f64::from(loaded.scenario.avoidance.memory_s)));

@@ -8,7 +8,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec2;
 
 mod slots;
-pub use slots::{FormationSpec, Slot, deepest_m, slot_positions, slots, tree_depth};
+pub use slots::{FormationSpec, Slot, slot_positions, slots, tree_depth};
 
 /// A follower's place in the formation. Written by `spawn`; read by translation and guidance.
 #[derive(Component, Debug, Clone, Copy)]

@@ -129,24 +129,12 @@ fn tree_slots(branching: usize, spacing: f32, followers: usize) -> Vec<Slot> {
 /// Slot positions of every follower relative to the leader when every agent shares the leader's
 /// heading (as at the start), m.
 pub fn slot_positions(formation: &FormationSpec, followers: usize) -> Vec<Vec2> {
-    let mut abs = leader_frame_positions(&slots(formation, followers));
-    abs.remove(0);
-    abs
-}
-
-/// How far the deepest of `slots` sits behind the leader (the most negative x of
-/// [`slot_positions`], 0 when none is behind), m.
-pub fn deepest_m(slots: &[Slot]) -> f32 {
-    leader_frame_positions(slots).iter().skip(1).fold(0.0f32, |deepest, slot| deepest.max(-slot.x))
-}
-
-/// The leader (index 0, at the origin) and each slot in the leader's frame, m.
-fn leader_frame_positions(slots: &[Slot]) -> Vec<Vec2> {
-    let mut abs = vec![Vec2::ZERO; slots.len() + 1];
+    let slots = slots(formation, followers);
+    let mut abs = vec![Vec2::ZERO; followers + 1];
     for (k, s) in slots.iter().enumerate() {
         abs[k + 1] = abs[s.parent] + s.offset;
     }
-    abs
+    abs.into_iter().skip(1).collect()
 }
 
 #[cfg(test)]

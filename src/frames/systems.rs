@@ -80,13 +80,14 @@ impl MapMemory {
         let depth_m = s
             .swarms()
             .iter()
-            .map(|swarm| crate::formation::deepest_m(&crate::formation::slots(swarm.formation, swarm.followers())))
-            .fold(0.0f32, f32::max);
+            .flat_map(|swarm| crate::formation::slot_positions(swarm.formation, swarm.followers()))
+            .fold(0.0f32, |deepest, slot| deepest.max(-slot.x));
         Self::for_depth(s, sensor_range_m, depth_m)
     }
 
     /// As [`new`](Self::new), for formations whose deepest slot is `depth_m` behind their leader
-    /// (spawn has the slots already: 10^6 of them take tens of ms to lay out again).
+    /// (spawn adds the slots up as it places the followers: 10^6 of them take tens of ms to lay out
+    /// again).
     pub fn for_depth(s: &crate::scenario::Scenario, sensor_range_m: f32, depth_m: f32) -> Self {
         let a = &s.avoidance;
         let pass_s = f64::from((sensor_range_m + depth_m + a.horizon_m) / s.swarm.cruise_speed_m_s);

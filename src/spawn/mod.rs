@@ -15,7 +15,7 @@ use crate::comms::{Airwaves, Channel, Inbox, RadioLedger, RadioParams, RelayedRe
 use crate::cross_check::CrossCheckParams;
 use crate::energy::{EnergyLedger, PowerParams};
 use crate::faults::{FaultPlan, Health, SensorFault};
-use crate::formation::{Broadcaster, FormationSlot, deepest_m, slots};
+use crate::formation::{Broadcaster, FormationSlot, slots};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, TranslatedDetections};
 use crate::geometry::rotate;
 use crate::metrics::{RejoinTolerance, SafetyRecord};
@@ -148,7 +148,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         let heading = layout.start.heading_deg.to_radians();
         let followers = layout.followers();
         let slots = slots(layout.formation, followers);
-        depth_m = depth_m.max(deepest_m(&slots));
         // Who others follow, by slot index (0 = the leader): they broadcast.
         let mut broadcasts = vec![false; followers + 1];
         for slot in &slots {
@@ -159,16 +158,20 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         mount(world, devices, leader);
         let first = plans.len();
         for (k, slot) in slots.iter().enumerate() {
-            let (parent, parent_position, parent_depth) = match slot.parent {
-                0 => (Parent::Leader(leader), start, 0),
+            let (parent, parent_position, parent_in_formation, parent_depth) = match slot.parent {
+                0 => (Parent::Leader(leader), start, Vec2::ZERO, 0),
                 p => {
                     let plan = &plans[first + p - 1];
-                    (Parent::Follower(first + p - 1), plan.position, plan.depth)
+                    (Parent::Follower(first + p - 1), plan.position, plan.in_formation, plan.depth)
                 }
             };
+            // As `slot_positions` adds them up, so the depth is the bits `MapMemory::new` finds.
+            let in_formation = parent_in_formation + slot.offset;
+            depth_m = depth_m.max(-in_formation.x);
             plans.push(FollowerPlan {
                 id: layout.first_id + k as u32 + 1,
                 position: parent_position + rotate(slot.offset, heading),
+                in_formation,
                 heading,
                 parent,
                 parent_position,
@@ -268,12 +271,14 @@ enum Parent {
     Follower(usize),
 }
 
-/// One follower to spawn: id, start pose (m, rad), its parent and the parent's start position
-/// (m), its slot offset (m, parent frame) and depth, whether others follow it, its devices.
+/// One follower to spawn: id, start pose (m, rad), where it sits in its leader's frame (m), its
+/// parent and the parent's start position (m), its slot offset (m, parent frame) and depth,
+/// whether others follow it, its devices.
 #[derive(Debug, Clone, Copy)]
 struct FollowerPlan {
     id: u32,
     position: Vec2,
+    in_formation: Vec2,
     heading: f32,
     parent: Parent,
     parent_position: Vec2,

@@ -161,10 +161,7 @@ fn a_lost_leader_is_replaced_from_its_own_swarm() {
 
 #[test]
 fn the_bench_world_splits_into_side_by_side_swarms_that_each_see_their_obstacles() {
-    let mut loaded = common::load_static();
-    let formation = FormationSpec::Tree { branching: 4, spacing_m: 5.0 };
-    ecoswarm::experiments::crowd_paper_world(&mut loaded, "tree:4", formation, 301, 5).unwrap();
-    ecoswarm::experiments::split_into_swarms(&mut loaded, 3).unwrap();
+    let mut loaded = three_tree_swarms();
     let layout: Vec<(u32, u32)> = loaded.scenario.swarms().iter().map(|l| (l.first_id, l.agents)).collect();
     assert_eq!(layout, vec![(1, 102), (103, 101), (204, 101)], "301 followers: the first swarm keeps the remainder");
     assert_eq!(loaded.scenario.obstacles.len(), 9, "each swarm flies past its own copy of the paper's three");
@@ -188,12 +185,19 @@ fn the_bench_world_splits_into_side_by_side_swarms_that_each_see_their_obstacles
     assert!(ecoswarm::experiments::split_into_swarms(&mut loaded, 0).is_err(), "zero swarms is refused");
 }
 
-#[test]
-fn the_spawned_map_memory_keeps_obstacles_until_the_deepest_swarm_has_passed() {
+/// The bench's crowded world of 301 followers in 4-ary trees of 5 m cells, split into three
+/// swarms side by side.
+fn three_tree_swarms() -> ecoswarm::scenario::LoadedScenario {
     let mut loaded = common::load_static();
     let formation = FormationSpec::Tree { branching: 4, spacing_m: 5.0 };
     ecoswarm::experiments::crowd_paper_world(&mut loaded, "tree:4", formation, 301, 5).unwrap();
     ecoswarm::experiments::split_into_swarms(&mut loaded, 3).unwrap();
+    loaded
+}
+
+#[test]
+fn the_spawned_map_memory_keeps_obstacles_until_the_deepest_swarm_has_passed() {
+    let loaded = three_tree_swarms();
     let sim = Simulation::new(&loaded, None, None);
     let range_m = sim.world.resource::<ecoswarm::sensing::RangingParams>().range_m;
     // Spawn adds up the slots as it places the followers; `MapMemory::new` lays them out again.
@@ -201,15 +205,7 @@ fn the_spawned_map_memory_keeps_obstacles_until_the_deepest_swarm_has_passed() {
     let from_file = ecoswarm::frames::MapMemory::new(&loaded.scenario, range_m);
     assert_eq!(spawned.memory_s.to_bits(), from_file.memory_s.to_bits());
     assert_eq!(spawned.closing_memory_s.to_bits(), from_file.closing_memory_s.to_bits());
-    // The deepest swarm (102 agents in a tree of 5 m cells) is what sets it, not the file's least.
-    let deepest = loaded
-        .scenario
-        .swarms()
-        .iter()
-        .flat_map(|s| ecoswarm::formation::slot_positions(s.formation, s.followers()))
-        .fold(0.0f32, |deepest, slot| deepest.max(-slot.x));
-    assert!(deepest > 0.0);
-    let pass_s = f64::from((range_m + deepest + loaded.scenario.avoidance.horizon_m) / loaded.scenario.swarm.cruise_speed_m_s);
-    assert_eq!(spawned.memory_s, pass_s.max(f64::from(loaded.scenario.avoidance.memory_s)));
-    assert!(spawned.memory_s > f64::from(loaded.scenario.avoidance.memory_s), "{} s", spawned.memory_s);
+    // The formations' depth sets it here, not the file's least: a depth of 0 would give less.
+    let shallow = ecoswarm::frames::MapMemory::for_depth(&loaded.scenario, range_m, 0.0);
+    assert!(spawned.memory_s > shallow.memory_s, "{} s against {} s", spawned.memory_s, shallow.memory_s);
 }

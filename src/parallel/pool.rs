@@ -1,6 +1,6 @@
 //! The fork–join pool every parallel loop runs on: `threads − 1` workers beside the calling
 //! thread, which share a loop's pieces through one atomic counter. A worker that finds no work
-//! spins for a while before it sleeps, so starting a loop costs about a microsecond where bevy's
+//! spins briefly before it sleeps, so starting a loop costs one to three microseconds where bevy's
 //! task pool took 7–70 µs on the same machine (`cargo bench --bench pool`; benches/README.md,
 //! twelfth session). Which thread runs which piece never changes a result: the loops make sure of
 //! that (tested by the 1-vs-2-thread byte test).
@@ -8,10 +8,13 @@
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 
-/// How many times an idle worker looks for work before it sleeps: about 0.55 ms on the AMD EPYC
-/// of `benches/README.md`'s twelfth session (34 ns per `spin_loop`), longer than most serial
-/// stretches between a tick's loops at 10^3 agents, far shorter than a tick at 10^6.
-const SPINS_BEFORE_SLEEP: u32 = 1 << 14;
+/// How many times an idle worker looks for work before it sleeps: about 9 µs at the 34 ns per
+/// `spin_loop` of `benches/README.md`'s twelfth session. A spinning worker slows the thread
+/// beside it (fourteenth session, 10^3 agents on two threads: the serial Broadcast stage took
+/// 94–167 ns per follower-step while the worker spun 2^14 times, 76–100 with 2^8), and the
+/// caller never waits for a sleeping worker to start (it claims the pieces itself), so a short
+/// spin costs little: 2.9 µs per loop after a 100 µs gap against 2.0 with 2^14.
+const SPINS_BEFORE_SLEEP: u32 = 1 << 8;
 
 /// The most pieces one loop is cut into (the claim word's 16 bits).
 pub const MAX_PIECES: usize = u16::MAX as usize;

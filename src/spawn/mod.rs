@@ -95,15 +95,6 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         let radios: Vec<Entity> = world.spawn_batch((0..count).map(|_| (Inbox::default(), RadioLedger::default(), mount))).collect();
         sensors.into_iter().zip(radios).map(|(sensor, radio)| Devices { sensor, radio }).collect()
     };
-    // Through one query state (a `World::get_mut` looks the component up again each time).
-    let mut mounts = world.query::<&mut MountedOn>();
-    let mut mount = |world: &mut World, devices: Devices, agent: Entity| {
-        for entity in [devices.sensor, devices.radio] {
-            if let Ok(mut m) = mounts.get_mut(world, entity) {
-                m.0 = agent;
-            }
-        }
-    };
     // Every agent starts from one shared empty map (copy-on-write: see `ObstacleMap`).
     let (empty_map, empty_motion) = (ObstacleMap::default(), ObstacleMotion::default());
     let common = |id: u32, position: Vec2, heading: f32| {
@@ -143,6 +134,8 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     let mut follower_devices = all_follower_devices.iter();
     // The deepest formation's depth behind its leader, m (`MapMemory`).
     let mut depth_m = 0.0f32;
+    // Each swarm's leader with its devices, mounted below with the followers'.
+    let mut leaders: Vec<(Devices, Entity)> = Vec::with_capacity(swarms.len());
     for (layout, &devices) in swarms.iter().zip(&leader_devices) {
         let start = Vec2::new(layout.start.x, layout.start.y);
         let heading = layout.start.heading_deg.to_radians();
@@ -155,7 +148,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         }
         let leader_bundle = (common(layout.first_id, start, heading), Mode::Leader, devices);
         let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
-        mount(world, devices, leader);
+        leaders.push((devices, leader));
         let first = plans.len();
         for (k, slot) in slots.iter().enumerate() {
             let (parent, parent_position, parent_in_formation, parent_depth) = match slot.parent {
@@ -231,11 +224,13 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
             slot.leader = leader;
         }
     }
+    let mut mounts = world.query::<&mut MountedOn>();
     let mut mounted = mounts.query_mut(&mut *world);
-    for (plan, &follower) in plans.iter().zip(&entities) {
-        for device in [plan.devices.sensor, plan.devices.radio] {
+    let followers = plans.iter().zip(&entities).map(|(plan, &follower)| (plan.devices, follower));
+    for (devices, agent) in leaders.into_iter().chain(followers) {
+        for device in [devices.sensor, devices.radio] {
             if let Ok(mut m) = mounted.get_mut(device) {
-                m.0 = follower;
+                m.0 = agent;
             }
         }
     }

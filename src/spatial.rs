@@ -253,15 +253,21 @@ impl DenseGrid {
 
     /// The pairs [`Self::walk`] gives over `cells`, in the same order, into `close` and `avoid`
     /// by their reaches (m², [`keep_pair`]).
+    ///
+    /// The lists are filled through handles on this thread's stack: their headers sit side by
+    /// side in `Pairs::parts`, where a push through them would share cache lines with another
+    /// thread's part.
     fn walk_within(&self, cells: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<IdPair>, avoid: &mut Vec<IdPair>) {
+        let (mut close_here, mut avoid_here) = (std::mem::take(close), std::mem::take(avoid));
         for n in cells {
             let (here, here_and_up_end, right) = self.runs(n);
             for i in here {
                 let (id, p) = (self.ids[i], Vec2::new(self.xs[i], self.ys[i]));
-                self.within_of(id, p, i + 1..here_and_up_end, reach, close, avoid);
-                self.within_of(id, p, right.clone(), reach, close, avoid);
+                self.within_of(id, p, i + 1..here_and_up_end, reach, &mut close_here, &mut avoid_here);
+                self.within_of(id, p, right.clone(), reach, &mut close_here, &mut avoid_here);
             }
         }
+        (*close, *avoid) = (close_here, avoid_here);
     }
 
     /// `(id, id_j, p − p_j)` for each candidate j of `run` by its distance from `p` into `close`

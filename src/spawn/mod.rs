@@ -2,6 +2,7 @@
 //! entities, obstacles, and the obstacle index.
 
 mod footprint;
+mod plan;
 
 pub use footprint::{TICK_BYTES_PER_COMPONENT, TableFootprint, table_footprints};
 
@@ -15,18 +16,18 @@ use crate::comms::{Airwaves, Channel, Inbox, RadioLedger, RadioParams, RelayedRe
 use crate::cross_check::CrossCheckParams;
 use crate::energy::{EnergyLedger, PowerParams};
 use crate::faults::{FaultPlan, Health, SensorFault};
-use crate::formation::{Broadcaster, FormationSlot, slots};
+use crate::formation::{Broadcaster, FormationSlot};
 use crate::frames::{LeaderEstimate, MapMemory, ObstacleMap, ObstacleMotion, TranslatedDetections};
-use crate::geometry::rotate;
 use crate::metrics::{RejoinTolerance, SafetyRecord};
 use crate::mode::{AdaptState, Dynamic, LeaderLink, Mode, ModeParams};
 use crate::obstacles::{Appears, ObstacleId, ObstacleIndex, ObstaclePath, ObstaclePose, ObstacleShape, build_shape};
 use crate::policy::SensingRule;
-use crate::scenario::LoadedScenario;
+use crate::scenario::{LoadedScenario, SwarmLayout};
 use crate::script::Destinations;
 use crate::sensing::{Detections, RangingParams, SensorState, Tracks, WatchTracks};
 use crate::telemetry::{Recorder, RunInfo};
 use crate::time::SimClock;
+use plan::{FollowerPlan, Parent, Planned, plan_followers, start_of};
 
 /// Ticks a scenario runs for.
 pub fn total_ticks(loaded: &LoadedScenario) -> u64 {
@@ -87,13 +88,18 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         let mount = MountedOn(Entity::PLACEHOLDER);
         // A sensor holds its memory from the first time it is on (`fit_sensor_memory`).
         let device = || (SensorState { on }, SensorFault::default(), mount);
-        let sensors: Vec<Entity> = if on {
-            world.spawn_batch((0..count).map(|_| (device(), Detections::default(), Tracks::default(), WatchTracks::default()))).collect()
+        // Each pair filled in place as its devices are spawned: no list of sensors and of radios
+        // beside the pairs.
+        let pair = |sensor| Devices { sensor, radio: Entity::PLACEHOLDER };
+        let mut pairs: Vec<Devices> = if on {
+            world.spawn_batch((0..count).map(|_| (device(), Detections::default(), Tracks::default(), WatchTracks::default()))).map(pair).collect()
         } else {
-            world.spawn_batch((0..count).map(|_| device())).collect()
+            world.spawn_batch((0..count).map(|_| device())).map(pair).collect()
         };
-        let radios: Vec<Entity> = world.spawn_batch((0..count).map(|_| (Inbox::default(), RadioLedger::default(), mount))).collect();
-        sensors.into_iter().zip(radios).map(|(sensor, radio)| Devices { sensor, radio }).collect()
+        for (devices, radio) in pairs.iter_mut().zip(world.spawn_batch((0..count).map(|_| (Inbox::default(), RadioLedger::default(), mount)))) {
+            devices.radio = radio;
+        }
+        pairs
     };
     // Every agent starts from one shared empty map (copy-on-write: see `ObstacleMap`).
     let (empty_map, empty_motion) = (ObstacleMap::default(), ObstacleMotion::default());
@@ -125,68 +131,43 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
 
     let always_on = rule.0.senses_from_start();
     world.insert_resource(rule);
-    // Every swarm's devices in two batches (leaders', followers'), so each table is reserved once.
-    let leader_devices = spawn_devices(world, swarms.len(), true);
-    let all_follower_devices = spawn_devices(world, swarms.iter().map(|l| l.followers()).sum(), always_on);
-    // Where each follower starts and whom it follows, in slot order (swarm after swarm); parents
-    // come before their followers.
-    let mut plans: Vec<FollowerPlan> = Vec::with_capacity(all_follower_devices.len());
-    let mut follower_devices = all_follower_devices.iter();
-    // The deepest formation's depth behind its leader, m (`MapMemory`).
-    let mut depth_m = 0.0f32;
-    // Each swarm's leader with its devices, mounted below with the followers'.
-    let mut leaders: Vec<(Devices, Entity)> = Vec::with_capacity(swarms.len());
-    for (layout, &devices) in swarms.iter().zip(&leader_devices) {
-        let start = Vec2::new(layout.start.x, layout.start.y);
-        let heading = layout.start.heading_deg.to_radians();
-        let followers = layout.followers();
-        let slots = slots(layout.formation, followers);
-        // Who others follow, by slot index (0 = the leader): they broadcast.
-        let mut broadcasts = vec![false; followers + 1];
-        for slot in &slots {
-            broadcasts[slot.parent] = true;
-        }
-        let leader_bundle = (common(layout.first_id, start, heading), Mode::Leader, devices);
-        let leader = if broadcasts[0] { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
-        leaders.push((devices, leader));
-        let first = plans.len();
-        for (k, slot) in slots.iter().enumerate() {
-            let (parent, parent_position, parent_in_formation, parent_depth) = match slot.parent {
-                0 => (Parent::Leader(leader), start, Vec2::ZERO, 0),
-                p => {
-                    let plan = &plans[first + p - 1];
-                    (Parent::Follower(first + p - 1), plan.position, plan.in_formation, plan.depth)
-                }
-            };
-            // As `slot_positions` adds them up, so the depth is the bits `MapMemory::new` finds.
-            let in_formation = parent_in_formation + slot.offset;
-            depth_m = depth_m.max(-in_formation.x);
-            plans.push(FollowerPlan {
-                id: layout.first_id + k as u32 + 1,
-                position: parent_position + rotate(slot.offset, heading),
-                in_formation,
-                heading,
-                parent,
-                parent_position,
-                offset: slot.offset,
-                depth: parent_depth + 1,
-                relay: broadcasts[k + 1],
-                devices: *follower_devices.next().expect("a device pair per follower"),
-            });
+    // Every swarm's devices in two batches (leaders', followers'), so each table is reserved
+    // once; meanwhile, on another thread of the pool (after them on one), the followers are
+    // planned, which takes nothing of the world. The world sees the same calls in the same order
+    // on any number of threads.
+    let follower_count = swarms.iter().map(SwarmLayout::followers).sum();
+    let jobs = vec![SpawnJob::Devices(&mut *world), SpawnJob::Plans];
+    let (mut devices, mut planned) = (None, None);
+    for done in crate::parallel::map_each(jobs, |job| match job {
+        SpawnJob::Devices(world) => SpawnDone::Devices(spawn_devices(world, swarms.len(), true), spawn_devices(world, follower_count, always_on)),
+        SpawnJob::Plans => SpawnDone::Plans(plan_followers(&swarms)),
+    }) {
+        match done {
+            SpawnDone::Devices(leaders, followers) => devices = Some((leaders, followers)),
+            SpawnDone::Plans(p) => planned = Some(p),
         }
     }
-    world.insert_resource(MapMemory::for_depth(s, range_m, depth_m));
+    let ((leader_devices, all_follower_devices), planned) = (devices.expect("the devices spawned"), planned.expect("the followers planned"));
+    let plans = &planned.followers;
+    // Each swarm's leader with its devices, mounted below with the followers'.
+    let mut leaders: Vec<(Devices, Entity)> = Vec::with_capacity(swarms.len());
+    for ((layout, &devices), &broadcasts) in swarms.iter().zip(&leader_devices).zip(&planned.leader_broadcasts) {
+        let leader_bundle = (common(layout.first_id, start_of(layout), layout.start.heading_deg.to_radians()), Mode::Leader, devices);
+        let leader = if broadcasts { world.spawn((leader_bundle, Broadcaster)).id() } else { world.spawn(leader_bundle).id() };
+        leaders.push((devices, leader));
+    }
+    world.insert_resource(MapMemory::for_depth(s, range_m, planned.depth_m));
     let follower_mode = if always_on { Mode::HighConscious } else { Mode::LowConscious };
-    let bundle = |p: &FollowerPlan| {
+    let bundle = |(p, &devices): (&FollowerPlan, &Devices)| {
         (
             common(p.id, p.position, p.heading),
             follower_mode,
-            p.devices,
+            devices,
             // Whom it follows is set below, once every follower has its entity.
             FormationSlot { leader: Entity::PLACEHOLDER, offset: p.offset, depth: p.depth },
             (
                 LeaderEstimate {
-                    position: p.parent_position,
+                    position: planned.parent_position(&swarms, p),
                     heading: p.heading,
                     formation_heading: p.heading,
                     velocity: Vec2::ZERO,
@@ -202,23 +183,28 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
         )
     };
     // Sub-leaders (with their relay components) and plain followers in one batch each, so each
-    // table is reserved once at its exact size; each table's order is slot order.
+    // table is reserved once at its exact size; each table's order is slot order. Each entity
+    // goes straight to its follower's place in `entities` (by plan index).
     let relays = plans.iter().filter(|p| p.relay).count();
-    let relay_entities: Vec<Entity> = world
-        .spawn_batch(Counted::new(plans.iter().filter(|p| p.relay).map(|p| (bundle(p), Broadcaster, RelayedRecently::default())), relays))
-        .collect();
-    let plain_entities: Vec<Entity> = world.spawn_batch(Counted::new(plans.iter().filter(|p| !p.relay).map(bundle), plans.len() - relays)).collect();
-    let (mut relay_entities, mut plain_entities) = (relay_entities.into_iter(), plain_entities.into_iter());
-    let entities: Vec<Entity> =
-        plans.iter().map(|p| if p.relay { relay_entities.next() } else { plain_entities.next() }.expect("an entity per follower")).collect();
+    let mut entities = vec![Entity::PLACEHOLDER; plans.len()];
+    let with_devices = || plans.iter().zip(&all_follower_devices);
+    let places = |relay: bool| plans.iter().enumerate().filter(move |(_, p)| p.relay == relay).map(|(k, _)| k);
+    let relay_bundles = with_devices().filter(|(p, _)| p.relay).map(|planned| (bundle(planned), Broadcaster, RelayedRecently::default()));
+    for (k, entity) in places(true).zip(world.spawn_batch(Counted::new(relay_bundles, relays))) {
+        entities[k] = entity;
+    }
+    let plain_bundles = with_devices().filter(|(p, _)| !p.relay).map(bundle);
+    for (k, entity) in places(false).zip(world.spawn_batch(Counted::new(plain_bundles, plans.len() - relays))) {
+        entities[k] = entity;
+    }
     // Each fix-up through one borrow of its query (`QueryState::get_mut` checks the world
     // again on every call).
     let mut formation_slots = world.query::<&mut FormationSlot>();
     let mut slots_of = formation_slots.query_mut(&mut *world);
     for (plan, &follower) in plans.iter().zip(&entities) {
         let leader = match plan.parent {
-            Parent::Leader(leader) => leader,
-            Parent::Follower(k) => entities[k],
+            Parent::Leader(swarm) => leaders[swarm as usize].1,
+            Parent::Follower(k) => entities[k as usize],
         };
         if let Ok(mut slot) = slots_of.get_mut(follower) {
             slot.leader = leader;
@@ -226,15 +212,14 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     }
     let mut mounts = world.query::<&mut MountedOn>();
     let mut mounted = mounts.query_mut(&mut *world);
-    let followers = plans.iter().zip(&entities).map(|(plan, &follower)| (plan.devices, follower));
-    for (devices, agent) in leaders.into_iter().chain(followers) {
+    for (devices, agent) in leaders.iter().copied().chain(all_follower_devices.iter().copied().zip(entities.iter().copied())) {
         for device in [devices.sensor, devices.radio] {
             if let Ok(mut m) = mounted.get_mut(device) {
                 m.0 = agent;
             }
         }
     }
-    drop(plans);
+    drop(planned);
     let mut shapes = Vec::new();
     let mut poses = Vec::new();
     for (i, o) in s.obstacles.iter().enumerate() {
@@ -258,29 +243,16 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     world.insert_resource(ObstacleIndex::new(shapes, poses));
 }
 
-/// Whom a follower follows while the world is being built: its swarm's leader, or the follower
-/// planned at that index.
-#[derive(Debug, Clone, Copy)]
-enum Parent {
-    Leader(Entity),
-    Follower(usize),
+/// The two things spawn does at once: the device batches (on the world) and the plans.
+enum SpawnJob<'w> {
+    Devices(&'w mut World),
+    Plans,
 }
 
-/// One follower to spawn: id, start pose (m, rad), where it sits in its leader's frame (m), its
-/// parent and the parent's start position (m), its slot offset (m, parent frame) and depth,
-/// whether others follow it, its devices.
-#[derive(Debug, Clone, Copy)]
-struct FollowerPlan {
-    id: u32,
-    position: Vec2,
-    in_formation: Vec2,
-    heading: f32,
-    parent: Parent,
-    parent_position: Vec2,
-    offset: Vec2,
-    depth: u32,
-    relay: bool,
-    devices: Devices,
+/// What each [`SpawnJob`] gives: the leaders' and the followers' device pairs, or the plans.
+enum SpawnDone {
+    Devices(Vec<Devices>, Vec<Devices>),
+    Plans(Planned),
 }
 
 /// An iterator that says exactly how many items it yields (`len`), so `spawn_batch` reserves

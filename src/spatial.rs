@@ -167,13 +167,12 @@ pub fn for_each_near_pair(agents: &[(u32, Vec2)], cell_m: f32, mut f: impl FnMut
 
 /// Agents in cell order over a dense grid of `w × h` cells: cell (x, y) is number x·h + y, so
 /// (x, y + 1) is the next number and (x + 1, y + dy) is h + dy further. The sorted agents are
-/// kept as three columns (ids, x, y), so a run of candidates is read as plain arrays.
+/// kept as one list of (id, position): the counting sort puts each agent in place with one
+/// write, where three columns took three scattered writes.
 struct DenseGrid {
-    /// Cell n's agents are `ids[start[n] .. start[n + 1]]` (and the same range of `xs`, `ys`).
+    /// Cell n's agents are `agents[start[n] .. start[n + 1]]`.
     start: Vec<u32>,
-    ids: Vec<u32>,
-    xs: Vec<f32>,
-    ys: Vec<f32>,
+    agents: Vec<(u32, Vec2)>,
     w: usize,
     h: usize,
 }
@@ -209,11 +208,10 @@ impl DenseGrid {
         }
         // The agents themselves in cell order, so each cell's are contiguous in memory: each
         // cell's count is taken back as its agents go in, leaving `start` as it was.
-        let (mut ids, mut xs, mut ys) = (vec![0u32; agents.len()], vec![0.0f32; agents.len()], vec![0.0f32; agents.len()]);
-        for (&(id, p), &c) in agents.iter().zip(cells) {
+        let mut sorted = vec![(0u32, Vec2::ZERO); agents.len()];
+        for (&agent, &c) in agents.iter().zip(cells) {
             let n = number(c);
-            let at = start[n] as usize;
-            (ids[at], xs[at], ys[at]) = (id, p.x, p.y);
+            sorted[start[n] as usize] = agent;
             start[n] += 1;
         }
         // Each `start[n]` now is where cell n ends: shift back by one cell.
@@ -221,7 +219,7 @@ impl DenseGrid {
             start[n] = start[n - 1];
         }
         start[0] = 0;
-        Self { start, ids, xs, ys, w, h }
+        Self { start, agents: sorted, w, h }
     }
 
     /// Cell `n`'s agents (a range `here` of the columns), where the run of it and the cell above
@@ -239,13 +237,13 @@ impl DenseGrid {
     /// `f(id_a, id_b, p_a − p_b)` for every pair whose first agent is in one of `cells`, in cell
     /// order: with `0..w·h`, every pair closer than a cell, each once.
     fn walk(&self, cells: std::ops::Range<usize>, f: &mut impl FnMut(u32, u32, Vec2)) {
-        let at = |i: usize| Vec2::new(self.xs[i], self.ys[i]);
         for n in cells {
             let (here, here_and_up_end, right) = self.runs(n);
             for i in here {
-                let (id, p) = (self.ids[i], at(i));
+                let (id, p) = self.agents[i];
                 for j in (i + 1..here_and_up_end).chain(right.clone()) {
-                    f(id, self.ids[j], p - at(j));
+                    let (other, q) = self.agents[j];
+                    f(id, other, p - q);
                 }
             }
         }
@@ -262,7 +260,7 @@ impl DenseGrid {
         for n in cells {
             let (here, here_and_up_end, right) = self.runs(n);
             for i in here {
-                let (id, p) = (self.ids[i], Vec2::new(self.xs[i], self.ys[i]));
+                let (id, p) = self.agents[i];
                 self.within_of(id, p, i + 1..here_and_up_end, reach, &mut close_here, &mut avoid_here);
                 self.within_of(id, p, right.clone(), reach, &mut close_here, &mut avoid_here);
             }
@@ -276,16 +274,15 @@ impl DenseGrid {
     /// benches/README.md.)
     #[inline(always)]
     fn within_of(&self, id: u32, p: Vec2, run: std::ops::Range<usize>, reach: (f32, f32), close: &mut Vec<IdPair>, avoid: &mut Vec<IdPair>) {
-        let (ids, xs, ys) = (&self.ids[run.clone()], &self.xs[run.clone()], &self.ys[run]);
-        for ((&other, &x), &y) in ids.iter().zip(xs).zip(ys) {
-            keep_pair(id, other, p - Vec2::new(x, y), reach, close, avoid);
+        for &(other, q) in &self.agents[run] {
+            keep_pair(id, other, p - q, reach, close, avoid);
         }
     }
 
     /// The cells cut into `chunks` contiguous ranges holding about as many agents each.
     fn chunks(&self, chunks: usize) -> Vec<std::ops::Range<usize>> {
         let cells = self.w * self.h;
-        let per = self.ids.len().div_ceil(chunks.max(1)).max(1) as u32;
+        let per = self.agents.len().div_ceil(chunks.max(1)).max(1) as u32;
         let mut ranges = Vec::with_capacity(chunks);
         let mut from = 0;
         for k in 1..chunks {

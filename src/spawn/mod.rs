@@ -189,7 +189,7 @@ pub fn populate(world: &mut World, loaded: &LoadedScenario, rule: SensingRule, s
     let mut entities = vec![Entity::PLACEHOLDER; plans.len()];
     let with_devices = || plans.iter().zip(&all_follower_devices);
     let places = |relay: bool| plans.iter().enumerate().filter(move |(_, p)| p.relay == relay).map(|(k, _)| k);
-    let relay_bundles = with_devices().filter(|(p, _)| p.relay).map(|planned| (bundle(planned), Broadcaster, RelayedRecently::default()));
+    let relay_bundles = with_devices().filter(|(p, _)| p.relay).map(|follower| (bundle(follower), Broadcaster, RelayedRecently::default()));
     for (k, entity) in places(true).zip(world.spawn_batch(Counted::new(relay_bundles, relays))) {
         entities[k] = entity;
     }

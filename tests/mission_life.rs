@@ -114,7 +114,7 @@ fn run_checking_a_sensing_leader(loaded: &LoadedScenario) -> Simulation {
     for tick in 0..total {
         sim.step();
         let world = &mut sim.world;
-        let senders: Vec<Entity> = world.resource::<RepliesInFlight>().replies.iter().map(|(from, _)| *from).collect();
+        let senders: Vec<Entity> = world.resource::<RepliesInFlight>().iter().map(|(from, _)| *from).collect();
         ticks_with_replies += usize::from(!senders.is_empty());
         for from in senders {
             assert_eq!(world.get::<Mode>(from).map(|m| m.role()), Some(Role::Follower), "tick {tick}: a reply in flight from a leader");

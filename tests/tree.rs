@@ -124,7 +124,7 @@ fn with_hop_latency_relayed_coordinates_of_a_static_world_still_equal_the_leader
 
 /// The reply `follower` sent in the last tick, delivered to the agent it follows.
 fn reply_of(world: &World, follower: Entity) -> &TranslationReply {
-    world.resource::<RepliesInFlight>().replies.iter().find(|(from, _)| *from == follower).map(|(_, r)| r).expect("a delivered reply")
+    world.resource::<RepliesInFlight>().iter().find(|(from, _)| *from == follower).map(|(_, r)| r).expect("a delivered reply")
 }
 
 /// (agent, reason) of every Set-Dynamic in an events.jsonl.

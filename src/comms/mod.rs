@@ -5,10 +5,12 @@
 //! the paper's ideal link.
 
 mod beacons;
+mod own_radio;
 mod systems;
 
 pub(crate) use beacons::send_beacons;
 pub use beacons::{BEACON_BYTES, Beacon, Beacons};
+pub use own_radio::OwnRadios;
 pub use systems::CommsPlugin;
 
 use bevy_ecs::resource::Resource;

@@ -39,53 +39,65 @@ pub(crate) fn broadcast_leader_state(
     >,
     detections: Query<&Detections>,
     radio: Res<RadioParams>,
-    mut radios: Query<&mut RadioLedger>,
+    radios: super::OwnRadios,
 ) {
-    let mut sent: Vec<(LeaderBroadcast, Entity)> = Vec::new();
-    for (entity, id, role, pose, vel, devices, health, translated, heard, recent) in &mut broadcasters {
-        // A lost agent's radio is silent (an `AgentLoss` is a silence too; a landed one is not).
-        if channel.is_silent(*id, clock.t_s) || health.is_lost() {
-            continue;
-        }
-        let report = match (role.role(), translated) {
-            (Role::Leader, _) => Arc::new(own_scan(detections.get(devices.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
-            (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if u64::from(*k) + 1 == clock.tick => {
-                if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
+    // Each broadcaster writes only its own relay memory and pays the airtime on its own radio: a
+    // loop over them on every thread, each piece's broadcasts in its own list.
+    let mut parts: Vec<Vec<LeaderBroadcast>> = Vec::new();
+    let rows = broadcasters.iter().len();
+    let runs = broadcasters.contiguous_iter_mut().expect("a dense query").map(crate::parallel::IntoRows::into_rows);
+    crate::parallel::run_pieces_into(rows, crate::parallel::PARALLEL_MIN_ITEMS, runs, &mut parts, Vec::clear, |sent, run| {
+        let (entities, ids, roles, poses, velocities, devices, healths, translations, heard, mut recent) = run;
+        for row in 0..entities.len() {
+            let (entity, id, role, pose, carried, health) = (entities[row], &ids[row], &roles[row], &poses[row], &devices[row], &healths[row]);
+            // A lost agent's radio is silent (an `AgentLoss` is a silence too; a landed one is not).
+            if channel.is_silent(*id, clock.t_s) || health.is_lost() {
+                continue;
             }
-            (Role::Follower, _) => Arc::new(ScanReport { origin_s: clock.t_s, seen_from: pose.position, ..Default::default() }),
-        };
-        let b = LeaderBroadcast {
-            from: *id,
-            from_entity: entity,
-            position: pose.position,
-            heading: pose.heading,
-            formation_heading: match (role.role(), heard) {
-                (Role::Follower, Some(h)) if h.heard.is_some() => h.formation_heading,
-                _ => pose.heading,
-            },
-            velocity: vel.0,
-            bytes: LeaderBroadcast::payload_bytes(report.detections.len()),
-            report,
-        };
-        if let Some(mut recent) = recent
-            && !b.report.detections.is_empty()
-        {
-            recent.entries.push_back(b.report.clone());
-            while recent.entries.len() > air.latency_ticks as usize + 3 {
-                recent.entries.pop_front();
+            let (translated, heard) = (translations.map(|t| &t[row]), heard.map(|h| &h[row]));
+            let report = match (role.role(), translated) {
+                (Role::Leader, _) => Arc::new(own_scan(detections.get(carried.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
+                (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if u64::from(*k) + 1 == clock.tick => {
+                    if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
+                }
+                (Role::Follower, _) => Arc::new(ScanReport { origin_s: clock.t_s, seen_from: pose.position, ..Default::default() }),
+            };
+            let b = LeaderBroadcast {
+                from: *id,
+                from_entity: entity,
+                position: pose.position,
+                heading: pose.heading,
+                formation_heading: match (role.role(), heard) {
+                    (Role::Follower, Some(h)) if h.heard.is_some() => h.formation_heading,
+                    _ => pose.heading,
+                },
+                velocity: velocities[row].0,
+                bytes: LeaderBroadcast::payload_bytes(report.detections.len()),
+                report,
+            };
+            if let Some(recent) = recent.as_deref_mut().map(|r| &mut r[row])
+                && !b.report.detections.is_empty()
+            {
+                recent.entries.push_back(b.report.clone());
+                while recent.entries.len() > air.latency_ticks as usize + 3 {
+                    recent.entries.pop_front();
+                }
+            }
+            // A broadcast that does not fit in its radio's airtime this tick is not sent.
+            // SAFETY: each broadcaster (a row of this loop) asks for its radio once.
+            let fits = unsafe { radios.of(entity, carried.radio) }
+                .is_some_and(|(mut ledger, _)| ledger.try_send(&radio, b.bytes, clock.tick, channel.airtime_budget_s));
+            if fits {
+                sent.push(b);
             }
         }
-        sent.push((b, devices.radio));
-    }
+    });
+    let mut sent: Vec<LeaderBroadcast> = parts.into_iter().flatten().collect();
     // Each table's rows are in id order, but the tables come in no set order (a leader's may
     // come after its relays'): a stable sort merges such runs in linear time where an unstable
     // one sorts them afresh. Ids are unique, so the order is the same.
-    sent.sort_by_key(|(b, _)| b.from);
-    // A broadcast that does not fit in its radio's airtime this tick is not sent.
-    sent.retain(|(b, radio_entity)| {
-        radios.get_mut(*radio_entity).is_ok_and(|mut ledger| ledger.try_send(&radio, b.bytes, clock.tick, channel.airtime_budget_s))
-    });
-    air.send(sent.into_iter().map(|(b, _)| b).collect());
+    sent.sort_by_key(|b| b.from);
+    air.send(sent);
 }
 
 /// A leader's report of its own scan this tick (empty when it did not scan).

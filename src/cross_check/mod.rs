@@ -84,15 +84,49 @@ impl Default for TranslationReply {
 pub struct RepliesInFlight {
     /// The tick they were sent in ([`crate::time::SimClock::stamp`]).
     pub sent_tick: Option<u32>,
-    /// Each reply with the follower that sent it, in the order they were sent.
-    pub replies: Vec<(Entity, TranslationReply)>,
+    /// Each reply with the follower that sent it, in the order they were sent: in parts, one
+    /// per piece of the sending loop (each piece fills its own, kept from tick to tick), part
+    /// after part.
+    parts: Vec<Vec<(Entity, TranslationReply)>>,
 }
 
 impl RepliesInFlight {
+    /// The replies `replies`, in that order, sent in tick `sent_tick`.
+    pub fn new(sent_tick: Option<u32>, replies: Vec<(Entity, TranslationReply)>) -> Self {
+        Self { sent_tick, parts: vec![replies] }
+    }
+
+    /// Each reply with its sender, in the order they were sent.
+    pub fn iter(&self) -> impl Iterator<Item = &(Entity, TranslationReply)> {
+        self.parts.iter().flatten()
+    }
+
+    /// How many replies there are.
+    pub fn len(&self) -> usize {
+        self.parts.iter().map(Vec::len).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.parts.iter().all(Vec::is_empty)
+    }
+
+    /// The replies in runs, in order: what a loop over them cuts into pieces.
+    pub fn parts(&self) -> &[Vec<(Entity, TranslationReply)>] {
+        &self.parts
+    }
+
+    /// The parts, for the sending loop (`send_translation_replies`) to empty and fill, one part
+    /// per piece.
+    pub(crate) fn parts_mut(&mut self) -> &mut Vec<Vec<(Entity, TranslationReply)>> {
+        &mut self.parts
+    }
+
     /// Withdraws the replies of `sender`, which takes over the lead (elected or handed it): a
     /// leader's reply is not checked.
     pub fn withdraw(&mut self, sender: Entity) {
-        self.replies.retain(|(from, _)| *from != sender);
+        for part in &mut self.parts {
+            part.retain(|(from, _)| *from != sender);
+        }
     }
 }
 
@@ -155,9 +189,9 @@ mod tests {
         let mut world = World::new();
         let [a, b, c] = [(); 3].map(|_| world.spawn_empty().id());
         let reply = |bytes| TranslationReply { bytes, ..Default::default() };
-        let mut in_flight = RepliesInFlight { sent_tick: Some(7), replies: vec![(a, reply(1)), (b, reply(2)), (c, reply(3))] };
+        let mut in_flight = RepliesInFlight::new(Some(7), vec![(a, reply(1)), (b, reply(2)), (c, reply(3))]);
         in_flight.withdraw(b);
-        let left: Vec<(Entity, u32)> = in_flight.replies.iter().map(|(e, r)| (*e, r.bytes)).collect();
+        let left: Vec<(Entity, u32)> = in_flight.iter().map(|(e, r)| (*e, r.bytes)).collect();
         assert_eq!(left, [(a, 1), (c, 3)]);
         assert_eq!(in_flight.sent_tick, Some(7));
     }

@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 
 use super::{CrossCheckParams, DynamicReason, RepliesInFlight, SetDynamic, TranslationReply};
 use crate::agent::{AgentId, Devices, Pose, Role};
-use crate::comms::{Channel, RadioLedger, RadioParams, RelayedRecently, ScanReport};
+use crate::comms::{Channel, RadioParams, RelayedRecently, ScanReport};
 use crate::formation::FormationSlot;
 use crate::frames::{AgentFrame, TranslatedDetections};
 use crate::geometry::wrap_angle;
@@ -144,14 +144,19 @@ pub(crate) fn cross_check_replies(
     // Each reply is checked on its own (a parallel loop over runs of them); the few mismatches
     // are written in follower-id order, whatever the threads.
     let mismatches = crate::parallel::Reports::default();
-    let parts = if crate::parallel::is_parallel(replies.replies.len(), crate::parallel::PARALLEL_MIN_ITEMS) { crate::parallel::chunks() } else { 1 };
-    let runs: Vec<&[(Entity, TranslationReply)]> = replies.replies.chunks(replies.replies.len().div_ceil(parts).max(1)).collect();
-    crate::parallel::map_each(runs, |run| {
+    // The runs are the parts the replies were sent in (one per piece of that loop).
+    let runs: Vec<&[(Entity, TranslationReply)]> = replies.parts().iter().map(Vec::as_slice).collect();
+    let check_run = |run: &[(Entity, TranslationReply)]| {
         let (mut checker, mut spans) = (crate::formation::SiblingRun::default(), crate::formation::SiblingRun::default());
         for (from_entity, reply) in run {
             check_reply(&clock, &params, (*from_entity, reply), (&mut checker, &mut spans), (&senders, &checkers, &scans), &mismatches);
         }
-    });
+    };
+    if crate::parallel::is_parallel(replies.len(), crate::parallel::PARALLEL_MIN_ITEMS) {
+        crate::parallel::map_each(runs, check_run);
+    } else {
+        runs.into_iter().for_each(check_run);
+    }
     set.write_batch(mismatches.sorted_by_key(|(from, _)| *from).into_iter().map(|(_, m)| m));
 }
 
@@ -272,57 +277,65 @@ pub(crate) fn send_translation_replies(
     leaders: Query<(&Pose, &Mode, &Devices)>,
     sensors: Query<(&crate::sensing::SensorState, &crate::faults::SensorFault)>,
     radio: Res<RadioParams>,
-    mut radios: Query<(&mut RadioLedger, &crate::comms::Inbox)>,
+    radios: crate::comms::OwnRadios,
 ) {
     if !params.enabled {
         return;
     }
     let in_flight = &mut *in_flight;
     in_flight.sent_tick = Some(clock.stamp());
-    in_flight.replies.clear();
-    // The parent's position — `None` when no reply goes to it — looked up once per run of
-    // siblings.
-    let mut parent = crate::formation::SiblingRun::default();
-    let rows = crate::parallel::runs(&followers).flat_map(|(entities, ids, poses, healths, slots, devices, translations)| {
-        entities.iter().zip(ids).zip(poses).zip(healths).zip(slots).zip(devices).zip(translations)
+    // Each follower pays the airtime on its own radio, and every draw is keyed by follower and
+    // tick: a loop over the followers on every thread, each piece's replies in its own part, the
+    // parts in the followers' order (the same replies in the same order on any number of threads).
+    let rows = followers.iter().len();
+    let runs = crate::parallel::runs(&followers).map(crate::parallel::IntoRows::into_rows);
+    // Last tick's replies are dropped by the pieces, each its own part (each reply lets go of
+    // its report: a reference count).
+    crate::parallel::run_pieces_into(rows, crate::parallel::PARALLEL_MIN_ITEMS, runs, in_flight.parts_mut(), Vec::clear, |replies, run| {
+        let (entities, ids, poses, healths, slots, devices, translations) = run;
+        // The parent's position — `None` when no reply goes to it — looked up once per run of
+        // siblings.
+        let mut parent = crate::formation::SiblingRun::default();
+        for (row, translated) in translations.iter().enumerate() {
+            let (entity, id, pose, health, slot) = (entities[row], &ids[row], &poses[row], &healths[row], &slots[row]);
+            // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
+            // battery ran out, is silent too) sends nothing.
+            if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
+                continue;
+            }
+            let checker = parent.get(slot.leader, || {
+                leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
+                    // The leader checks a reply against its scan, so none goes to it while its
+                    // sensor is off; a sub-leader checks against what it relayed.
+                    let listening =
+                        leader_role.role() != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
+                    listening.then_some(leader_pose.position)
+                })
+            });
+            let Some(leader_position) = checker else { continue };
+            // SAFETY: each follower (a row of this loop) asks for its radio once, on its own row.
+            let Some((mut ledger, inbox)) = (unsafe { radios.of(entity, devices[row].radio) }) else { continue };
+            let bytes = TranslationReply::payload_bytes(translated.count as usize);
+            if !ledger.try_send(&radio, bytes, clock.tick, link.airtime_budget_s) {
+                continue;
+            }
+            let in_range = pose.position.distance(leader_position) <= radio.range_m;
+            if !in_range || link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad) {
+                continue;
+            }
+            let reply = TranslationReply {
+                leader: slot.leader,
+                // What the follower believes, and where the leader's ranging puts it.
+                position: pose.position + health.position_error,
+                heading: pose.heading,
+                ranged_position: pose.position,
+                // The report it translated is still on the air this tick.
+                report: air.heard(inbox).map(|b| b.report.clone()),
+                bytes,
+            };
+            replies.push((entity, reply));
+        }
     });
-    for ((((((&entity, id), pose), health), slot), devices), translated) in rows {
-        // A lost agent (an `AgentLoss` is a silence from its time on; a landed one, whose
-        // battery ran out, is silent too) sends nothing.
-        if translated.tick != Some(clock.stamp()) || translated.count == 0 || link.is_silent(*id, clock.t_s) || health.is_lost() {
-            continue;
-        }
-        let checker = parent.get(slot.leader, || {
-            leaders.get(slot.leader).ok().and_then(|(leader_pose, leader_role, leader_devices)| {
-                // The leader checks a reply against its scan, so none goes to it while its sensor
-                // is off; a sub-leader checks against what it relayed.
-                let listening =
-                    leader_role.role() != Role::Leader || sensors.get(leader_devices.sensor).is_ok_and(|(s, f)| crate::sensing::scanning(s, f));
-                listening.then_some(leader_pose.position)
-            })
-        });
-        let Some(leader_position) = checker else { continue };
-        let Ok((mut ledger, inbox)) = radios.get_mut(devices.radio) else { continue };
-        let bytes = TranslationReply::payload_bytes(translated.count as usize);
-        if !ledger.try_send(&radio, bytes, clock.tick, link.airtime_budget_s) {
-            continue;
-        }
-        let in_range = pose.position.distance(leader_position) <= radio.range_m;
-        if !in_range || link.lost(*id, clock.tick, Purpose::ReplyLoss, inbox.burst_bad) {
-            continue;
-        }
-        let reply = TranslationReply {
-            leader: slot.leader,
-            // What the follower believes, and where the leader's ranging puts it.
-            position: pose.position + health.position_error,
-            heading: pose.heading,
-            ranged_position: pose.position,
-            // The report it translated is still on the air this tick.
-            report: air.heard(inbox).map(|b| b.report.clone()),
-            bytes,
-        };
-        in_flight.replies.push((entity, reply));
-    }
 }
 
 /// The cross-check and Set-Dynamic, in the CrossCheck stage.

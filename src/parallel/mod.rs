@@ -191,6 +191,47 @@ pub fn run_pieces<R: Rows, S>(
     });
 }
 
+/// [`run_pieces`] with each piece's state kept by the caller: `f(&mut states[k], run)` for every
+/// run of piece `k`, the pieces cut as `run_pieces` cuts them (one piece for a plain loop), so
+/// that the states (a piece's output list) come back in the loop's order whatever the threads.
+/// `states` ends with one per piece: those it held are reused (their buffers kept from tick to
+/// tick) after `reset`, which each piece runs on its own state before its first run (so a
+/// last tick's list is emptied on every thread), new ones are `S::default()`.
+pub fn run_pieces_into<R: Rows, S: Send + Default>(
+    rows: usize,
+    min_items: usize,
+    runs: impl Iterator<Item = R>,
+    states: &mut Vec<S>,
+    reset: impl Fn(&mut S) + Sync,
+    f: impl Fn(&mut S, R) + Sync,
+) {
+    let pool = POOL.get().filter(|p| p.threads() > 1 && is_parallel(rows, min_items));
+    let Some(pool) = pool else {
+        states.truncate(1);
+        if states.is_empty() {
+            states.push(S::default());
+        }
+        reset(&mut states[0]);
+        runs.for_each(|run| f(&mut states[0], run));
+        return;
+    };
+    let per = rows.div_ceil(chunks()).max(MIN_BATCH);
+    let pieces = rows::pieces(runs.collect(), per);
+    states.truncate(pieces.len());
+    states.resize_with(pieces.len(), S::default);
+    let slots: Vec<std::sync::Mutex<Option<(R, &mut S)>>> = pieces.into_iter().zip(states.iter_mut()).map(|p| std::sync::Mutex::new(Some(p))).collect();
+    pool.run(slots.len(), &|k| {
+        let (piece, state) = slots[k].lock().unwrap_or_else(std::sync::PoisonError::into_inner).take().expect("each piece once");
+        // Worked on from this thread's stack and put back once: the states lie side by side,
+        // and a piece that wrote into its own in place (a list's length at every push) would
+        // share cache lines with the pieces beside it on the other threads.
+        let mut own = std::mem::take(state);
+        reset(&mut own);
+        f(&mut own, piece);
+        *state = own;
+    });
+}
+
 /// `for_each_chunk!(query, f)`: `f(run)` for each contiguous run of a query's rows, the run's
 /// columns as plain slices ([`IntoRows`]: `&[T]` for `&T`, `&mut [T]` for `&mut T`, whose run is
 /// marked changed once), cut into pieces on every thread when there are threads and enough rows

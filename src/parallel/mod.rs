@@ -362,4 +362,17 @@ mod tests {
         }
         assert_eq!(gathered.sorted_by_key(|&x| x), [1, 4, 9]);
     }
+
+    /// A plain loop (no pool in unit tests) keeps one state: last time's states beyond it are
+    /// dropped, it is reset once, and it sees every run in order.
+    #[test]
+    fn a_plain_loop_fills_one_state_reset_once_with_every_run_in_order() {
+        let (a, b) = ([1u32, 2, 3], [4u32, 5]);
+        let mut states: Vec<Vec<u32>> = vec![vec![9, 9], vec![8]];
+        run_pieces_into(5, usize::MAX, [&a[..], &b[..]].into_iter(), &mut states, Vec::clear, |out, run: &[u32]| out.extend_from_slice(run));
+        assert_eq!(states, [vec![1, 2, 3, 4, 5]]);
+        let mut fresh: Vec<Vec<u32>> = Vec::new();
+        run_pieces_into(0, usize::MAX, std::iter::empty::<&[u32]>(), &mut fresh, Vec::clear, |out, run: &[u32]| out.extend_from_slice(run));
+        assert_eq!(fresh, [Vec::<u32>::new()]);
+    }
 }

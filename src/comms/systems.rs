@@ -56,7 +56,9 @@ pub(crate) fn broadcast_leader_state(
             }
             let (translated, heard) = (translations.map(|t| &t[row]), heard.map(|h| &h[row]));
             let report = match (role.role(), translated) {
-                (Role::Leader, _) => Arc::new(own_scan(detections.get(carried.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s)),
+                (Role::Leader, _) => {
+                    Arc::new(own_scan(detections.get(carried.sensor).ok().filter(|d| d.tick == Some(clock.stamp())), pose, clock.t_s))
+                }
                 (Role::Follower, Some(TranslatedDetections { tick: Some(k), heard: Some(heard), .. })) if u64::from(*k) + 1 == clock.tick => {
                     if health.position_error == glam::Vec2::ZERO { heard.clone() } else { Arc::new(heard.relayed_with_error(health.position_error)) }
                 }

@@ -219,7 +219,8 @@ pub fn run_pieces_into<R: Rows, S: Send + Default>(
     let pieces = rows::pieces(runs.collect(), per);
     states.truncate(pieces.len());
     states.resize_with(pieces.len(), S::default);
-    let slots: Vec<std::sync::Mutex<Option<(R, &mut S)>>> = pieces.into_iter().zip(states.iter_mut()).map(|p| std::sync::Mutex::new(Some(p))).collect();
+    let slots: Vec<std::sync::Mutex<Option<(R, &mut S)>>> =
+        pieces.into_iter().zip(states.iter_mut()).map(|p| std::sync::Mutex::new(Some(p))).collect();
     pool.run(slots.len(), &|k| {
         let (piece, state) = slots[k].lock().unwrap_or_else(std::sync::PoisonError::into_inner).take().expect("each piece once");
         // Worked on from this thread's stack and put back once: the states lie side by side,

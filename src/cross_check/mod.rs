@@ -106,6 +106,7 @@ impl RepliesInFlight {
         self.parts.iter().map(Vec::len).sum()
     }
 
+    /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.parts.iter().all(Vec::is_empty)
     }

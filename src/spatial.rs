@@ -222,7 +222,7 @@ impl DenseGrid {
         Self { start, agents: sorted, w, h }
     }
 
-    /// Cell `n`'s agents (a range `here` of the columns), where the run of it and the cell above
+    /// Cell `n`'s agents (a range `here` of `agents`), where the run of it and the cell above
     /// it ends, and the run of the three cells to the right: the agent at `i` of `here` meets
     /// `i + 1 .. here_and_up_end` and all of `right`. Cell n and the cell above it, (x, y + 1) =
     /// n + 1, are one run; so are the three cells to the right, (x + 1, y − 1 ..= y + 1).

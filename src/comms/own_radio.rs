@@ -51,21 +51,21 @@ mod tests {
         let [owner, other] = [(); 2].map(|_| world.spawn_empty().id());
         let radio = world.spawn((MountedOn(owner), Inbox::default(), RadioLedger::default())).id();
         let sensor = world.spawn(MountedOn(owner)).id();
-        let handed = world
+        let (owners, others, sensors) = world
             .run_system_once(move |radios: OwnRadios| {
                 // SAFETY: each result is dropped before the next call.
-                let mut sent = unsafe { radios.of(owner, radio) }.map(|(mut ledger, _)| {
+                let owners = unsafe { radios.of(owner, radio) }.map(|(mut ledger, _)| {
                     ledger.messages_sent += 1;
                     ledger.messages_sent
                 });
-                let refused = unsafe { radios.of(other, radio) }.is_none() && unsafe { radios.of(owner, sensor) }.is_none();
-                if !refused {
-                    sent = None;
-                }
-                sent
+                let others = unsafe { radios.of(other, radio) }.is_some();
+                let sensors = unsafe { radios.of(owner, sensor) }.is_some();
+                (owners, others, sensors)
             })
             .unwrap();
-        assert_eq!(handed, Some(1));
+        assert_eq!(owners, Some(1), "the owner gets its radio's ledger");
+        assert!(!others, "another agent does not get it");
+        assert!(!sensors, "an entity that is no radio gives no ledger");
         assert_eq!(world.get::<RadioLedger>(radio).unwrap().messages_sent, 1);
     }
 }

@@ -183,12 +183,17 @@ pub fn run_pieces<R: Rows, S>(
         runs.for_each(|run| f(&mut state, run));
         return;
     };
-    let per = rows.div_ceil(chunks()).max(MIN_BATCH);
-    let slots: Vec<std::sync::Mutex<Option<R>>> = rows::pieces(runs.collect(), per).into_iter().map(|p| std::sync::Mutex::new(Some(p))).collect();
+    let slots: Vec<std::sync::Mutex<Option<R>>> = pieces_of(rows, runs).into_iter().map(|p| std::sync::Mutex::new(Some(p))).collect();
     pool.run(slots.len(), &|k| {
         let piece = slots[k].lock().unwrap_or_else(std::sync::PoisonError::into_inner).take().expect("each piece once");
         f(&mut init(), piece);
     });
+}
+
+/// The pieces the pool's threads share of `runs` (`rows` rows in all): about `rows / chunks()`
+/// rows each, at least `MIN_BATCH`. Both [`run_pieces`] and [`run_pieces_into`] cut this way.
+fn pieces_of<R: Rows>(rows: usize, runs: impl Iterator<Item = R>) -> Vec<R> {
+    rows::pieces(runs.collect(), rows.div_ceil(chunks()).max(MIN_BATCH))
 }
 
 /// [`run_pieces`] with each piece's state kept by the caller: `f(&mut states[k], run)` for every
@@ -215,8 +220,7 @@ pub fn run_pieces_into<R: Rows, S: Send + Default>(
         runs.for_each(|run| f(&mut states[0], run));
         return;
     };
-    let per = rows.div_ceil(chunks()).max(MIN_BATCH);
-    let pieces = rows::pieces(runs.collect(), per);
+    let pieces = pieces_of(rows, runs);
     states.truncate(pieces.len());
     states.resize_with(pieces.len(), S::default);
     let slots: Vec<std::sync::Mutex<Option<(R, &mut S)>>> =

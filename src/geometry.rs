@@ -85,32 +85,76 @@ pub fn segment_segment_distance(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> f32 {
     point_segment_distance(a, c, d).min(point_segment_distance(b, c, d)).min(point_segment_distance(c, a, b)).min(point_segment_distance(d, a, b))
 }
 
+/// Points a hull is worked out from on the stack (more go through the heap): mapped hulls
+/// (12 vertices) merged with one detection's 5 points fit.
+const STACK_HULL_POINTS: usize = 32;
+
 /// Convex hull (counter-clockwise, no repeated first point) by Andrew's monotone chain.
 /// Deterministic for a given input order; degenerate input gives 1 or 2 points.
 pub fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
-    let mut pts: Vec<Vec2> = points.to_vec();
-    pts.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)));
-    pts.dedup_by(|p, q| p.distance_squared(*q) < 1e-8);
-    if pts.len() < 3 {
-        return pts;
+    if points.len() <= STACK_HULL_POINTS {
+        let mut sorted = [(0u64, Vec2::ZERO); STACK_HULL_POINTS];
+        let mut hull = [Vec2::ZERO; 2 * STACK_HULL_POINTS];
+        hull_in(points, &mut sorted[..points.len()], &mut hull).to_vec()
+    } else {
+        let mut sorted = vec![(0u64, Vec2::ZERO); points.len()];
+        let mut hull = vec![Vec2::ZERO; 2 * points.len()];
+        hull_in(points, &mut sorted, &mut hull).to_vec()
     }
-    let mut hull: Vec<Vec2> = Vec::with_capacity(pts.len() + 1);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
-        for &p in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 1] - hull[hull.len() - 2], p - hull[hull.len() - 2]) <= 0.0 {
-                hull.pop();
-            }
-            hull.push(p);
+}
+
+/// [`convex_hull`] in the caller's room: `sorted` holds one entry per point, `hull` two. The
+/// points are sorted by x then y in `f32::total_cmp`'s order (points equal in it are the same
+/// bits, so an unstable sort gives the same list), points within 1e-4 m of the one before
+/// dropped, and the two halves of the chain laid into `hull`.
+fn hull_in<'h>(points: &[Vec2], sorted: &mut [(u64, Vec2)], hull: &'h mut [Vec2]) -> &'h [Vec2] {
+    for (entry, &p) in sorted.iter_mut().zip(points) {
+        *entry = ((u64::from(total_order_key(p.x)) << 32) | u64::from(total_order_key(p.y)), p);
+    }
+    sorted.sort_unstable_by_key(|&(key, _)| key);
+    let mut kept = 0;
+    for i in 0..sorted.len() {
+        if kept == 0 || sorted[i].1.distance_squared(sorted[kept - 1].1) >= 1e-8 {
+            sorted[kept] = sorted[i];
+            kept += 1;
         }
-        hull.pop();
     }
-    if hull.len() < 3 {
+    let pts = &sorted[..kept];
+    if kept < 3 {
+        for (slot, &(_, p)) in hull.iter_mut().zip(pts) {
+            *slot = p;
+        }
+        return &hull[..kept];
+    }
+    let mut len = 0;
+    for pass in 0..2 {
+        // Each point turning left of the last two kept; the half's last point starts the other.
+        let start = len;
+        for k in 0..kept {
+            let p = pts[if pass == 0 { k } else { kept - 1 - k }].1;
+            while len >= start + 2 && cross(hull[len - 1] - hull[len - 2], p - hull[len - 2]) <= 0.0 {
+                len -= 1;
+            }
+            hull[len] = p;
+            len += 1;
+        }
+        len -= 1;
+    }
+    if len < 3 {
         // All points collinear: keep the two extremes.
-        return vec![pts[0], pts[pts.len() - 1]];
+        hull[0] = pts[0].1;
+        hull[1] = pts[kept - 1].1;
+        return &hull[..2];
     }
-    hull
+    &hull[..len]
+}
+
+/// `v`'s place in [`f32::total_cmp`]'s order, as an unsigned integer (the same transform of the
+/// bits, offset so that the integers compare as the floats do).
+fn total_order_key(v: f32) -> u32 {
+    let bits = v.to_bits() as i32;
+    let ordered = bits ^ ((((bits >> 31) as u32) >> 1) as i32);
+    (ordered as u32) ^ 0x8000_0000
 }
 
 /// True if `p` lies inside the counter-clockwise convex polygon `poly` (3+ vertices).
@@ -207,6 +251,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn total_order_keys_compare_as_total_cmp() {
+        let values =
+            [f32::NEG_INFINITY, -3.5, -1.0, -f32::MIN_POSITIVE, -0.0, 0.0, f32::MIN_POSITIVE, 1e-30, 2.0, 7.25, f32::INFINITY, f32::NAN, -f32::NAN];
+        for a in values {
+            for b in values {
+                assert_eq!(total_order_key(a).cmp(&total_order_key(b)), a.total_cmp(&b), "{a} against {b}");
+            }
+        }
+    }
+
+    #[test]
     fn wrap_angle_stays_in_half_open_range() {
         assert!((wrap_angle(3.0 * std::f32::consts::PI) - std::f32::consts::PI).abs() < 1e-5);
         assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-7);
@@ -251,6 +306,39 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// The hull is the one Andrew's chain gives over a heap copy sorted by `total_cmp`
+        /// (the code before the stack buffer and the integer keys), to the bit: clouds with
+        /// repeated and nearly repeated points, on a coarse grid so collinear runs occur.
+        #[test]
+        fn hull_is_the_reference_chain_to_the_bit(
+            cloud in proptest::collection::vec((-20i32..20, -20i32..20, 0u8..4), 0..40),
+        ) {
+            let points: Vec<Vec2> = cloud.iter().map(|&(x, y, jitter)| Vec2::new(x as f32 * 0.25 + f32::from(jitter) * 3e-5, y as f32 * 0.25)).collect();
+            let reference = |points: &[Vec2]| -> Vec<Vec2> {
+                let mut pts = points.to_vec();
+                pts.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)));
+                pts.dedup_by(|p, q| p.distance_squared(*q) < 1e-8);
+                if pts.len() < 3 {
+                    return pts;
+                }
+                let mut hull: Vec<Vec2> = Vec::new();
+                for pass in 0..2 {
+                    let start = hull.len();
+                    let sweep: Vec<Vec2> = if pass == 0 { pts.clone() } else { pts.iter().rev().copied().collect() };
+                    for p in sweep {
+                        while hull.len() >= start + 2 && cross(hull[hull.len() - 1] - hull[hull.len() - 2], p - hull[hull.len() - 2]) <= 0.0 {
+                            hull.pop();
+                        }
+                        hull.push(p);
+                    }
+                    hull.pop();
+                }
+                if hull.len() < 3 { vec![pts[0], pts[pts.len() - 1]] } else { hull }
+            };
+            let bits = |h: &[Vec2]| h.iter().map(|v| (v.x.to_bits(), v.y.to_bits())).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(bits(&convex_hull(&points)), bits(&reference(&points)));
+        }
+
         /// The early-exit tests decide as the distances they stand for, to the bit: hulls of
         /// 1 to 9 points, limits around each distance itself.
         #[test]

@@ -98,19 +98,19 @@ impl MapState {
         if fresh.is_empty() {
             return;
         }
+        // The static obstacles it touches leave the map (the others keep their order) and
+        // their vertices join the new hull, which goes last.
         let mut merged_points = fresh.clone();
-        let mut keep = Vec::with_capacity(self.obstacles.len() + 1);
-        for o in self.obstacles.drain(..) {
-            if o.velocity.is_none() && hulls_within(&o.hull, &fresh, ASSOCIATION_M) {
+        self.obstacles.retain(|o| {
+            let touches = o.velocity.is_none() && hulls_within(&o.hull, &fresh, ASSOCIATION_M);
+            if touches {
                 merged_points.extend_from_slice(&o.hull);
-            } else {
-                keep.push(o);
             }
-        }
+            !touches
+        });
         let mut hull = convex_hull(&merged_points);
         simplify(&mut hull);
-        keep.push(MappedObstacle::new(hull, t_s, track, None));
-        self.obstacles = keep;
+        self.obstacles.push(MappedObstacle::new(hull, t_s, track, None));
         self.cap();
     }
 

@@ -154,13 +154,26 @@ fn cast_rays(
 fn rays_in_cone(centre: f32, half: f32, heading: f32, resolution: f32, (first, last): (i32, i32)) -> impl Iterator<Item = i32> {
     let offset = wrap_angle(centre - heading);
     let mut next = first;
-    (-1..=2).flat_map(move |turn| {
-        let k_centre = (offset + turn as f32 * std::f32::consts::TAU) / resolution;
-        let from = ((k_centre - half / resolution).floor() as i32 - 1).max(first).max(next);
-        let to = ((k_centre + half / resolution).ceil() as i32 + 1).min(last);
-        next = next.max(to + 1);
-        from..=to
-    })
+    (-1..=2)
+        .map_while(move |turn| {
+            let k_centre = (offset + turn as f32 * std::f32::consts::TAU) / resolution;
+            let (low, high) = (k_centre - half / resolution, k_centre + half / resolution);
+            // A turn wholly outside the rays gives no ray (and leaves `next` as it would): below
+            // them, `ceil(high) + 1 < first`; above them, so is every later turn. Decided without
+            // `floor` and `ceil` (software calls on baseline x86-64): `high + 2 < first` (exact in
+            // f32, as `first` is) implies the first, `low - 2 > last` the second.
+            if high + 2.0 < first as f32 {
+                return Some(std::ops::RangeInclusive::new(1, 0));
+            }
+            if low - 2.0 > last as f32 {
+                return None;
+            }
+            let from = (low.floor() as i32 - 1).max(first).max(next);
+            let to = (high.ceil() as i32 + 1).min(last);
+            next = next.max(to + 1);
+            Some(from..=to)
+        })
+        .flatten()
 }
 
 /// An edge this close to the sensor's range may be where the surface leaves range, not its end, m.
@@ -355,5 +368,43 @@ mod tests {
         let sd = (errs.iter().map(|e| (e - mean).powi(2)).sum::<f32>() / errs.len() as f32).sqrt();
         assert!(mean.abs() < 0.003, "mean {mean}");
         assert!((sd - 0.03).abs() < 0.002, "sd {sd}");
+    }
+}
+
+#[cfg(test)]
+mod cone_tests {
+    use super::*;
+
+    /// [`rays_in_cone`] before turns outside the rays were skipped: all four turns worked out.
+    fn every_turn(centre: f32, half: f32, heading: f32, resolution: f32, (first, last): (i32, i32)) -> Vec<i32> {
+        let offset = wrap_angle(centre - heading);
+        let mut next = first;
+        (-1..=2)
+            .flat_map(move |turn| {
+                let k_centre = (offset + turn as f32 * std::f32::consts::TAU) / resolution;
+                let from = ((k_centre - half / resolution).floor() as i32 - 1).max(first).max(next);
+                let to = ((k_centre + half / resolution).ceil() as i32 + 1).min(last);
+                next = next.max(to + 1);
+                from..=to
+            })
+            .collect()
+    }
+
+    proptest::proptest! {
+        /// Skipping the turns outside the rays gives the rays of every turn, in order: sweeps
+        /// from 3 to 720 rays, crops and watch arcs (which run past half a turn), any cone.
+        #[test]
+        fn skipped_turns_give_the_same_rays(
+            rays in 3u32..720,
+            centre in -7.0f32..7.0,
+            half in 0.0f32..1.6,
+            heading in -7.0f32..7.0,
+            ends in (-400i32..400, 0i32..800),
+        ) {
+            let resolution = std::f32::consts::TAU / rays as f32;
+            let (first, last) = (ends.0, ends.0 + ends.1);
+            let got: Vec<i32> = rays_in_cone(centre, half, heading, resolution, (first, last)).collect();
+            proptest::prop_assert_eq!(got, every_turn(centre, half, heading, resolution, (first, last)));
+        }
     }
 }

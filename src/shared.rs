@@ -15,6 +15,13 @@ impl<T: Clone + Send + Sync + 'static> Shared<T> {
         Self(Arc::new(state))
     }
 
+    /// Whether another handle holds this copy. `false` is exact on any number of threads: a
+    /// handle cloned or dropped elsewhere is one that exists, so the count is at least 2 while
+    /// it does.
+    pub fn is_shared(&self) -> bool {
+        Arc::strong_count(&self.0) > 1
+    }
+
     /// Whether `self` and `other` are one shared copy.
     pub fn shares(&self, other: &Self) -> bool {
         Arc::ptr_eq(&self.0, &other.0)

@@ -434,10 +434,22 @@ pub(crate) fn steer_agents(
         // Many (a swarm setting off, or meeting an obstacle): every agent's loop again, on every
         // thread, the others passed over; a few: each by itself.
         if let Some(deferred) = few {
-            let mut scratch = Scratch::default();
-            for &(_, entity) in &deferred {
-                let Ok((_, id, pose, flown, health, mode, map, follow, mut steering)) = agents.get_mut(entity) else { continue };
-                if let Ok(steered) = world.steer(&neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance) {
+            // Worked out on every thread from a read-only look at each row (no agent's steering
+            // reads another's, and the first pass wrote none of these), written in id order.
+            let neighbours = &*neighbours;
+            let per_piece = deferred.len().div_ceil(crate::parallel::chunks()).max(1);
+            let steered = crate::parallel::map_each(deferred.chunks(per_piece).collect(), |piece: &[(AgentId, Entity)]| {
+                let mut scratch = Scratch::default();
+                let steer = |&(_, entity): &(AgentId, Entity)| {
+                    let (_, id, pose, flown, health, mode, map, follow, steering) = agents.get(entity).ok()?;
+                    let steered =
+                        world.steer(neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance).ok()?;
+                    Some((entity, steered))
+                };
+                piece.iter().filter_map(steer).collect::<Vec<_>>()
+            });
+            for (entity, steered) in steered.into_iter().flatten() {
+                if let Ok((.., mut steering)) = agents.get_mut(entity) {
                     write(steered, &mut steering);
                 }
             }

@@ -198,6 +198,12 @@ impl BeliefMemo {
             return (!unchanged(&e.to)).then(|| e.to.clone());
         }
         let to = advance_belief(memory, belief, report, mapping, t_s);
+        // A belief no other handle holds (an agent with its own sensor maps its own) is no
+        // other follower's: no entry could be found by it, so none is made. An entry only
+        // ever gives what `advance_belief` would, so the bytes are the same either way.
+        if !(belief.0.is_shared() && belief.1.is_shared()) {
+            return (!unchanged(&to)).then_some(to);
+        }
         let entry = MemoEntry { from: (belief.0.clone(), belief.1.clone()), report: address, mapping, to: to.clone() };
         if self.entries.len() < MEMO_ENTRIES {
             self.entries.push(entry);
@@ -392,6 +398,8 @@ mod tests {
     fn an_unchanged_belief_is_not_handed_back() {
         let memory = MapMemory { memory_s: 60.0, moving_memory_s: 5.0, closing_memory_s: 60.0, closing_margin_m: 5.0, shadow_depth_m: 2.0 };
         let (map, motion) = (ObstacleMap::default(), ObstacleMotion::default());
+        // A second follower that believes the same holds the same copies.
+        let (map_b, motion_b) = (map.clone(), motion.clone());
         let empty = ScanReport::default();
         let mut memo = BeliefMemo::default();
         assert!(memo.advance(&memory, (&map, &motion), &empty, true, 1.0).is_none(), "miss");
@@ -410,7 +418,35 @@ mod tests {
         let seen = ScanReport { detections: vec![detection], world: vec![world], ..Default::default() };
         let first = memo.advance(&memory, (&map, &motion), &seen, true, 1.0).expect("a new belief");
         assert_eq!(first.0.obstacles.len(), 1);
-        let second = memo.advance(&memory, (&map, &motion), &seen, true, 1.0).expect("the same new belief");
+        let second = memo.advance(&memory, (&map_b, &motion_b), &seen, true, 1.0).expect("the same new belief");
         assert!(second.0.shares(&first.0) && second.1.shares(&first.1));
+    }
+
+    /// A belief that no other handle holds (an agent that maps its own sensor's detections)
+    /// makes no entry, and advances to the same as a shared one.
+    #[test]
+    fn a_belief_held_once_is_not_kept() {
+        let memory = MapMemory { memory_s: 60.0, moving_memory_s: 5.0, closing_memory_s: 60.0, closing_margin_m: 5.0, shadow_depth_m: 2.0 };
+        let detection = crate::sensing::Detection {
+            right: crate::sensing::Edge { range_m: 20.0, bearing_rad: -0.1 },
+            nearest: crate::sensing::Edge { range_m: 19.0, bearing_rad: 0.0 },
+            left: crate::sensing::Edge { range_m: 20.0, bearing_rad: 0.1 },
+            points: 5,
+            right_clipped: false,
+            left_clipped: false,
+            track: 1,
+            moving: false,
+        };
+        let world = [Vec2::new(20.0, -2.0), Vec2::new(19.0, 0.0), Vec2::new(20.0, 2.0)];
+        let seen = ScanReport { detections: vec![detection], world: vec![world], ..Default::default() };
+        let mut memo = BeliefMemo::default();
+        let (own_map, own_motion) = (ObstacleMap::default(), ObstacleMotion::default());
+        let alone = memo.advance(&memory, (&own_map, &own_motion), &seen, true, 1.0).expect("a new belief");
+        assert!(memo.entries.is_empty(), "no entry for a belief held once");
+        let (map, motion) = (ObstacleMap::default(), ObstacleMotion::default());
+        let (_map_b, _motion_b) = (map.clone(), motion.clone());
+        let shared = memo.advance(&memory, (&map, &motion), &seen, true, 1.0).expect("a new belief");
+        assert_eq!(memo.entries.len(), 1, "an entry for a shared belief");
+        assert_eq!((&*alone.0, &*alone.1), (&*shared.0, &*shared.1));
     }
 }

@@ -36,6 +36,10 @@ pub enum InReach {
     Around(Vec<u32>),
 }
 
+/// Relative (and absolute, m) room by which an AABB must lie beyond a scan's range to get no
+/// cone: far more than the round-off of the distance to it or of a ray's time of impact.
+const BEYOND_RANGE_MARGIN: f32 = 1e-3;
+
 impl ObstacleIndex {
     /// Builds the index from shapes and poses (leaf `i` is obstacle `i`).
     pub fn new(shapes: Vec<SharedShape>, poses: Vec<Pose>) -> Self {
@@ -53,7 +57,7 @@ impl ObstacleIndex {
     }
 
     /// What a ray from `origin` can hit within `range_m`, for a scan to cast each ray only at
-    /// those: every obstacle whose AABB is in reach (in no set order), each with the world
+    /// those: every obstacle whose AABB lies within range (in no set order), each with the world
     /// bearings (rad) a ray must point near to hit it, (centre bearing, half-width, obstacle
     /// index): the cone around its AABB's bounding circle widened by 1 mrad. A ray outside an
     /// obstacle's cone misses it. When `origin` is inside one of those circles (any ray may hit
@@ -76,14 +80,18 @@ impl ObstacleIndex {
         }
         let reach = Aabb::new(origin - Vec2::splat(range_m), origin + Vec2::splat(range_m));
         if self.aabbs.len() <= FEW_OBSTACLES {
-            self.cones_of(|| self.few_meeting(&reach), origin, cones)
+            self.cones_of(|| self.few_meeting(&reach), origin, range_m, cones)
         } else {
-            self.cones_of(|| self.bvh.intersect_aabb(&reach), origin, cones)
+            self.cones_of(|| self.bvh.intersect_aabb(&reach), origin, range_m, cones)
         }
     }
 
-    /// [`Self::in_reach_in`] over the obstacles in reach, which `leaves()` lists, into `cones`.
-    fn cones_of<I: Iterator<Item = u32>>(&self, leaves: impl Fn() -> I, origin: Vec2, mut cones: Vec<(f32, f32, u32)>) -> InReach {
+    /// [`Self::in_reach_in`] over the obstacles whose AABB meets the square of reach, which
+    /// `leaves()` lists, into `cones`. An AABB in the square's corners, farther than `range_m`
+    /// (with `BEYOND_RANGE_MARGIN` to spare for round-off), holds no point a ray reaches within
+    /// range: it gets no cone.
+    fn cones_of<I: Iterator<Item = u32>>(&self, leaves: impl Fn() -> I, origin: Vec2, range_m: f32, mut cones: Vec<(f32, f32, u32)>) -> InReach {
+        let beyond_m = range_m * (1.0 + BEYOND_RANGE_MARGIN) + BEYOND_RANGE_MARGIN;
         for leaf in leaves() {
             let aabb = &self.aabbs[leaf as usize];
             let to_centre = aabb.center() - origin;
@@ -91,6 +99,9 @@ impl ObstacleIndex {
             if distance <= radius {
                 // Rare: listed again rather than listed on every scan.
                 return InReach::Around(leaves().collect());
+            }
+            if (aabb.mins - origin).max(origin - aabb.maxs).max(Vec2::ZERO).length() > beyond_m {
+                continue;
             }
             cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3, leaf));
         }

@@ -337,6 +337,44 @@ mod tests {
     }
 
     #[test]
+    fn obstacles_at_the_edge_of_range_give_the_brute_force_points() {
+        // Discs and boxes whose nearest point lies just inside, at and just beyond the sensor's
+        // range, in every direction (the square of reach's corners too): the rays give the
+        // ranges of a brute-force cast, to the bit, and some hit right at the edge.
+        use rand::RngExt;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let s = RangingParams { watch_half_rad: std::f32::consts::PI, ..sensor() };
+        let mut edge_hits = 0;
+        for _ in 0..40 {
+            let origin = Vec2::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0));
+            let (mut shapes, mut poses) = (Vec::new(), Vec::new());
+            for k in 0..12 {
+                let bearing: f32 = rng.random_range(-3.2..3.2);
+                let beyond = [-2e-3f32, -1e-5, 0.0, 1e-5, 2e-3, 0.5][k % 6];
+                let size: f32 = rng.random_range(0.3..4.0);
+                let (shape, centre_m) = if k % 2 == 0 {
+                    (SharedShape::ball(size), s.range_m + beyond + size)
+                } else {
+                    (SharedShape::cuboid(size, size), s.range_m + beyond + size * 1.5)
+                };
+                shapes.push(shape);
+                poses.push(Pose::new(origin + unit(bearing) * centre_m, rng.random_range(0.0..6.3)));
+            }
+            let index = ObstacleIndex::new(shapes, poses);
+            let heading: f32 = rng.random_range(-7.0..7.0);
+            let view = InView::new(&index, origin, s.range_m);
+            let mut points = scan(&view, heading, &s, &mut rng);
+            points.extend(watch_scan(&view, heading, &s, &mut rng).into_iter().flatten());
+            for p in points {
+                let want = index.cast_ray_brute_force(origin, unit(heading + p.bearing_rad), s.range_m).map(|(t, _)| t);
+                assert_eq!(p.range_m, want, "at {origin} bearing {}", heading + p.bearing_rad);
+                edge_hits += usize::from(p.range_m.is_some_and(|r| r > s.range_m - 0.01));
+            }
+        }
+        assert!(edge_hits > 10, "only {edge_hits} hits at the edge of range");
+    }
+
+    #[test]
     fn a_range_jump_splits_a_cluster() {
         let pts = [
             ScanPoint { bearing_rad: 0.0, range_m: Some(10.0) },

@@ -405,7 +405,7 @@ pub(crate) fn steer_agents(
     settings: Res<AvoidSettings>,
     near: Res<crate::spatial::NeighbourPairs>,
     mut neighbours: ResMut<super::neighbours::AgentNeighbours>,
-    mut agents: Query<(Entity, &AgentId, &Pose, &Velocity, &Health, &Mode, &ObstacleMap, Option<&LeaderEstimate>, &mut Steering)>,
+    mut agents: SteeredAgents,
     mut changes: MessageWriter<AvoidanceChanged>,
 ) {
     // Each agent writes only its own components; the (rare) changes are written afterwards in
@@ -434,21 +434,7 @@ pub(crate) fn steer_agents(
         // Many (a swarm setting off, or meeting an obstacle): every agent's loop again, on every
         // thread, the others passed over; a few: each by itself.
         if let Some(deferred) = few {
-            // Worked out on every thread from a read-only look at each row (no agent's steering
-            // reads another's, and the first pass wrote none of these), written in id order.
-            let neighbours = &*neighbours;
-            let per_piece = deferred.len().div_ceil(crate::parallel::chunks()).max(1);
-            let steered = crate::parallel::map_each(deferred.chunks(per_piece).collect(), |piece: &[(AgentId, Entity)]| {
-                let mut scratch = Scratch::default();
-                let steer = |&(_, entity): &(AgentId, Entity)| {
-                    let (_, id, pose, flown, health, mode, map, follow, steering) = agents.get(entity).ok()?;
-                    let steered =
-                        world.steer(neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance).ok()?;
-                    Some((entity, steered))
-                };
-                piece.iter().filter_map(steer).collect::<Vec<_>>()
-            });
-            for (entity, steered) in steered.into_iter().flatten() {
+            for (entity, steered) in world.steer_few(&neighbours, &agents, &deferred) {
                 if let Ok((.., mut steering)) = agents.get_mut(entity) {
                     write(steered, &mut steering);
                 }
@@ -471,7 +457,48 @@ pub(crate) fn steer_agents(
     changes.write_batch(changed.sorted_by_key(|c| c.agent));
 }
 
+/// The agents `steer_agents` steers, with what `steer` reads of them and their command.
+type SteeredAgents<'w, 's> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static AgentId,
+        &'static Pose,
+        &'static Velocity,
+        &'static Health,
+        &'static Mode,
+        &'static ObstacleMap,
+        Option<&'static LeaderEstimate>,
+        &'static mut Steering,
+    ),
+>;
+
 impl Surroundings<'_> {
+    /// The few agents `steer_agents`' first pass left to the second, steered with their rows on
+    /// every thread from a read-only look at each (no agent's steering reads another's, and the
+    /// first pass wrote none of theirs): their commands, in the order of `deferred` (by id).
+    /// Kept out of line: its loop runs on few ticks.
+    #[inline(never)]
+    fn steer_few(
+        &self,
+        neighbours: &super::neighbours::AgentNeighbours,
+        agents: &SteeredAgents,
+        deferred: &[(AgentId, Entity)],
+    ) -> Vec<(Entity, Steered)> {
+        let per_piece = deferred.len().div_ceil(crate::parallel::chunks()).max(1);
+        let pieces = crate::parallel::map_each(deferred.chunks(per_piece).collect(), |piece: &[(AgentId, Entity)]| {
+            let mut scratch = Scratch::default();
+            let steer = |&(_, entity): &(AgentId, Entity)| {
+                let (_, id, pose, flown, health, mode, map, follow, steering) = agents.get(entity).ok()?;
+                let steered = self.steer(neighbours, true, &mut scratch, (id, pose, flown, health, mode, map, follow), &steering.avoidance).ok()?;
+                Some((entity, steered))
+            };
+            piece.iter().filter_map(steer).collect::<Vec<_>>()
+        });
+        pieces.into_iter().flatten().collect()
+    }
+
     /// One agent's command (`steer_agents`), with its neighbours' summary, and their rows when
     /// `rows` (the second pass); `NeedsRow` when their planes are needed and its row is not listed.
     fn steer(

@@ -158,9 +158,17 @@ fn group_obstacles(p: Vec2, obstacles: &[ObstacleView], params: &AvoidParams) ->
 /// goes as seen from the obstacle, so a heading that would meet it on its way is blocked.
 fn blocks(p: Vec2, heading: f32, speed: f32, horizon_s: f32, hull: &[Vec2], velocity: Vec2, params: &AvoidParams) -> Option<f32> {
     let half = params.safe_distance_m / 2.0;
-    let now = point_hull_distance(p, hull);
     let relative = unit(heading) * speed - velocity;
-    let along = segment_hull_distance(p, p + relative * horizon_s, hull);
+    let end = p + relative * horizon_s;
+    // A path whose box lies farther than `half` from the hull's cannot come within `half` of the
+    // hull: not blocked, as the distances below would find (with room for their round-off, a
+    // few ulps of the coordinates, beyond their own 1 mm).
+    let round_off_m = 1e-3 + 1e-6 * p.abs().max(end.abs()).max_element();
+    if crate::geometry::bounds_distance(&[p, end], hull) > half + round_off_m {
+        return None;
+    }
+    let now = point_hull_distance(p, hull);
+    let along = segment_hull_distance(p, end, hull);
     (along < half.min(now) - 1e-3).then_some(along)
 }
 
@@ -315,5 +323,38 @@ mod tests {
     fn an_obstacle_beside_the_path_changes_nothing() {
         let o = square(40.0, 12.0, 5.0);
         assert_eq!(plan_heading(Vec2::ZERO, 0.0, 1.0, &[ObstacleView::fixed(&o)], &params(), None).decision, Decision::Clear);
+    }
+
+    proptest::proptest! {
+        /// The box test before the distances decides as the distances alone do, to the bit:
+        /// hulls of 1 to 9 points near and far from paths of any heading, speed and horizon,
+        /// static and moving, and safe distances around the gap between them.
+        #[test]
+        fn a_path_clear_of_the_box_is_decided_as_the_distances_decide(
+            cloud in proptest::collection::vec((-30.0f32..30.0, -30.0f32..30.0), 1..9),
+            from in (-40.0f32..40.0, -40.0f32..40.0),
+            heading in -7.0f32..7.0,
+            speed in 0.1f32..5.0,
+            horizon_s in 0.5f32..30.0,
+            velocity in (-2.0f32..2.0, -2.0f32..2.0),
+            safe in 0.0f32..20.0,
+        ) {
+            let hull = crate::geometry::convex_hull(&cloud.iter().map(|&(x, y)| Vec2::new(x, y)).collect::<Vec<_>>());
+            let (p, velocity) = (Vec2::new(from.0, from.1), Vec2::new(velocity.0, velocity.1));
+            // As `blocks` was before the box test.
+            let by_distances = |params: &AvoidParams| {
+                let half = params.safe_distance_m / 2.0;
+                let now = point_hull_distance(p, &hull);
+                let relative = unit(heading) * speed - velocity;
+                let along = segment_hull_distance(p, p + relative * horizon_s, &hull);
+                (along < half.min(now) - 1e-3).then_some(along)
+            };
+            let gap = segment_hull_distance(p, p + (unit(heading) * speed - velocity) * horizon_s, &hull);
+            for safe_distance_m in [safe, 2.0 * gap, 2.0 * gap + 2e-3, 2.0 * gap + 0.05] {
+                let params = AvoidParams { safe_distance_m, reach_m: 60.0, detection_range_m: 100.0 };
+                let got = blocks(p, heading, speed, horizon_s, &hull, velocity, &params);
+                proptest::prop_assert_eq!(got.map(f32::to_bits), by_distances(&params).map(f32::to_bits), "safe distance {}", safe_distance_m);
+            }
+        }
     }
 }

@@ -396,7 +396,7 @@ mod tests {
     /// gives a new belief, shared by the next follower that came from the same.
     #[test]
     fn an_unchanged_belief_is_not_handed_back() {
-        let memory = MapMemory { memory_s: 60.0, moving_memory_s: 5.0, closing_memory_s: 60.0, closing_margin_m: 5.0, shadow_depth_m: 2.0 };
+        let memory = test_memory();
         let (map, motion) = (ObstacleMap::default(), ObstacleMotion::default());
         // A second follower that believes the same holds the same copies.
         let (map_b, motion_b) = (map.clone(), motion.clone());
@@ -404,29 +404,19 @@ mod tests {
         let mut memo = BeliefMemo::default();
         assert!(memo.advance(&memory, (&map, &motion), &empty, true, 1.0).is_none(), "miss");
         assert!(memo.advance(&memory, (&map, &motion), &empty, true, 1.0).is_none(), "hit");
-        let detection = crate::sensing::Detection {
-            right: crate::sensing::Edge { range_m: 20.0, bearing_rad: -0.1 },
-            nearest: crate::sensing::Edge { range_m: 19.0, bearing_rad: 0.0 },
-            left: crate::sensing::Edge { range_m: 20.0, bearing_rad: 0.1 },
-            points: 5,
-            right_clipped: false,
-            left_clipped: false,
-            track: 1,
-            moving: false,
-        };
-        let world = [Vec2::new(20.0, -2.0), Vec2::new(19.0, 0.0), Vec2::new(20.0, 2.0)];
-        let seen = ScanReport { detections: vec![detection], world: vec![world], ..Default::default() };
+        let seen = one_static_detection();
         let first = memo.advance(&memory, (&map, &motion), &seen, true, 1.0).expect("a new belief");
         assert_eq!(first.0.obstacles.len(), 1);
         let second = memo.advance(&memory, (&map_b, &motion_b), &seen, true, 1.0).expect("the same new belief");
         assert!(second.0.shares(&first.0) && second.1.shares(&first.1));
     }
 
-    /// A belief that no other handle holds (an agent that maps its own sensor's detections)
-    /// makes no entry, and advances to the same as a shared one.
-    #[test]
-    fn a_belief_held_once_is_not_kept() {
-        let memory = MapMemory { memory_s: 60.0, moving_memory_s: 5.0, closing_memory_s: 60.0, closing_margin_m: 5.0, shadow_depth_m: 2.0 };
+    fn test_memory() -> MapMemory {
+        MapMemory { memory_s: 60.0, moving_memory_s: 5.0, closing_memory_s: 60.0, closing_margin_m: 5.0, shadow_depth_m: 2.0 }
+    }
+
+    /// A report of one static obstacle about 20 m ahead.
+    fn one_static_detection() -> ScanReport {
         let detection = crate::sensing::Detection {
             right: crate::sensing::Edge { range_m: 20.0, bearing_rad: -0.1 },
             nearest: crate::sensing::Edge { range_m: 19.0, bearing_rad: 0.0 },
@@ -438,7 +428,15 @@ mod tests {
             moving: false,
         };
         let world = [Vec2::new(20.0, -2.0), Vec2::new(19.0, 0.0), Vec2::new(20.0, 2.0)];
-        let seen = ScanReport { detections: vec![detection], world: vec![world], ..Default::default() };
+        ScanReport { detections: vec![detection], world: vec![world], ..Default::default() }
+    }
+
+    /// A belief that no other handle holds (an agent that maps its own sensor's detections)
+    /// makes no entry, and advances to the same as a shared one.
+    #[test]
+    fn a_belief_held_once_is_not_kept() {
+        let memory = test_memory();
+        let seen = one_static_detection();
         let mut memo = BeliefMemo::default();
         let (own_map, own_motion) = (ObstacleMap::default(), ObstacleMotion::default());
         let alone = memo.advance(&memory, (&own_map, &own_motion), &seen, true, 1.0).expect("a new belief");

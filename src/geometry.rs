@@ -210,6 +210,11 @@ pub fn segment_hull_distance(a: Vec2, b: Vec2, poly: &[Vec2]) -> f32 {
     hull_edges(poly).map(|(c, d)| segment_segment_distance(a, b, c, d)).fold(f32::INFINITY, f32::min)
 }
 
+/// Distance from `p` to the axis-aligned box with corners `lo` and `hi` (0 inside it), m.
+pub fn box_point_distance(lo: Vec2, hi: Vec2, p: Vec2) -> f32 {
+    (lo - p).max(p - hi).max(Vec2::ZERO).length()
+}
+
 /// Distance between the axis-aligned bounding boxes of two point sets: a lower bound of the
 /// distance between their hulls, m.
 pub fn bounds_distance(p: &[Vec2], q: &[Vec2]) -> f32 {

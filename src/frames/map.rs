@@ -55,7 +55,7 @@ impl MappedObstacle {
 
     /// Distance from `p` to the hull's bounding box: a lower bound of the distance to the hull, m.
     pub fn bounds_distance(&self, p: Vec2) -> f32 {
-        (self.bounds.0 - p).max(p - self.bounds.1).max(Vec2::ZERO).length()
+        crate::geometry::box_point_distance(self.bounds.0, self.bounds.1, p)
     }
 }
 

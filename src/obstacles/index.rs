@@ -100,7 +100,7 @@ impl ObstacleIndex {
                 // Rare: listed again rather than listed on every scan.
                 return InReach::Around(leaves().collect());
             }
-            if (aabb.mins - origin).max(origin - aabb.maxs).max(Vec2::ZERO).length() > beyond_m {
+            if crate::geometry::box_point_distance(aabb.mins, aabb.maxs, origin) > beyond_m {
                 continue;
             }
             cones.push((to_centre.y.atan2(to_centre.x), (radius / distance).asin() + 1e-3, leaf));
